@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.25)
+
+# The version lives here and nowhere else; include/driftflow/version.hpp is generated from it.
+project(driftflow VERSION 0.1.0 DESCRIPTION "Random-drift compensation for MEMS gyroscopes (AKF-PSR)"
+        LANGUAGES CXX)
+
+option(DRIFTFLOW_BUILD_TESTS "Build the doctest suite" ON)
+option(DRIFTFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# --- dependencies: all from Debian 12 ---------------------------------------------------------
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB 2021 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# nanoflann 1.4 is header-only and ships no CMake config in Debian: find the header and check
+# its version macro.
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+file(STRINGS "${NANOFLANN_INCLUDE_DIR}/nanoflann.hpp" _nanoflann_version_line
+     REGEX "^#define NANOFLANN_VERSION 0x[0-9a-fA-F]+")
+string(REGEX REPLACE ".*0x([0-9a-fA-F]+).*" "\\1" _nanoflann_version "${_nanoflann_version_line}")
+if(_nanoflann_version STRLESS "140")
+  message(FATAL_ERROR "nanoflann >= 1.4 is needed, found version 0x${_nanoflann_version}")
+endif()
+add_library(driftflow_nanoflann INTERFACE)
+target_include_directories(driftflow_nanoflann SYSTEM INTERFACE "${NANOFLANN_INCLUDE_DIR}")
+
+# --- common compile options ---------------------------------------------------------------
+add_library(driftflow_warnings INTERFACE)
+target_compile_options(driftflow_warnings INTERFACE -Wall -Wextra -Wpedantic
+                       $<$<BOOL:${DRIFTFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
+# No fused multiply-add contraction: the golden values and the bit-for-bit reproducibility of
+# outputs across compilers assume each operation is rounded on its own.
+add_library(driftflow_fp INTERFACE)
+target_compile_options(driftflow_fp INTERFACE -ffp-contract=off)
+
+configure_file(include/driftflow/version.hpp.in "${PROJECT_BINARY_DIR}/include/driftflow/version.hpp"
+               @ONLY)
+
+# --- the library --------------------------------------------------------------------------
+add_library(driftflow)
+add_library(driftflow::driftflow ALIAS driftflow)
+target_include_directories(driftflow PUBLIC
+  "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>"
+  "$<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>")
+# Internal headers of the stages (CSV reading and writing) for the tool and the tests.
+target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
+target_link_libraries(driftflow
+  PUBLIC Eigen3::Eigen
+  PRIVATE TBB::tbb driftflow_nanoflann driftflow_warnings driftflow_fp)
+add_subdirectory(stages)
+
+# --- the command-line tool ------------------------------------------------------------------
+add_subdirectory(apps/driftflow)
+
+if(DRIFTFLOW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,83 @@
+#include "cli_params.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <driftflow/error.hpp>
+
+namespace driftflow::cli {
+
+std::string describe(const ParamSpec& spec) {
+  std::string s(spec.doc);
+  if (!spec.unit.empty()) {
+    s += " [";
+    s += spec.unit;
+    s += "]";
+  }
+  s += "; " + range_text(spec) + "; default " + default_text(spec);
+  if (spec.type != ParamType::choice && spec.has_special) {
+    s += " (";
+    s += spec.special_doc;
+    s += ")";
+  }
+  return s;
+}
+
+void ParamFlags::add(CLI::App& app, const ParamSpec& spec, std::string flag) {
+  if (flag.empty()) {
+    flag = std::string(spec.name);
+    for (char& c : flag) c = c == '_' ? '-' : c;
+  }
+  auto e = std::make_unique<Entry>();
+  e->spec = &spec;
+  e->flag = "--" + flag;
+  const char* type = spec.type == ParamType::integer ? "INT"
+                     : spec.type == ParamType::real  ? "NUM"
+                                                     : "CHOICE";
+  e->option = app.add_option(e->flag, e->value, describe(spec))->type_name(type);
+  entries_.push_back(std::move(e));
+}
+
+const ParamFlags::Entry& ParamFlags::find(const ParamSpec& spec) const {
+  for (const auto& e : entries_) {
+    if (e->spec == &spec) return *e;
+  }
+  throw std::logic_error("parameter " + std::string(spec.name) + " has no flag");
+}
+
+bool ParamFlags::given(const ParamSpec& spec) const { return find(spec).option->count() > 0; }
+
+double ParamFlags::number(const ParamSpec& spec) const {
+  const Entry& e = find(spec);
+  if (!given(spec)) return param_default<double>(spec);
+  if (e.value == "auto") {
+    if (!spec.has_special) throw Error(e.flag + ": 'auto' is not accepted; expected " + range_text(spec));
+    return spec.special_value;
+  }
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(e.value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != e.value.size()) {
+    throw Error(e.flag + ": '" + e.value + "' is not a number; expected " + range_text(spec));
+  }
+  try {
+    check_param(spec, v);
+  } catch (const Error& err) {
+    throw Error(e.flag + ": " + err.what());
+  }
+  return v;
+}
+
+int ParamFlags::choice(const ParamSpec& spec) const {
+  const Entry& e = find(spec);
+  if (!given(spec)) return static_cast<int>(spec.default_value);
+  const int i = choice_index(spec, e.value);
+  if (i < 0) throw Error(e.flag + ": '" + e.value + "' is not " + range_text(spec));
+  return i;
+}
+
+}  // namespace driftflow::cli

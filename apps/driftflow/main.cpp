@@ -1,0 +1,47 @@
+// driftflow: the command-line tool.
+#include <cstdio>
+#include <exception>
+#include <iostream>
+
+#include <driftflow/error.hpp>
+#include <driftflow/version.hpp>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "driftflow " DRIFTFLOW_VERSION_STRING
+      ": compensates the random drift of MEMS gyroscopes sample by sample with AKF-PSR "
+      "(Xiao et al., IEEE Sensors Journal 19(14), 2019), or with the paper's AR(1) Kalman "
+      "baseline.\n\nStart with:\n  driftflow filter FILE.csv --columns gx,gy,gz --output "
+      "OUT.csv      compensate columns\n  driftflow estimate FILE.csv --column gx          "
+      "           the C-C estimate of tau and m\nand `driftflow COMMAND --help` for each "
+      "command's options.",
+      "driftflow"};
+  app.set_version_flag("--version", DRIFTFLOW_VERSION_STRING);
+  app.require_subcommand(1);
+  driftflow::cli::EstimateCommand estimate;
+  driftflow::cli::FilterCommand filter;
+  CLI::App* est = app.add_subcommand("estimate", "C-C estimate of the lag tau and dimension m");
+  CLI::App* fil = app.add_subcommand("filter", "compensate gyro columns of a CSV file");
+  estimate.setup(*est);
+  filter.setup(*fil);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);  // --help, --version
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+  try {
+    if (est->parsed()) return estimate.run();
+    return filter.run();
+  } catch (const driftflow::Error& e) {
+    std::cerr << "driftflow: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "driftflow: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,118 @@
+// The AKF-PSR filter of one lane, in normalised units (paper eqs. 18-27; spec sections 4-6):
+// neighbours of the current phase point, a local transition matrix, and a Kalman update whose
+// output is stored back as the next a-priori value.
+//
+// Per sample k -> k+1:
+//   X_k  = the newest phase point of the store; X_bar, X_bar+ = means of its l nearest library
+//          points and of their successors (eqs. 18-20)
+//   paper:        A = X_k X_bar^T / (X_bar^T X_bar)   (eq. 21, read as a pseudo-inverse)
+//                 X- = A X_bar+                       (eq. 22)
+//   local_linear: A = argmin sum ||(P_{j+1} - X_bar+) - A (P_j - X_bar)||^2 + lambda ||A||^2,
+//                 lambda = ridge * trace; X- = X_bar+ + A (X_k - X_bar)
+//   P- = A P A^T + Q                                  (eq. 23)
+//   Z  = [z_{k+1-span}, ..., z_{k+1-tau}, z_{k+1}]: measured values (eq. 26)
+//   K  = P- (P- + R)^-1, by a Cholesky solve          (eq. 24)
+//   X+ = X- + K (Z - X-)                              (eq. 25)
+//   P  = (I - K) P-                                   (eq. 27)
+//   output = last component of X+, appended to the store.
+// Defaults (spec section 5): R = r I with r = sample variance of the normalised prior;
+// Q = q I with q = residual variance of an AR(1) least-squares fit of the demeaned normalised
+// prior; P_0 = r I.
+//
+// Threading: an AkfPsr is owned by one lane and called from one thread at a time; separate
+// filters share nothing. Lifetime: owns all its state; movable, not copyable.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+
+#include <driftflow/neighbour_model.hpp>
+#include <driftflow/params.hpp>
+
+namespace driftflow {
+
+// paper: the reproduction reading of eq. 21 (rank one). local_linear: a ridge least-squares
+// affine fit over the neighbours, the reading that the condition l > m + 1 points to.
+enum class Transition { paper, local_linear };
+// none: fixed Q and R (reproduction). sage_husa: fading-memory estimate of R from the
+// innovations, kept symmetric positive definite.
+enum class Adaptive { none, sage_husa };
+
+namespace akf_params {
+inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
+inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa"};
+inline constexpr ParamSpec transition{
+    "transition", ParamType::choice, "", 0, 0, 0, transition_choices,
+    "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
+inline constexpr ParamSpec adaptive{"adaptive", ParamType::choice, "", 0, 0, 0, adaptive_choices,
+                                    "noise adaptation: none (fixed Q, R) or sage_husa (adapt R)"};
+inline constexpr ParamSpec q{"q", ParamType::real, "normalised^2", 0, 1e6, 0, {},
+                             "process noise variance, Q = q I (eq. 23)",
+                             true, -1, "AR(1) residual variance of the normalised prior"};
+inline constexpr ParamSpec r{"r", ParamType::real, "normalised^2", 1e-300, 1e6, 0, {},
+                             "measurement noise variance, R = r I (eq. 24)",
+                             true, -1, "variance of the normalised prior"};
+inline constexpr ParamSpec p0{"p0", ParamType::real, "normalised^2", 0, 1e6, 0, {},
+                              "initial state covariance, P_0 = p0 I",
+                              true, -1, "r"};
+inline constexpr ParamSpec ridge{"ridge", ParamType::real, "", 0, 1, 1e-6, {},
+                                 "local_linear: ridge lambda as a fraction of trace(D D^T)"};
+inline constexpr ParamSpec b{"b", ParamType::real, "", 0.5, 0.99999, 0.97, {},
+                             "sage_husa: fading factor, d_k = (1-b) / (1-b^(k+1))"};
+inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r, &p0, &ridge, &b};
+}  // namespace akf_params
+
+struct AkfPsrOptions {
+  int tau = 1;  // lag, >= 1
+  int m = 2;    // embedding dimension, 2..5
+  int l = param_default<int>(neighbour_params::l);              // 0 = 2m + 2
+  int n_max = 0;                                                // 0 = the prior's length
+  int theiler = param_default<int>(neighbour_params::theiler);
+  NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
+  Transition transition = choice_default<Transition>(akf_params::transition);
+  Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
+  double q = param_default<double>(akf_params::q);    // negative = default
+  double r = param_default<double>(akf_params::r);    // negative = default
+  double p0 = param_default<double>(akf_params::p0);  // negative = r
+  double ridge = param_default<double>(akf_params::ridge);
+  double b = param_default<double>(akf_params::b);
+};
+
+class AkfPsr {
+ public:
+  // `prior`: the clipped, normalised prior window. The store starts with its last n_max values
+  // and the measurement history with its last (m-1) tau + 1. Throws driftflow::Error for bad
+  // options (l <= m + 1, m outside 2..5, n_max below the prior's length, ...) or a prior too
+  // short for the phase space.
+  AkfPsr(std::span<const double> prior, const AkfPsrOptions& options);
+  ~AkfPsr();
+  AkfPsr(AkfPsr&&) noexcept;
+  AkfPsr& operator=(AkfPsr&&) noexcept;
+
+  // One normalised measurement z_{k+1} in, the compensated normalised value out.
+  double update(double z);
+  // A missing measurement: predicts only (X+ = X-, P = P-) and stores the prediction, also as
+  // the measurement history, so the lag structure of the phase space stays intact.
+  double predict_only();
+
+  int tau() const { return options_.tau; }
+  int m() const { return options_.m; }
+  int l() const { return options_.l; }
+  int n_max() const { return options_.n_max; }
+  double q() const { return options_.q; }  // the values in use (defaults resolved)
+  double r() const { return options_.r; }
+  double p0() const { return options_.p0; }
+  // The measurement noise variance in use now: r, or the mean diagonal of the adapted R.
+  double r_now() const;
+  const AkfPsrOptions& options() const { return options_; }
+
+  struct Impl;
+
+ private:
+  AkfPsrOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace driftflow

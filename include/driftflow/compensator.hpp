@@ -1,0 +1,131 @@
+// driftflow::Compensator: the one class an application needs to compensate one gyro axis,
+// sample by sample. It collects the prior window, fits the outlier clip, the normaliser and
+// (unless tau and m are given) the C-C estimate on it, then runs AKF-PSR (or the AR(1) Kalman
+// baseline) on every later sample.
+//
+//   driftflow::CompensatorOptions o;   // defaults: n_min 5000, C-C estimate, l = 2m + 2
+//   o.n_min = 2000;
+//   driftflow::Compensator c(o);
+//   for (double raw : samples) out.push_back(c.push(raw));
+//
+// Threading: a Compensator is owned by one lane and called from one thread at a time; separate
+// compensators share nothing, so many lanes run in parallel. The push() that completes the prior
+// window runs the C-C estimate, which uses oneTBB tasks in the caller's task arena.
+// Lifetime: owns all its state; movable, not copyable.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <driftflow/akf_psr.hpp>
+#include <driftflow/ar1_kalman.hpp>
+#include <driftflow/cc_estimate.hpp>
+#include <driftflow/neighbour_model.hpp>
+#include <driftflow/normaliser.hpp>
+#include <driftflow/outlier_clip.hpp>
+#include <driftflow/params.hpp>
+
+namespace driftflow {
+
+// akf_psr: the paper's method. ar1_kf: the paper's baseline, a Kalman filter on an AR(1) model.
+enum class Method { akf_psr, ar1_kf };
+
+namespace compensator_params {
+inline constexpr std::string_view method_choices[] = {"akf-psr", "ar1-kf"};
+inline constexpr ParamSpec method{"method", ParamType::choice, "", 0, 0, 0, method_choices,
+                                  "akf-psr (the paper's method) or ar1-kf (its AR(1) baseline)"};
+inline constexpr ParamSpec n_min{"n_min", ParamType::integer, "samples", 500, 1e8, 5000, {},
+                                 "prior samples per lane before compensation starts"};
+inline constexpr ParamSpec tau{"tau", ParamType::integer, "samples", 1, 10000, 0, {},
+                               "phase-space lag", true, 0, "estimate with the C-C method"};
+inline constexpr ParamSpec m{"m", ParamType::integer, "", 2, 5, 0, {},
+                             "embedding dimension (eq. 12)", true, 0,
+                             "estimate with the C-C method"};
+inline constexpr const ParamSpec* all[] = {&method, &n_min, &tau, &m};
+}  // namespace compensator_params
+
+// Plain fields; every default comes from the parameter declarations.
+struct CompensatorOptions {
+  Method method = choice_default<Method>(compensator_params::method);
+  int n_min = param_default<int>(compensator_params::n_min);
+  int n_max = param_default<int>(neighbour_params::n_max);  // 0 = n_min
+  int tau = param_default<int>(compensator_params::tau);    // 0 = estimate
+  int m = param_default<int>(compensator_params::m);        // 0 = estimate
+  int l = param_default<int>(neighbour_params::l);          // 0 = 2m + 2
+  Transition transition = choice_default<Transition>(akf_params::transition);
+  Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
+  ClipApply clip_apply = choice_default<ClipApply>(outlier_clip_params::apply);
+  double q = param_default<double>(akf_params::q);  // negative = default (spec section 5)
+  double r = param_default<double>(akf_params::r);  // negative = default
+  double p0 = param_default<double>(akf_params::p0);  // negative = r
+  double k_sigma = param_default<double>(outlier_clip_params::k_sigma);
+  int t_max = param_default<int>(cc_params::t_max);
+  TauRule tau_rule = choice_default<TauRule>(cc_params::tau_rule);
+  MRule m_rule = choice_default<MRule>(cc_params::m_rule);
+  int m_max = param_default<int>(cc_params::m_max);
+  int theiler = param_default<int>(neighbour_params::theiler);
+  NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
+  double ridge = param_default<double>(akf_params::ridge);
+  double b = param_default<double>(akf_params::b);
+};
+
+// Checks every field against its declaration and the cross-field rules (n_max >= n_min,
+// l > m + 1 when both are given); throws driftflow::Error naming the parameter.
+void validate(const CompensatorOptions& options);
+
+class Compensator {
+ public:
+  // Validates the options (see validate()).
+  explicit Compensator(const CompensatorOptions& options = {});
+  ~Compensator();
+  Compensator(Compensator&&) noexcept;
+  Compensator& operator=(Compensator&&) noexcept;
+
+  // One raw sample in, in the input's units. During the prior window (the first n_min samples)
+  // returns `raw` unchanged; the push that completes it fits the model. Afterwards returns the
+  // compensated value. A non-finite sample after the prior window returns NaN and advances the
+  // filter on its prediction alone (counted in nonfinite()). Throws driftflow::Error, with
+  // Error::sample() set, for a non-finite sample inside the prior window, and for a prior the
+  // method cannot use (constant, too short for the phase space).
+  double push(double raw);
+
+  // True once the prior window is complete and the model is fitted.
+  bool ready() const { return fitted_; }
+  std::uint64_t samples() const { return pushed_; }
+  std::uint64_t nonfinite() const { return nonfinite_; }
+  const CompensatorOptions& options() const { return options_; }
+
+  // The model in use; valid when ready(). For ar1-kf, tau, m and l are 0 and q, r are the AR(1)
+  // filter's, in input units squared; for akf-psr q and r are in normalised units squared.
+  int tau() const;
+  int m() const;
+  int l() const;
+  double q() const;
+  double r() const;
+  // The C-C estimate, when tau or m were estimated; nullptr otherwise.
+  const CcResult* cc() const { return cc_ ? &*cc_ : nullptr; }
+  const OutlierClip* clip() const { return clip_ ? &*clip_ : nullptr; }
+  const Normaliser* normaliser() const { return norm_ ? &*norm_ : nullptr; }
+  const AkfPsr* akf() const { return akf_ ? &*akf_ : nullptr; }
+  const Ar1Kalman* ar1() const { return ar1_ ? &*ar1_ : nullptr; }
+
+ private:
+  void fit();
+
+  CompensatorOptions options_;
+  std::vector<double> prior_;
+  std::uint64_t pushed_ = 0;
+  std::uint64_t nonfinite_ = 0;
+  bool fitted_ = false;
+  std::optional<OutlierClip> clip_;
+  std::optional<Normaliser> norm_;
+  std::optional<CcResult> cc_;
+  std::optional<AkfPsr> akf_;
+  std::optional<Ar1Kalman> ar1_;
+};
+
+}  // namespace driftflow

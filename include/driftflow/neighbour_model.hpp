@@ -1,0 +1,121 @@
+// Phase-space store and exact l-nearest-neighbour search (paper eqs. 1, 18-20; spec section 4).
+//
+// The model keeps the newest `n_max` values of a lane (the oldest leave first) and the phase
+// points P_i = [y_i, y_{i+tau}, ..., y_{i+span}], span = (m-1) tau, that they form. The current
+// state X_k is the newest phase point; the library is every stored phase point whose successor
+// P_{i+1} is stored too, i.e. all but the newest. nearest() returns the l library points
+// closest to X_k in the Euclidean norm, nearest first and the older point first on equal
+// distances, exactly: the KD-tree search returns the same list as a scan of every point.
+//
+// The index is updated incrementally (no rebuild per sample): new library points collect in a
+// short tail that is scanned directly; when the tail is full it becomes a small nanoflann tree,
+// and trees of similar size are merged into larger ones (the logarithmic method of Bentley and
+// Saxe), dropping evicted points as they go. A query visits O(log n_max) trees, each insertion
+// costs O(log^2 n_max) amortised, and memory stays proportional to n_max * m. Trees are only
+// built at merges, so the only allocations after construction happen there, once per `tail`
+// samples at most, never per sample in between.
+//
+// Threading: a NeighbourModel is not thread-safe; one lane owns it and calls it from one thread
+// at a time (different models are independent). Lifetime: the spans returned by nearest() stay
+// valid until the next call of push() or nearest*().
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+#include <vector>
+
+#include <driftflow/params.hpp>
+
+#include <Eigen/Core>
+
+namespace driftflow {
+
+struct Neighbour {
+  std::uint64_t index;  // i of the library point P_i (the lane's sample index of its first value)
+  double dist2;         // squared Euclidean distance to X_k
+};
+
+// kdtree: the incremental KD-tree index. brute_force: the paper's "subtract all and take the l
+// smallest" scan of every library point; same results, for checks and benchmarks.
+enum class NeighbourSearch { kdtree, brute_force };
+
+namespace neighbour_params {
+inline constexpr std::string_view search_choices[] = {"kdtree", "brute_force"};
+inline constexpr ParamSpec n_max{
+    "n_max", ParamType::integer, "samples", 500, 1e8, 0, {},
+    "values kept in the phase-space store; the oldest leave first (>= n_min)",
+    true, 0, "n_min"};
+inline constexpr ParamSpec l{"l", ParamType::integer, "", 3, 1000, 0, {},
+                             "nearest neighbours of X_k used for the transition (l > m + 1)",
+                             true, 0, "2m + 2"};
+inline constexpr ParamSpec theiler{"theiler", ParamType::integer, "samples", 0, 1e6, 0, {},
+                                   "exclude library points P_i with k - i <= theiler"};
+inline constexpr ParamSpec search{"search", ParamType::choice, "", 0, 0, 0, search_choices,
+                                  "neighbour search: incremental KD-tree or a scan of every point"};
+inline constexpr const ParamSpec* all[] = {&n_max, &l, &theiler, &search};
+}  // namespace neighbour_params
+
+template <int M>
+class NeighbourModel {
+  static_assert(M >= 2 && M <= 5, "the embedding dimension m is 2..5 (paper eq. 12)");
+
+ public:
+  using Point = Eigen::Matrix<double, M, 1>;
+  // Number of new library points collected before they become a tree.
+  static constexpr int kDefaultTail = 32;
+
+  // tau >= 1; n_max > (m-1) tau + 1 so that a library can exist; theiler >= 0.
+  NeighbourModel(int tau, int n_max, int theiler = 0,
+                 NeighbourSearch search = NeighbourSearch::kdtree, int tail = kDefaultTail);
+  ~NeighbourModel();
+  NeighbourModel(NeighbourModel&&) noexcept;
+  NeighbourModel& operator=(NeighbourModel&&) noexcept;
+  NeighbourModel(const NeighbourModel&) = delete;
+  NeighbourModel& operator=(const NeighbourModel&) = delete;
+
+  // Appends the newest value y_k; evicts the oldest value beyond n_max.
+  void push(double y);
+
+  int tau() const { return tau_; }
+  int span() const { return span_; }
+  int n_max() const { return n_max_; }
+  std::uint64_t values_pushed() const { return pushed_; }
+  // A current state X_k exists once span + 1 values are stored.
+  bool has_state() const { return pushed_ > static_cast<std::uint64_t>(span_); }
+  // k: the index of X_k (its first value's sample index). Requires has_state().
+  std::uint64_t state_index() const { return pushed_ - 1 - static_cast<std::uint64_t>(span_); }
+  // The library: P_i for library_begin() <= i < library_end(), minus the Theiler window.
+  std::uint64_t library_begin() const { return oldest_; }
+  std::uint64_t library_end() const;
+  // P_i for library_begin() <= i <= state_index().
+  Eigen::Map<const Point> point(std::uint64_t i) const;
+  Eigen::Map<const Point> state() const { return point(state_index()); }
+
+  // The l library points nearest to X_k with the configured search. Requires has_state() and
+  // at least l library points.
+  std::span<const Neighbour> nearest(int l);
+  // The same by scanning every library point, whatever the configured search.
+  std::span<const Neighbour> nearest_brute_force(int l);
+
+ private:
+  struct Index;
+  int tau_, span_, n_max_, theiler_;
+  NeighbourSearch search_;
+  std::uint64_t pushed_ = 0;  // values pushed so far; the newest value has index pushed_ - 1
+  std::uint64_t oldest_ = 0;  // index of the oldest stored value (= oldest phase point)
+  std::vector<double> recent_;                 // the last span + 1 values, a ring
+  std::vector<std::array<double, M>> points_;  // phase points, a ring of capacity mask_ + 1
+  std::uint64_t mask_ = 0;
+  std::vector<Neighbour> result_;
+  std::unique_ptr<Index> index_;
+};
+
+extern template class NeighbourModel<2>;
+extern template class NeighbourModel<3>;
+extern template class NeighbourModel<4>;
+extern template class NeighbourModel<5>;
+
+}  // namespace driftflow

@@ -1,0 +1,62 @@
+// Outlier clip (paper eqs. 3-6; spec section 1): a k-sigma band fitted on the prior window.
+//
+// Threading: an OutlierClip is immutable after fit(); its const methods are safe from any number
+// of threads. Lifetime: a small value type, copy it freely.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string_view>
+
+#include <driftflow/params.hpp>
+
+namespace driftflow {
+
+// Where the band is applied: `prior` clamps only the prior window (the paper's "single-step prior
+// processing" feeding the C-C method); `stream` also clamps every later sample to the prior's
+// band, which reproduces the paper but caps any real rotation at k sigma of the resting noise.
+enum class ClipApply { prior, stream };
+
+namespace outlier_clip_params {
+inline constexpr std::string_view apply_choices[] = {"prior", "stream"};
+inline constexpr ParamSpec k_sigma{
+    "k_sigma", ParamType::real, "sigma", 0.5, 1000, 3, {},
+    "half-width of the clip band in prior standard deviations (eq. 6)"};
+inline constexpr ParamSpec apply{
+    "apply", ParamType::choice, "", 0, 0, 0, apply_choices,
+    "prior: clip the prior window only; stream: also clip later samples (paper reproduction)"};
+inline constexpr const ParamSpec* all[] = {&k_sigma, &apply};
+}  // namespace outlier_clip_params
+
+struct OutlierClipOptions {
+  double k_sigma = param_default<double>(outlier_clip_params::k_sigma);
+  ClipApply apply = choice_default<ClipApply>(outlier_clip_params::apply);
+};
+
+class OutlierClip {
+ public:
+  // Fits the band on the prior window: mean (eq. 4) and sample standard deviation with N-1 in
+  // the denominator (eq. 5); the band is [mean - k*s, mean + k*s] (eq. 6), one pass, not
+  // iterated. Throws driftflow::Error for fewer than 2 samples or a non-finite sample (its index
+  // is in Error::sample()).
+  static OutlierClip fit(std::span<const double> prior, const OutlierClipOptions& options = {});
+
+  double mean() const { return mean_; }
+  double std_dev() const { return std_; }
+  double lower() const { return lower_; }
+  double upper() const { return upper_; }
+  ClipApply apply_to() const { return apply_; }
+
+  // Clamps to the band (eq. 6).
+  double clamp(double x) const { return x < lower_ ? lower_ : (x > upper_ ? upper_ : x); }
+  // A sample after the prior window: clamped in `stream` mode, unchanged in `prior` mode.
+  double stream(double x) const { return apply_ == ClipApply::stream ? clamp(x) : x; }
+  // Clamps a prior window in place; returns how many samples were moved.
+  std::size_t clamp_prior(std::span<double> prior) const;
+
+ private:
+  double mean_ = 0, std_ = 0, lower_ = 0, upper_ = 0;
+  ClipApply apply_ = ClipApply::prior;
+};
+
+}  // namespace driftflow

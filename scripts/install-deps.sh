@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Installs everything driftflow needs to build and test, from Debian 12's own packages.
+# Idempotent and without prompts: installed packages are left alone, and the package lists are
+# refreshed only when a package cannot be found.
+set -euo pipefail
+
+packages=(
+  g++ cmake ninja-build pkg-config
+  libeigen3-dev libtbb-dev libnanoflann-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
+  doctest-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages are installed"
+  exit 0
+fi
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "install-deps: run as root or install sudo" >&2; exit 1; }
+  sudo="sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+echo "install-deps: installing ${missing[*]}"
+if ! $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"; then
+  echo "install-deps: refreshing the package lists and trying again"
+  $sudo apt-get update -q
+  $sudo apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi

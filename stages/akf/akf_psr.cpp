@@ -1,0 +1,207 @@
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <driftflow/akf_psr.hpp>
+#include <driftflow/ar1_kalman.hpp>
+#include <driftflow/error.hpp>
+
+#include <Eigen/Cholesky>
+
+namespace driftflow {
+
+struct AkfPsr::Impl {
+  virtual ~Impl() = default;
+  virtual double update(double z) = 0;
+  virtual double predict_only() = 0;
+  virtual double r_now() const = 0;
+};
+
+namespace {
+
+template <int M>
+class Filter final : public AkfPsr::Impl {
+ public:
+  using Vec = Eigen::Matrix<double, M, 1>;
+  using Mat = Eigen::Matrix<double, M, M>;
+
+  Filter(std::span<const double> prior, const AkfPsrOptions& o)
+      : o_(o), model_(o.tau, o.n_max, o.theiler, o.search), span_((M - 1) * o.tau) {
+    const std::size_t keep = std::min(prior.size(), static_cast<std::size_t>(o.n_max));
+    for (std::size_t i = prior.size() - keep; i < prior.size(); ++i) model_.push(prior[i]);
+    z_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
+    for (int i = 0; i <= span_; ++i) push_z(prior[prior.size() - 1 - static_cast<std::size_t>(span_ - i)]);
+    Q_ = o.q * Mat::Identity();
+    R_ = o.r * Mat::Identity();
+    P_ = o.p0 * Mat::Identity();
+    b_pow_ = o.b;
+  }
+
+  double update(double z) override {
+    Mat A;
+    Vec x_pred;
+    predict(A, x_pred);
+    const Mat P_pred = A * P_ * A.transpose() + Q_;  // eq. 23
+    push_z(z);
+    const Vec nu = measurement() - x_pred;  // innovation
+    if (o_.adaptive == Adaptive::sage_husa) adapt_r(nu, P_pred);
+    // K = P- (P- + R)^-1 (eq. 24). P- and S are symmetric, so K^T = S^-1 P-.
+    const Mat S = P_pred + R_;
+    const Mat K = S.llt().solve(P_pred).transpose();
+    const Vec x_post = x_pred + K * nu;                    // eq. 25
+    P_ = (Mat::Identity() - K) * P_pred;                   // eq. 27
+    P_ = 0.5 * (P_ + P_.transpose()).eval();               // keep it symmetric against drift
+    const double out = x_post(M - 1);
+    model_.push(out);  // the compensated value is the next a-priori value
+    return out;
+  }
+
+  double predict_only() override {
+    Mat A;
+    Vec x_pred;
+    predict(A, x_pred);
+    P_ = A * P_ * A.transpose() + Q_;
+    const double out = x_pred(M - 1);
+    push_z(out);
+    model_.push(out);
+    return out;
+  }
+
+  double r_now() const override { return R_.trace() / M; }
+
+ private:
+  // Neighbours, transition and prediction (eqs. 18-22).
+  void predict(Mat& A, Vec& x_pred) {
+    const auto nb = model_.nearest(o_.l);
+    const Vec x = model_.state();
+    Vec mean = Vec::Zero(), mean_next = Vec::Zero();
+    for (const Neighbour& n : nb) {
+      mean += model_.point(n.index);
+      mean_next += model_.point(n.index + 1);
+    }
+    mean /= static_cast<double>(nb.size());
+    mean_next /= static_cast<double>(nb.size());
+    if (o_.transition == Transition::paper) {
+      // A = X_k X_bar^T / (X_bar^T X_bar): the rank-one matrix with A X_bar = X_k. A zero mean
+      // (possible only on data exactly centred) leaves no direction; fall back to A = I, the
+      // plain nearest-neighbour forecast X- = X_bar+.
+      const double den = mean.squaredNorm();
+      A = den > 0 ? Mat(x * mean.transpose() / den) : Mat::Identity();
+      x_pred = A * mean_next;
+    } else {
+      Mat G = Mat::Zero(), C = Mat::Zero();  // G = D D^T, C = E D^T
+      for (const Neighbour& n : nb) {
+        const Vec d = model_.point(n.index) - mean;
+        const Vec e = model_.point(n.index + 1) - mean_next;
+        G.noalias() += d * d.transpose();
+        C.noalias() += e * d.transpose();
+      }
+      // lambda > 0 even when every neighbour is the same point (quantised data): then D = 0,
+      // C = 0 and A = 0, the forecast X_bar+.
+      const double lambda =
+          std::max(o_.ridge * G.trace(), std::numeric_limits<double>::min());
+      G.diagonal().array() += lambda;
+      A = G.llt().solve(C.transpose()).transpose();  // A = C (G + lambda I)^-1, G symmetric
+      x_pred = mean_next + A * (x - mean);
+    }
+  }
+
+  // Sage-Husa fading-memory estimate of R: R = (1 - d) R + d (nu nu^T - P-), with
+  // d_k = (1 - b) / (1 - b^(k+1)) and k = 1, 2, ... counting the updates. Counting from 1 (not
+  // 0, where d = 1 would discard R) keeps weight b / (1 + b) on the prior's r in the first step.
+  // When the subtraction would leave R not positive definite (early, or after an outlier) the
+  // P- term is dropped for that step, which keeps R positive definite: (1 - d) R is, since
+  // d < 1, and nu nu^T is positive semi-definite.
+  void adapt_r(const Vec& nu, const Mat& P_pred) {
+    b_pow_ *= o_.b;
+    const double d = (1.0 - o_.b) / (1.0 - b_pow_);
+    const Mat nn = nu * nu.transpose();
+    Mat cand = (1.0 - d) * R_ + d * (nn - P_pred);
+    cand = 0.5 * (cand + cand.transpose()).eval();
+    Eigen::LLT<Mat> llt(cand);
+    if (llt.info() == Eigen::Success && cand.diagonal().minCoeff() > 0) {
+      R_ = cand;
+    } else {
+      R_ = (1.0 - d) * R_ + d * nn;
+    }
+  }
+
+  void push_z(double z) { z_[z_count_++ % z_.size()] = z; }
+  // [z_{n-span}, z_{n-span+tau}, ..., z_n] with z_n the newest measurement.
+  Vec measurement() const {
+    Vec Z;
+    const std::uint64_t newest = z_count_ - 1;
+    for (int d = 0; d < M; ++d) {
+      Z(d) = z_[(newest - static_cast<std::uint64_t>(span_ - d * o_.tau)) % z_.size()];
+    }
+    return Z;
+  }
+
+  AkfPsrOptions o_;
+  NeighbourModel<M> model_;
+  int span_;
+  std::vector<double> z_;  // the last span + 1 normalised measurements, a ring
+  std::uint64_t z_count_ = 0;
+  Mat P_, Q_, R_;
+  double b_pow_ = 0;  // b^(k+1) for the Sage-Husa weight of update k
+};
+
+}  // namespace
+
+AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : options_(options) {
+  AkfPsrOptions& o = options_;
+  if (o.m < 2 || o.m > 5) {
+    throw Error("m = " + std::to_string(o.m) + " is outside 2..5 (the paper's eq. 12)");
+  }
+  if (o.tau < 1) throw Error("tau = " + std::to_string(o.tau) + " must be at least 1");
+  if (o.l == 0) o.l = 2 * o.m + 2;
+  if (o.l <= o.m + 1) {
+    throw Error("l = " + std::to_string(o.l) + " must be greater than m + 1 = " +
+                std::to_string(o.m + 1) + " (the paper's condition on the neighbours)");
+  }
+  check_param(neighbour_params::l, o.l);
+  if (o.n_max == 0) o.n_max = static_cast<int>(prior.size());
+  if (static_cast<std::size_t>(o.n_max) < prior.size()) {
+    throw Error("n_max = " + std::to_string(o.n_max) + " is smaller than the prior window (" +
+                std::to_string(prior.size()) + " samples); n_max >= n_min");
+  }
+  check_param(neighbour_params::theiler, o.theiler);
+  check_param(akf_params::ridge, o.ridge);
+  check_param(akf_params::b, o.b);
+  const int span = (o.m - 1) * o.tau;
+  // The library (phase points with a stored successor, minus the Theiler window) must hold at
+  // least l points from the start.
+  const long long library =
+      static_cast<long long>(prior.size()) - span - 1 - static_cast<long long>(o.theiler);
+  if (library < o.l) {
+    throw Error("the prior window of " + std::to_string(prior.size()) +
+                " samples gives only " + std::to_string(std::max(0LL, library)) +
+                " library phase points for m = " + std::to_string(o.m) + ", tau = " +
+                std::to_string(o.tau) + "; l = " + std::to_string(o.l) + " are needed");
+  }
+  const Ar1Fit fit = fit_ar1(prior);  // also rejects non-finite and constant priors
+  if (o.r < 0) o.r = fit.variance;
+  if (o.q < 0) o.q = fit.w;
+  if (o.p0 < 0) o.p0 = o.r;
+  check_param(akf_params::r, o.r);
+  check_param(akf_params::q, o.q);
+  check_param(akf_params::p0, o.p0);
+  switch (o.m) {
+    case 2: impl_ = std::make_unique<Filter<2>>(prior, o); break;
+    case 3: impl_ = std::make_unique<Filter<3>>(prior, o); break;
+    case 4: impl_ = std::make_unique<Filter<4>>(prior, o); break;
+    default: impl_ = std::make_unique<Filter<5>>(prior, o); break;
+  }
+}
+
+AkfPsr::~AkfPsr() = default;
+AkfPsr::AkfPsr(AkfPsr&&) noexcept = default;
+AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
+
+double AkfPsr::update(double z) { return impl_->update(z); }
+double AkfPsr::predict_only() { return impl_->predict_only(); }
+double AkfPsr::r_now() const { return impl_->r_now(); }
+
+}  // namespace driftflow

@@ -1,0 +1,290 @@
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <string>
+
+#include <driftflow/error.hpp>
+#include <driftflow/neighbour_model.hpp>
+#include <nanoflann.hpp>
+
+namespace driftflow {
+
+namespace {
+
+// Squared Euclidean distance summed in component order. The trees and the scans use this one
+// function, so equal distances are equal bit for bit and ties are broken the same way.
+template <int M>
+inline double distance2(const double* a, const double* b) {
+  double s = 0;
+  for (int d = 0; d < M; ++d) {
+    const double diff = a[d] - b[d];
+    s += diff * diff;
+  }
+  return s;
+}
+
+// The l best (distance, index) pairs seen, in lexicographic order: nearest first, the older
+// (smaller index) first on equal distances. Points outside [lo, hi) are ignored, which is how
+// evicted points, the Theiler window and not-yet-library points are kept out.
+class KnnSet {
+ public:
+  KnnSet(Neighbour* out, int capacity, std::uint64_t lo, std::uint64_t hi)
+      : out_(out), capacity_(capacity), lo_(lo), hi_(hi) {}
+
+  int size() const { return count_; }
+  bool full() const { return count_ == capacity_; }
+
+  void offer(double dist2, std::uint64_t index) {
+    if (index < lo_ || index >= hi_) return;
+    if (count_ == capacity_ && !less(dist2, index, out_[count_ - 1])) return;
+    int i = count_ < capacity_ ? count_++ : count_ - 1;
+    while (i > 0 && less(dist2, index, out_[i - 1])) {
+      out_[i] = out_[i - 1];
+      --i;
+    }
+    out_[i] = {index, dist2};
+    if (count_ == capacity_) {
+      // nanoflann only offers points with distance < worstDist() and prunes cells whose lower
+      // bound exceeds it. A bound a little above the l-th distance lets points at exactly
+      // that distance through (they may win on age) and absorbs rounding in nanoflann's
+      // incremental cell bounds. Extra candidates are harmless: offer() decides exactly.
+      bound_ = std::nextafter(out_[count_ - 1].dist2 * (1.0 + 1e-12),
+                              std::numeric_limits<double>::infinity());
+    }
+  }
+
+  double bound() const { return bound_; }
+
+ private:
+  static bool less(double d, std::uint64_t i, const Neighbour& n) {
+    return d < n.dist2 || (d == n.dist2 && i < n.index);
+  }
+  Neighbour* out_;
+  int capacity_;
+  int count_ = 0;
+  std::uint64_t lo_, hi_;
+  double bound_ = std::numeric_limits<double>::infinity();
+};
+
+}  // namespace
+
+template <int M>
+struct NeighbourModel<M>::Index {
+  // A block: the library points with indices [base, base + pts.size()), and a KD-tree over them.
+  struct Block {
+    std::uint64_t base = 0;
+    std::vector<std::array<double, M>> pts;
+    int level = 0;
+
+    // nanoflann dataset interface
+    std::size_t kdtree_get_point_count() const { return pts.size(); }
+    double kdtree_get_pt(std::uint32_t i, std::size_t d) const { return pts[i][d]; }
+    template <class Box>
+    bool kdtree_get_bbox(Box&) const {
+      return false;
+    }
+
+    std::uint64_t end() const { return base + pts.size(); }
+  };
+
+  struct Metric {
+    using ElementType = double;
+    using DistanceType = double;
+    const Block& block;
+    explicit Metric(const Block& b) : block(b) {}
+    double evalMetric(const double* a, std::uint32_t i, std::size_t) const {
+      return distance2<M>(a, block.pts[i].data());
+    }
+    double accum_dist(double a, double b, std::size_t) const { return (a - b) * (a - b); }
+  };
+
+  using Tree = nanoflann::KDTreeSingleIndexAdaptor<Metric, Block, M, std::uint32_t>;
+
+  // A block and its tree live together at a fixed address: the tree keeps a reference to the
+  // block (nanoflann's adaptors never own their data).
+  struct Node {
+    Block block;
+    Tree tree{M, block,
+              nanoflann::KDTreeSingleIndexAdaptorParams(
+                  8, nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)};
+  };
+
+  // Result-set adaptor handed to nanoflann for one tree: translates local to sample indices.
+  struct TreeResult {
+    KnnSet& set;
+    std::uint64_t base;
+    double worstDist() const { return set.bound(); }
+    bool full() const { return set.full(); }
+    bool addPoint(double dist2, std::uint32_t i) {
+      set.offer(dist2, base + i);
+      return true;
+    }
+  };
+
+  std::deque<std::unique_ptr<Node>> blocks;  // oldest first; contiguous, adjacent index ranges
+  std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
+  std::uint64_t tail_begin = 0;              // first library point not yet in a block
+  int tail = NeighbourModel<M>::kDefaultTail;
+  std::size_t max_block = 0;                 // merges stop at this size
+
+  std::unique_ptr<Node> take() {
+    if (spare.empty()) return std::make_unique<Node>();
+    auto n = std::move(spare.back());
+    spare.pop_back();
+    return n;
+  }
+  void give(std::unique_ptr<Node> n) {
+    n->block.pts.clear();
+    spare.push_back(std::move(n));
+  }
+};
+
+template <int M>
+NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSearch search,
+                                  int tail)
+    : tau_(tau), span_((M - 1) * tau), n_max_(n_max), theiler_(theiler), search_(search) {
+  if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
+  if (static_cast<long long>(n_max) < static_cast<long long>(span_) + 3) {
+    throw Error("n_max = " + std::to_string(n_max) + " is too small for m = " +
+                std::to_string(M) + ", tau = " + std::to_string(tau) +
+                ": the store must hold more than (m-1) tau + 2 values");
+  }
+  if (theiler < 0) throw Error("theiler = " + std::to_string(theiler) + " must be >= 0");
+  if (tail < 1) throw Error("tail must be at least 1");
+  recent_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
+  points_.resize(std::bit_ceil(static_cast<std::uint64_t>(n_max)));
+  mask_ = points_.size() - 1;
+  index_ = std::make_unique<Index>();
+  index_->tail = tail;
+  index_->max_block = std::max<std::size_t>(static_cast<std::size_t>(tail),
+                                            static_cast<std::size_t>(n_max) / 2);
+}
+
+template <int M>
+NeighbourModel<M>::~NeighbourModel() = default;
+template <int M>
+NeighbourModel<M>::NeighbourModel(NeighbourModel&&) noexcept = default;
+template <int M>
+NeighbourModel<M>& NeighbourModel<M>::operator=(NeighbourModel&&) noexcept = default;
+
+template <int M>
+std::uint64_t NeighbourModel<M>::library_end() const {
+  if (!has_state()) return oldest_;
+  // Library points have a stored successor: i < k. The Theiler window removes k - i <= w.
+  const std::uint64_t k = state_index();
+  const auto w = static_cast<std::uint64_t>(theiler_);
+  return k > w ? std::max(oldest_, k - w) : oldest_;
+}
+
+template <int M>
+Eigen::Map<const typename NeighbourModel<M>::Point> NeighbourModel<M>::point(
+    std::uint64_t i) const {
+  return Eigen::Map<const Point>(points_[i & mask_].data());
+}
+
+template <int M>
+void NeighbourModel<M>::push(double y) {
+  const std::uint64_t k = pushed_++;
+  recent_[k % recent_.size()] = y;
+  if (pushed_ > static_cast<std::uint64_t>(n_max_)) ++oldest_;  // the oldest value leaves
+  if (!has_state()) return;
+  // The new phase point P_{k - span} = [y_{k-span}, y_{k-span+tau}, ..., y_k].
+  const std::uint64_t i = k - static_cast<std::uint64_t>(span_);
+  auto& p = points_[i & mask_];
+  for (int d = 0; d < M; ++d) {
+    p[d] = recent_[(i + static_cast<std::uint64_t>(d * tau_)) % recent_.size()];
+  }
+
+  Index& ix = *index_;
+  // Blocks wholly evicted go first; the front block may stay partly evicted (the search skips
+  // indices below library_begin()).
+  while (!ix.blocks.empty() && ix.blocks.front()->block.end() <= oldest_) {
+    ix.give(std::move(ix.blocks.front()));
+    ix.blocks.pop_front();
+  }
+  if (ix.tail_begin < oldest_) ix.tail_begin = oldest_;
+  if (search_ == NeighbourSearch::brute_force) return;
+  // Library points are i' < state_index() (before the Theiler window, which the search
+  // applies): flush the tail into a tree when it is full.
+  const std::uint64_t lib_end = i;
+  if (lib_end - ix.tail_begin < static_cast<std::uint64_t>(ix.tail)) return;
+  auto node = ix.take();
+  node->block.base = ix.tail_begin;
+  node->block.level = 0;
+  for (std::uint64_t j = ix.tail_begin; j < lib_end; ++j) node->block.pts.push_back(points_[j & mask_]);
+  ix.tail_begin = lib_end;
+  // Merge while the previous block is no larger than the new one, within the size cap.
+  while (!ix.blocks.empty()) {
+    auto& prev = ix.blocks.back();
+    const std::uint64_t prev_live_begin = std::max(prev->block.base, oldest_);
+    const std::size_t prev_live = static_cast<std::size_t>(prev->block.end() - prev_live_begin);
+    if (prev_live > node->block.pts.size() ||
+        prev_live + node->block.pts.size() > ix.max_block) {
+      break;
+    }
+    auto merged = ix.take();
+    merged->block.base = prev_live_begin;
+    merged->block.level = std::max(prev->block.level, node->block.level) + 1;
+    const auto& pp = prev->block.pts;
+    merged->block.pts.insert(merged->block.pts.end(),
+                             pp.begin() + static_cast<std::ptrdiff_t>(prev_live_begin - prev->block.base),
+                             pp.end());
+    merged->block.pts.insert(merged->block.pts.end(), node->block.pts.begin(),
+                             node->block.pts.end());
+    ix.give(std::move(node));
+    ix.give(std::move(prev));
+    ix.blocks.pop_back();
+    node = std::move(merged);
+  }
+  node->tree.buildIndex();
+  ix.blocks.push_back(std::move(node));
+}
+
+template <int M>
+std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
+  const std::uint64_t lo = library_begin(), hi = library_end();
+  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
+    throw Error("the library holds " + std::to_string(hi - lo) + " phase points, fewer than l = " +
+                std::to_string(l));
+  }
+  result_.resize(static_cast<std::size_t>(l));
+  KnnSet set(result_.data(), l, lo, hi);
+  const double* q = points_[state_index() & mask_].data();
+  for (std::uint64_t i = lo; i < hi; ++i) set.offer(distance2<M>(q, points_[i & mask_].data()), i);
+  return {result_.data(), static_cast<std::size_t>(set.size())};
+}
+
+template <int M>
+std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
+  if (search_ == NeighbourSearch::brute_force) return nearest_brute_force(l);
+  const std::uint64_t lo = library_begin(), hi = library_end();
+  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
+    throw Error("the library holds " + std::to_string(hi - lo) + " phase points, fewer than l = " +
+                std::to_string(l));
+  }
+  result_.resize(static_cast<std::size_t>(l));
+  KnnSet set(result_.data(), l, lo, hi);
+  const double* q = points_[state_index() & mask_].data();
+  Index& ix = *index_;
+  // The tail holds the newest points: scan it first, then the trees from the largest (oldest),
+  // so the bound is tight early and prunes the rest.
+  for (std::uint64_t i = std::max(ix.tail_begin, lo); i < hi; ++i) {
+    set.offer(distance2<M>(q, points_[i & mask_].data()), i);
+  }
+  const nanoflann::SearchParams params;
+  for (auto& node : ix.blocks) {
+    if (node->block.end() <= lo || node->block.base >= hi) continue;
+    typename Index::TreeResult res{set, node->block.base};
+    node->tree.findNeighbors(res, q, params);
+  }
+  return {result_.data(), static_cast<std::size_t>(set.size())};
+}
+
+template class NeighbourModel<2>;
+template class NeighbourModel<3>;
+template class NeighbourModel<4>;
+template class NeighbourModel<5>;
+
+}  // namespace driftflow

@@ -1,0 +1,198 @@
+#include "source_file/csv.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include <driftflow/error.hpp>
+
+namespace driftflow::csv {
+
+namespace {
+
+std::string_view trim(std::string_view s) {
+  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+  while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+  return s;
+}
+
+bool iequals(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const char x = a[i] >= 'A' && a[i] <= 'Z' ? static_cast<char>(a[i] - 'A' + 'a') : a[i];
+    if (x != b[i]) return false;
+  }
+  return true;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+}  // namespace
+
+bool split(Row& row, std::string& error) {
+  row.fields.clear();
+  row.unquoted.clear();
+  const std::string_view s = row.text;
+  // Quoted fields are unescaped into `unquoted`; reserve so that views into it stay valid.
+  row.unquoted.reserve(s.size());
+  std::size_t i = 0;
+  while (true) {
+    const std::size_t start = i;
+    std::size_t lead = i;
+    while (lead < s.size() && (s[lead] == ' ' || s[lead] == '\t')) ++lead;
+    if (lead < s.size() && s[lead] == '"') {
+      const std::size_t begin = row.unquoted.size();
+      std::size_t j = lead + 1;
+      bool closed = false;
+      while (j < s.size()) {
+        if (s[j] == '"') {
+          if (j + 1 < s.size() && s[j + 1] == '"') {
+            row.unquoted.push_back('"');
+            j += 2;
+            continue;
+          }
+          closed = true;
+          ++j;
+          break;
+        }
+        row.unquoted.push_back(s[j++]);
+      }
+      if (!closed) {
+        error = "unterminated quote in the field at column " + std::to_string(lead + 1);
+        return false;
+      }
+      row.fields.push_back(
+          {std::string_view(row.unquoted).substr(begin, row.unquoted.size() - begin), lead + 1});
+      while (j < s.size() && s[j] != ',') ++j;  // spaces after the closing quote
+      i = j;
+    } else {
+      std::size_t j = i;
+      while (j < s.size() && s[j] != ',') ++j;
+      row.fields.push_back({trim(s.substr(start, j - start)), start + 1});
+      i = j;
+    }
+    if (i >= s.size()) break;
+    ++i;  // the comma
+  }
+  return true;
+}
+
+std::optional<double> parse_number(std::string_view text) {
+  text = trim(text);
+  if (text.empty()) return std::nullopt;
+  bool negative = false;
+  if (text.front() == '+' || text.front() == '-') {
+    negative = text.front() == '-';
+    text.remove_prefix(1);
+  }
+  if (iequals(text, "nan")) return std::numeric_limits<double>::quiet_NaN();
+  if (iequals(text, "inf") || iequals(text, "infinity")) {
+    return negative ? -std::numeric_limits<double>::infinity()
+                    : std::numeric_limits<double>::infinity();
+  }
+  if (text.empty() || !(std::isdigit(static_cast<unsigned char>(text.front())) ||
+                        text.front() == '.')) {
+    return std::nullopt;
+  }
+  double v = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+  if (end != text.data() + text.size()) return std::nullopt;
+  if (ec == std::errc::result_out_of_range) {
+    // from_chars leaves v unchanged on overflow; a value beyond the double range is infinite,
+    // one below it is a zero.
+    v = std::strtod(std::string(text).c_str(), nullptr);
+  } else if (ec != std::errc()) {
+    return std::nullopt;
+  }
+  return negative ? -v : v;
+}
+
+void append_number(std::string& out, double v) {
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  char buf[32];
+  const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  out.append(buf, end);
+}
+
+Reader::Reader(std::string path) : path_(std::move(path)), in_(path_, std::ios::binary) {
+  if (!in_) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
+  Row row;
+  if (!std::getline(in_, row.text)) throw Error(path_ + ": the file is empty (no header line)");
+  line_ = 1;
+  if (!row.text.empty() && row.text.back() == '\r') row.text.pop_back();
+  // A UTF-8 byte-order mark is not part of the first column's name.
+  if (row.text.rfind("\xEF\xBB\xBF", 0) == 0) row.text.erase(0, 3);
+  std::string error;
+  if (!split(row, error)) throw Error(where(1) + ": " + error);
+  for (const Field& f : row.fields) header_.emplace_back(f.text);
+  header_text_ = row.text;
+}
+
+int Reader::column(std::string_view name) const {
+  for (std::size_t i = 0; i < header_.size(); ++i) {
+    if (header_[i] == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+std::string Reader::nearest(std::string_view name) const {
+  std::string best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (const std::string& h : header_) {
+    const std::size_t d = edit_distance(name, h);
+    if (d < best_d) {
+      best_d = d;
+      best = h;
+    }
+  }
+  return best;
+}
+
+bool Reader::next(Row& row) {
+  while (std::getline(in_, row.text)) {
+    ++line_;
+    if (!row.text.empty() && row.text.back() == '\r') row.text.pop_back();
+    if (trim(row.text).empty()) continue;
+    row.line = line_;
+    std::string error;
+    if (!split(row, error)) throw Error(where(line_) + ": " + error);
+    if (row.fields.size() != header_.size()) {
+      throw Error(where(line_) + ": the row has " + std::to_string(row.fields.size()) +
+                  " fields, the header has " + std::to_string(header_.size()));
+    }
+    return true;
+  }
+  if (in_.bad()) throw Error("reading " + path_ + " failed: " + std::strerror(errno));
+  return false;
+}
+
+std::string Reader::where(std::size_t line, std::size_t column) const {
+  // Appended piece by piece: GCC 12 warns (-Wrestrict, a false positive) on chained operator+.
+  std::string s = path_;
+  s += ':';
+  s += std::to_string(line);
+  if (column > 0) {
+    s += ':';
+    s += std::to_string(column);
+  }
+  return s;
+}
+
+}  // namespace driftflow::csv

@@ -1,0 +1,34 @@
+find_package(doctest 2.4 REQUIRED)
+include(doctest)
+
+add_executable(driftflow_tests
+  main.cpp
+  support.cpp
+  test_params.cpp
+  test_outlier_clip.cpp
+  test_normaliser.cpp
+  test_cc_estimate.cpp
+  test_neighbour_model.cpp
+  test_akf_psr.cpp
+  test_ar1_kalman.cpp
+  test_metrics.cpp
+  test_compensator.cpp
+  test_csv.cpp
+  test_cli.cpp
+  test_paper_reproduction.cpp
+)
+target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
+target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
+                      nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
+# Where the tests find the repository, the tool, and the shared data set beside the checkout
+# (DRIFTFLOW_SHARED in the environment overrides the last).
+target_compile_definitions(driftflow_tests PRIVATE
+  DRIFTFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  DRIFTFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>")
+add_dependencies(driftflow_tests driftflow_cli)
+
+# One ctest test per doctest test case. A test that needs ../shared and does not find it
+# prints "SKIPPED:" and ctest reports it as skipped, not passed.
+doctest_discover_tests(driftflow_tests
+  PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")

@@ -1,0 +1,119 @@
+#include "support.hpp"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+namespace test {
+
+namespace fs = std::filesystem;
+
+std::string repo(const std::string& relative) {
+  return std::string(DRIFTFLOW_SOURCE_DIR) + "/" + relative;
+}
+
+std::optional<std::string> shared_dir() {
+  const char* env = std::getenv("DRIFTFLOW_SHARED");
+  const std::string dir = env && *env ? env : DRIFTFLOW_SHARED_DIR;
+  if (fs::is_directory(dir + "/data") && fs::is_directory(dir + "/golden")) return dir;
+  return std::nullopt;
+}
+
+bool need_shared(const std::string& what) {
+  if (shared_dir()) return true;
+  std::cout << "SKIPPED: " << what << " needs the shared data set at " << DRIFTFLOW_SHARED_DIR
+            << " (or $DRIFTFLOW_SHARED), which is absent\n";
+  return false;
+}
+
+std::vector<std::vector<double>> read_csv(const std::string& path, std::vector<std::string>* names,
+                                          std::size_t max_rows) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("cannot open " + path);
+  std::string line;
+  std::getline(f, line);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(line);
+    std::string h;
+    while (std::getline(ss, h, ',')) header.push_back(h);
+  }
+  std::vector<std::vector<double>> cols(header.size());
+  std::size_t rows = 0;
+  while (std::getline(f, line) && (max_rows == 0 || rows < max_rows)) {
+    std::stringstream ss(line);
+    std::string cell;
+    for (auto& c : cols) {
+      std::getline(ss, cell, ',');
+      c.push_back(std::stod(cell));
+    }
+    ++rows;
+  }
+  if (names) *names = header;
+  return cols;
+}
+
+std::vector<double> read_column(const std::string& path, const std::string& name,
+                                std::size_t max_rows) {
+  std::vector<std::string> names;
+  auto cols = read_csv(path, &names, max_rows);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (names[i] == name) return cols[i];
+  }
+  throw std::runtime_error("no column " + name + " in " + path);
+}
+
+std::string temp_dir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() /
+                     ("driftflow-test-" + std::to_string(::getpid()) + "-" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+double Noise::uniform() {
+  s_ ^= s_ >> 12;
+  s_ ^= s_ << 25;
+  s_ ^= s_ >> 27;
+  return static_cast<double>((s_ * 2685821657736338717ULL) >> 11) * 0x1.0p-53;
+}
+
+double Noise::normal() {
+  double u = uniform();
+  while (u <= 0) u = uniform();
+  const double v = uniform();
+  return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
+}
+
+Run driftflow(const std::string& args) {
+  const std::string dir = temp_dir("run");
+  const std::string out = dir + "/stdout", err = dir + "/stderr";
+  const std::string cmd =
+      std::string("'") + DRIFTFLOW_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const int rc = std::system(cmd.c_str());
+  Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_file(out), read_file(err)};
+  fs::remove_all(dir);
+  return r;
+}
+
+}  // namespace test

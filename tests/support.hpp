@@ -1,0 +1,50 @@
+// Test helpers: paths, CSV files, deterministic noise, and running the tool.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace test {
+
+// A file of the repository, by its path from the top.
+std::string repo(const std::string& relative);
+// The shared data set beside the checkout (or $DRIFTFLOW_SHARED), or nullopt when absent.
+std::optional<std::string> shared_dir();
+// Prints "SKIPPED: <why>" so that ctest reports the test as skipped; returns false when
+// ../shared is absent, so a test can `if (!test::need_shared(...)) return;`.
+bool need_shared(const std::string& what);
+
+// Reads a numeric CSV with a header into columns; the header names are returned in `names`.
+std::vector<std::vector<double>> read_csv(const std::string& path,
+                                          std::vector<std::string>* names = nullptr,
+                                          std::size_t max_rows = 0);
+// The column of that name.
+std::vector<double> read_column(const std::string& path, const std::string& name,
+                                std::size_t max_rows = 0);
+
+// A fresh empty folder under the system's temporary folder, for one test.
+std::string temp_dir(const std::string& name);
+void write_file(const std::string& path, const std::string& text);
+std::string read_file(const std::string& path);
+
+// Deterministic noise: xorshift64* uniform in [0, 1) and Box-Muller normals.
+class Noise {
+ public:
+  explicit Noise(std::uint64_t seed) : s_(seed ? seed : 1) {}
+  double uniform();
+  double normal();
+
+ private:
+  std::uint64_t s_;
+};
+
+struct Run {
+  int status;
+  std::string out, err;
+};
+// Runs the driftflow tool with `args` (passed to the shell as written).
+Run driftflow(const std::string& args);
+
+}  // namespace test

@@ -1,0 +1,261 @@
+// The driftflow tool as a user meets it: its contract, and one test per failure mode.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kSynthetic = test::repo("tests/data/synthetic_ar1.csv");
+const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+
+// A file `t_s,x` of `rows` rows of smooth noise, with `cell(i)` replacing the x of row i when
+// it returns a non-empty text.
+template <class Cell>
+std::string make_csv(const std::string& dir, const std::string& name, int rows, Cell cell) {
+  test::Noise noise(99);
+  std::ostringstream s;
+  s << "t_s,x\n";
+  for (int i = 0; i < rows; ++i) {
+    const std::string c = cell(i);
+    s << i * 0.01 << ',';
+    if (c.empty()) {
+      s << noise.normal();
+    } else {
+      s << c;
+    }
+    s << '\n';
+  }
+  const std::string path = dir + "/" + name;
+  test::write_file(path, s.str());
+  return path;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) out.push_back(line);
+  return out;
+}
+
+// The failure contract: status 2, one line on stderr that contains `what`, nothing on stdout,
+// and no output file.
+void check_fails(const test::Run& r, const std::string& what, const std::string& output = "") {
+  CHECK(r.status == 2);
+  CHECK(r.err.find(what) != std::string::npos);
+  CHECK(r.err.find("driftflow: error: ") == 0);
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK(r.out.empty());
+  if (!output.empty()) CHECK_FALSE(fs::exists(output));
+  if (r.err.find(what) == std::string::npos) MESSAGE("stderr was: " << r.err);
+}
+
+}  // namespace
+
+TEST_CASE("cli: filter reproduces the golden paper-mode outputs, every row and column kept") {
+  const std::string dir = test::temp_dir("cli-golden");
+  const std::string out = dir + "/out.csv", report = dir + "/report.json";
+  const test::Run r = test::driftflow(
+      "filter '" + kSynthetic + "' --columns x --output '" + out + "' --report '" + report +
+      "' --n-min 2000 --n-max 2000 --tau 5 --m 2 --l 6 --transition paper --adaptive none "
+      "--clip-apply stream");
+  REQUIRE(r.status == 0);
+  const auto in_lines = lines_of(test::read_file(kSynthetic));
+  const auto out_lines = lines_of(test::read_file(out));
+  REQUIRE(out_lines.size() == in_lines.size());
+  CHECK(out_lines[0] == in_lines[0] + ",x_comp");
+  for (std::size_t i = 1; i < in_lines.size(); ++i) {
+    REQUIRE(out_lines[i].rfind(in_lines[i] + ",", 0) == 0);  // the input row, unchanged
+  }
+  const auto cols = test::read_csv(out);
+  const auto g = test::read_csv(test::repo("tests/data/akf_paper_synthetic_ar1.csv"));
+  for (std::size_t i = 0; i < 2000; ++i) REQUIRE(cols[2][i] == cols[1][i]);  // the prior window
+  double worst = 0;
+  for (std::size_t i = 0; i < g[0].size(); ++i) {
+    worst = std::max(worst, std::abs(cols[2][static_cast<std::size_t>(g[0][i])] - g[2][i]));
+  }
+  CHECK(worst < 1e-9);
+  std::ifstream f(report);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  const auto& x = j["x"];
+  for (const char* key : {"n_rows", "n_prior", "raw_std", "comp_std", "tau", "m", "l", "q", "r",
+                          "seconds"}) {
+    CHECK_MESSAGE(x.contains(key), key);
+  }
+  CHECK(x["n_rows"] == 8000);
+  CHECK(x["n_prior"] == 2000);
+  CHECK(x["tau"] == 5);
+  CHECK(x["m"] == 2);
+  CHECK(x["l"] == 6);
+  CHECK(x["comp_std"].get<double>() < x["raw_std"].get<double>());
+  // The table: column, raw std, compensated std, ratio, tau, m.
+  CHECK(r.out.find("raw std") != std::string::npos);
+  CHECK(r.out.find("comp std") != std::string::npos);
+}
+
+TEST_CASE("cli: lanes are independent: three columns together equal each alone, any threads") {
+  const std::string dir = test::temp_dir("cli-lanes");
+  REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gx_lsb,gy_lsb,gz_lsb --output '" +
+                          dir + "/all.csv' --quiet")
+              .status == 0);
+  REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gy_lsb --output '" + dir +
+                          "/gy.csv' --quiet --threads 1")
+              .status == 0);
+  const auto all = test::read_csv(dir + "/all.csv");
+  const auto gy = test::read_csv(dir + "/gy.csv");
+  REQUIRE(all.size() == 7);  // t_s, 3 inputs, 3 outputs
+  CHECK(all[5] == gy[4]);
+}
+
+TEST_CASE("cli: estimate --json gives the contract's keys and the golden choice") {
+  const test::Run r = test::driftflow("estimate '" + kSynthetic + "' --column x --json");
+  REQUIRE(r.status == 0);
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  for (const char* key : {"tau", "tau_w", "m", "m_unclamped", "t", "s_bar", "ds_bar", "s_cor",
+                          "warnings"}) {
+    CHECK_MESSAGE(j.contains(key), key);
+  }
+  CHECK(j["tau"] == 4);
+  CHECK(j["tau_w"] == 12);
+  CHECK(j["m"] == 4);
+  CHECK(j["m_unclamped"] == 4);
+  CHECK(j["t"].size() == 200);
+  const auto g = test::read_csv(test::repo("tests/data/cc_synthetic_ar1_curves.csv"));
+  for (std::size_t i = 0; i < 200; ++i) {
+    REQUIRE(std::abs(j["ds_bar"][i].get<double>() - g[2][i]) < 1e-12);
+  }
+}
+
+TEST_CASE("cli: estimate without --json prints a readable summary") {
+  const test::Run r = test::driftflow("estimate '" + kSynthetic + "' --column x --t-max 100");
+  REQUIRE(r.status == 0);
+  CHECK(r.out.find("tau   = 4") != std::string::npos);
+  CHECK(r.out.find("tau_w = 12") != std::string::npos);
+  CHECK(r.out.find("m     = 4") != std::string::npos);
+}
+
+TEST_CASE("cli: --help teaches the options from their declarations") {
+  const test::Run r = test::driftflow("filter --help");
+  CHECK(r.status == 0);
+  CHECK(r.out.find("--tau-rule") != std::string::npos);
+  CHECK(r.out.find("first local minimum of dS_bar") != std::string::npos);
+  CHECK(r.out.find("--clip-apply") != std::string::npos);
+  CHECK(r.out.find("default 5000") != std::string::npos);
+  CHECK(r.out.find("Example") != std::string::npos);
+}
+
+TEST_CASE("cli error: a missing column names the file and the column") {
+  const std::string dir = test::temp_dir("cli-missing-column");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x,gx --output '" + dir +
+                              "/o.csv'"),
+              "synthetic_ar1.csv:1: no column 'gx'", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: a non-numeric value names file, line and column") {
+  const std::string dir = test::temp_dir("cli-non-numeric");
+  const std::string f = make_csv(dir, "bad.csv", 700, [](int i) { return i == 10 ? "abc" : ""; });
+  check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 500"),
+              "bad.csv:12:5: column 'x': 'abc' is not a number", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: a NaN inside the prior window names the row") {
+  const std::string dir = test::temp_dir("cli-nan-prior");
+  const std::string f = make_csv(dir, "nan.csv", 700, [](int i) { return i == 20 ? "nan" : ""; });
+  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 500");
+  check_fails(r, "nan.csv:22:", dir + "/o.csv");
+  CHECK(r.err.find("prior window") != std::string::npos);
+  CHECK(r.err.find("not a finite number") != std::string::npos);
+}
+
+TEST_CASE("cli error: a constant prior names the column") {
+  const std::string dir = test::temp_dir("cli-constant");
+  const std::string f = make_csv(dir, "flat.csv", 700, [](int i) { return i < 500 ? "5" : ""; });
+  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 500");
+  check_fails(r, "column 'x'", dir + "/o.csv");
+  CHECK(r.err.find("constant") != std::string::npos);
+}
+
+TEST_CASE("cli error: fewer than 500 prior rows is refused, naming the parameter") {
+  const std::string dir = test::temp_dir("cli-n-min");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 100"),
+              "--n-min: n_min = 100 is out of range", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: a file with no more rows than the prior window") {
+  const std::string dir = test::temp_dir("cli-short");
+  const std::string f = make_csv(dir, "short.csv", 600, [](int) { return ""; });
+  check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir + "/o.csv'"),
+              "600 data rows, not more than --n-min 5000", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: l <= m + 1 names the parameter") {
+  const std::string dir = test::temp_dir("cli-l");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --tau 2 --m 2 --l 3"),
+              "--l 3 must be greater than m + 1 = 3", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: an unknown choice lists the valid ones") {
+  const std::string dir = test::temp_dir("cli-choice");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --transition linear"),
+              "--transition: 'linear' is not one of paper, local_linear", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: an unknown option") {
+  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --output x.csv --colums x");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("--colums") != std::string::npos);
+}
+
+TEST_CASE("cli error: a file that does not exist") {
+  const std::string dir = test::temp_dir("cli-no-file");
+  check_fails(test::driftflow("filter '" + dir + "/none.csv' --columns x --output '" + dir +
+                              "/o.csv'"),
+              "cannot open", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: a row with a missing field names the line") {
+  const std::string dir = test::temp_dir("cli-fields");
+  const std::string f = make_csv(dir, "cut.csv", 700, [](int i) { return i == 600 ? "1,2" : ""; });
+  check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 500"),
+              "cut.csv:602: the row has 3 fields, the header has 2", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: estimate on a file shorter than n-min") {
+  const std::string dir = test::temp_dir("cli-estimate-short");
+  const std::string f = make_csv(dir, "short.csv", 800, [](int) { return ""; });
+  check_fails(test::driftflow("estimate '" + f + "' --column x"), "fewer than --n-min 5000");
+}
+
+TEST_CASE("cli: a NaN after the prior window passes through as nan and is counted") {
+  const std::string dir = test::temp_dir("cli-nan-stream");
+  const std::string f = make_csv(dir, "gap.csv", 800, [](int i) { return i == 650 ? "NaN" : ""; });
+  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir +
+                                      "/r.json'");
+  REQUIRE(r.status == 0);
+  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  REQUIRE(out.size() == 801);
+  CHECK(out[651] == "6.5,NaN,nan");
+  std::ifstream jf(dir + "/r.json");
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  CHECK(j["x"]["n_nonfinite"] == 1);
+  CHECK(r.out.find("1 non-finite samples") != std::string::npos);
+}

@@ -1,0 +1,158 @@
+// driftflow::Compensator: the embedding facade.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <fstream>
+#include <vector>
+
+#include <driftflow/driftflow.hpp>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+CompensatorOptions golden_options() {
+  CompensatorOptions o;
+  o.n_min = 2000;
+  o.n_max = 2000;
+  o.tau = 5;
+  o.m = 2;
+  o.l = 6;
+  o.transition = Transition::paper;
+  o.adaptive = Adaptive::none;
+  o.clip_apply = ClipApply::stream;
+  return o;
+}
+
+std::vector<double> synthetic() {
+  return test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
+}
+
+}  // namespace
+
+TEST_CASE("golden: the Compensator in paper mode and as AR(1) baseline") {
+  const auto x = synthetic();
+  const auto g = test::read_csv(test::repo("tests/data/akf_paper_synthetic_ar1.csv"));
+  Compensator akf(golden_options());
+  CompensatorOptions b = golden_options();
+  b.method = Method::ar1_kf;
+  Compensator ar1(b);
+  double worst_akf = 0, worst_ar1 = 0;
+  std::size_t gi = 0;
+  for (std::size_t i = 0; i < 3500; ++i) {
+    const double a = akf.push(x[i]), r = ar1.push(x[i]);
+    if (i < 2000) {
+      REQUIRE(a == x[i]);  // the prior window passes through unchanged
+      REQUIRE(r == x[i]);
+      continue;
+    }
+    REQUIRE(static_cast<std::size_t>(g[0][gi]) == i);
+    worst_akf = std::max(worst_akf, std::abs(a - g[2][gi]));
+    worst_ar1 = std::max(worst_ar1, std::abs(r - g[3][gi]));
+    ++gi;
+  }
+  CHECK(worst_akf < 1e-9);
+  CHECK(worst_ar1 < 1e-9);
+  CHECK(akf.tau() == 5);
+  CHECK(akf.m() == 2);
+  CHECK(akf.l() == 6);
+  CHECK(akf.cc() == nullptr);  // tau and m given: no estimate
+}
+
+TEST_CASE("ready() turns true with the sample that completes the prior window") {
+  const auto x = synthetic();
+  CompensatorOptions o;
+  o.n_min = 1000;
+  o.t_max = 100;  // 1000 / 200 would leave 5 points per subseries, fewer than the 7 needed
+  Compensator c(o);
+  for (int i = 0; i < 999; ++i) c.push(x[i]);
+  CHECK_FALSE(c.ready());
+  c.push(x[999]);
+  CHECK(c.ready());
+  REQUIRE(c.cc() != nullptr);  // tau and m estimated
+  CHECK(c.tau() == c.cc()->tau);
+  CHECK(c.m() == c.cc()->m);
+  CHECK(c.l() == 2 * c.m() + 2);
+  CHECK(c.q() > 0);
+  CHECK(c.r() > 0);
+  CHECK(std::isfinite(c.push(x[1000])));
+}
+
+TEST_CASE("a given tau with an estimated m takes m from tau_w and that tau") {
+  const auto x = synthetic();
+  CompensatorOptions o;
+  o.n_min = 5000;
+  o.tau = 2;
+  Compensator c(o);
+  for (int i = 0; i < 5000; ++i) c.push(x[i]);
+  REQUIRE(c.cc() != nullptr);
+  CHECK(c.tau() == 2);
+  CHECK(c.cc()->tau_w == 12);  // the golden tau_w of this series
+  CHECK(c.m() == 5);           // round(12 / 2) + 1 = 7, clamped to 5
+}
+
+TEST_CASE("a NaN inside the prior window is an error naming the sample") {
+  CompensatorOptions o;
+  o.n_min = 600;
+  Compensator c(o);
+  for (int i = 0; i < 100; ++i) c.push(std::sin(0.1 * i));
+  try {
+    c.push(NAN);
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(e.sample().value_or(0) == 100);
+  }
+}
+
+TEST_CASE("a NaN after the prior window comes out as NaN and is counted") {
+  const auto x = synthetic();
+  CompensatorOptions o;
+  o.n_min = 1000;
+  o.tau = 2;
+  o.m = 2;
+  Compensator c(o);
+  for (int i = 0; i < 1000; ++i) c.push(x[i]);
+  CHECK(std::isnan(c.push(NAN)));
+  CHECK(std::isnan(c.push(INFINITY)));
+  CHECK(c.nonfinite() == 2);
+  CHECK(std::isfinite(c.push(x[1002])));
+}
+
+TEST_CASE("a constant prior is an error") {
+  CompensatorOptions o;
+  o.n_min = 500;
+  Compensator c(o);
+  for (int i = 0; i < 499; ++i) c.push(7.0);
+  CHECK_THROWS_WITH_AS(c.push(7.0), doctest::Contains("constant"), Error);
+}
+
+TEST_CASE("bad options are errors naming the parameter") {
+  CompensatorOptions o;
+  o.n_min = 499;
+  CHECK_THROWS_WITH_AS(Compensator{o}, doctest::Contains("n_min"), Error);
+  o = {};
+  o.n_max = 4000;
+  CHECK_THROWS_WITH_AS(Compensator{o}, doctest::Contains("n_max = 4000 must be at least"), Error);
+  o = {};
+  o.m = 3;
+  o.l = 4;
+  CHECK_THROWS_WITH_AS(Compensator{o}, doctest::Contains("greater than m + 1"), Error);
+  o = {};
+  o.m = 4;
+  o.m_max = 3;
+  CHECK_THROWS_WITH_AS(Compensator{o}, doctest::Contains("m_max"), Error);
+}
+
+TEST_CASE("an estimated m with a given l <= m + 1 is an error when the prior completes") {
+  const auto x = synthetic();
+  CompensatorOptions o;
+  o.n_min = 5000;
+  o.l = 4;  // the estimate gives m = 4 on this series (golden), so l must exceed 5
+  Compensator c(o);
+  for (int i = 0; i < 4999; ++i) c.push(x[i]);
+  CHECK_THROWS_WITH_AS(c.push(x[4999]), doctest::Contains("l = 4 must be greater than m + 1 = 5"),
+                       Error);
+}

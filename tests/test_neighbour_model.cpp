@@ -1,0 +1,126 @@
+// NeighbourModel: spec section 4. The KD-tree search must return exactly what a scan of every
+// library point returns, ties and evictions included.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <vector>
+
+#include <driftflow/error.hpp>
+#include <driftflow/neighbour_model.hpp>
+
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+// The spec's definitions from scratch: the store is the last n_max values; P_i exists when
+// all its components are stored; the library is every P_i with i < k (k = the newest phase
+// point) and k - i > theiler; neighbours sorted by (squared distance, index).
+template <int M>
+std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, double>>& store,
+                                 int tau, int theiler, int l) {
+  const int span = (M - 1) * tau;
+  const std::uint64_t first = store.front().first;
+  const std::uint64_t newest = store.back().first;
+  const std::uint64_t k = newest - span;
+  auto value = [&](std::uint64_t i) { return store[i - first].second; };
+  std::vector<Neighbour> all;
+  for (std::uint64_t i = first; i < k; ++i) {
+    if (k - i <= static_cast<std::uint64_t>(theiler)) continue;
+    double d2 = 0;
+    for (int d = 0; d < M; ++d) {
+      const double diff = value(k + d * tau) - value(i + d * tau);
+      d2 += diff * diff;
+    }
+    all.push_back({i, d2});
+  }
+  std::sort(all.begin(), all.end(), [](const Neighbour& a, const Neighbour& b) {
+    return a.dist2 < b.dist2 || (a.dist2 == b.dist2 && a.index < b.index);
+  });
+  all.resize(std::min<std::size_t>(all.size(), l));
+  return all;
+}
+
+template <int M>
+void check_against_reference(int tau, int n_max, int theiler, int l, bool quantised,
+                             std::uint64_t seed, int samples) {
+  test::Noise noise(seed);
+  NeighbourModel<M> model(tau, n_max, theiler, NeighbourSearch::kdtree, 8);
+  std::deque<std::pair<std::uint64_t, double>> store;
+  const int span = (M - 1) * tau;
+  int checked = 0;
+  for (int k = 0; k < samples; ++k) {
+    // Quantised: few distinct values, so many exactly equal distances.
+    const double v = quantised ? std::round(noise.normal() * 1.5) * 0.25 : noise.normal();
+    model.push(v);
+    store.emplace_back(k, v);
+    if (store.size() > static_cast<std::size_t>(n_max)) store.pop_front();
+    const long long library = static_cast<long long>(store.size()) - span - 1 - theiler;
+    if (library < l || k % 3 != 0) continue;
+    const auto want = reference<M>(store, tau, theiler, l);
+    const auto got = model.nearest(l);
+    const auto scan = model.nearest_brute_force(l);
+    REQUIRE(got.size() == want.size());
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      REQUIRE(got[i].index == want[i].index);
+      REQUIRE(got[i].dist2 == want[i].dist2);
+      REQUIRE(scan[i].index == want[i].index);
+    }
+    ++checked;
+  }
+  CHECK(checked > samples / 4);
+}
+
+}  // namespace
+
+TEST_CASE("KD-tree neighbours equal a brute-force scan on random data, across evictions") {
+  check_against_reference<2>(1, 300, 0, 6, false, 11, 2000);
+  check_against_reference<3>(4, 257, 0, 8, false, 12, 2000);
+  check_against_reference<4>(2, 500, 0, 10, false, 13, 1500);
+  check_against_reference<5>(3, 400, 0, 12, false, 14, 1500);
+}
+
+TEST_CASE("KD-tree neighbours equal a brute-force scan on quantised data full of ties") {
+  check_against_reference<2>(1, 300, 0, 6, true, 21, 2000);
+  check_against_reference<3>(2, 333, 0, 8, true, 22, 2000);
+  check_against_reference<5>(1, 200, 0, 30, true, 23, 1200);
+}
+
+TEST_CASE("the Theiler window excludes the points closest in time") {
+  check_against_reference<2>(2, 300, 25, 6, false, 31, 1500);
+  check_against_reference<3>(1, 300, 10, 8, true, 32, 1500);
+}
+
+TEST_CASE("phase points, the state and the library follow the definitions") {
+  NeighbourModel<3> model(2, 10);  // span 4
+  for (int k = 0; k < 4; ++k) model.push(k);
+  CHECK_FALSE(model.has_state());
+  model.push(4);
+  REQUIRE(model.has_state());
+  CHECK(model.state_index() == 0);
+  CHECK(model.library_end() - model.library_begin() == 0);  // P_0 has no successor yet
+  for (int k = 5; k < 15; ++k) model.push(k * 10.0);
+  // 15 values pushed, the last 10 stored: indices 5..14; P_i for i = 5..10; k = 10.
+  CHECK(model.library_begin() == 5);
+  CHECK(model.state_index() == 10);
+  CHECK(model.library_end() == 10);
+  const auto p = model.point(7);  // [y_7, y_9, y_11]
+  CHECK(p(0) == 70.0);
+  CHECK(p(1) == 90.0);
+  CHECK(p(2) == 110.0);
+  CHECK(model.state()(2) == 140.0);
+}
+
+TEST_CASE("asking for more neighbours than the library holds is an error") {
+  NeighbourModel<2> model(1, 50);
+  for (int k = 0; k < 6; ++k) model.push(k);
+  CHECK_THROWS_WITH_AS(model.nearest(8), doctest::Contains("fewer than l = 8"), Error);
+}
+
+TEST_CASE("a store too small for the phase space is an error") {
+  CHECK_THROWS_AS(NeighbourModel<5>(10, 30), Error);
+  CHECK_THROWS_AS(NeighbourModel<2>(0, 30), Error);
+}
