@@ -28,6 +28,12 @@ target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>")
 add_dependencies(driftflow_tests driftflow_cli)
 
+# Steady-state allocations, in a program of its own (it replaces the global operator new).
+add_executable(driftflow_allocation_test test_allocations.cpp)
+target_link_libraries(driftflow_allocation_test PRIVATE driftflow TBB::tbb driftflow_warnings
+                      driftflow_fp)
+add_test(NAME "no allocation per sample in the steady state" COMMAND driftflow_allocation_test)
+
 # One ctest test per doctest test case. A test that needs ../shared and does not find it
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests

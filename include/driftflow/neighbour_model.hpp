@@ -11,9 +11,9 @@
 // short tail that is scanned directly; when the tail is full it becomes a small nanoflann tree,
 // and trees of similar size are merged into larger ones (the logarithmic method of Bentley and
 // Saxe), dropping evicted points as they go. A query visits O(log n_max) trees, each insertion
-// costs O(log^2 n_max) amortised, and memory stays proportional to n_max * m. Trees are only
-// built at merges, so the only allocations after construction happen there, once per `tail`
-// samples at most, never per sample in between.
+// costs O(log^2 n_max) amortised, and memory stays proportional to n_max * m. In the steady
+// state nothing calls operator new; the only allocation is the node pool nanoflann takes with
+// malloc for each tree it builds, about one per 30 samples (tests/test_allocations.cpp).
 //
 // Threading: a NeighbourModel is not thread-safe; one lane owns it and calls it from one thread
 // at a time (different models are independent). Lifetime: the spans returned by nearest() stay

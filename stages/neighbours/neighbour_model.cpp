@@ -50,8 +50,8 @@ class KnnSet {
       // bound exceeds it. A bound a little above the l-th distance lets points at exactly
       // that distance through (they may win on age) and absorbs rounding in nanoflann's
       // incremental cell bounds. Extra candidates are harmless: offer() decides exactly.
-      bound_ = std::nextafter(out_[count_ - 1].dist2 * (1.0 + 1e-12),
-                              std::numeric_limits<double>::infinity());
+      // (The smallest subnormal keeps a zero distance's bound above zero.)
+      bound_ = out_[count_ - 1].dist2 * (1.0 + 1e-12) + std::numeric_limits<double>::denorm_min();
     }
   }
 
