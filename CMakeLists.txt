@@ -61,6 +61,7 @@ add_subdirectory(stages)
 
 # --- the command-line tool ------------------------------------------------------------------
 add_subdirectory(apps/driftflow)
+add_subdirectory(apps/examples)
 
 if(DRIFTFLOW_BUILD_TESTS)
   enable_testing()

@@ -16,6 +16,7 @@ add_executable(driftflow_tests
   test_csv.cpp
   test_cli.cpp
   test_paper_reproduction.cpp
+  test_examples.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
@@ -25,8 +26,9 @@ target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tb
 target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DRIFTFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
-  DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>")
-add_dependencies(driftflow_tests driftflow_cli)
+  DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>"
+  DRIFTFLOW_EXAMPLE_COMPENSATE="$<TARGET_FILE:driftflow_example_compensate>")
+add_dependencies(driftflow_tests driftflow_cli driftflow_example_compensate)
 
 # Steady-state allocations, in a program of its own (it replaces the global operator new).
 add_executable(driftflow_allocation_test test_allocations.cpp)

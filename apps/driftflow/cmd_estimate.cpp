@@ -1,6 +1,8 @@
 // driftflow estimate: the clip, normalisation and C-C method on the prior window of one column.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -12,6 +14,8 @@
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
 #include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include "app_util.hpp"
 #include "commands.hpp"
@@ -78,6 +82,9 @@ void EstimateCommand::setup(CLI::App& app) {
                "warnings, and the inputs of the estimate");
   app.add_option("--plot", plot_, "also draw the curves S_bar, dS_bar and S_cor to this SVG file")
       ->type_name("FILE.svg");
+  app.add_option("--threads", threads_, "worker threads for the C-C statistics (0 = one per core)")
+      ->type_name("N")
+      ->check(CLI::NonNegativeNumber);
 }
 
 int EstimateCommand::run() {
@@ -119,12 +126,21 @@ int EstimateCommand::run() {
     }
   }();
   for (double& v : y) v = norm.forward(v);
+  std::optional<tbb::global_control> limit;
+  if (threads_ > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads_));
+  }
+  const int threads = static_cast<int>(
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
   CcResult r;
+  const auto start = std::chrono::steady_clock::now();
   try {
     r = CcEstimate(cc)(y);
   } catch (const Error& e) {
     throw Error(file_ + ": column '" + column_ + "': " + e.what());
   }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   if (!plot_.empty()) {
     std::vector<double> t(r.curves.s_bar.size());
@@ -168,6 +184,8 @@ int EstimateCommand::run() {
     j["ds_bar"] = r.curves.ds_bar;
     j["s_cor"] = r.curves.s_cor;
     j["warnings"] = r.warnings;
+    j["seconds"] = seconds;
+    j["threads"] = threads;
     std::cout << j.dump() << "\n";
     return 0;
   }
@@ -191,6 +209,8 @@ int EstimateCommand::run() {
             << r.tau << ") + 1 = " << r.m_unclamped << ", clamped to [2, " << cc.m_max
             << "])\n";
   for (const std::string& w : r.warnings) std::cout << "  warning: " << w << "\n";
+  std::cout << "  (the statistics took " << fmt(seconds, 3) << " s on " << threads
+            << (threads == 1 ? " thread" : " threads") << ")\n";
   std::cout << "\n  dS_bar (*) and S_cor (o) over the lags; | marks tau and tau_w\n"
             << text_chart(r.curves.ds_bar, r.curves.s_cor, 10, {r.tau, r.tau_w});
   return 0;

@@ -102,6 +102,7 @@ struct Lane {
   std::vector<double> comp;      // per row
   std::vector<double> baseline;  // AR(1) Kalman per row, when the method is akf-psr
   std::optional<Compensator> compensator;
+  std::optional<Ar1Fit> ar1_fit;  // the AR(1) model of the raw prior (either method)
   double seconds = 0;
   std::string error;                   // empty when the lane ran to the end
   std::optional<std::uint64_t> sample;  // the sample the error names
@@ -252,6 +253,8 @@ int FilterCommand::run() {
         if (base) lane.baseline[k] = base->push(x[k]);
         if ((k & 4095) == 4095) progress.add(4096);
       }
+      const Compensator& ar1 = base ? *base : *lane.compensator;
+      if (ar1.ar1()) lane.ar1_fit = ar1.ar1()->fit();
     } catch (const Error& e) {
       lane.error = e.what();
       lane.sample = e.sample() ? e.sample() : std::optional<std::uint64_t>(k);
@@ -325,6 +328,10 @@ int FilterCommand::run() {
       o["comp_std"] = json_number(f.comp_std);
       o["ratio"] = json_number(f.comp_std / f.raw_std);
       if (akf) o["ar1_std"] = json_number(f.ar1_std);
+      if (lane.ar1_fit) {
+        o["ar1_phi"] = json_number(lane.ar1_fit->phi);
+        o["ar1_w"] = json_number(lane.ar1_fit->w);
+      }
       o["tau"] = comp.tau();
       o["m"] = comp.m();
       o["l"] = comp.l();

@@ -21,6 +21,7 @@ class EstimateCommand {
   ParamFlags flags_;
   std::string file_, column_, plot_;
   bool json_ = false;
+  int threads_ = 0;
 };
 
 class FilterCommand {
