@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <vector>
 
 #include <driftflow/akf_psr.hpp>
@@ -11,8 +12,11 @@
 #include <driftflow/metrics.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
+
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include "reference_akf.hpp"
 #include "support.hpp"
 
 using namespace driftflow;
@@ -130,20 +134,85 @@ TEST_CASE("local_linear follows a noiseless deterministic signal closely") {
   CHECK(worst < 1e-3);
 }
 
-TEST_CASE("sage_husa keeps R positive definite through an outlier burst") {
-  test::Noise noise(9);
-  std::vector<double> prior(1000);
-  for (double& v : prior) v = 0.2 * noise.normal();
-  AkfPsrOptions o;
-  o.tau = 1;
-  o.m = 2;
-  o.adaptive = Adaptive::sage_husa;
-  AkfPsr f(prior, o);
-  for (int k = 0; k < 2000; ++k) {
-    const double z = (k >= 500 && k < 520) ? 40.0 * noise.normal() : 0.2 * noise.normal();
-    const double out = f.update(z);
-    REQUIRE(std::isfinite(out));
-    REQUIRE(f.r_now() > 0);
+TEST_CASE("every mode equals a reference written from the specification") {
+  // AR(1) noise in normalised units; the store grows past the prior (n_max > prior) for 100
+  // samples, then evicts; every 97th sample is missing (predict only). 400 samples: every output
+  // is fed back into the store, so rounding differences between the two implementations (an
+  // LU inverse there, a Cholesky solve here; the local_linear ridge system has a condition
+  // number up to 1 / ridge) grow with time, to 1e-5 after 2000 samples at m = 2.
+  for (const bool local_linear : {false, true}) {
+    for (const bool sage_husa : {false, true}) {
+      for (int m = 2; m <= 5; ++m) {
+        for (const int theiler : {0, 15}) {
+          test::Noise noise(100 + m + 10 * theiler + 3 * local_linear + 7 * sage_husa);
+          std::vector<double> x(1000);
+          double a = 0;
+          for (double& v : x) v = a = 0.6 * a + 0.3 * noise.normal();
+          const std::vector<double> prior(x.begin(), x.begin() + 600);
+          AkfPsrOptions o;
+          o.tau = m == 2 ? 3 : 2;
+          o.m = m;
+          o.n_max = 700;
+          o.theiler = theiler;
+          o.transition = local_linear ? Transition::local_linear : Transition::paper;
+          o.adaptive = sage_husa ? Adaptive::sage_husa : Adaptive::none;
+          AkfPsr f(prior, o);
+          test::ReferenceOptions r;
+          r.tau = o.tau;
+          r.m = m;
+          r.n_max = 700;
+          r.theiler = theiler;
+          r.local_linear = local_linear;
+          r.sage_husa = sage_husa;
+          test::ReferenceAkf ref(prior, r);
+          double worst = 0;
+          for (std::size_t i = 600; i < x.size(); ++i) {
+            const bool missing = i % 97 == 0;
+            const double got = missing ? f.predict_only() : f.update(x[i]);
+            const double want = ref.step(missing ? std::nullopt : std::optional<double>(x[i]));
+            worst = std::max(worst, std::abs(got - want));
+          }
+          CAPTURE(local_linear);
+          CAPTURE(sage_husa);
+          CAPTURE(m);
+          CAPTURE(theiler);
+          CHECK(worst < 1e-9);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("sage_husa: R stays positive definite and within its bounds, and the filter stable") {
+  // local_linear with an adapted R once ran away on this kind of series (|out| to 1e33) when R
+  // could grow without bound; now its eigenvalues stay in [r / r_bound, r * r_bound].
+  test::Noise noise(3);
+  std::vector<double> y(6000);
+  double a = 0;
+  for (double& v : y) v = a = 0.6 * a + 0.2 * noise.normal();
+  for (const auto transition : {Transition::paper, Transition::local_linear}) {
+    AkfPsrOptions o;
+    o.tau = 2;
+    o.m = 2;
+    o.n_max = 900;
+    o.transition = transition;
+    o.adaptive = Adaptive::sage_husa;
+    AkfPsr f(std::vector<double>(y.begin(), y.begin() + 800), o);
+    const double lo = f.r() / o.r_bound, hi = f.r() * o.r_bound;
+    double y_max = 0, out_max = 0;
+    for (std::size_t i = 800; i < y.size(); ++i) {
+      // an outlier burst in the middle
+      const double z = (i >= 3000 && i < 3020) ? y[i] + 40.0 * noise.normal() : y[i];
+      out_max = std::max(out_max, std::abs(f.update(z)));
+      if (i < 3000 || i >= 3020) y_max = std::max(y_max, std::abs(y[i]));
+      const Eigen::VectorXd ev =
+          Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(f.measurement_covariance()).eigenvalues();
+      REQUIRE(ev.minCoeff() >= lo * (1 - 1e-9));
+      REQUIRE(ev.maxCoeff() <= hi * (1 + 1e-9));
+    }
+    CAPTURE(static_cast<int>(transition));
+    // The burst itself passes partly (nothing screens innovations yet), but nothing runs away.
+    CHECK(out_max < 100);
   }
 }
 
@@ -159,17 +228,6 @@ TEST_CASE("sage_husa's R follows the measurement noise of the stream") {
   const double r0 = f.r_now();
   for (int k = 0; k < 3000; ++k) f.update(0.4 * noise.normal());  // 16 times the variance
   CHECK(f.r_now() > 4 * r0);
-}
-
-TEST_CASE("predict_only advances the filter without a measurement") {
-  std::vector<double> prior(700);
-  for (std::size_t i = 0; i < prior.size(); ++i) prior[i] = std::sin(0.2 * i);
-  AkfPsrOptions o;
-  o.tau = 2;
-  o.m = 2;
-  AkfPsr f(prior, o);
-  for (int k = 0; k < 5; ++k) CHECK(std::isfinite(f.predict_only()));
-  CHECK(std::isfinite(f.update(0.1)));
 }
 
 TEST_CASE("l <= m + 1 is an error") {

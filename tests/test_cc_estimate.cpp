@@ -190,9 +190,9 @@ TEST_CASE("tau falls back to the other rule, then to 1, with a warning") {
   c.s_bar = {1, 1, -1, -1, -1, -1};
   CcResult r = CcEstimate().choose(c);
   CHECK(r.tau == 3);
-  REQUIRE_FALSE(r.warnings.empty());
-  CHECK(r.warnings[0].find("no a local minimum") == std::string::npos);
-  CHECK(r.warnings[0].find("zero crossing") != std::string::npos);
+  REQUIRE_FALSE(r.warnings.empty());  // (the flat S_cor also gives m = 1, clamped: a warning)
+  CHECK(r.warnings[0] == "no local minimum of dS_bar in t = 1..6; tau taken from the first zero "
+                         "crossing of S_bar");
   c.s_bar = {1, 1, 1, 1, 1, 1};
   r = CcEstimate().choose(c);
   CHECK(r.tau == 1);

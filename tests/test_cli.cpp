@@ -1,6 +1,7 @@
 // The driftflow tool as a user meets it: its contract, and one test per failure mode.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -166,7 +167,7 @@ TEST_CASE("cli error: a non-numeric value names file, line and column") {
   const std::string dir = test::temp_dir("cli-non-numeric");
   const std::string f = make_csv(dir, "bad.csv", 700, [](int i) { return i == 10 ? "abc" : ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                              "/o.csv' --n-min 500"),
+                              "/o.csv' --n-min 500 --t-max 50"),
               "bad.csv:12:5: column 'x': 'abc' is not a number", dir + "/o.csv");
 }
 
@@ -174,7 +175,7 @@ TEST_CASE("cli error: a NaN inside the prior window names the row") {
   const std::string dir = test::temp_dir("cli-nan-prior");
   const std::string f = make_csv(dir, "nan.csv", 700, [](int i) { return i == 20 ? "nan" : ""; });
   const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                                      "/o.csv' --n-min 500");
+                                      "/o.csv' --n-min 500 --t-max 50");
   check_fails(r, "nan.csv:22:", dir + "/o.csv");
   CHECK(r.err.find("prior window") != std::string::npos);
   CHECK(r.err.find("not a finite number") != std::string::npos);
@@ -184,8 +185,9 @@ TEST_CASE("cli error: a constant prior names the column") {
   const std::string dir = test::temp_dir("cli-constant");
   const std::string f = make_csv(dir, "flat.csv", 700, [](int i) { return i < 500 ? "5" : ""; });
   const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                                      "/o.csv' --n-min 500");
-  check_fails(r, "column 'x'", dir + "/o.csv");
+                                      "/o.csv' --n-min 500 --t-max 50");
+  // About the window as a whole, so no single cell is named.
+  check_fails(r, "flat.csv: column 'x', prior window (lines 2-501)", dir + "/o.csv");
   CHECK(r.err.find("constant") != std::string::npos);
 }
 
@@ -201,6 +203,111 @@ TEST_CASE("cli error: a file with no more rows than the prior window") {
   const std::string f = make_csv(dir, "short.csv", 600, [](int) { return ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir + "/o.csv'"),
               "600 data rows, not more than --n-min 5000", dir + "/o.csv");
+  const std::string g = make_csv(dir, "tiny.csv", 500, [](int) { return ""; });
+  check_fails(test::driftflow("filter '" + g + "' --columns x --output '" + dir + "/o.csv'"),
+              "500 data rows; the method needs more than 500", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: a t-max too large for the prior window names both flags") {
+  const std::string dir = test::temp_dir("cli-t-max");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 1000"),
+              "--t-max 200 leaves 5 points per subseries for --n-min 1000", dir + "/o.csv");
+  check_fails(test::driftflow("estimate '" + kSynthetic + "' --column x --n-min 1000"),
+              "use --t-max 142 or less, or --n-min 1400 or more");
+}
+
+TEST_CASE("cli error: a header that names the chosen column twice") {
+  const std::string dir = test::temp_dir("cli-dup-header");
+  test::write_file(dir + "/dup.csv", "t_s,x,x\n0,1,2\n");
+  check_fails(test::driftflow("filter '" + dir + "/dup.csv' --columns x --output '" + dir +
+                              "/o.csv'"),
+              "dup.csv:1: the header names column 'x' twice (fields 2 and 3)", dir + "/o.csv");
+  check_fails(test::driftflow("filter '" + dir + "/dup.csv' --output '" + dir + "/o.csv'"),
+              "names column 'x' twice", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: --columns with no name in it") {
+  const std::string dir = test::temp_dir("cli-empty-columns");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns ' , ' --output '" + dir +
+                              "/o.csv'"),
+              "--columns: no column name", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: bad output paths are refused before any work") {
+  const std::string dir = test::temp_dir("cli-outputs");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output ''"),
+              "--output: the path is empty");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir + "'"),
+              "is a folder");
+  test::write_file(dir + "/in.csv", test::read_file(kSynthetic));
+  check_fails(test::driftflow("filter '" + dir + "/in.csv' --columns x --output '" + dir +
+                              "/./in.csv'"),
+              "is the input file");
+  CHECK(test::read_file(dir + "/in.csv") == test::read_file(kSynthetic));
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --report '" + dir + "/o.csv'"),
+              "--report and --output name the same file", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: an output folder that cannot be written fails before any work") {
+  const std::string dir = test::temp_dir("cli-unwritable");
+  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --columns x --output '" +
+                                      dir + "/o.csv' --report /proc/driftflow/r.json");
+  CHECK(r.status == 1);
+  CHECK(r.err.find("/proc/driftflow") != std::string::npos);
+  CHECK(r.out.empty());
+  CHECK_FALSE(fs::exists(dir + "/o.csv"));
+  CHECK(fs::is_empty(dir));  // no temporary left behind either
+}
+
+TEST_CASE("cli error: AKF-PSR parameters with --method ar1-kf") {
+  const std::string dir = test::temp_dir("cli-ar1-flags");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --method ar1-kf --transition local_linear"),
+              "--transition applies to --method akf-psr only", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: numbers are decimal, and counts are not negative") {
+  const std::string dir = test::temp_dir("cli-numbers");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 0x1F4"),
+              "--n-min: '0x1F4' is not a number", dir + "/o.csv");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --max-rows -1"),
+              "--max-rows: max_rows = -1 is out of range", dir + "/o.csv");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --threads -1"),
+              "--threads: threads = -1 is out of range", dir + "/o.csv");
+}
+
+TEST_CASE("cli error: text after a closing quote") {
+  const std::string dir = test::temp_dir("cli-quote");
+  const std::string f = make_csv(dir, "q.csv", 700, [](int i) { return i == 3 ? "\"1.5\"junk" : ""; });
+  check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                              "/o.csv' --n-min 500 --tau 1 --m 2"),
+              "q.csv:5: unexpected text after the closing quote", dir + "/o.csv");
+}
+
+TEST_CASE("cli: --max-rows stops early and the report says so") {
+  const std::string dir = test::temp_dir("cli-max-rows");
+  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 2000 --tau 5 --m 2 --max-rows 3000 --report '" +
+                                      dir + "/r.json'");
+  REQUIRE(r.status == 0);
+  CHECK(lines_of(test::read_file(dir + "/o.csv")).size() == 3001);
+  std::ifstream f(dir + "/r.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  CHECK(j["x"]["n_rows"] == 3000);
+  CHECK(j["x"]["truncated"] == true);
+  CHECK(r.out.find("stopped at --max-rows") != std::string::npos);
+}
+
+TEST_CASE("cli: parse errors of the option parser are one line too") {
+  const test::Run r = test::driftflow("filter");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("driftflow: error: ") == 0);
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
 }
 
 TEST_CASE("cli error: l <= m + 1 names the parameter") {
@@ -234,7 +341,7 @@ TEST_CASE("cli error: a row with a missing field names the line") {
   const std::string dir = test::temp_dir("cli-fields");
   const std::string f = make_csv(dir, "cut.csv", 700, [](int i) { return i == 600 ? "1,2" : ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                              "/o.csv' --n-min 500"),
+                              "/o.csv' --n-min 500 --t-max 50"),
               "cut.csv:602: the row has 3 fields, the header has 2", dir + "/o.csv");
 }
 
@@ -247,6 +354,7 @@ TEST_CASE("cli error: estimate on a file shorter than n-min") {
 TEST_CASE("cli: a NaN after the prior window passes through as nan and is counted") {
   const std::string dir = test::temp_dir("cli-nan-stream");
   const std::string f = make_csv(dir, "gap.csv", 800, [](int i) { return i == 650 ? "NaN" : ""; });
+  // (--tau and --m given: no C-C estimate, so a 500-row prior needs no smaller --t-max.)
   const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                                       "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir +
                                       "/r.json'");

@@ -129,6 +129,17 @@ TEST_CASE("a constant prior is an error") {
   CHECK_THROWS_WITH_AS(c.push(7.0), doctest::Contains("constant"), Error);
 }
 
+TEST_CASE("a compensator whose fit failed stays failed") {
+  CompensatorOptions o;
+  o.n_min = 500;
+  Compensator c(o);
+  for (int i = 0; i < 499; ++i) c.push(7.0);
+  CHECK_THROWS_AS(c.push(7.0), Error);
+  // Later samples neither pass through as if compensated nor grow the prior.
+  for (int i = 0; i < 3; ++i) CHECK_THROWS_WITH_AS(c.push(1.0), doctest::Contains("constant"), Error);
+  CHECK_FALSE(c.ready());
+}
+
 TEST_CASE("bad options are errors naming the parameter") {
   CompensatorOptions o;
   o.n_min = 499;

@@ -46,9 +46,9 @@ std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, doubl
 
 template <int M>
 void check_against_reference(int tau, int n_max, int theiler, int l, bool quantised,
-                             std::uint64_t seed, int samples) {
+                             std::uint64_t seed, int samples, int tail = 8) {
   test::Noise noise(seed);
-  NeighbourModel<M> model(tau, n_max, theiler, NeighbourSearch::kdtree, 8);
+  NeighbourModel<M> model(tau, n_max, theiler, NeighbourSearch::kdtree, tail);
   std::deque<std::pair<std::uint64_t, double>> store;
   const int span = (M - 1) * tau;
   int checked = 0;
@@ -81,6 +81,13 @@ TEST_CASE("KD-tree neighbours equal a brute-force scan on random data, across ev
   check_against_reference<3>(4, 257, 0, 8, false, 12, 2000);
   check_against_reference<4>(2, 500, 0, 10, false, 13, 1500);
   check_against_reference<5>(3, 400, 0, 12, false, 14, 1500);
+}
+
+TEST_CASE("the same with the default tail, and a store that grows to a large n_max") {
+  check_against_reference<2>(2, 700, 0, 6, false, 15, 2500, NeighbourModel<2>::kDefaultTail);
+  check_against_reference<4>(1, 600, 5, 10, true, 16, 2000, NeighbourModel<4>::kDefaultTail);
+  // n_max far above the values pushed: the store grows in steps, nothing is evicted.
+  check_against_reference<3>(3, 1000000, 0, 8, false, 17, 3000, NeighbourModel<3>::kDefaultTail);
 }
 
 TEST_CASE("KD-tree neighbours equal a brute-force scan on quantised data full of ties") {

@@ -57,6 +57,6 @@ TEST_CASE("paper reproduction on the ADIS16405 recording (n_min 5000, 20,000 eva
     int tau = 0, m = 0;
     const double r = ratio(test::read_column(file, axis, 25000), o, &tau, &m);
     MESSAGE(std::string(axis) << ": compensated/raw std = " << r << " (tau " << tau << ", m " << m << ")");
-    CHECK(r < 1.0);
+    CHECK(r <= 0.65);
   }
 }

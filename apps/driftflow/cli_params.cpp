@@ -1,9 +1,14 @@
 #include "cli_params.hpp"
 
 #include <cmath>
+#include <filesystem>
+#include <optional>
 #include <stdexcept>
 
+#include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
+
+#include "source_file/csv.hpp"
 
 namespace driftflow::cli {
 
@@ -54,16 +59,11 @@ double ParamFlags::number(const ParamSpec& spec) const {
     if (!spec.has_special) throw Error(e.flag + ": 'auto' is not accepted; expected " + range_text(spec));
     return spec.special_value;
   }
-  std::size_t used = 0;
-  double v = 0;
-  try {
-    v = std::stod(e.value, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != e.value.size()) {
+  const std::optional<double> parsed = csv::parse_number(e.value);  // decimal only, no hex
+  if (!parsed) {
     throw Error(e.flag + ": '" + e.value + "' is not a number; expected " + range_text(spec));
   }
+  const double v = *parsed;
   try {
     check_param(spec, v);
   } catch (const Error& err) {
@@ -78,6 +78,28 @@ int ParamFlags::choice(const ParamSpec& spec) const {
   const int i = choice_index(spec, e.value);
   if (i < 0) throw Error(e.flag + ": '" + e.value + "' is not " + range_text(spec));
   return i;
+}
+
+void check_cc_fits(int n_min, int t_max) {
+  const int need = CcEstimate::kMinSubseriesPoints;
+  if (n_min / t_max >= need) return;
+  throw Error("--t-max " + std::to_string(t_max) + " leaves " + std::to_string(n_min / t_max) +
+              " points per subseries for --n-min " + std::to_string(n_min) +
+              ", and the C-C estimate needs " + std::to_string(need) + ": use --t-max " +
+              std::to_string(n_min / need) + " or less, or --n-min " +
+              std::to_string(need * t_max) + " or more, or give --tau and --m");
+}
+
+void check_output_path(const std::string& path, const std::string& flag, const std::string& input) {
+  namespace fs = std::filesystem;
+  if (path.empty()) throw Error(flag + ": the path is empty");
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    throw Error(flag + " " + path + " is a folder; give a file name");
+  }
+  if (fs::exists(path, ec) && fs::equivalent(path, input, ec)) {
+    throw Error(flag + " " + path + " is the input file; choose another name");
+  }
 }
 
 }  // namespace driftflow::cli

@@ -25,6 +25,8 @@ class ParamFlags {
   }
 
   bool given(const ParamSpec& spec) const;
+  // "--name" as registered.
+  const std::string& flag(const ParamSpec& spec) const { return find(spec).flag; }
   // The given value or the default, checked against the declaration. Throws driftflow::Error
   // naming the flag. "auto" stands for the special value where the parameter has one.
   double number(const ParamSpec& spec) const;
@@ -48,5 +50,25 @@ class ParamFlags {
 
 // The help text of a parameter: doc, unit, accepted values and default.
 std::string describe(const ParamSpec& spec);
+
+// Options of the tool itself, declared like the algorithm's parameters so that their checks
+// and messages are the same.
+namespace tool_params {
+inline constexpr ParamSpec threads{"threads", ParamType::integer, "", 0, 1024, 0, {},
+                                   "worker threads (0 = one per core)"};
+inline constexpr ParamSpec rate{"rate", ParamType::real, "Hz", 1e-6, 1e9, 0, {},
+                                "sample rate when there is no time column", true, 0,
+                                "from the time column"};
+inline constexpr ParamSpec max_rows{"max_rows", ParamType::integer, "rows", 1, 1e15, 0, {},
+                                    "read only the first N data rows", true, 0, "all rows"};
+}  // namespace tool_params
+
+// The C-C estimate needs floor(n_min / t_max) >= 7 points per subseries; throws
+// driftflow::Error naming --t-max and --n-min and what would fit.
+void check_cc_fits(int n_min, int t_max);
+
+// An output path given to `flag`: not empty, not a folder, not the input file. Throws
+// driftflow::Error.
+void check_output_path(const std::string& path, const std::string& flag, const std::string& input);
 
 }  // namespace driftflow::cli

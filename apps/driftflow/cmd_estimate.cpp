@@ -82,9 +82,7 @@ void EstimateCommand::setup(CLI::App& app) {
                "warnings, and the inputs of the estimate");
   app.add_option("--plot", plot_, "also draw the curves S_bar, dS_bar and S_cor to this SVG file")
       ->type_name("FILE.svg");
-  app.add_option("--threads", threads_, "worker threads for the C-C statistics (0 = one per core)")
-      ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+  flags_.add(app, tool_params::threads);
 }
 
 int EstimateCommand::run() {
@@ -95,6 +93,9 @@ int EstimateCommand::run() {
   cc.m_rule = flags_.choice_as<MRule>(cc_params::m_rule);
   cc.m_max = flags_.integer(cc_params::m_max);
   const double k_sigma = flags_.number(outlier_clip_params::k_sigma);
+  const int threads_wanted = flags_.integer(tool_params::threads);
+  check_cc_fits(n_min, cc.t_max);
+  if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
 
   InputRequest req;
   req.path = file_;
@@ -111,7 +112,8 @@ int EstimateCommand::run() {
   }
   for (std::size_t i = 0; i < y.size(); ++i) {
     if (!std::isfinite(y[i])) {
-      throw Error(in.where(i, column_) + ": column '" + column_ + "': " + fmt(y[i]) +
+      const char* what = std::isnan(y[i]) ? "nan" : (y[i] > 0 ? "inf" : "-inf");
+      throw Error(in.where(i, column_) + ": column '" + column_ + "': " + what +
                   " inside the prior window (the first " + std::to_string(n_min) +
                   " rows); the C-C method needs finite samples there");
     }
@@ -122,13 +124,14 @@ int EstimateCommand::run() {
     try {
       return Normaliser::fit(y);
     } catch (const Error& e) {
-      throw Error(file_ + ": column '" + column_ + "': " + e.what());
+      throw Error(file_ + ": column '" + column_ + "', prior window: " + e.what());
     }
   }();
   for (double& v : y) v = norm.forward(v);
   std::optional<tbb::global_control> limit;
-  if (threads_ > 0) {
-    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads_));
+  if (threads_wanted > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism,
+                  static_cast<std::size_t>(threads_wanted));
   }
   const int threads = static_cast<int>(
       tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
@@ -137,7 +140,7 @@ int EstimateCommand::run() {
   try {
     r = CcEstimate(cc)(y);
   } catch (const Error& e) {
-    throw Error(file_ + ": column '" + column_ + "': " + e.what());
+    throw Error(file_ + ": column '" + column_ + "', prior window: " + e.what());
   }
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -47,7 +47,18 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
   f.add(app, neighbour_params::search);
   f.add(app, akf_params::ridge);
   f.add(app, akf_params::b);
+  f.add(app, akf_params::r_bound);
 }
+
+// The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
+constexpr const ParamSpec* kAkfOnly[] = {
+    &neighbour_params::n_max,      &compensator_params::tau, &compensator_params::m,
+    &neighbour_params::l,          &akf_params::transition,  &akf_params::adaptive,
+    &outlier_clip_params::apply,   &outlier_clip_params::k_sigma, &akf_params::q,
+    &akf_params::r,                &akf_params::p0,          &cc_params::t_max,
+    &cc_params::tau_rule,          &cc_params::m_rule,       &cc_params::m_max,
+    &neighbour_params::theiler,    &neighbour_params::search, &akf_params::ridge,
+    &akf_params::b,                &akf_params::r_bound};
 
 CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
@@ -72,7 +83,14 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   o.search = f.choice_as<NeighbourSearch>(neighbour_params::search);
   o.ridge = f.number(akf_params::ridge);
   o.b = f.number(akf_params::b);
+  o.r_bound = f.number(akf_params::r_bound);
   // The cross-field rules, with the flags' names.
+  if (o.method == Method::ar1_kf) {
+    for (const ParamSpec* p : kAkfOnly) {
+      if (f.given(*p)) throw Error(f.flag(*p) + " applies to --method akf-psr only");
+    }
+  }
+  if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0)) check_cc_fits(o.n_min, o.t_max);
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("--n-max " + std::to_string(o.n_max) + " must be at least --n-min " +
                 std::to_string(o.n_min));
@@ -165,7 +183,7 @@ void FilterCommand::setup(CLI::App& app) {
       "\\\n      --output out/mpu6050_comp.csv --report out/report.json --transition paper "
       "--clip-apply stream");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
-  app.add_option("--columns", columns_,
+  columns_option_ = app.add_option("--columns", columns_,
                  "comma-separated columns to filter, by header name; default: every column but "
                  "the time column")
       ->type_name("a,b,c");
@@ -184,41 +202,72 @@ void FilterCommand::setup(CLI::App& app) {
                  "time column in seconds for the sample period (default: t_s when present; "
                  "'none' for no time column)")
       ->type_name("NAME");
-  app.add_option("--rate", rate_, "sample rate when there is no time column")
-      ->type_name("HZ")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--max-rows", max_rows_, "read only the first N data rows (0 = all)")
-      ->type_name("N");
-  app.add_option("--threads", threads_, "worker threads (0 = one per core)")
-      ->type_name("N")
-      ->check(CLI::NonNegativeNumber);
+  flags_.add(app, tool_params::rate);
+  flags_.add(app, tool_params::max_rows);
+  flags_.add(app, tool_params::threads);
   app.add_flag("--quiet", quiet_, "print no table and no progress");
   add_compensator_flags(flags_, app);
 }
 
 int FilterCommand::run() {
   const CompensatorOptions options = compensator_options(flags_);
-  std::optional<tbb::global_control> threads;
-  if (threads_ > 0) {
-    threads.emplace(tbb::global_control::max_allowed_parallelism,
-                    static_cast<std::size_t>(threads_));
+  const int threads = flags_.integer(tool_params::threads);
+  const double rate = flags_.number(tool_params::rate);
+  const auto max_rows = static_cast<std::size_t>(flags_.number(tool_params::max_rows));
+  const std::vector<std::string> columns = split_list(columns_);
+  if (columns_option_->count() > 0 && columns.empty()) {
+    throw Error("--columns: no column name in '" + columns_ + "'");
+  }
+  // Every output is checked and opened before any work, so a bad path costs nothing and no
+  // output is left behind when the run fails.
+  const std::vector<std::pair<const std::string*, const char*>> outputs = {
+      {&output_, "--output"}, {&report_, "--report"}, {&plot_, "--plot"}};
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [path, flag] = outputs[i];
+    if (i > 0 && path->empty()) continue;  // --report and --plot are optional
+    check_output_path(*path, flag, file_);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (*path == *outputs[j].first) {
+        throw Error(std::string(flag) + " and " + outputs[j].second + " name the same file");
+      }
+    }
+  }
+  std::optional<AtomicFile> out_file, report_file, plot_file;
+  make_parent_dirs(output_);
+  out_file.emplace(output_);
+  if (!report_.empty()) {
+    make_parent_dirs(report_);
+    report_file.emplace(report_);
+  }
+  if (!plot_.empty()) {
+    make_parent_dirs(plot_);
+    plot_file.emplace(plot_);
+  }
+  std::optional<tbb::global_control> limit;
+  if (threads > 0) {
+    limit.emplace(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
   }
 
   InputRequest req;
   req.path = file_;
-  req.columns = split_list(columns_);
+  req.columns = columns;
   req.time_column = time_;
-  req.max_rows = max_rows_;
+  req.max_rows = max_rows;
   req.keep_lines = true;
   const Input in = read_input(req);
   if (in.columns.empty()) throw Error(file_ + ": there is no column to filter");
   const std::size_t n_rows = in.rows();
   const auto n_prior = static_cast<std::size_t>(options.n_min);
+  const auto min_prior = static_cast<std::size_t>(compensator_params::n_min.min);
+  if (n_rows <= min_prior) {
+    throw Error(file_ + ": " + std::to_string(n_rows) + " data rows; the method needs more than " +
+                std::to_string(min_prior) + " (a prior window of at least " +
+                std::to_string(min_prior) + " rows, and rows to compensate)");
+  }
   if (n_rows <= n_prior) {
     throw Error(file_ + ": " + std::to_string(n_rows) + " data rows, not more than --n-min " +
                 std::to_string(options.n_min) +
-                ": nothing would be compensated; lower --n-min (at least " +
-                std::to_string(static_cast<int>(compensator_params::n_min.min)) + ")");
+                ": nothing would be compensated; lower --n-min below " + std::to_string(n_rows));
   }
   for (const std::string& c : in.columns) {
     if (std::find(in.header.begin(), in.header.end(), c + "_comp") != in.header.end()) {
@@ -227,7 +276,7 @@ int FilterCommand::run() {
     }
   }
   std::optional<double> dt = median_step(in.time);
-  if (rate_ > 0) dt = 1.0 / rate_;
+  if (rate > 0) dt = 1.0 / rate;
 
   // The lanes, in parallel; each lane's samples in order.
   std::vector<Lane> lanes(in.columns.size());
@@ -257,7 +306,7 @@ int FilterCommand::run() {
       if (ar1.ar1()) lane.ar1_fit = ar1.ar1()->fit();
     } catch (const Error& e) {
       lane.error = e.what();
-      lane.sample = e.sample() ? e.sample() : std::optional<std::uint64_t>(k);
+      lane.sample = e.sample();
     }
     lane.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -265,20 +314,23 @@ int FilterCommand::run() {
   progress.finish();
   for (const Lane& lane : lanes) {  // the first failing lane, in column order
     if (lane.error.empty()) continue;
+    if (!lane.sample) {  // about the prior window as a whole: no one cell is at fault
+      throw Error(file_ + ": column '" + lane.column + "', prior window (lines " +
+                  std::to_string(in.line_numbers.front()) + "-" +
+                  std::to_string(in.line_numbers[n_prior - 1]) + "): " + lane.error);
+    }
     const std::size_t row = std::min<std::size_t>(*lane.sample, n_rows - 1);
-    const bool in_prior = row < n_prior;
     throw Error(in.where(row, lane.column) + ": column '" + lane.column + "'" +
-                (in_prior ? " (prior window: the first " + std::to_string(n_prior) + " rows)"
-                          : std::string()) +
+                (row < n_prior ? " (prior window: the first " + std::to_string(n_prior) + " rows)"
+                               : std::string()) +
                 ": " + lane.error);
   }
 
   // The output: every row as read, plus the compensated columns.
-  make_parent_dirs(output_);
   {
-    AtomicFile out(output_);
+    AtomicFile& out = *out_file;
     std::string buf = in.header_text;
-    for (const Lane& lane : lanes) buf += "," + lane.column + "_comp";
+    for (const Lane& lane : lanes) buf += "," + csv::quote(lane.column + "_comp");
     buf += "\n";
     for (std::size_t i = 0; i < n_rows; ++i) {
       buf += in.lines[i];
@@ -293,7 +345,6 @@ int FilterCommand::run() {
       }
     }
     out.write(buf);
-    out.commit();
   }
 
   std::vector<Figures> figs;
@@ -321,6 +372,7 @@ int FilterCommand::run() {
         o["clip_apply"] = choice_name(outlier_clip_params::apply, options.clip_apply);
       }
       o["n_rows"] = n_rows;
+      o["truncated"] = in.truncated;  // stopped at --max-rows with rows left in the file
       o["n_prior"] = n_prior;
       o["n_evaluated"] = f.n_eval;
       o["n_nonfinite"] = f.n_nonfinite;
@@ -365,10 +417,7 @@ int FilterCommand::run() {
       }
       j[lane.column] = o;
     }
-    make_parent_dirs(report_);
-    AtomicFile f(report_);
-    f.write(j.dump(2) + "\n");
-    f.commit();
+    report_file->write(j.dump(2) + "\n");
   }
 
   if (!plot_.empty()) {
@@ -411,31 +460,30 @@ int FilterCommand::run() {
       }
     }
     if (!allan.series.empty()) panels.push_back(std::move(allan));
-    make_parent_dirs(plot_);
-    AtomicFile f(plot_);
-    f.write(render_svg(file_ + ": " + method_text, panels));
-    f.commit();
+    plot_file->write(render_svg(file_ + ": " + method_text, panels));
   }
+
+  // All outputs are complete: put them under their names together.
+  out_file->commit();
+  if (report_file) report_file->commit();
+  if (plot_file) plot_file->commit();
 
   if (!quiet_) {
     std::cout << file_ << ": " << method_text << "; n_min " << options.n_min << ", "
               << n_rows - n_prior << " rows evaluated"
               << (in.truncated ? " (stopped at --max-rows)" : "") << "\n\n";
-    std::vector<std::string> head = {"column", "raw std", "comp std", "ratio", "tau", "m", "l"};
-    if (akf) {
-      head.push_back("AR(1) std");
-      head.push_back("AR(1) ratio");
-    }
+    std::vector<std::string> head = {"column", "raw std", "comp std", "ratio"};
+    if (akf) head.insert(head.end(), {"tau", "m", "l", "AR(1) std", "AR(1) ratio"});
     Table table(head);
     for (std::size_t c = 0; c < lanes.size(); ++c) {
       const Figures& f = figs[c];
       const Compensator& comp = *lanes[c].compensator;
       std::vector<std::string> row = {lanes[c].column, fmt(f.raw_std), fmt(f.comp_std),
-                                      fmt(f.comp_std / f.raw_std, 3), std::to_string(comp.tau()),
-                                      std::to_string(comp.m()), std::to_string(comp.l())};
+                                      fmt(f.comp_std / f.raw_std, 3)};
       if (akf) {
-        row.push_back(fmt(f.ar1_std));
-        row.push_back(fmt(f.ar1_std / f.raw_std, 3));
+        row.insert(row.end(), {std::to_string(comp.tau()), std::to_string(comp.m()),
+                               std::to_string(comp.l()), fmt(f.ar1_std),
+                               fmt(f.ar1_std / f.raw_std, 3)});
       }
       table.add(row);
     }

@@ -21,7 +21,6 @@ class EstimateCommand {
   ParamFlags flags_;
   std::string file_, column_, plot_;
   bool json_ = false;
-  int threads_ = 0;
 };
 
 class FilterCommand {
@@ -32,9 +31,7 @@ class FilterCommand {
  private:
   ParamFlags flags_;
   std::string file_, columns_, output_, report_, plot_, time_;
-  double rate_ = 0;
-  std::size_t max_rows_ = 0;
-  int threads_ = 0;
+  CLI::Option* columns_option_ = nullptr;
   bool quiet_ = false;
 };
 

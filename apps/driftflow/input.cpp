@@ -69,8 +69,15 @@ Input read_input(const InputRequest& req) {
       throw Error(req.path + ":1: no column '" + c + "' (did you mean '" + reader.nearest(c) +
                   "'?); the header has: " + header_list(in.header));
     }
+    // A name the header has twice cannot be chosen by name.
+    const auto twice = std::find(in.header.begin() + k + 1, in.header.end(), c);
+    if (twice != in.header.end()) {
+      throw Error(req.path + ":1: the header names column '" + c + "' twice (fields " +
+                  std::to_string(k + 1) + " and " +
+                  std::to_string(twice - in.header.begin() + 1) + ")");
+    }
     if (std::count(in.columns.begin(), in.columns.end(), c) > 1) {
-      throw Error("column '" + c + "' is named more than once");
+      throw Error("column '" + c + "' is asked for more than once");
     }
     index.push_back(k);
   }

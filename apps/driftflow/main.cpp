@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   } catch (const CLI::Success& e) {
     return app.exit(e);  // --help, --version
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
+    // One line, as for every other bad argument.
+    std::cerr << "driftflow: error: " << e.what() << " (see driftflow --help)\n";
     return 2;
   }
   try {

@@ -61,7 +61,10 @@ inline constexpr ParamSpec ridge{"ridge", ParamType::real, "", 0, 1, 1e-6, {},
                                  "local_linear: ridge lambda as a fraction of trace(D D^T)"};
 inline constexpr ParamSpec b{"b", ParamType::real, "", 0.5, 0.99999, 0.97, {},
                              "sage_husa: fading factor, d_k = (1-b) / (1-b^(k+1))"};
-inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r, &p0, &ridge, &b};
+inline constexpr ParamSpec r_bound{
+    "r_bound", ParamType::real, "", 1, 1e6, 10, {},
+    "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
+inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound};
 }  // namespace akf_params
 
 struct AkfPsrOptions {
@@ -78,6 +81,7 @@ struct AkfPsrOptions {
   double p0 = param_default<double>(akf_params::p0);  // negative = r
   double ridge = param_default<double>(akf_params::ridge);
   double b = param_default<double>(akf_params::b);
+  double r_bound = param_default<double>(akf_params::r_bound);
 };
 
 class AkfPsr {
@@ -106,6 +110,9 @@ class AkfPsr {
   double p0() const { return options_.p0; }
   // The measurement noise variance in use now: r, or the mean diagonal of the adapted R.
   double r_now() const;
+  // The covariances in use now (copies, for diagnostics and tests).
+  Eigen::MatrixXd measurement_covariance() const;
+  Eigen::MatrixXd state_covariance() const;
   const AkfPsrOptions& options() const { return options_; }
 
   struct Impl;

@@ -18,6 +18,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -38,8 +39,9 @@ namespace compensator_params {
 inline constexpr std::string_view method_choices[] = {"akf-psr", "ar1-kf"};
 inline constexpr ParamSpec method{"method", ParamType::choice, "", 0, 0, 0, method_choices,
                                   "akf-psr (the paper's method) or ar1-kf (its AR(1) baseline)"};
-inline constexpr ParamSpec n_min{"n_min", ParamType::integer, "samples", 500, 1e8, 5000, {},
-                                 "prior samples per lane before compensation starts"};
+inline constexpr ParamSpec n_min{
+    "n_min", ParamType::integer, "samples", 500, 1e8, 5000, {},
+    "prior samples per lane before compensation starts (>= 7 t_max when tau or m is estimated)"};
 inline constexpr ParamSpec tau{"tau", ParamType::integer, "samples", 1, 10000, 0, {},
                                "phase-space lag", true, 0, "estimate with the C-C method"};
 inline constexpr ParamSpec m{"m", ParamType::integer, "", 2, 5, 0, {},
@@ -71,6 +73,7 @@ struct CompensatorOptions {
   NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
   double ridge = param_default<double>(akf_params::ridge);
   double b = param_default<double>(akf_params::b);
+  double r_bound = param_default<double>(akf_params::r_bound);
 };
 
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,
@@ -90,7 +93,8 @@ class Compensator {
   // compensated value. A non-finite sample after the prior window returns NaN and advances the
   // filter on its prediction alone (counted in nonfinite()). Throws driftflow::Error, with
   // Error::sample() set, for a non-finite sample inside the prior window, and for a prior the
-  // method cannot use (constant, too short for the phase space).
+  // method cannot use (constant, too short for the phase space). After an error from the fit
+  // every later push() throws the same error: the compensator is failed, not compensating.
   double push(double raw);
 
   // True once the prior window is complete and the model is fitted.
@@ -121,6 +125,7 @@ class Compensator {
   std::uint64_t pushed_ = 0;
   std::uint64_t nonfinite_ = 0;
   bool fitted_ = false;
+  std::optional<std::string> failure_;  // the fit's error, once it failed
   std::optional<OutlierClip> clip_;
   std::optional<Normaliser> norm_;
   std::optional<CcResult> cc_;

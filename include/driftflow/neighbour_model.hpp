@@ -11,7 +11,8 @@
 // short tail that is scanned directly; when the tail is full it becomes a small nanoflann tree,
 // and trees of similar size are merged into larger ones (the logarithmic method of Bentley and
 // Saxe), dropping evicted points as they go. A query visits O(log n_max) trees, each insertion
-// costs O(log^2 n_max) amortised, and memory stays proportional to n_max * m. In the steady
+// costs O(log^2 n_max) amortised, and memory stays proportional to m times the values stored
+// (at most n_max; the store grows as values arrive, not up front). In the steady
 // state nothing calls operator new; the only allocation is the node pool nanoflann takes with
 // malloc for each tree it builds, about one per 30 samples (tests/test_allocations.cpp).
 //
@@ -102,6 +103,7 @@ class NeighbourModel {
 
  private:
   struct Index;
+  void grow();
   int tau_, span_, n_max_, theiler_;
   NeighbourSearch search_;
   std::uint64_t pushed_ = 0;  // values pushed so far; the newest value has index pushed_ - 1

@@ -9,6 +9,7 @@
 #include <driftflow/error.hpp>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 
 namespace driftflow {
 
@@ -17,6 +18,8 @@ struct AkfPsr::Impl {
   virtual double update(double z) = 0;
   virtual double predict_only() = 0;
   virtual double r_now() const = 0;
+  virtual Eigen::MatrixXd r_matrix() const = 0;
+  virtual Eigen::MatrixXd p_matrix() const = 0;
 };
 
 namespace {
@@ -37,6 +40,8 @@ class Filter final : public AkfPsr::Impl {
     R_ = o.r * Mat::Identity();
     P_ = o.p0 * Mat::Identity();
     b_pow_ = o.b;
+    r_lo_ = o.r / o.r_bound;
+    r_hi_ = o.r * o.r_bound;
   }
 
   double update(double z) override {
@@ -70,6 +75,8 @@ class Filter final : public AkfPsr::Impl {
   }
 
   double r_now() const override { return R_.trace() / M; }
+  Eigen::MatrixXd r_matrix() const override { return R_; }
+  Eigen::MatrixXd p_matrix() const override { return P_; }
 
  private:
   // Neighbours, transition and prediction (eqs. 18-22).
@@ -111,21 +118,18 @@ class Filter final : public AkfPsr::Impl {
   // Sage-Husa fading-memory estimate of R: R = (1 - d) R + d (nu nu^T - P-), with
   // d_k = (1 - b) / (1 - b^(k+1)) and k = 1, 2, ... counting the updates. Counting from 1 (not
   // 0, where d = 1 would discard R) keeps weight b / (1 + b) on the prior's r in the first step.
-  // When the subtraction would leave R not positive definite (early, or after an outlier) the
-  // P- term is dropped for that step, which keeps R positive definite: (1 - d) R is, since
-  // d < 1, and nu nu^T is positive semi-definite.
+  // nu nu^T has rank one, so the estimate is often indefinite; and an R that grows without bound
+  // lowers the gain until the filter runs on its own stored outputs, which can diverge. So R is
+  // made symmetric and its eigenvalues are clamped to [r / r_bound, r * r_bound].
   void adapt_r(const Vec& nu, const Mat& P_pred) {
     b_pow_ *= o_.b;
     const double d = (1.0 - o_.b) / (1.0 - b_pow_);
-    const Mat nn = nu * nu.transpose();
-    Mat cand = (1.0 - d) * R_ + d * (nn - P_pred);
+    Mat cand = (1.0 - d) * R_ + d * (nu * nu.transpose() - P_pred);
     cand = 0.5 * (cand + cand.transpose()).eval();
-    Eigen::LLT<Mat> llt(cand);
-    if (llt.info() == Eigen::Success && cand.diagonal().minCoeff() > 0) {
-      R_ = cand;
-    } else {
-      R_ = (1.0 - d) * R_ + d * nn;
-    }
+    const Eigen::SelfAdjointEigenSolver<Mat> eig(cand);
+    const Vec lambda = eig.eigenvalues().cwiseMax(r_lo_).cwiseMin(r_hi_);
+    R_ = eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
+    R_ = 0.5 * (R_ + R_.transpose()).eval();
   }
 
   void push_z(double z) { z_[z_count_++ % z_.size()] = z; }
@@ -146,6 +150,7 @@ class Filter final : public AkfPsr::Impl {
   std::uint64_t z_count_ = 0;
   Mat P_, Q_, R_;
   double b_pow_ = 0;  // b^(k+1) for the Sage-Husa weight of update k
+  double r_lo_ = 0, r_hi_ = 0;  // the range of R's eigenvalues under sage_husa
 };
 
 }  // namespace
@@ -170,6 +175,7 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : op
   check_param(neighbour_params::theiler, o.theiler);
   check_param(akf_params::ridge, o.ridge);
   check_param(akf_params::b, o.b);
+  check_param(akf_params::r_bound, o.r_bound);
   const int span = (o.m - 1) * o.tau;
   // The library (phase points with a stored successor, minus the Theiler window) must hold at
   // least l points from the start.
@@ -203,5 +209,7 @@ AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 double AkfPsr::update(double z) { return impl_->update(z); }
 double AkfPsr::predict_only() { return impl_->predict_only(); }
 double AkfPsr::r_now() const { return impl_->r_now(); }
+Eigen::MatrixXd AkfPsr::measurement_covariance() const { return impl_->r_matrix(); }
+Eigen::MatrixXd AkfPsr::state_covariance() const { return impl_->p_matrix(); }
 
 }  // namespace driftflow

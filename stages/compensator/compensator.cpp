@@ -23,6 +23,7 @@ void validate(const CompensatorOptions& o) {
   check_param(neighbour_params::theiler, o.theiler);
   check_param(akf_params::ridge, o.ridge);
   check_param(akf_params::b, o.b);
+  check_param(akf_params::r_bound, o.r_bound);
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("n_max = " + std::to_string(o.n_max) + " must be at least n_min = " +
                 std::to_string(o.n_min));
@@ -46,6 +47,9 @@ Compensator::Compensator(Compensator&&) noexcept = default;
 Compensator& Compensator::operator=(Compensator&&) noexcept = default;
 
 double Compensator::push(double raw) {
+  // A compensator whose fit failed stays failed: passing raw values on would look like
+  // compensation, and collecting more prior would grow without bound.
+  if (failure_) throw Error(*failure_);
   const std::uint64_t k = pushed_++;
   if (!fitted_) {
     if (!std::isfinite(raw)) {
@@ -54,7 +58,16 @@ double Compensator::push(double raw) {
                   k);
     }
     prior_.push_back(raw);
-    if (prior_.size() == static_cast<std::size_t>(options_.n_min)) fit();
+    if (prior_.size() == static_cast<std::size_t>(options_.n_min)) {
+      try {
+        fit();
+      } catch (const Error& e) {
+        failure_ = e.what();
+        prior_.clear();
+        prior_.shrink_to_fit();
+        throw;
+      }
+    }
     return raw;
   }
   if (!std::isfinite(raw)) {
@@ -104,6 +117,7 @@ void Compensator::fit() {
     a.p0 = o.p0;
     a.ridge = o.ridge;
     a.b = o.b;
+    a.r_bound = o.r_bound;
     akf_.emplace(y, a);
   }
   prior_.clear();

@@ -154,7 +154,9 @@ NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSear
   if (theiler < 0) throw Error("theiler = " + std::to_string(theiler) + " must be >= 0");
   if (tail < 1) throw Error("tail must be at least 1");
   recent_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
-  points_.resize(std::bit_ceil(static_cast<std::uint64_t>(n_max)));
+  // The ring starts small and doubles as the store fills, up to bit_ceil(n_max): a large n_max
+  // costs memory only once that many values have arrived.
+  points_.resize(std::min<std::uint64_t>(1024, std::bit_ceil(static_cast<std::uint64_t>(n_max))));
   mask_ = points_.size() - 1;
   index_ = std::make_unique<Index>();
   index_->tail = tail;
@@ -192,6 +194,7 @@ void NeighbourModel<M>::push(double y) {
   if (!has_state()) return;
   // The new phase point P_{k - span} = [y_{k-span}, y_{k-span+tau}, ..., y_k].
   const std::uint64_t i = k - static_cast<std::uint64_t>(span_);
+  if (i - oldest_ + 1 > points_.size()) grow();
   auto& p = points_[i & mask_];
   for (int d = 0; d < M; ++d) {
     p[d] = recent_[(i + static_cast<std::uint64_t>(d * tau_)) % recent_.size()];
@@ -240,6 +243,16 @@ void NeighbourModel<M>::push(double y) {
   }
   node->tree.buildIndex();
   ix.blocks.push_back(std::move(node));
+}
+
+template <int M>
+void NeighbourModel<M>::grow() {
+  std::vector<std::array<double, M>> bigger(points_.size() * 2);
+  const std::uint64_t new_mask = bigger.size() - 1;
+  const std::uint64_t end = pushed_ - 1 - static_cast<std::uint64_t>(span_);  // the new point
+  for (std::uint64_t j = oldest_; j < end; ++j) bigger[j & new_mask] = points_[j & mask_];
+  points_ = std::move(bigger);
+  mask_ = new_mask;
 }
 
 template <int M>

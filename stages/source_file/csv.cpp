@@ -77,7 +77,11 @@ bool split(Row& row, std::string& error) {
       }
       row.fields.push_back(
           {std::string_view(row.unquoted).substr(begin, row.unquoted.size() - begin), lead + 1});
-      while (j < s.size() && s[j] != ',') ++j;  // spaces after the closing quote
+      while (j < s.size() && (s[j] == ' ' || s[j] == '\t')) ++j;  // spaces after the quote
+      if (j < s.size() && s[j] != ',') {
+        error = "unexpected text after the closing quote at column " + std::to_string(j + 1);
+        return false;
+      }
       i = j;
     } else {
       std::size_t j = i;
@@ -129,6 +133,18 @@ void append_number(std::string& out, double v) {
   char buf[32];
   const auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
   out.append(buf, end);
+}
+
+std::string quote(std::string_view field) {
+  const bool needs = field.find_first_of(",\"\r\n") != std::string_view::npos ||
+                     (!field.empty() && (field.front() == ' ' || field.back() == ' '));
+  if (!needs) return std::string(field);
+  std::string out = "\"";
+  for (char c : field) {
+    if (c == '"') out += '"';
+    out += c;
+  }
+  return out + "\"";
 }
 
 Reader::Reader(std::string path) : path_(std::move(path)), in_(path_, std::ios::binary) {

@@ -36,6 +36,10 @@ std::optional<double> parse_number(std::string_view text);
 // Appends the shortest text that reads back as exactly `v` ("nan" for NaN).
 void append_number(std::string& out, double v);
 
+// A field as written to a CSV file: quoted (with "" for ") when it holds a comma, a quote, or
+// leading or trailing spaces; as it is otherwise.
+std::string quote(std::string_view field);
+
 class Reader {
  public:
   // Opens the file and reads the header line. Throws driftflow::Error naming the file when it
