@@ -36,6 +36,15 @@ target_link_libraries(driftflow_allocation_test PRIVATE driftflow TBB::tbb drift
                       driftflow_fp)
 add_test(NAME "no allocation per sample in the steady state" COMMAND driftflow_allocation_test)
 
+# Formatting, when clang-format is installed.
+find_program(DRIFTFLOW_CLANG_FORMAT NAMES clang-format clang-format-14)
+if(DRIFTFLOW_CLANG_FORMAT)
+  add_test(NAME "every C++ source is clang-formatted"
+           COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check-format.sh")
+  set_tests_properties("every C++ source is clang-formatted" PROPERTIES
+                       ENVIRONMENT "CLANG_FORMAT=${DRIFTFLOW_CLANG_FORMAT}")
+endif()
+
 # One ctest test per doctest test case. A test that needs ../shared and does not find it
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests

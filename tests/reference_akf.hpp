@@ -46,7 +46,8 @@ class ReferenceAkf {
     }
     const double phi = num / den;
     std::vector<double> e;
-    for (std::size_t k = 1; k < prior.size(); ++k) e.push_back((prior[k] - mu) - phi * (prior[k - 1] - mu));
+    for (std::size_t k = 1; k < prior.size(); ++k)
+      e.push_back((prior[k] - mu) - phi * (prior[k - 1] - mu));
     double em = 0;
     for (double v : e) em += v;
     em /= static_cast<double>(e.size());

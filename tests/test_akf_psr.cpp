@@ -1,10 +1,12 @@
 // AkfPsr: spec sections 4-6, paper eqs. 18-27.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <fstream>
 #include <optional>
 #include <vector>
+
+#include <Eigen/Eigenvalues>
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
 
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/compensator.hpp>
@@ -12,9 +14,6 @@
 #include <driftflow/metrics.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
-
-#include <Eigen/Eigenvalues>
-#include <nlohmann/json.hpp>
 
 #include "reference_akf.hpp"
 #include "support.hpp"
@@ -24,7 +23,7 @@ using namespace driftflow;
 namespace {
 
 struct Golden {
-  std::vector<double> x;       // synthetic_ar1.csv
+  std::vector<double> x;  // synthetic_ar1.csv
   std::vector<double> rows, akf, ar1;
   nlohmann::json params;
 };
@@ -130,7 +129,8 @@ TEST_CASE("local_linear follows a noiseless deterministic signal closely") {
   o.transition = Transition::local_linear;
   AkfPsr f(prior, o);
   double worst = 0;
-  for (std::size_t i = 2000; i < x.size(); ++i) worst = std::max(worst, std::abs(f.update(x[i]) - x[i]));
+  for (std::size_t i = 2000; i < x.size(); ++i)
+    worst = std::max(worst, std::abs(f.update(x[i]) - x[i]));
   CHECK(worst < 1e-3);
 }
 

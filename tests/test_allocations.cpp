@@ -17,7 +17,7 @@
 namespace {
 std::atomic<long> allocations{0};
 std::atomic<long> mallocs{0};
-}
+}  // namespace
 
 extern "C" void* __libc_malloc(std::size_t);
 extern "C" void* malloc(std::size_t n) {
@@ -30,8 +30,12 @@ void* operator new(std::size_t n) {
   if (void* p = std::malloc(n ? n : 1)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
 
 int main() {
   int failures = 0;
@@ -57,8 +61,8 @@ int main() {
       }
       for (int i = 6000; i < 16000; ++i) c.push(std::sin(0.01 * i) + noise());
       const long n = allocations.load() - before, nm = mallocs.load() - before_malloc;
-      std::printf("m = %d, %-12s: %ld calls of operator new, %ld of malloc in 10,000 samples\n",
-                  m, transition == driftflow::Transition::paper ? "paper" : "local_linear", n, nm);
+      std::printf("m = %d, %-12s: %ld calls of operator new, %ld of malloc in 10,000 samples\n", m,
+                  transition == driftflow::Transition::paper ? "paper" : "local_linear", n, nm);
       failures += n != 0 || nm > 10000 * 2 / 32;
     }
   }

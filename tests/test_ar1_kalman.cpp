@@ -1,13 +1,13 @@
 // AR(1) fit and the paper's baseline filter: spec section 7, paper eqs. 28-31.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <fstream>
 #include <vector>
 
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
-#include <nlohmann/json.hpp>
 
 #include "support.hpp"
 

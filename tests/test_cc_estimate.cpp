@@ -1,19 +1,19 @@
 // CcEstimate: spec section 3, paper eqs. 8-17, against the golden values and a direct
 // implementation of the formulas.
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <string>
 #include <vector>
 
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+#include <tbb/task_arena.h>
+
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
-#include <nlohmann/json.hpp>
-#include <tbb/task_arena.h>
 
 #include "support.hpp"
 
@@ -35,9 +35,9 @@ void check_against_golden(const CcResult& r, const std::string& curves, const st
   REQUIRE(g[0].size() == r.curves.s_bar.size());
   double worst = 0;
   for (std::size_t i = 0; i < g[0].size(); ++i) {
-    worst = std::max({worst, std::abs(g[1][i] - r.curves.s_bar[i]),
-                      std::abs(g[2][i] - r.curves.ds_bar[i]),
-                      std::abs(g[3][i] - r.curves.s_cor[i])});
+    worst =
+        std::max({worst, std::abs(g[1][i] - r.curves.s_bar[i]),
+                  std::abs(g[2][i] - r.curves.ds_bar[i]), std::abs(g[3][i] - r.curves.s_cor[i])});
   }
   MESSAGE("largest difference from the golden curves: " << worst);
   CHECK(worst < 1e-12);
@@ -122,7 +122,8 @@ TEST_CASE("golden: C-C curves and choice of the synthetic AR(1) series") {
 }
 
 TEST_CASE("golden: C-C curves and choice of the ADIS16405 recording (real, quantised)") {
-  if (!test::need_shared("the ADIS16405 C-C golden case (its licence forbids shipping the data)")) return;
+  if (!test::need_shared("the ADIS16405 C-C golden case (its licence forbids shipping the data)"))
+    return;
   const std::string dir = *test::shared_dir();
   const auto y = prepared(test::read_column(
       dir + "/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv", "gx_dps", 5000));
@@ -152,7 +153,9 @@ TEST_CASE("the curves do not depend on the number of threads") {
   const auto y = prepared(test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x", 5000));
   CcCurves one, all;
   tbb::task_arena(1).execute([&] { one = CcEstimate::statistics(y, 200); });
-  tbb::task_arena(tbb::task_arena::automatic).execute([&] { all = CcEstimate::statistics(y, 200); });
+  tbb::task_arena(tbb::task_arena::automatic).execute([&] {
+    all = CcEstimate::statistics(y, 200);
+  });
   CHECK(one.s_bar == all.s_bar);
   CHECK(one.ds_bar == all.ds_bar);
   CHECK(one.s_cor == all.s_cor);
@@ -191,8 +194,9 @@ TEST_CASE("tau falls back to the other rule, then to 1, with a warning") {
   CcResult r = CcEstimate().choose(c);
   CHECK(r.tau == 3);
   REQUIRE_FALSE(r.warnings.empty());  // (the flat S_cor also gives m = 1, clamped: a warning)
-  CHECK(r.warnings[0] == "no local minimum of dS_bar in t = 1..6; tau taken from the first zero "
-                         "crossing of S_bar");
+  CHECK(r.warnings[0] ==
+        "no local minimum of dS_bar in t = 1..6; tau taken from the first zero "
+        "crossing of S_bar");
   c.s_bar = {1, 1, 1, 1, 1, 1};
   r = CcEstimate().choose(c);
   CHECK(r.tau == 1);
@@ -219,7 +223,7 @@ TEST_CASE("m = round(tau_w / tau) + 1 with halves up, or floor; clamped to [2, m
   CHECK(round_rule.dimension_unclamped(5, 4) == 2);   // 1.25 -> 1
   CHECK(round_rule.dimension_unclamped(16, 3) == 6);  // 5.33 -> 5
   CHECK(round_rule.dimension(16, 3) == 5);
-  CHECK(round_rule.dimension(1, 4) == 2);             // 0.25 -> 0, m = 1, clamped to 2
+  CHECK(round_rule.dimension(1, 4) == 2);  // 0.25 -> 0, m = 1, clamped to 2
   CcOptions o;
   o.m_rule = MRule::floor;
   o.m_max = 3;

@@ -1,6 +1,4 @@
 // The driftflow tool as a user meets it: its contract, and one test per failure mode.
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -9,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
 #include "support.hpp"
@@ -90,8 +89,8 @@ TEST_CASE("cli: filter reproduces the golden paper-mode outputs, every row and c
   std::ifstream f(report);
   const nlohmann::json j = nlohmann::json::parse(f);
   const auto& x = j["x"];
-  for (const char* key : {"n_rows", "n_prior", "raw_std", "comp_std", "tau", "m", "l", "q", "r",
-                          "seconds"}) {
+  for (const char* key :
+       {"n_rows", "n_prior", "raw_std", "comp_std", "tau", "m", "l", "q", "r", "seconds"}) {
     CHECK_MESSAGE(x.contains(key), key);
   }
   CHECK(x["n_rows"] == 8000);
@@ -107,8 +106,8 @@ TEST_CASE("cli: filter reproduces the golden paper-mode outputs, every row and c
 
 TEST_CASE("cli: lanes are independent: three columns together equal each alone, any threads") {
   const std::string dir = test::temp_dir("cli-lanes");
-  REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gx_lsb,gy_lsb,gz_lsb --output '" +
-                          dir + "/all.csv' --quiet")
+  REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gx_lsb,gy_lsb,gz_lsb --output '" + dir +
+                          "/all.csv' --quiet")
               .status == 0);
   REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gy_lsb --output '" + dir +
                           "/gy.csv' --quiet --threads 1")
@@ -123,8 +122,8 @@ TEST_CASE("cli: estimate --json gives the contract's keys and the golden choice"
   const test::Run r = test::driftflow("estimate '" + kSynthetic + "' --column x --json");
   REQUIRE(r.status == 0);
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  for (const char* key : {"tau", "tau_w", "m", "m_unclamped", "t", "s_bar", "ds_bar", "s_cor",
-                          "warnings"}) {
+  for (const char* key :
+       {"tau", "tau_w", "m", "m_unclamped", "t", "s_bar", "ds_bar", "s_cor", "warnings"}) {
     CHECK_MESSAGE(j.contains(key), key);
   }
   CHECK(j["tau"] == 4);
@@ -158,9 +157,9 @@ TEST_CASE("cli: --help teaches the options from their declarations") {
 
 TEST_CASE("cli error: a missing column names the file and the column") {
   const std::string dir = test::temp_dir("cli-missing-column");
-  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x,gx --output '" + dir +
-                              "/o.csv'"),
-              "synthetic_ar1.csv:1: no column 'gx'", dir + "/o.csv");
+  check_fails(
+      test::driftflow("filter '" + kSynthetic + "' --columns x,gx --output '" + dir + "/o.csv'"),
+      "synthetic_ar1.csv:1: no column 'gx'", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: a non-numeric value names file, line and column") {
@@ -220,18 +219,18 @@ TEST_CASE("cli error: a t-max too large for the prior window names both flags") 
 TEST_CASE("cli error: a header that names the chosen column twice") {
   const std::string dir = test::temp_dir("cli-dup-header");
   test::write_file(dir + "/dup.csv", "t_s,x,x\n0,1,2\n");
-  check_fails(test::driftflow("filter '" + dir + "/dup.csv' --columns x --output '" + dir +
-                              "/o.csv'"),
-              "dup.csv:1: the header names column 'x' twice (fields 2 and 3)", dir + "/o.csv");
+  check_fails(
+      test::driftflow("filter '" + dir + "/dup.csv' --columns x --output '" + dir + "/o.csv'"),
+      "dup.csv:1: the header names column 'x' twice (fields 2 and 3)", dir + "/o.csv");
   check_fails(test::driftflow("filter '" + dir + "/dup.csv' --output '" + dir + "/o.csv'"),
               "names column 'x' twice", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: --columns with no name in it") {
   const std::string dir = test::temp_dir("cli-empty-columns");
-  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns ' , ' --output '" + dir +
-                              "/o.csv'"),
-              "--columns: no column name", dir + "/o.csv");
+  check_fails(
+      test::driftflow("filter '" + kSynthetic + "' --columns ' , ' --output '" + dir + "/o.csv'"),
+      "--columns: no column name", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: bad output paths are refused before any work") {
@@ -241,9 +240,9 @@ TEST_CASE("cli error: bad output paths are refused before any work") {
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir + "'"),
               "is a folder");
   test::write_file(dir + "/in.csv", test::read_file(kSynthetic));
-  check_fails(test::driftflow("filter '" + dir + "/in.csv' --columns x --output '" + dir +
-                              "/./in.csv'"),
-              "is the input file");
+  check_fails(
+      test::driftflow("filter '" + dir + "/in.csv' --columns x --output '" + dir + "/./in.csv'"),
+      "is the input file");
   CHECK(test::read_file(dir + "/in.csv") == test::read_file(kSynthetic));
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
                               "/o.csv' --report '" + dir + "/o.csv'"),
@@ -252,8 +251,8 @@ TEST_CASE("cli error: bad output paths are refused before any work") {
 
 TEST_CASE("cli error: an output folder that cannot be written fails before any work") {
   const std::string dir = test::temp_dir("cli-unwritable");
-  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --columns x --output '" +
-                                      dir + "/o.csv' --report /proc/driftflow/r.json");
+  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                                      "/o.csv' --report /proc/driftflow/r.json");
   CHECK(r.status == 1);
   CHECK(r.err.find("/proc/driftflow") != std::string::npos);
   CHECK(r.out.empty());
@@ -283,7 +282,8 @@ TEST_CASE("cli error: numbers are decimal, and counts are not negative") {
 
 TEST_CASE("cli error: text after a closing quote") {
   const std::string dir = test::temp_dir("cli-quote");
-  const std::string f = make_csv(dir, "q.csv", 700, [](int i) { return i == 3 ? "\"1.5\"junk" : ""; });
+  const std::string f =
+      make_csv(dir, "q.csv", 700, [](int i) { return i == 3 ? "\"1.5\"junk" : ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                               "/o.csv' --n-min 500 --tau 1 --m 2"),
               "q.csv:5: unexpected text after the closing quote", dir + "/o.csv");
@@ -291,9 +291,9 @@ TEST_CASE("cli error: text after a closing quote") {
 
 TEST_CASE("cli: --max-rows stops early and the report says so") {
   const std::string dir = test::temp_dir("cli-max-rows");
-  const test::Run r = test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
-                                      "/o.csv' --n-min 2000 --tau 5 --m 2 --max-rows 3000 --report '" +
-                                      dir + "/r.json'");
+  const test::Run r = test::driftflow(
+      "filter '" + kSynthetic + "' --columns x --output '" + dir +
+      "/o.csv' --n-min 2000 --tau 5 --m 2 --max-rows 3000 --report '" + dir + "/r.json'");
   REQUIRE(r.status == 0);
   CHECK(lines_of(test::read_file(dir + "/o.csv")).size() == 3001);
   std::ifstream f(dir + "/r.json");
@@ -332,9 +332,9 @@ TEST_CASE("cli error: an unknown option") {
 
 TEST_CASE("cli error: a file that does not exist") {
   const std::string dir = test::temp_dir("cli-no-file");
-  check_fails(test::driftflow("filter '" + dir + "/none.csv' --columns x --output '" + dir +
-                              "/o.csv'"),
-              "cannot open", dir + "/o.csv");
+  check_fails(
+      test::driftflow("filter '" + dir + "/none.csv' --columns x --output '" + dir + "/o.csv'"),
+      "cannot open", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: a row with a missing field names the line") {
@@ -355,9 +355,9 @@ TEST_CASE("cli: a NaN after the prior window passes through as nan and is counte
   const std::string dir = test::temp_dir("cli-nan-stream");
   const std::string f = make_csv(dir, "gap.csv", 800, [](int i) { return i == 650 ? "NaN" : ""; });
   // (--tau and --m given: no C-C estimate, so a 500-row prior needs no smaller --t-max.)
-  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                                      "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir +
-                                      "/r.json'");
+  const test::Run r =
+      test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                      "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir + "/r.json'");
   REQUIRE(r.status == 0);
   const auto out = lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == 801);

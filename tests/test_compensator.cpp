@@ -1,12 +1,12 @@
 // driftflow::Compensator: the embedding facade.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <fstream>
 #include <vector>
 
-#include <driftflow/driftflow.hpp>
+#include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
+
+#include <driftflow/driftflow.hpp>
 
 #include "support.hpp"
 
@@ -136,7 +136,8 @@ TEST_CASE("a compensator whose fit failed stays failed") {
   for (int i = 0; i < 499; ++i) c.push(7.0);
   CHECK_THROWS_AS(c.push(7.0), Error);
   // Later samples neither pass through as if compensated nor grow the prior.
-  for (int i = 0; i < 3; ++i) CHECK_THROWS_WITH_AS(c.push(1.0), doctest::Contains("constant"), Error);
+  for (int i = 0; i < 3; ++i)
+    CHECK_THROWS_WITH_AS(c.push(1.0), doctest::Contains("constant"), Error);
   CHECK_FALSE(c.ready());
 }
 

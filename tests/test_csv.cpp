@@ -1,8 +1,8 @@
 // The CSV reader of the file source.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <string>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/error.hpp>
 

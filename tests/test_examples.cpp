@@ -1,11 +1,11 @@
 // The README's examples: they are built, they run, and the README shows them as they are.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/metrics.hpp>
 

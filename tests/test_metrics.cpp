@@ -1,8 +1,8 @@
 // Metrics: spec section 8.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/metrics.hpp>
 

@@ -1,11 +1,11 @@
 // NeighbourModel: spec section 4. The KD-tree search must return exactly what a scan of every
 // library point returns, ties and evictions included.
-#include <doctest/doctest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <deque>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/error.hpp>
 #include <driftflow/neighbour_model.hpp>
@@ -20,8 +20,8 @@ namespace {
 // all its components are stored; the library is every P_i with i < k (k = the newest phase
 // point) and k - i > theiler; neighbours sorted by (squared distance, index).
 template <int M>
-std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, double>>& store,
-                                 int tau, int theiler, int l) {
+std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, double>>& store, int tau,
+                                 int theiler, int l) {
   const int span = (M - 1) * tau;
   const std::uint64_t first = store.front().first;
   const std::uint64_t newest = store.back().first;

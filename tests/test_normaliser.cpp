@@ -1,7 +1,7 @@
 // Normaliser: spec section 2, paper eq. 7.
-#include <doctest/doctest.h>
-
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/error.hpp>
 #include <driftflow/normaliser.hpp>

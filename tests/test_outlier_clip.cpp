@@ -1,8 +1,8 @@
 // OutlierClip: spec section 1, paper eqs. 3-6.
-#include <doctest/doctest.h>
-
 #include <cmath>
 #include <vector>
+
+#include <doctest/doctest.h>
 
 #include <driftflow/error.hpp>
 #include <driftflow/outlier_clip.hpp>
@@ -52,6 +52,6 @@ TEST_CASE("a non-finite prior sample is an error naming the sample") {
 
 TEST_CASE("k_sigma outside its declared range is an error") {
   const std::vector<double> x = {1, 2, 3};
-  CHECK_THROWS_WITH_AS(OutlierClip::fit(x, {0.1, ClipApply::prior}),
-                       doctest::Contains("k_sigma"), Error);
+  CHECK_THROWS_WITH_AS(OutlierClip::fit(x, {0.1, ClipApply::prior}), doctest::Contains("k_sigma"),
+                       Error);
 }

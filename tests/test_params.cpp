@@ -12,8 +12,8 @@ TEST_CASE("option defaults are the declared defaults") {
   CHECK(o.n_max == 0);  // auto: n_min
   CHECK(o.tau == 0);    // auto: C-C estimate
   CHECK(o.m == 0);
-  CHECK(o.l == 0);      // auto: 2m + 2
-  CHECK(o.q < 0);       // auto: from the prior
+  CHECK(o.l == 0);  // auto: 2m + 2
+  CHECK(o.q < 0);   // auto: from the prior
   CHECK(o.r < 0);
   CHECK(o.k_sigma == 3);
   CHECK(o.t_max == 200);

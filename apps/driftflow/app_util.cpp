@@ -1,7 +1,5 @@
 #include "app_util.hpp"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -9,7 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <stdexcept>
-
+#include <unistd.h>
 
 namespace driftflow::cli {
 
@@ -67,7 +65,9 @@ void make_parent_dirs(const std::string& path) {
   }
 }
 
-bool is_terminal(std::FILE* f) { return ::isatty(::fileno(f)) == 1; }
+bool is_terminal(std::FILE* f) {
+  return ::isatty(::fileno(f)) == 1;
+}
 
 std::string Table::str() const {
   std::vector<std::size_t> w(header_.size(), 0);
@@ -104,7 +104,9 @@ Progress::Progress(std::string label, std::uint64_t total, bool enabled)
   if (enabled_) thread_ = std::thread([this] { run(); });
 }
 
-Progress::~Progress() { finish(); }
+Progress::~Progress() {
+  finish();
+}
 
 void Progress::finish() {
   if (!thread_.joinable()) return;
@@ -130,9 +132,8 @@ void Progress::run() {
     std::string left = "-";
     if (rate > 0 && total > done) left = fmt((total - done) / rate, 2) + " s";
     std::fprintf(stderr, "\r\033[K%s: %3.0f%%  %s of %s samples, %s samples/s, %s left",
-                 label_.c_str(), total > 0 ? 100.0 * done / total : 0.0,
-                 fmt(done, 3).c_str(), fmt(total, 3).c_str(), fmt(rate, 3).c_str(),
-                 left.c_str());
+                 label_.c_str(), total > 0 ? 100.0 * done / total : 0.0, fmt(done, 3).c_str(),
+                 fmt(total, 3).c_str(), fmt(rate, 3).c_str(), left.c_str());
     std::fflush(stderr);
   }
 }

@@ -50,13 +50,16 @@ const ParamFlags::Entry& ParamFlags::find(const ParamSpec& spec) const {
   throw std::logic_error("parameter " + std::string(spec.name) + " has no flag");
 }
 
-bool ParamFlags::given(const ParamSpec& spec) const { return find(spec).option->count() > 0; }
+bool ParamFlags::given(const ParamSpec& spec) const {
+  return find(spec).option->count() > 0;
+}
 
 double ParamFlags::number(const ParamSpec& spec) const {
   const Entry& e = find(spec);
   if (!given(spec)) return param_default<double>(spec);
   if (e.value == "auto") {
-    if (!spec.has_special) throw Error(e.flag + ": 'auto' is not accepted; expected " + range_text(spec));
+    if (!spec.has_special)
+      throw Error(e.flag + ": 'auto' is not accepted; expected " + range_text(spec));
     return spec.special_value;
   }
   const std::optional<double> parsed = csv::parse_number(e.value);  // decimal only, no hex

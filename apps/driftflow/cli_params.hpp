@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include <driftflow/params.hpp>
-
 #include <CLI/CLI.hpp>
+
+#include <driftflow/params.hpp>
 
 namespace driftflow::cli {
 
@@ -54,13 +54,22 @@ std::string describe(const ParamSpec& spec);
 // Options of the tool itself, declared like the algorithm's parameters so that their checks
 // and messages are the same.
 namespace tool_params {
-inline constexpr ParamSpec threads{"threads", ParamType::integer, "", 0, 1024, 0, {},
-                                   "worker threads (0 = one per core)"};
-inline constexpr ParamSpec rate{"rate", ParamType::real, "Hz", 1e-6, 1e9, 0, {},
-                                "sample rate when there is no time column", true, 0,
+inline constexpr ParamSpec threads{
+    "threads", ParamType::integer, "", 0, 1024, 0, {}, "worker threads (0 = one per core)"};
+inline constexpr ParamSpec rate{"rate",
+                                ParamType::real,
+                                "Hz",
+                                1e-6,
+                                1e9,
+                                0,
+                                {},
+                                "sample rate when there is no time column",
+                                true,
+                                0,
                                 "from the time column"};
-inline constexpr ParamSpec max_rows{"max_rows", ParamType::integer, "rows", 1, 1e15, 0, {},
-                                    "read only the first N data rows", true, 0, "all rows"};
+inline constexpr ParamSpec max_rows{
+    "max_rows", ParamType::integer, "rows", 1, 1e15, 0, {}, "read only the first N data rows", true,
+    0,          "all rows"};
 }  // namespace tool_params
 
 // The C-C estimate needs floor(n_min / t_max) >= 7 points per subseries; throws

@@ -2,20 +2,21 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <optional>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include <nlohmann/json.hpp>
+#include <tbb/global_control.h>
+#include <tbb/info.h>
 
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
-#include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
-#include <tbb/info.h>
 
 #include "app_util.hpp"
 #include "commands.hpp"
@@ -195,8 +196,7 @@ int EstimateCommand::run() {
 
   const char* rule = cc.tau_rule == TauRule::ds_bar_min ? "first local minimum of dS_bar"
                                                         : "first zero crossing of S_bar";
-  std::cout << "C-C estimate: " << file_ << ", column " << column_ << ", first " << r.n
-            << " rows\n"
+  std::cout << "C-C estimate: " << file_ << ", column " << column_ << ", first " << r.n << " rows\n"
             << "  prior: " << clipped << " samples clipped to mean +- " << fmt(k_sigma, 3)
             << " sigma = [" << fmt(clip.lower(), 6) << ", " << fmt(clip.upper(), 6)
             << "], normalised from [" << fmt(norm.lo(), 6) << ", " << fmt(norm.hi(), 6)
@@ -205,12 +205,11 @@ int EstimateCommand::run() {
             << (r.tau_localmin_ds ? std::to_string(r.tau_localmin_ds) : "none")
             << ", zero crossing of S_bar at t = "
             << (r.tau_zero_s ? std::to_string(r.tau_zero_s) : "none") << ")\n"
-            << "  tau_w = " << r.tau_w << "   (global minimum of S_cor over t = 1.."
-            << cc.t_max << ")\n"
-            << "  m     = " << r.m << "   ("
-            << (cc.m_rule == MRule::round ? "round" : "floor") << "(" << r.tau_w << " / "
-            << r.tau << ") + 1 = " << r.m_unclamped << ", clamped to [2, " << cc.m_max
-            << "])\n";
+            << "  tau_w = " << r.tau_w << "   (global minimum of S_cor over t = 1.." << cc.t_max
+            << ")\n"
+            << "  m     = " << r.m << "   (" << (cc.m_rule == MRule::round ? "round" : "floor")
+            << "(" << r.tau_w << " / " << r.tau << ") + 1 = " << r.m_unclamped
+            << ", clamped to [2, " << cc.m_max << "])\n";
   for (const std::string& w : r.warnings) std::cout << "  warning: " << w << "\n";
   std::cout << "  (the statistics took " << fmt(seconds, 3) << " s on " << threads
             << (threads == 1 ? " thread" : " threads") << ")\n";

@@ -9,12 +9,13 @@
 #include <string>
 #include <vector>
 
-#include <driftflow/compensator.hpp>
-#include <driftflow/error.hpp>
-#include <driftflow/metrics.hpp>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
+
+#include <driftflow/compensator.hpp>
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
 
 #include "app_util.hpp"
 #include "commands.hpp"
@@ -51,14 +52,26 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
 }
 
 // The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
-constexpr const ParamSpec* kAkfOnly[] = {
-    &neighbour_params::n_max,      &compensator_params::tau, &compensator_params::m,
-    &neighbour_params::l,          &akf_params::transition,  &akf_params::adaptive,
-    &outlier_clip_params::apply,   &outlier_clip_params::k_sigma, &akf_params::q,
-    &akf_params::r,                &akf_params::p0,          &cc_params::t_max,
-    &cc_params::tau_rule,          &cc_params::m_rule,       &cc_params::m_max,
-    &neighbour_params::theiler,    &neighbour_params::search, &akf_params::ridge,
-    &akf_params::b,                &akf_params::r_bound};
+constexpr const ParamSpec* kAkfOnly[] = {&neighbour_params::n_max,
+                                         &compensator_params::tau,
+                                         &compensator_params::m,
+                                         &neighbour_params::l,
+                                         &akf_params::transition,
+                                         &akf_params::adaptive,
+                                         &outlier_clip_params::apply,
+                                         &outlier_clip_params::k_sigma,
+                                         &akf_params::q,
+                                         &akf_params::r,
+                                         &akf_params::p0,
+                                         &cc_params::t_max,
+                                         &cc_params::tau_rule,
+                                         &cc_params::m_rule,
+                                         &cc_params::m_max,
+                                         &neighbour_params::theiler,
+                                         &neighbour_params::search,
+                                         &akf_params::ridge,
+                                         &akf_params::b,
+                                         &akf_params::r_bound};
 
 CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
@@ -122,7 +135,7 @@ struct Lane {
   std::optional<Compensator> compensator;
   std::optional<Ar1Fit> ar1_fit;  // the AR(1) model of the raw prior (either method)
   double seconds = 0;
-  std::string error;                   // empty when the lane ran to the end
+  std::string error;                    // empty when the lane ran to the end
   std::optional<std::uint64_t> sample;  // the sample the error names
 };
 
@@ -168,7 +181,9 @@ Figures figures(const Lane& lane, const std::vector<double>& raw, std::size_t n_
   return f;
 }
 
-nlohmann::json json_number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nullptr; }
+nlohmann::json json_number(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nullptr;
+}
 
 }  // namespace
 
@@ -183,10 +198,11 @@ void FilterCommand::setup(CLI::App& app) {
       "\\\n      --output out/mpu6050_comp.csv --report out/report.json --transition paper "
       "--clip-apply stream");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
-  columns_option_ = app.add_option("--columns", columns_,
-                 "comma-separated columns to filter, by header name; default: every column but "
-                 "the time column")
-      ->type_name("a,b,c");
+  columns_option_ =
+      app.add_option("--columns", columns_,
+                     "comma-separated columns to filter, by header name; default: every column but "
+                     "the time column")
+          ->type_name("a,b,c");
   app.add_option("--output", output_,
                  "output CSV: every input row unchanged plus <name>_comp per filtered column")
       ->required()
@@ -308,8 +324,7 @@ int FilterCommand::run() {
       lane.error = e.what();
       lane.sample = e.sample();
     }
-    lane.seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    lane.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   });
   progress.finish();
   for (const Lane& lane : lanes) {  // the first failing lane, in column order
@@ -348,13 +363,16 @@ int FilterCommand::run() {
   }
 
   std::vector<Figures> figs;
-  for (std::size_t c = 0; c < lanes.size(); ++c) figs.push_back(figures(lanes[c], in.values[c], n_prior, dt));
+  for (std::size_t c = 0; c < lanes.size(); ++c)
+    figs.push_back(figures(lanes[c], in.values[c], n_prior, dt));
   const bool akf = options.method == Method::akf_psr;
   const std::string method_text =
       std::string(choice_name(compensator_params::method, options.method)) +
-      (akf ? " (transition " + std::string(choice_name(akf_params::transition, options.transition)) +
+      (akf ? " (transition " +
+                 std::string(choice_name(akf_params::transition, options.transition)) +
                  ", adaptive " + std::string(choice_name(akf_params::adaptive, options.adaptive)) +
-                 ", clip " + std::string(choice_name(outlier_clip_params::apply, options.clip_apply)) + ")"
+                 ", clip " +
+                 std::string(choice_name(outlier_clip_params::apply, options.clip_apply)) + ")"
            : std::string());
 
   if (!report_.empty()) {
@@ -425,11 +443,14 @@ int FilterCommand::run() {
     std::vector<Panel> panels;
     // The time series of a few seconds after the prior window, where the samples can be told
     // apart; the Allan deviation covers the whole evaluated part.
-    const std::size_t zoom = std::min<std::size_t>(n_rows - n_prior, dt ? static_cast<std::size_t>(std::llround(5.0 / *dt)) : 500);
+    const std::size_t zoom = std::min<std::size_t>(
+        n_rows - n_prior, dt ? static_cast<std::size_t>(std::llround(5.0 / *dt)) : 500);
     std::vector<double> t(zoom);
     for (std::size_t i = 0; i < zoom; ++i) {
       const std::size_t row = n_prior + i;
-      t[i] = in.time.size() == n_rows ? in.time[row] : (dt ? static_cast<double>(row) * *dt : static_cast<double>(row));
+      t[i] = in.time.size() == n_rows
+                 ? in.time[row]
+                 : (dt ? static_cast<double>(row) * *dt : static_cast<double>(row));
     }
     auto window = [&](const std::vector<double>& v) {
       const auto from = v.begin() + static_cast<std::ptrdiff_t>(n_prior);
@@ -443,9 +464,8 @@ int FilterCommand::run() {
     for (std::size_t c = 0; c < lanes.size(); ++c) {
       Panel p;
       p.title = lanes[c].column + ": the first " + std::to_string(zoom) +
-                " samples after the prior window (std over all " +
-                std::to_string(figs[c].n_eval) + ": " + fmt(figs[c].raw_std) + " -> " +
-                fmt(figs[c].comp_std) + ")";
+                " samples after the prior window (std over all " + std::to_string(figs[c].n_eval) +
+                ": " + fmt(figs[c].raw_std) + " -> " + fmt(figs[c].comp_std) + ")";
       p.x_label = dt ? "time (s)" : "row";
       p.y_label = lanes[c].column;
       p.series.push_back({"raw", t, window(in.values[c]), "#aaaaaa"});
@@ -455,8 +475,10 @@ int FilterCommand::run() {
       p.series.push_back({"compensated", t, window(lanes[c].comp), colors[c % 5]});
       panels.push_back(std::move(p));
       if (figs[c].raw_adev) {
-        allan.series.push_back({lanes[c].column + " raw", figs[c].raw_adev->tau, figs[c].raw_adev->adev, colors[c % 5], true});
-        allan.series.push_back({lanes[c].column + " comp", figs[c].comp_adev->tau, figs[c].comp_adev->adev, colors[c % 5]});
+        allan.series.push_back({lanes[c].column + " raw", figs[c].raw_adev->tau,
+                                figs[c].raw_adev->adev, colors[c % 5], true});
+        allan.series.push_back({lanes[c].column + " comp", figs[c].comp_adev->tau,
+                                figs[c].comp_adev->adev, colors[c % 5]});
       }
     }
     if (!allan.series.empty()) panels.push_back(std::move(allan));
@@ -481,9 +503,9 @@ int FilterCommand::run() {
       std::vector<std::string> row = {lanes[c].column, fmt(f.raw_std), fmt(f.comp_std),
                                       fmt(f.comp_std / f.raw_std, 3)};
       if (akf) {
-        row.insert(row.end(), {std::to_string(comp.tau()), std::to_string(comp.m()),
-                               std::to_string(comp.l()), fmt(f.ar1_std),
-                               fmt(f.ar1_std / f.raw_std, 3)});
+        row.insert(row.end(),
+                   {std::to_string(comp.tau()), std::to_string(comp.m()), std::to_string(comp.l()),
+                    fmt(f.ar1_std), fmt(f.ar1_std / f.raw_std, 3)});
       }
       table.add(row);
     }
@@ -493,8 +515,8 @@ int FilterCommand::run() {
                    "angle raw", "angle comp"});
       for (std::size_t c = 0; c < lanes.size(); ++c) {
         const Figures& f = figs[c];
-        allan.add({lanes[c].column, fmt(f.raw_arw), fmt(f.comp_arw), fmt(f.raw_bi),
-                   fmt(f.comp_bi), fmt(f.raw_angle), fmt(f.comp_angle)});
+        allan.add({lanes[c].column, fmt(f.raw_arw), fmt(f.comp_arw), fmt(f.raw_bi), fmt(f.comp_bi),
+                   fmt(f.raw_angle), fmt(f.comp_angle)});
       }
       std::cout << "\nAllan deviation (sample period " << fmt(*dt) << " s; ARW in input units "
                 << "* s^0.5, bias instability in input units) and the angle integrated after "
@@ -504,7 +526,8 @@ int FilterCommand::run() {
     std::size_t nonfinite = 0;
     for (const Figures& f : figs) nonfinite += f.n_nonfinite;
     if (nonfinite > 0) {
-      std::cout << "\n" << nonfinite
+      std::cout << "\n"
+                << nonfinite
                 << " non-finite samples after the prior window were passed through as nan "
                    "(the filter advanced on its prediction); the figures leave them out\n";
     }

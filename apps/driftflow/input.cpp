@@ -49,8 +49,8 @@ Input read_input(const InputRequest& req) {
   } else if (!req.time_column.empty()) {
     if (reader.column(req.time_column) < 0) {
       throw Error(req.path + ":1: no time column '" + req.time_column + "' (did you mean '" +
-                  reader.nearest(req.time_column) + "'?); the header has: " +
-                  header_list(in.header));
+                  reader.nearest(req.time_column) +
+                  "'?); the header has: " + header_list(in.header));
     }
     in.time_column = req.time_column;
   } else if (reader.column("t_s") >= 0) {
@@ -73,8 +73,8 @@ Input read_input(const InputRequest& req) {
     const auto twice = std::find(in.header.begin() + k + 1, in.header.end(), c);
     if (twice != in.header.end()) {
       throw Error(req.path + ":1: the header names column '" + c + "' twice (fields " +
-                  std::to_string(k + 1) + " and " +
-                  std::to_string(twice - in.header.begin() + 1) + ")");
+                  std::to_string(k + 1) + " and " + std::to_string(twice - in.header.begin() + 1) +
+                  ")");
     }
     if (std::count(in.columns.begin(), in.columns.end(), c) > 1) {
       throw Error("column '" + c + "' is asked for more than once");
@@ -99,7 +99,8 @@ Input read_input(const InputRequest& req) {
       in.truncated = true;
       break;
     }
-    for (std::size_t c = 0; c < index.size(); ++c) in.values[c].push_back(parse(index[c], in.columns[c]));
+    for (std::size_t c = 0; c < index.size(); ++c)
+      in.values[c].push_back(parse(index[c], in.columns[c]));
     if (time_index >= 0) in.time.push_back(parse(time_index, in.time_column));
     in.line_numbers.push_back(row.line);
     if (req.keep_lines) in.lines.push_back(row.text);

@@ -12,15 +12,15 @@ namespace driftflow::cli {
 
 struct Input {
   std::string path;
-  std::string header_text;                   // the header line as read
-  std::vector<std::string> header;           // its column names
-  std::vector<std::string> columns;          // the columns read, in the order asked for
-  std::vector<std::vector<double>> values;   // values[c][row]
-  std::vector<std::string> lines;            // each row's text (when kept)
-  std::vector<std::size_t> line_numbers;     // each row's line in the file
-  std::string time_column;                   // "" when there is none
-  std::vector<double> time;                  // its values, when there is one
-  bool truncated = false;                    // stopped at max_rows with rows left
+  std::string header_text;                  // the header line as read
+  std::vector<std::string> header;          // its column names
+  std::vector<std::string> columns;         // the columns read, in the order asked for
+  std::vector<std::vector<double>> values;  // values[c][row]
+  std::vector<std::string> lines;           // each row's text (when kept)
+  std::vector<std::size_t> line_numbers;    // each row's line in the file
+  std::string time_column;                  // "" when there is none
+  std::vector<double> time;                 // its values, when there is one
+  bool truncated = false;                   // stopped at max_rows with rows left
 
   std::size_t rows() const { return line_numbers.size(); }
   // "FILE:LINE:COL" of the cell of `column` in data row `row`.

@@ -14,11 +14,20 @@ std::string esc(const std::string& s) {
   std::string o;
   for (char c : s) {
     switch (c) {
-      case '&': o += "&amp;"; break;
-      case '<': o += "&lt;"; break;
-      case '>': o += "&gt;"; break;
-      case '"': o += "&quot;"; break;
-      default: o += c;
+      case '&':
+        o += "&amp;";
+        break;
+      case '<':
+        o += "&lt;";
+        break;
+      case '>':
+        o += "&gt;";
+        break;
+      case '"':
+        o += "&quot;";
+        break;
+      default:
+        o += c;
     }
   }
   return o;
@@ -58,7 +67,9 @@ struct Axis {
   }
 };
 
-bool usable(double v, bool log) { return std::isfinite(v) && (!log || v > 0); }
+bool usable(double v, bool log) {
+  return std::isfinite(v) && (!log || v > 0);
+}
 
 Axis make_axis(const Panel& p, bool is_x) {
   const bool log = is_x ? p.log_x : p.log_y;
@@ -183,13 +194,12 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
         }
       }
       o << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << s.color
-        << "\" stroke-width=\"1.2\"" << (s.dashed ? " stroke-dasharray=\"6,3\"" : "")
-        << "/>\n";
+        << "\" stroke-width=\"1.2\"" << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << "/>\n";
       const double ly = y0 + 14 + 18 * static_cast<double>(si);
-      o << "<line x1=\"" << x1 + 12 << "\" y1=\"" << ly - 4 << "\" x2=\"" << x1 + 36
-        << "\" y2=\"" << ly - 4 << "\" stroke=\"" << s.color << "\" stroke-width=\"2\""
-        << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << "/><text x=\"" << x1 + 42
-        << "\" y=\"" << ly << "\">" << esc(s.label) << "</text>\n";
+      o << "<line x1=\"" << x1 + 12 << "\" y1=\"" << ly - 4 << "\" x2=\"" << x1 + 36 << "\" y2=\""
+        << ly - 4 << "\" stroke=\"" << s.color << "\" stroke-width=\"2\""
+        << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << "/><text x=\"" << x1 + 42 << "\" y=\""
+        << ly << "\">" << esc(s.label) << "</text>\n";
     }
   }
   o << "</svg>\n";

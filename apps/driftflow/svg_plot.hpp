@@ -25,7 +25,7 @@ struct Panel {
 // One SVG document with the panels stacked. Long series are drawn as their per-pixel minimum
 // and maximum, which keeps every spike visible and the file small. Non-finite points, and
 // non-positive points on log axes, are left out.
-std::string render_svg(const std::string& title, const std::vector<Panel>& panels,
-                       int width = 960, int panel_height = 320);
+std::string render_svg(const std::string& title, const std::vector<Panel>& panels, int width = 960,
+                       int panel_height = 320);
 
 }  // namespace driftflow::cli

@@ -1,8 +1,8 @@
 // Compensates one gyro axis read from standard input, one number per line, and writes one
 // compensated number per line: the smallest complete use of driftflow::Compensator.
-#include <driftflow/driftflow.hpp>
-
 #include <iostream>
+
+#include <driftflow/driftflow.hpp>
 
 int main() {
   driftflow::CompensatorOptions options;  // AKF-PSR; tau and m by the C-C method
@@ -18,8 +18,7 @@ int main() {
   }
   if (compensator.ready()) {
     std::cerr << "tau " << compensator.tau() << ", m " << compensator.m() << ", l "
-              << compensator.l() << ", q " << compensator.q() << ", r " << compensator.r()
-              << '\n';
+              << compensator.l() << ", q " << compensator.q() << ", r " << compensator.r() << '\n';
   }
   return 0;
 }

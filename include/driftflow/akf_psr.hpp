@@ -44,34 +44,78 @@ namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
 inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa"};
 inline constexpr ParamSpec transition{
-    "transition", ParamType::choice, "", 0, 0, 0, transition_choices,
+    "transition",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    0,
+    transition_choices,
     "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
-inline constexpr ParamSpec adaptive{"adaptive", ParamType::choice, "", 0, 0, 0, adaptive_choices,
+inline constexpr ParamSpec adaptive{"adaptive",
+                                    ParamType::choice,
+                                    "",
+                                    0,
+                                    0,
+                                    0,
+                                    adaptive_choices,
                                     "noise adaptation: none (fixed Q, R) or sage_husa (adapt R)"};
-inline constexpr ParamSpec q{"q", ParamType::real, "normalised^2", 0, 1e6, 0, {},
+inline constexpr ParamSpec q{"q",
+                             ParamType::real,
+                             "normalised^2",
+                             0,
+                             1e6,
+                             0,
+                             {},
                              "process noise variance, Q = q I (eq. 23)",
-                             true, -1, "AR(1) residual variance of the normalised prior"};
-inline constexpr ParamSpec r{"r", ParamType::real, "normalised^2", 1e-300, 1e6, 0, {},
+                             true,
+                             -1,
+                             "AR(1) residual variance of the normalised prior"};
+inline constexpr ParamSpec r{"r",
+                             ParamType::real,
+                             "normalised^2",
+                             1e-300,
+                             1e6,
+                             0,
+                             {},
                              "measurement noise variance, R = r I (eq. 24)",
-                             true, -1, "variance of the normalised prior"};
-inline constexpr ParamSpec p0{"p0", ParamType::real, "normalised^2", 0, 1e6, 0, {},
+                             true,
+                             -1,
+                             "variance of the normalised prior"};
+inline constexpr ParamSpec p0{"p0",
+                              ParamType::real,
+                              "normalised^2",
+                              0,
+                              1e6,
+                              0,
+                              {},
                               "initial state covariance, P_0 = p0 I",
-                              true, -1, "r"};
-inline constexpr ParamSpec ridge{"ridge", ParamType::real, "", 0, 1, 1e-6, {},
-                                 "local_linear: ridge lambda as a fraction of trace(D D^T)"};
-inline constexpr ParamSpec b{"b", ParamType::real, "", 0.5, 0.99999, 0.97, {},
-                             "sage_husa: fading factor, d_k = (1-b) / (1-b^(k+1))"};
+                              true,
+                              -1,
+                              "r"};
+inline constexpr ParamSpec ridge{
+    "ridge", ParamType::real,
+    "",      0,
+    1,       1e-6,
+    {},      "local_linear: ridge lambda as a fraction of trace(D D^T)"};
+inline constexpr ParamSpec b{"b",     ParamType::real,
+                             "",      0.5,
+                             0.99999, 0.97,
+                             {},      "sage_husa: fading factor, d_k = (1-b) / (1-b^(k+1))"};
 inline constexpr ParamSpec r_bound{
-    "r_bound", ParamType::real, "", 1, 1e6, 10, {},
-    "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
-inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound};
+    "r_bound", ParamType::real,
+    "",        1,
+    1e6,       10,
+    {},        "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
+inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r,
+                                           &p0,         &ridge,    &b, &r_bound};
 }  // namespace akf_params
 
 struct AkfPsrOptions {
-  int tau = 1;  // lag, >= 1
-  int m = 2;    // embedding dimension, 2..5
-  int l = param_default<int>(neighbour_params::l);              // 0 = 2m + 2
-  int n_max = 0;                                                // 0 = the prior's length
+  int tau = 1;                                      // lag, >= 1
+  int m = 2;                                        // embedding dimension, 2..5
+  int l = param_default<int>(neighbour_params::l);  // 0 = 2m + 2
+  int n_max = 0;                                    // 0 = the prior's length
   int theiler = param_default<int>(neighbour_params::theiler);
   NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
   Transition transition = choice_default<Transition>(akf_params::transition);

@@ -29,15 +29,33 @@ enum class MRule { round, floor };
 namespace cc_params {
 inline constexpr std::string_view tau_rule_choices[] = {"ds_bar_min", "s_bar_zero"};
 inline constexpr std::string_view m_rule_choices[] = {"round", "floor"};
-inline constexpr ParamSpec t_max{"t_max", ParamType::integer, "samples", 2, 100000, 200, {},
-                                 "largest lag t of the C-C statistics S(m, r, t) (eqs. 13-17)"};
+inline constexpr ParamSpec t_max{
+    "t_max",   ParamType::integer,
+    "samples", 2,
+    100000,    200,
+    {},        "largest lag t of the C-C statistics S(m, r, t) (eqs. 13-17)"};
 inline constexpr ParamSpec tau_rule{
-    "tau_rule", ParamType::choice, "", 0, 0, 0, tau_rule_choices,
+    "tau_rule",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    0,
+    tau_rule_choices,
     "rule for tau: first local minimum of dS_bar, or first zero crossing of S_bar"};
-inline constexpr ParamSpec m_rule{"m_rule", ParamType::choice, "", 0, 0, 0, m_rule_choices,
+inline constexpr ParamSpec m_rule{"m_rule",
+                                  ParamType::choice,
+                                  "",
+                                  0,
+                                  0,
+                                  0,
+                                  m_rule_choices,
                                   "m = round(tau_w / tau) + 1 (halves up), or floor(...) + 1"};
-inline constexpr ParamSpec m_max{"m_max", ParamType::integer, "", 2, 5, 5, {},
-                                 "largest embedding dimension m (the paper's 2 <= m <= 5, eq. 12)"};
+inline constexpr ParamSpec m_max{
+    "m_max", ParamType::integer,
+    "",      2,
+    5,       5,
+    {},      "largest embedding dimension m (the paper's 2 <= m <= 5, eq. 12)"};
 inline constexpr const ParamSpec* all[] = {&t_max, &tau_rule, &m_rule, &m_max};
 }  // namespace cc_params
 
@@ -57,14 +75,14 @@ struct CcCurves {
 
 struct CcResult {
   CcCurves curves;
-  double sigma = 0;          // sample standard deviation (N-1) of the input; radii are j*sigma/2
-  int n = 0;                 // samples used
-  int tau = 0;               // chosen lag
-  int tau_w = 0;             // delay window: global minimum of S_cor
-  int m = 0;                 // chosen dimension, clamped to [2, m_max]
-  int m_unclamped = 0;       // before the clamp
-  int tau_localmin_ds = 0;   // first local minimum of dS_bar; 0 when there is none
-  int tau_zero_s = 0;        // first zero or sign change of S_bar; 0 when there is none
+  double sigma = 0;         // sample standard deviation (N-1) of the input; radii are j*sigma/2
+  int n = 0;                // samples used
+  int tau = 0;              // chosen lag
+  int tau_w = 0;            // delay window: global minimum of S_cor
+  int m = 0;                // chosen dimension, clamped to [2, m_max]
+  int m_unclamped = 0;      // before the clamp
+  int tau_localmin_ds = 0;  // first local minimum of dS_bar; 0 when there is none
+  int tau_zero_s = 0;       // first zero or sign change of S_bar; 0 when there is none
   std::vector<std::string> warnings;  // fallbacks, clamps, a minimum at the end of the range
 };
 

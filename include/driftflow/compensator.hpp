@@ -37,15 +37,44 @@ enum class Method { akf_psr, ar1_kf };
 
 namespace compensator_params {
 inline constexpr std::string_view method_choices[] = {"akf-psr", "ar1-kf"};
-inline constexpr ParamSpec method{"method", ParamType::choice, "", 0, 0, 0, method_choices,
+inline constexpr ParamSpec method{"method",
+                                  ParamType::choice,
+                                  "",
+                                  0,
+                                  0,
+                                  0,
+                                  method_choices,
                                   "akf-psr (the paper's method) or ar1-kf (its AR(1) baseline)"};
 inline constexpr ParamSpec n_min{
-    "n_min", ParamType::integer, "samples", 500, 1e8, 5000, {},
+    "n_min",
+    ParamType::integer,
+    "samples",
+    500,
+    1e8,
+    5000,
+    {},
     "prior samples per lane before compensation starts (>= 7 t_max when tau or m is estimated)"};
-inline constexpr ParamSpec tau{"tau", ParamType::integer, "samples", 1, 10000, 0, {},
-                               "phase-space lag", true, 0, "estimate with the C-C method"};
-inline constexpr ParamSpec m{"m", ParamType::integer, "", 2, 5, 0, {},
-                             "embedding dimension (eq. 12)", true, 0,
+inline constexpr ParamSpec tau{"tau",
+                               ParamType::integer,
+                               "samples",
+                               1,
+                               10000,
+                               0,
+                               {},
+                               "phase-space lag",
+                               true,
+                               0,
+                               "estimate with the C-C method"};
+inline constexpr ParamSpec m{"m",
+                             ParamType::integer,
+                             "",
+                             2,
+                             5,
+                             0,
+                             {},
+                             "embedding dimension (eq. 12)",
+                             true,
+                             0,
                              "estimate with the C-C method"};
 inline constexpr const ParamSpec* all[] = {&method, &n_min, &tau, &m};
 }  // namespace compensator_params
@@ -61,8 +90,8 @@ struct CompensatorOptions {
   Transition transition = choice_default<Transition>(akf_params::transition);
   Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
   ClipApply clip_apply = choice_default<ClipApply>(outlier_clip_params::apply);
-  double q = param_default<double>(akf_params::q);  // negative = default (spec section 5)
-  double r = param_default<double>(akf_params::r);  // negative = default
+  double q = param_default<double>(akf_params::q);    // negative = default (spec section 5)
+  double r = param_default<double>(akf_params::r);    // negative = default
   double p0 = param_default<double>(akf_params::p0);  // negative = r
   double k_sigma = param_default<double>(outlier_clip_params::k_sigma);
   int t_max = param_default<int>(cc_params::t_max);

@@ -28,9 +28,9 @@
 #include <string_view>
 #include <vector>
 
-#include <driftflow/params.hpp>
-
 #include <Eigen/Core>
+
+#include <driftflow/params.hpp>
 
 namespace driftflow {
 
@@ -46,15 +46,30 @@ enum class NeighbourSearch { kdtree, brute_force };
 namespace neighbour_params {
 inline constexpr std::string_view search_choices[] = {"kdtree", "brute_force"};
 inline constexpr ParamSpec n_max{
-    "n_max", ParamType::integer, "samples", 500, 1e8, 0, {},
-    "values kept in the phase-space store; the oldest leave first (>= n_min)",
-    true, 0, "n_min"};
-inline constexpr ParamSpec l{"l", ParamType::integer, "", 3, 1000, 0, {},
-                             "nearest neighbours of X_k used for the transition (l > m + 1)",
-                             true, 0, "2m + 2"};
-inline constexpr ParamSpec theiler{"theiler", ParamType::integer, "samples", 0, 1e6, 0, {},
-                                   "exclude library points P_i with k - i <= theiler"};
-inline constexpr ParamSpec search{"search", ParamType::choice, "", 0, 0, 0, search_choices,
+    "n_max",   ParamType::integer,
+    "samples", 500,
+    1e8,       0,
+    {},        "values kept in the phase-space store; the oldest leave first (>= n_min)",
+    true,      0,
+    "n_min"};
+inline constexpr ParamSpec l{
+    "l",     ParamType::integer,
+    "",      3,
+    1000,    0,
+    {},      "nearest neighbours of X_k used for the transition (l > m + 1)",
+    true,    0,
+    "2m + 2"};
+inline constexpr ParamSpec theiler{"theiler", ParamType::integer,
+                                   "samples", 0,
+                                   1e6,       0,
+                                   {},        "exclude library points P_i with k - i <= theiler"};
+inline constexpr ParamSpec search{"search",
+                                  ParamType::choice,
+                                  "",
+                                  0,
+                                  0,
+                                  0,
+                                  search_choices,
                                   "neighbour search: incremental KD-tree or a scan of every point"};
 inline constexpr const ParamSpec* all[] = {&n_max, &l, &theiler, &search};
 }  // namespace neighbour_params
@@ -106,9 +121,9 @@ class NeighbourModel {
   void grow();
   int tau_, span_, n_max_, theiler_;
   NeighbourSearch search_;
-  std::uint64_t pushed_ = 0;  // values pushed so far; the newest value has index pushed_ - 1
-  std::uint64_t oldest_ = 0;  // index of the oldest stored value (= oldest phase point)
-  std::vector<double> recent_;                 // the last span + 1 values, a ring
+  std::uint64_t pushed_ = 0;    // values pushed so far; the newest value has index pushed_ - 1
+  std::uint64_t oldest_ = 0;    // index of the oldest stored value (= oldest phase point)
+  std::vector<double> recent_;  // the last span + 1 values, a ring
   std::vector<std::array<double, M>> points_;  // phase points, a ring of capacity mask_ + 1
   std::uint64_t mask_ = 0;
   std::vector<Neighbour> result_;

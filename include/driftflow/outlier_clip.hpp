@@ -20,10 +20,18 @@ enum class ClipApply { prior, stream };
 namespace outlier_clip_params {
 inline constexpr std::string_view apply_choices[] = {"prior", "stream"};
 inline constexpr ParamSpec k_sigma{
-    "k_sigma", ParamType::real, "sigma", 0.5, 1000, 3, {},
-    "half-width of the clip band in prior standard deviations (eq. 6)"};
+    "k_sigma", ParamType::real,
+    "sigma",   0.5,
+    1000,      3,
+    {},        "half-width of the clip band in prior standard deviations (eq. 6)"};
 inline constexpr ParamSpec apply{
-    "apply", ParamType::choice, "", 0, 0, 0, apply_choices,
+    "apply",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    0,
+    apply_choices,
     "prior: clip the prior window only; stream: also clip later samples (paper reproduction)"};
 inline constexpr const ParamSpec* all[] = {&k_sigma, &apply};
 }  // namespace outlier_clip_params

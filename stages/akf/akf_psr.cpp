@@ -4,12 +4,12 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
 
 namespace driftflow {
 
@@ -35,7 +35,8 @@ class Filter final : public AkfPsr::Impl {
     const std::size_t keep = std::min(prior.size(), static_cast<std::size_t>(o.n_max));
     for (std::size_t i = prior.size() - keep; i < prior.size(); ++i) model_.push(prior[i]);
     z_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
-    for (int i = 0; i <= span_; ++i) push_z(prior[prior.size() - 1 - static_cast<std::size_t>(span_ - i)]);
+    for (int i = 0; i <= span_; ++i)
+      push_z(prior[prior.size() - 1 - static_cast<std::size_t>(span_ - i)]);
     Q_ = o.q * Mat::Identity();
     R_ = o.r * Mat::Identity();
     P_ = o.p0 * Mat::Identity();
@@ -55,9 +56,9 @@ class Filter final : public AkfPsr::Impl {
     // K = P- (P- + R)^-1 (eq. 24). P- and S are symmetric, so K^T = S^-1 P-.
     const Mat S = P_pred + R_;
     const Mat K = S.llt().solve(P_pred).transpose();
-    const Vec x_post = x_pred + K * nu;                    // eq. 25
-    P_ = (Mat::Identity() - K) * P_pred;                   // eq. 27
-    P_ = 0.5 * (P_ + P_.transpose()).eval();               // keep it symmetric against drift
+    const Vec x_post = x_pred + K * nu;       // eq. 25
+    P_ = (Mat::Identity() - K) * P_pred;      // eq. 27
+    P_ = 0.5 * (P_ + P_.transpose()).eval();  // keep it symmetric against drift
     const double out = x_post(M - 1);
     model_.push(out);  // the compensated value is the next a-priori value
     return out;
@@ -107,8 +108,7 @@ class Filter final : public AkfPsr::Impl {
       }
       // lambda > 0 even when every neighbour is the same point (quantised data): then D = 0,
       // C = 0 and A = 0, the forecast X_bar+.
-      const double lambda =
-          std::max(o_.ridge * G.trace(), std::numeric_limits<double>::min());
+      const double lambda = std::max(o_.ridge * G.trace(), std::numeric_limits<double>::min());
       G.diagonal().array() += lambda;
       A = G.llt().solve(C.transpose()).transpose();  // A = C (G + lambda I)^-1, G symmetric
       x_pred = mean_next + A * (x - mean);
@@ -149,7 +149,7 @@ class Filter final : public AkfPsr::Impl {
   std::vector<double> z_;  // the last span + 1 normalised measurements, a ring
   std::uint64_t z_count_ = 0;
   Mat P_, Q_, R_;
-  double b_pow_ = 0;  // b^(k+1) for the Sage-Husa weight of update k
+  double b_pow_ = 0;            // b^(k+1) for the Sage-Husa weight of update k
   double r_lo_ = 0, r_hi_ = 0;  // the range of R's eigenvalues under sage_husa
 };
 
@@ -182,10 +182,10 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : op
   const long long library =
       static_cast<long long>(prior.size()) - span - 1 - static_cast<long long>(o.theiler);
   if (library < o.l) {
-    throw Error("the prior window of " + std::to_string(prior.size()) +
-                " samples gives only " + std::to_string(std::max(0LL, library)) +
-                " library phase points for m = " + std::to_string(o.m) + ", tau = " +
-                std::to_string(o.tau) + "; l = " + std::to_string(o.l) + " are needed");
+    throw Error("the prior window of " + std::to_string(prior.size()) + " samples gives only " +
+                std::to_string(std::max(0LL, library)) + " library phase points for m = " +
+                std::to_string(o.m) + ", tau = " + std::to_string(o.tau) +
+                "; l = " + std::to_string(o.l) + " are needed");
   }
   const Ar1Fit fit = fit_ar1(prior);  // also rejects non-finite and constant priors
   if (o.r < 0) o.r = fit.variance;
@@ -195,10 +195,18 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : op
   check_param(akf_params::q, o.q);
   check_param(akf_params::p0, o.p0);
   switch (o.m) {
-    case 2: impl_ = std::make_unique<Filter<2>>(prior, o); break;
-    case 3: impl_ = std::make_unique<Filter<3>>(prior, o); break;
-    case 4: impl_ = std::make_unique<Filter<4>>(prior, o); break;
-    default: impl_ = std::make_unique<Filter<5>>(prior, o); break;
+    case 2:
+      impl_ = std::make_unique<Filter<2>>(prior, o);
+      break;
+    case 3:
+      impl_ = std::make_unique<Filter<3>>(prior, o);
+      break;
+    case 4:
+      impl_ = std::make_unique<Filter<4>>(prior, o);
+      break;
+    default:
+      impl_ = std::make_unique<Filter<5>>(prior, o);
+      break;
   }
 }
 
@@ -206,10 +214,20 @@ AkfPsr::~AkfPsr() = default;
 AkfPsr::AkfPsr(AkfPsr&&) noexcept = default;
 AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 
-double AkfPsr::update(double z) { return impl_->update(z); }
-double AkfPsr::predict_only() { return impl_->predict_only(); }
-double AkfPsr::r_now() const { return impl_->r_now(); }
-Eigen::MatrixXd AkfPsr::measurement_covariance() const { return impl_->r_matrix(); }
-Eigen::MatrixXd AkfPsr::state_covariance() const { return impl_->p_matrix(); }
+double AkfPsr::update(double z) {
+  return impl_->update(z);
+}
+double AkfPsr::predict_only() {
+  return impl_->predict_only();
+}
+double AkfPsr::r_now() const {
+  return impl_->r_now();
+}
+Eigen::MatrixXd AkfPsr::measurement_covariance() const {
+  return impl_->r_matrix();
+}
+Eigen::MatrixXd AkfPsr::state_covariance() const {
+  return impl_->p_matrix();
+}
 
 }  // namespace driftflow

@@ -5,17 +5,18 @@
 #include <string>
 #include <vector>
 
-#include <driftflow/cc_estimate.hpp>
-#include <driftflow/error.hpp>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+
+#include <driftflow/cc_estimate.hpp>
+#include <driftflow/error.hpp>
 
 namespace driftflow {
 
 namespace {
 
-constexpr int kMaxM = 5;    // dimensions m = 1..5 are counted (m = 1 for C_s(1, r))
-constexpr int kRadii = 4;   // r_j = j sigma / 2, j = 1..4
+constexpr int kMaxM = 5;   // dimensions m = 1..5 are counted (m = 1 for C_s(1, r))
+constexpr int kRadii = 4;  // r_j = j sigma / 2, j = 1..4
 // A work item holds at most about this many pairs, so that lag 1 (a sixth of all pairs for
 // t_max = 200) does not leave the other threads idle.
 constexpr std::int64_t kPairsPerItem = std::int64_t{1} << 20;
@@ -158,8 +159,8 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max) {
                         const int n = N / it.t;
                         // Subseries s (0-based): y[s], y[s+t], ..., cut to n = floor(N/t).
                         for (int i = 0; i < n; ++i) sc.z[i] = y[it.s + i * it.t];
-                        count_diagonals(sc.z.data(), n, it.d_begin, it.d_end, r.data(),
-                                        sc.b.data(), counts[k]);
+                        count_diagonals(sc.z.data(), n, it.d_begin, it.d_end, r.data(), sc.b.data(),
+                                        counts[k]);
                       }
                     });
 
@@ -220,8 +221,8 @@ CcResult CcEstimate::choose(CcCurves curves) const {
     }
   }
   for (int t = 1; t <= t_max; ++t) {  // first t where S_bar is zero or has changed sign
-    if (sb[t - 1] == 0 || (t >= 2 && ((sb[t - 2] > 0 && sb[t - 1] < 0) ||
-                                      (sb[t - 2] < 0 && sb[t - 1] > 0)))) {
+    if (sb[t - 1] == 0 ||
+        (t >= 2 && ((sb[t - 2] > 0 && sb[t - 1] < 0) || (sb[t - 2] < 0 && sb[t - 1] > 0)))) {
       res.tau_zero_s = t;
       break;
     }
@@ -230,18 +231,21 @@ CcResult CcEstimate::choose(CcCurves curves) const {
   const int first = by_ds ? res.tau_localmin_ds : res.tau_zero_s;
   const int second = by_ds ? res.tau_zero_s : res.tau_localmin_ds;
   const char* first_name = by_ds ? "local minimum of dS_bar" : "zero crossing of S_bar";
-  const char* second_name = by_ds ? "the first zero crossing of S_bar" : "the first local "
-                                                                          "minimum of dS_bar";
+  const char* second_name = by_ds ? "the first zero crossing of S_bar"
+                                  : "the first local "
+                                    "minimum of dS_bar";
   if (first > 0) {
     res.tau = first;
   } else if (second > 0) {
     res.tau = second;
-    res.warnings.push_back(std::string("no ") + first_name + " in t = 1.." +
-                           std::to_string(t_max) + "; tau taken from " + second_name);
+    res.warnings.push_back(std::string("no ") + first_name + " in t = 1.." + std::to_string(t_max) +
+                           "; tau taken from " + second_name);
   } else {
     res.tau = 1;
-    res.warnings.push_back("neither dS_bar has a local minimum nor S_bar a zero crossing in t = "
-                           "1.." + std::to_string(t_max) + "; tau = 1");
+    res.warnings.push_back(
+        "neither dS_bar has a local minimum nor S_bar a zero crossing in t = "
+        "1.." +
+        std::to_string(t_max) + "; tau = 1");
   }
   res.tau_w = 1;
   for (int t = 2; t <= t_max; ++t) {
@@ -254,10 +258,10 @@ CcResult CcEstimate::choose(CcCurves curves) const {
   res.m_unclamped = dimension_unclamped(res.tau_w, res.tau);
   res.m = dimension(res.tau_w, res.tau);
   if (res.m != res.m_unclamped) {
-    res.warnings.push_back("m = " + std::to_string(res.m_unclamped) + " from tau_w = " +
-                           std::to_string(res.tau_w) + ", tau = " + std::to_string(res.tau) +
-                           " clamped to " + std::to_string(res.m) + " (2 <= m <= m_max = " +
-                           std::to_string(options_.m_max) + ")");
+    res.warnings.push_back(
+        "m = " + std::to_string(res.m_unclamped) + " from tau_w = " + std::to_string(res.tau_w) +
+        ", tau = " + std::to_string(res.tau) + " clamped to " + std::to_string(res.m) +
+        " (2 <= m <= m_max = " + std::to_string(options_.m_max) + ")");
   }
   res.curves = std::move(curves);
   return res;

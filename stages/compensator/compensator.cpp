@@ -25,8 +25,8 @@ void validate(const CompensatorOptions& o) {
   check_param(akf_params::b, o.b);
   check_param(akf_params::r_bound, o.r_bound);
   if (o.n_max != 0 && o.n_max < o.n_min) {
-    throw Error("n_max = " + std::to_string(o.n_max) + " must be at least n_min = " +
-                std::to_string(o.n_min));
+    throw Error("n_max = " + std::to_string(o.n_max) +
+                " must be at least n_min = " + std::to_string(o.n_min));
   }
   if (o.l != 0 && o.m != 0 && o.l <= o.m + 1) {
     throw Error("l = " + std::to_string(o.l) + " must be greater than m + 1 = " +
@@ -125,9 +125,15 @@ void Compensator::fit() {
   fitted_ = true;
 }
 
-int Compensator::tau() const { return akf_ ? akf_->tau() : 0; }
-int Compensator::m() const { return akf_ ? akf_->m() : 0; }
-int Compensator::l() const { return akf_ ? akf_->l() : 0; }
+int Compensator::tau() const {
+  return akf_ ? akf_->tau() : 0;
+}
+int Compensator::m() const {
+  return akf_ ? akf_->m() : 0;
+}
+int Compensator::l() const {
+  return akf_ ? akf_->l() : 0;
+}
 double Compensator::q() const {
   return akf_ ? akf_->q() : (ar1_ ? ar1_->q() : std::numeric_limits<double>::quiet_NaN());
 }

@@ -5,9 +5,10 @@
 #include <limits>
 #include <string>
 
+#include <nanoflann.hpp>
+
 #include <driftflow/error.hpp>
 #include <driftflow/neighbour_model.hpp>
-#include <nanoflann.hpp>
 
 namespace driftflow {
 
@@ -127,7 +128,7 @@ struct NeighbourModel<M>::Index {
   std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
   std::uint64_t tail_begin = 0;              // first library point not yet in a block
   int tail = NeighbourModel<M>::kDefaultTail;
-  std::size_t max_block = 0;                 // merges stop at this size
+  std::size_t max_block = 0;  // merges stop at this size
 
   std::unique_ptr<Node> take() {
     if (spare.empty()) return std::make_unique<Node>();
@@ -142,13 +143,12 @@ struct NeighbourModel<M>::Index {
 };
 
 template <int M>
-NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSearch search,
-                                  int tail)
+NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSearch search, int tail)
     : tau_(tau), span_((M - 1) * tau), n_max_(n_max), theiler_(theiler), search_(search) {
   if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
   if (static_cast<long long>(n_max) < static_cast<long long>(span_) + 3) {
-    throw Error("n_max = " + std::to_string(n_max) + " is too small for m = " +
-                std::to_string(M) + ", tau = " + std::to_string(tau) +
+    throw Error("n_max = " + std::to_string(n_max) + " is too small for m = " + std::to_string(M) +
+                ", tau = " + std::to_string(tau) +
                 ": the store must hold more than (m-1) tau + 2 values");
   }
   if (theiler < 0) throw Error("theiler = " + std::to_string(theiler) + " must be >= 0");
@@ -160,8 +160,8 @@ NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSear
   mask_ = points_.size() - 1;
   index_ = std::make_unique<Index>();
   index_->tail = tail;
-  index_->max_block = std::max<std::size_t>(static_cast<std::size_t>(tail),
-                                            static_cast<std::size_t>(n_max) / 2);
+  index_->max_block =
+      std::max<std::size_t>(static_cast<std::size_t>(tail), static_cast<std::size_t>(n_max) / 2);
 }
 
 template <int M>
@@ -216,24 +216,24 @@ void NeighbourModel<M>::push(double y) {
   auto node = ix.take();
   node->block.base = ix.tail_begin;
   node->block.level = 0;
-  for (std::uint64_t j = ix.tail_begin; j < lib_end; ++j) node->block.pts.push_back(points_[j & mask_]);
+  for (std::uint64_t j = ix.tail_begin; j < lib_end; ++j)
+    node->block.pts.push_back(points_[j & mask_]);
   ix.tail_begin = lib_end;
   // Merge while the previous block is no larger than the new one, within the size cap.
   while (!ix.blocks.empty()) {
     auto& prev = ix.blocks.back();
     const std::uint64_t prev_live_begin = std::max(prev->block.base, oldest_);
     const std::size_t prev_live = static_cast<std::size_t>(prev->block.end() - prev_live_begin);
-    if (prev_live > node->block.pts.size() ||
-        prev_live + node->block.pts.size() > ix.max_block) {
+    if (prev_live > node->block.pts.size() || prev_live + node->block.pts.size() > ix.max_block) {
       break;
     }
     auto merged = ix.take();
     merged->block.base = prev_live_begin;
     merged->block.level = std::max(prev->block.level, node->block.level) + 1;
     const auto& pp = prev->block.pts;
-    merged->block.pts.insert(merged->block.pts.end(),
-                             pp.begin() + static_cast<std::ptrdiff_t>(prev_live_begin - prev->block.base),
-                             pp.end());
+    merged->block.pts.insert(
+        merged->block.pts.end(),
+        pp.begin() + static_cast<std::ptrdiff_t>(prev_live_begin - prev->block.base), pp.end());
     merged->block.pts.insert(merged->block.pts.end(), node->block.pts.begin(),
                              node->block.pts.end());
     ix.give(std::move(node));
@@ -259,8 +259,8 @@ template <int M>
 std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
   const std::uint64_t lo = library_begin(), hi = library_end();
   if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
-    throw Error("the library holds " + std::to_string(hi - lo) + " phase points, fewer than l = " +
-                std::to_string(l));
+    throw Error("the library holds " + std::to_string(hi - lo) +
+                " phase points, fewer than l = " + std::to_string(l));
   }
   result_.resize(static_cast<std::size_t>(l));
   KnnSet set(result_.data(), l, lo, hi);
@@ -274,8 +274,8 @@ std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
   if (search_ == NeighbourSearch::brute_force) return nearest_brute_force(l);
   const std::uint64_t lo = library_begin(), hi = library_end();
   if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
-    throw Error("the library holds " + std::to_string(hi - lo) + " phase points, fewer than l = " +
-                std::to_string(l));
+    throw Error("the library holds " + std::to_string(hi - lo) +
+                " phase points, fewer than l = " + std::to_string(l));
   }
   result_.resize(static_cast<std::size_t>(l));
   KnnSet set(result_.data(), l, lo, hi);

@@ -20,10 +20,10 @@ struct Field {
 };
 
 struct Row {
-  std::string text;          // the line as read, without its line ending
-  std::size_t line = 0;      // 1-based line number in the file (the header is line 1)
+  std::string text;      // the line as read, without its line ending
+  std::size_t line = 0;  // 1-based line number in the file (the header is line 1)
   std::vector<Field> fields;
-  std::string unquoted;      // storage for quoted fields, referenced by `fields`
+  std::string unquoted;  // storage for quoted fields, referenced by `fields`
 };
 
 // Splits `row.text` into `row.fields`. Returns false and sets `error` for an unterminated quote.
