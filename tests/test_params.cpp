@@ -33,11 +33,10 @@ TEST_CASE("check_param rejects values outside the declared range, naming the par
 }
 
 TEST_CASE("a special value is accepted beside the range and shown as auto") {
-  CHECK_NOTHROW(check_param(compensator_params::tau, 0));
-  CHECK_THROWS_AS(check_param(compensator_params::tau, -1), Error);
-  CHECK(default_text(compensator_params::tau) == "auto");
-  CHECK(range_text(compensator_params::m).find("or auto (estimate with the C-C method)") !=
-        std::string::npos);
+  CHECK_NOTHROW(check_param(neighbour_params::tau, 0));
+  CHECK_THROWS_AS(check_param(neighbour_params::tau, -1), Error);
+  CHECK(default_text(neighbour_params::tau) == "auto");
+  CHECK(range_text(neighbour_params::m).find("or auto (from cc_estimate)") != std::string::npos);
 }
 
 TEST_CASE("choices map to enum values by position") {

@@ -33,8 +33,8 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
   f.add(app, compensator_params::method);
   f.add(app, compensator_params::n_min);
   f.add(app, neighbour_params::n_max);
-  f.add(app, compensator_params::tau);
-  f.add(app, compensator_params::m);
+  f.add(app, neighbour_params::tau);
+  f.add(app, neighbour_params::m);
   f.add(app, neighbour_params::l);
   f.add(app, akf_params::transition);
   f.add(app, akf_params::adaptive);
@@ -53,8 +53,8 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
 
 // The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
 constexpr const ParamSpec* kAkfOnly[] = {&neighbour_params::n_max,
-                                         &compensator_params::tau,
-                                         &compensator_params::m,
+                                         &neighbour_params::tau,
+                                         &neighbour_params::m,
                                          &neighbour_params::l,
                                          &akf_params::transition,
                                          &akf_params::adaptive,
@@ -78,8 +78,8 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   o.method = f.choice_as<Method>(compensator_params::method);
   o.n_min = f.integer(compensator_params::n_min);
   o.n_max = f.integer(neighbour_params::n_max);
-  o.tau = f.integer(compensator_params::tau);
-  o.m = f.integer(compensator_params::m);
+  o.tau = f.integer(neighbour_params::tau);
+  o.m = f.integer(neighbour_params::m);
   o.l = f.integer(neighbour_params::l);
   o.transition = f.choice_as<Transition>(akf_params::transition);
   o.adaptive = f.choice_as<Adaptive>(akf_params::adaptive);

@@ -135,6 +135,9 @@ class AkfPsr {
   // options (l <= m + 1, m outside 2..5, n_max below the prior's length, ...) or a prior too
   // short for the phase space.
   AkfPsr(std::span<const double> prior, const AkfPsrOptions& options);
+  // The same with a neighbour model built beforehand (by the neighbours stage): it must hold
+  // the prior's last n_max values and match m, tau and n_max of the options, or this throws.
+  AkfPsr(std::span<const double> prior, const AkfPsrOptions& options, AnyNeighbourModel neighbours);
   ~AkfPsr();
   AkfPsr(AkfPsr&&) noexcept;
   AkfPsr& operator=(AkfPsr&&) noexcept;

@@ -84,6 +84,7 @@ struct CcResult {
   int tau_localmin_ds = 0;  // first local minimum of dS_bar; 0 when there is none
   int tau_zero_s = 0;       // first zero or sign change of S_bar; 0 when there is none
   std::vector<std::string> warnings;  // fallbacks, clamps, a minimum at the end of the range
+  CcOptions options;                  // the options of the estimate
 };
 
 class CcEstimate {

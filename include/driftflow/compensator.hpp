@@ -29,6 +29,7 @@
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
 #include <driftflow/params.hpp>
+#include <driftflow/stage.hpp>
 
 namespace driftflow {
 
@@ -54,29 +55,7 @@ inline constexpr ParamSpec n_min{
     5000,
     {},
     "prior samples per lane before compensation starts (>= 7 t_max when tau or m is estimated)"};
-inline constexpr ParamSpec tau{"tau",
-                               ParamType::integer,
-                               "samples",
-                               1,
-                               10000,
-                               0,
-                               {},
-                               "phase-space lag",
-                               true,
-                               0,
-                               "estimate with the C-C method"};
-inline constexpr ParamSpec m{"m",
-                             ParamType::integer,
-                             "",
-                             2,
-                             5,
-                             0,
-                             {},
-                             "embedding dimension (eq. 12)",
-                             true,
-                             0,
-                             "estimate with the C-C method"};
-inline constexpr const ParamSpec* all[] = {&method, &n_min, &tau, &m};
+inline constexpr const ParamSpec* all[] = {&method, &n_min};
 }  // namespace compensator_params
 
 // Plain fields; every default comes from the parameter declarations.
@@ -84,8 +63,8 @@ struct CompensatorOptions {
   Method method = choice_default<Method>(compensator_params::method);
   int n_min = param_default<int>(compensator_params::n_min);
   int n_max = param_default<int>(neighbour_params::n_max);  // 0 = n_min
-  int tau = param_default<int>(compensator_params::tau);    // 0 = estimate
-  int m = param_default<int>(compensator_params::m);        // 0 = estimate
+  int tau = param_default<int>(neighbour_params::tau);      // 0 = estimate
+  int m = param_default<int>(neighbour_params::m);          // 0 = estimate
   int l = param_default<int>(neighbour_params::l);          // 0 = 2m + 2
   Transition transition = choice_default<Transition>(akf_params::transition);
   Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
@@ -127,7 +106,7 @@ class Compensator {
   double push(double raw);
 
   // True once the prior window is complete and the model is fitted.
-  bool ready() const { return fitted_; }
+  bool ready() const;
   std::uint64_t samples() const { return pushed_; }
   std::uint64_t nonfinite() const { return nonfinite_; }
   const CompensatorOptions& options() const { return options_; }
@@ -140,26 +119,24 @@ class Compensator {
   double q() const;
   double r() const;
   // The C-C estimate, when tau or m were estimated; nullptr otherwise.
-  const CcResult* cc() const { return cc_ ? &*cc_ : nullptr; }
-  const OutlierClip* clip() const { return clip_ ? &*clip_ : nullptr; }
-  const Normaliser* normaliser() const { return norm_ ? &*norm_ : nullptr; }
-  const AkfPsr* akf() const { return akf_ ? &*akf_ : nullptr; }
-  const Ar1Kalman* ar1() const { return ar1_ ? &*ar1_ : nullptr; }
+  const CcResult* cc() const;
+  const OutlierClip* clip() const;
+  const Normaliser* normaliser() const;
+  const AkfPsr* akf() const;
+  const Ar1Kalman* ar1() const;
+  // Everything the lane's stages learnt on the prior window; nullptr before ready().
+  const LaneModel* model() const;
 
  private:
-  void fit();
-
   CompensatorOptions options_;
-  std::vector<double> prior_;
+  std::unique_ptr<LaneChain> chain_;
   std::uint64_t pushed_ = 0;
   std::uint64_t nonfinite_ = 0;
-  bool fitted_ = false;
   std::optional<std::string> failure_;  // the fit's error, once it failed
-  std::optional<OutlierClip> clip_;
-  std::optional<Normaliser> norm_;
-  std::optional<CcResult> cc_;
-  std::optional<AkfPsr> akf_;
-  std::optional<Ar1Kalman> ar1_;
 };
+
+// The lane stages that a Compensator with these options runs, in order: outlier_clip,
+// normalise, cc_estimate (unless tau and m are given), neighbours, akf; or ar1_kf alone.
+std::vector<StageRunner> compensator_stages(const CompensatorOptions& options);
 
 }  // namespace driftflow

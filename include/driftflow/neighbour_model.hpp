@@ -26,6 +26,7 @@
 #include <memory>
 #include <span>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Core>
@@ -45,6 +46,12 @@ enum class NeighbourSearch { kdtree, brute_force };
 
 namespace neighbour_params {
 inline constexpr std::string_view search_choices[] = {"kdtree", "brute_force"};
+inline constexpr ParamSpec tau{
+    "tau", ParamType::integer, "samples", 1, 10000, 0, {}, "phase-space lag", true,
+    0,     "from cc_estimate"};
+inline constexpr ParamSpec m{
+    "m", ParamType::integer, "", 2, 5, 0, {}, "embedding dimension (eq. 12)", true,
+    0,   "from cc_estimate"};
 inline constexpr ParamSpec n_max{
     "n_max",   ParamType::integer,
     "samples", 500,
@@ -71,7 +78,7 @@ inline constexpr ParamSpec search{"search",
                                   0,
                                   search_choices,
                                   "neighbour search: incremental KD-tree or a scan of every point"};
-inline constexpr const ParamSpec* all[] = {&n_max, &l, &theiler, &search};
+inline constexpr const ParamSpec* all[] = {&tau, &m, &n_max, &l, &theiler, &search};
 }  // namespace neighbour_params
 
 template <int M>
@@ -80,6 +87,7 @@ class NeighbourModel {
 
  public:
   using Point = Eigen::Matrix<double, M, 1>;
+  static constexpr int kDimension = M;
   // Number of new library points collected before they become a tree.
   static constexpr int kDefaultTail = 32;
 
@@ -96,6 +104,8 @@ class NeighbourModel {
   void push(double y);
 
   int tau() const { return tau_; }
+  int theiler() const { return theiler_; }
+  NeighbourSearch search() const { return search_; }
   int span() const { return span_; }
   int n_max() const { return n_max_; }
   std::uint64_t values_pushed() const { return pushed_; }
@@ -134,5 +144,21 @@ extern template class NeighbourModel<2>;
 extern template class NeighbourModel<3>;
 extern template class NeighbourModel<4>;
 extern template class NeighbourModel<5>;
+
+// The paper's conditions on a phase space of dimension m and lag tau over a window of `prior`
+// values: m in 2..5, tau >= 1, l > m + 1, and at least l library points (phase points with a
+// stored successor, outside the Theiler window). Throws driftflow::Error naming the value.
+void check_phase_space(int m, int tau, int l, int theiler, std::size_t prior);
+
+// A neighbour model of any dimension m = 2..5 (empty: none built yet).
+using AnyNeighbourModel = std::variant<std::monostate, NeighbourModel<2>, NeighbourModel<3>,
+                                       NeighbourModel<4>, NeighbourModel<5>>;
+
+// An empty model of dimension m; throws driftflow::Error for m outside 2..5 and as the
+// constructor does.
+AnyNeighbourModel make_neighbour_model(int m, int tau, int n_max, int theiler = 0,
+                                       NeighbourSearch search = NeighbourSearch::kdtree);
+// The dimension of a model, 0 when empty.
+int dimension_of(const AnyNeighbourModel& model);
 
 }  // namespace driftflow

@@ -2,6 +2,8 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
+#include <variant>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -30,10 +32,9 @@ class Filter final : public AkfPsr::Impl {
   using Vec = Eigen::Matrix<double, M, 1>;
   using Mat = Eigen::Matrix<double, M, M>;
 
-  Filter(std::span<const double> prior, const AkfPsrOptions& o)
-      : o_(o), model_(o.tau, o.n_max, o.theiler, o.search), span_((M - 1) * o.tau) {
-    const std::size_t keep = std::min(prior.size(), static_cast<std::size_t>(o.n_max));
-    for (std::size_t i = prior.size() - keep; i < prior.size(); ++i) model_.push(prior[i]);
+  // `model`: the neighbour model, already holding the prior's last n_max values.
+  Filter(std::span<const double> prior, const AkfPsrOptions& o, NeighbourModel<M>&& model)
+      : o_(o), model_(std::move(model)), span_((M - 1) * o.tau) {
     z_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
     for (int i = 0; i <= span_; ++i)
       push_z(prior[prior.size() - 1 - static_cast<std::size_t>(span_ - i)]);
@@ -155,38 +156,23 @@ class Filter final : public AkfPsr::Impl {
 
 }  // namespace
 
-AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : options_(options) {
+AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options)
+    : AkfPsr(prior, options, AnyNeighbourModel{}) {}
+
+AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
+               AnyNeighbourModel neighbours)
+    : options_(options) {
   AkfPsrOptions& o = options_;
-  if (o.m < 2 || o.m > 5) {
-    throw Error("m = " + std::to_string(o.m) + " is outside 2..5 (the paper's eq. 12)");
-  }
-  if (o.tau < 1) throw Error("tau = " + std::to_string(o.tau) + " must be at least 1");
   if (o.l == 0) o.l = 2 * o.m + 2;
-  if (o.l <= o.m + 1) {
-    throw Error("l = " + std::to_string(o.l) + " must be greater than m + 1 = " +
-                std::to_string(o.m + 1) + " (the paper's condition on the neighbours)");
-  }
-  check_param(neighbour_params::l, o.l);
+  check_phase_space(o.m, o.tau, o.l, o.theiler, prior.size());
   if (o.n_max == 0) o.n_max = static_cast<int>(prior.size());
   if (static_cast<std::size_t>(o.n_max) < prior.size()) {
     throw Error("n_max = " + std::to_string(o.n_max) + " is smaller than the prior window (" +
                 std::to_string(prior.size()) + " samples); n_max >= n_min");
   }
-  check_param(neighbour_params::theiler, o.theiler);
   check_param(akf_params::ridge, o.ridge);
   check_param(akf_params::b, o.b);
   check_param(akf_params::r_bound, o.r_bound);
-  const int span = (o.m - 1) * o.tau;
-  // The library (phase points with a stored successor, minus the Theiler window) must hold at
-  // least l points from the start.
-  const long long library =
-      static_cast<long long>(prior.size()) - span - 1 - static_cast<long long>(o.theiler);
-  if (library < o.l) {
-    throw Error("the prior window of " + std::to_string(prior.size()) + " samples gives only " +
-                std::to_string(std::max(0LL, library)) + " library phase points for m = " +
-                std::to_string(o.m) + ", tau = " + std::to_string(o.tau) +
-                "; l = " + std::to_string(o.l) + " are needed");
-  }
   const Ar1Fit fit = fit_ar1(prior);  // also rejects non-finite and constant priors
   if (o.r < 0) o.r = fit.variance;
   if (o.q < 0) o.q = fit.w;
@@ -194,20 +180,36 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options) : op
   check_param(akf_params::r, o.r);
   check_param(akf_params::q, o.q);
   check_param(akf_params::p0, o.p0);
-  switch (o.m) {
-    case 2:
-      impl_ = std::make_unique<Filter<2>>(prior, o);
-      break;
-    case 3:
-      impl_ = std::make_unique<Filter<3>>(prior, o);
-      break;
-    case 4:
-      impl_ = std::make_unique<Filter<4>>(prior, o);
-      break;
-    default:
-      impl_ = std::make_unique<Filter<5>>(prior, o);
-      break;
+  const std::size_t keep = std::min(prior.size(), static_cast<std::size_t>(o.n_max));
+  if (neighbours.index() == 0) {
+    neighbours = make_neighbour_model(o.m, o.tau, o.n_max, o.theiler, o.search);
+    std::visit(
+        [&](auto& nm) {
+          if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
+            for (std::size_t i = prior.size() - keep; i < prior.size(); ++i) nm.push(prior[i]);
+          }
+        },
+        neighbours);
   }
+  // A model built elsewhere (the neighbours stage) must be the one these options describe.
+  std::visit(
+      [&](auto& nm) {
+        using T = std::decay_t<decltype(nm)>;
+        if constexpr (!std::is_same_v<T, std::monostate>) {
+          if (dimension_of(neighbours) != o.m || nm.tau() != o.tau || nm.n_max() != o.n_max ||
+              nm.values_pushed() != keep) {
+            throw Error(
+                "the neighbour model (m = " + std::to_string(dimension_of(neighbours)) +
+                ", tau = " + std::to_string(nm.tau()) + ", n_max = " + std::to_string(nm.n_max()) +
+                ", " + std::to_string(nm.values_pushed()) +
+                " values) does not match the filter (m = " + std::to_string(o.m) +
+                ", tau = " + std::to_string(o.tau) + ", n_max = " + std::to_string(o.n_max) + ", " +
+                std::to_string(keep) + " prior values)");
+          }
+          impl_ = std::make_unique<Filter<T::kDimension>>(prior, o, std::move(nm));
+        }
+      },
+      neighbours);
 }
 
 AkfPsr::~AkfPsr() = default;

@@ -264,6 +264,7 @@ CcResult CcEstimate::choose(CcCurves curves) const {
         " (2 <= m <= m_max = " + std::to_string(options_.m_max) + ")");
   }
   res.curves = std::move(curves);
+  res.options = options_;
   return res;
 }
 

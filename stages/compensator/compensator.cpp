@@ -6,13 +6,20 @@
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
 
+#include "akf/akf_stage.hpp"
+#include "ar1_kf/ar1_kf_stage.hpp"
+#include "cc_estimate/cc_estimate_stage.hpp"
+#include "neighbours/neighbours_stage.hpp"
+#include "normalise/normalise_stage.hpp"
+#include "outlier_clip/outlier_clip_stage.hpp"
+
 namespace driftflow {
 
 void validate(const CompensatorOptions& o) {
   check_param(compensator_params::n_min, o.n_min);
   check_param(neighbour_params::n_max, o.n_max);
-  check_param(compensator_params::tau, o.tau);
-  check_param(compensator_params::m, o.m);
+  check_param(neighbour_params::tau, o.tau);
+  check_param(neighbour_params::m, o.m);
   check_param(neighbour_params::l, o.l);
   if (o.q >= 0) check_param(akf_params::q, o.q);
   if (o.r >= 0) check_param(akf_params::r, o.r);
@@ -37,9 +44,45 @@ void validate(const CompensatorOptions& o) {
   }
 }
 
+std::vector<StageRunner> compensator_stages(const CompensatorOptions& o) {
+  std::vector<StageRunner> stages;
+  if (o.method == Method::ar1_kf) {
+    // The paper's baseline is fitted on the raw prior, not clipped (spec section 7).
+    stages.emplace_back("ar1_kf", std::make_unique<Ar1KfStage>());
+    return stages;
+  }
+  stages.emplace_back("outlier_clip", std::make_unique<OutlierClipStage>(
+                                          OutlierClipOptions{o.k_sigma, o.clip_apply}));
+  stages.emplace_back("normalise", std::make_unique<NormaliseStage>());
+  if (o.tau == 0 || o.m == 0) {
+    stages.emplace_back("cc_estimate", std::make_unique<CcEstimateStage>(
+                                           CcOptions{o.t_max, o.tau_rule, o.m_rule, o.m_max}));
+  }
+  NeighboursOptions n;
+  n.tau = o.tau;
+  n.m = o.m;
+  n.n_max = o.n_max;
+  n.l = o.l;
+  n.theiler = o.theiler;
+  n.search = o.search;
+  stages.emplace_back("neighbours", std::make_unique<NeighboursStage>(n));
+  AkfStageOptions a;
+  a.transition = o.transition;
+  a.adaptive = o.adaptive;
+  a.q = o.q;
+  a.r = o.r;
+  a.p0 = o.p0;
+  a.ridge = o.ridge;
+  a.b = o.b;
+  a.r_bound = o.r_bound;
+  stages.emplace_back("akf", std::make_unique<AkfStage>(a));
+  return stages;
+}
+
 Compensator::Compensator(const CompensatorOptions& options) : options_(options) {
   validate(options_);
-  prior_.reserve(static_cast<std::size_t>(options_.n_min));
+  chain_ = std::make_unique<LaneChain>("", static_cast<std::uint64_t>(options_.n_min),
+                                       compensator_stages(options_));
 }
 
 Compensator::~Compensator() = default;
@@ -48,97 +91,62 @@ Compensator& Compensator::operator=(Compensator&&) noexcept = default;
 
 double Compensator::push(double raw) {
   // A compensator whose fit failed stays failed: passing raw values on would look like
-  // compensation, and collecting more prior would grow without bound.
+  // compensation.
   if (failure_) throw Error(*failure_);
-  const std::uint64_t k = pushed_++;
-  if (!fitted_) {
-    if (!std::isfinite(raw)) {
-      throw Error("sample " + std::to_string(k) + " inside the prior window (n_min = " +
-                      std::to_string(options_.n_min) + ") is not a finite number",
-                  k);
-    }
-    prior_.push_back(raw);
-    if (prior_.size() == static_cast<std::size_t>(options_.n_min)) {
-      try {
-        fit();
-      } catch (const Error& e) {
-        failure_ = e.what();
-        prior_.clear();
-        prior_.shrink_to_fit();
-        throw;
-      }
-    }
-    return raw;
+  const bool was_ready = chain_->fitted();
+  Sample s{raw, raw, 0};
+  if (!std::isfinite(raw)) s.flags = Sample::missing;
+  ++pushed_;
+  try {
+    chain_->push({&s, 1});
+  } catch (const Error& e) {
+    if (!was_ready) failure_ = e.what();
+    throw;
   }
-  if (!std::isfinite(raw)) {
-    ++nonfinite_;
-    if (akf_) akf_->predict_only();
-    if (ar1_) ar1_->predict_only();
-    return std::numeric_limits<double>::quiet_NaN();
-  }
-  if (ar1_) return ar1_->update(raw);
-  const double z = norm_->forward(clip_->stream(raw));
-  return norm_->inverse(akf_->update(z));
+  if (was_ready && (s.flags & Sample::missing)) ++nonfinite_;
+  return output_of(s, chain_->model());
 }
 
-void Compensator::fit() {
-  const CompensatorOptions& o = options_;
-  if (o.method == Method::ar1_kf) {
-    // The paper's baseline is fitted on the raw prior, not clipped (spec section 7).
-    ar1_.emplace(Ar1Kalman::from_prior(prior_));
-  } else {
-    clip_.emplace(OutlierClip::fit(prior_, {o.k_sigma, o.clip_apply}));
-    std::vector<double> y = prior_;
-    clip_->clamp_prior(y);
-    norm_.emplace(Normaliser::fit(y));
-    for (double& v : y) v = norm_->forward(v);
-    int tau = o.tau, m = o.m;
-    if (tau == 0 || m == 0) {
-      const CcEstimate cc({o.t_max, o.tau_rule, o.m_rule, o.m_max});
-      cc_.emplace(cc(y));
-      if (tau == 0) tau = cc_->tau;
-      if (m == 0) {
-        // A given tau with an estimated m: the dimension follows the delay window,
-        // m = tau_w / tau + 1 (eq. 12), for the tau in use.
-        m = tau == cc_->tau ? cc_->m : cc.dimension(cc_->tau_w, tau);
-      }
-    }
-    AkfPsrOptions a;
-    a.tau = tau;
-    a.m = m;
-    a.l = o.l;
-    a.n_max = o.n_max == 0 ? o.n_min : o.n_max;
-    a.theiler = o.theiler;
-    a.search = o.search;
-    a.transition = o.transition;
-    a.adaptive = o.adaptive;
-    a.q = o.q;
-    a.r = o.r;
-    a.p0 = o.p0;
-    a.ridge = o.ridge;
-    a.b = o.b;
-    a.r_bound = o.r_bound;
-    akf_.emplace(y, a);
-  }
-  prior_.clear();
-  prior_.shrink_to_fit();
-  fitted_ = true;
+bool Compensator::ready() const {
+  return chain_->fitted();
+}
+const LaneModel* Compensator::model() const {
+  return chain_->model();
 }
 
 int Compensator::tau() const {
-  return akf_ ? akf_->tau() : 0;
+  return model() && model()->akf ? model()->tau : 0;
 }
 int Compensator::m() const {
-  return akf_ ? akf_->m() : 0;
+  return model() && model()->akf ? model()->m : 0;
 }
 int Compensator::l() const {
-  return akf_ ? akf_->l() : 0;
+  return model() && model()->akf ? model()->l : 0;
 }
 double Compensator::q() const {
-  return akf_ ? akf_->q() : (ar1_ ? ar1_->q() : std::numeric_limits<double>::quiet_NaN());
+  if (const AkfPsr* a = akf()) return a->q();
+  if (const Ar1Kalman* k = ar1()) return k->q();
+  return std::numeric_limits<double>::quiet_NaN();
 }
 double Compensator::r() const {
-  return akf_ ? akf_->r() : (ar1_ ? ar1_->r() : std::numeric_limits<double>::quiet_NaN());
+  if (const AkfPsr* a = akf()) return a->r();
+  if (const Ar1Kalman* k = ar1()) return k->r();
+  return std::numeric_limits<double>::quiet_NaN();
+}
+const CcResult* Compensator::cc() const {
+  return model() && model()->cc ? &*model()->cc : nullptr;
+}
+const OutlierClip* Compensator::clip() const {
+  return model() && model()->clip ? &*model()->clip : nullptr;
+}
+const Normaliser* Compensator::normaliser() const {
+  return model() && model()->normaliser ? &*model()->normaliser : nullptr;
+}
+const AkfPsr* Compensator::akf() const {
+  return model() ? model()->akf : nullptr;
+}
+const Ar1Kalman* Compensator::ar1() const {
+  return model() ? model()->ar1 : nullptr;
 }
 
 }  // namespace driftflow

@@ -1,3 +1,4 @@
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -26,15 +27,41 @@ int choice_index(const ParamSpec& p, std::string_view text) {
 }
 
 std::string default_text(const ParamSpec& p) {
-  if (p.type == ParamType::choice) {
-    return std::string(p.choices[static_cast<std::size_t>(p.default_value)]);
+  switch (p.type) {
+    case ParamType::choice:
+      return std::string(p.choices[static_cast<std::size_t>(p.default_value)]);
+    case ParamType::text:
+      return p.required ? "(required)" : std::string(p.default_string);
+    case ParamType::text_list:
+      return p.required ? "(required)" : "[]";
+    default:
+      break;
   }
+  if (p.required) return "(required)";
   if (p.has_special) return "auto";
   return number_text(p.default_value);
 }
 
+std::string type_text(const ParamSpec& p) {
+  switch (p.type) {
+    case ParamType::integer:
+      return "integer";
+    case ParamType::real:
+      return "number";
+    case ParamType::choice:
+      return range_text(p);
+    case ParamType::text:
+      return "text";
+    case ParamType::text_list:
+      return "list of names";
+  }
+  return "";
+}
+
 std::string range_text(const ParamSpec& p) {
   std::string out;
+  if (p.type == ParamType::text) return "text";
+  if (p.type == ParamType::text_list) return "a list of names, [a, b, c]";
   if (p.type == ParamType::choice) {
     out = "one of";
     for (std::size_t i = 0; i < p.choices.size(); ++i) {
@@ -67,6 +94,112 @@ void check_param(const ParamSpec& p, double value) {
   }
   throw Error(std::string(p.name) + " = " + number_text(value) + " " + what + ": expected " +
               range_text(p));
+}
+
+ParamValue parse_param(const ParamSpec& p, std::string_view text) {
+  switch (p.type) {
+    case ParamType::text:
+      return std::string(text);
+    case ParamType::text_list:
+      throw Error("expected a list of names, [a, b, c]");
+    case ParamType::choice: {
+      const int i = choice_index(p, text);
+      if (i < 0) throw Error("'" + std::string(text) + "' is not " + range_text(p));
+      return static_cast<double>(i);
+    }
+    case ParamType::integer:
+    case ParamType::real:
+      break;
+  }
+  if (text == "auto") {
+    if (!p.has_special) throw Error("'auto' is not accepted: expected " + range_text(p));
+    return p.special_value;
+  }
+  // Decimal notation only (no hex, no leading '+' games): strtod would take "0x1F".
+  double v = 0;
+  std::string_view t = text;
+  while (!t.empty() && t.front() == ' ') t.remove_prefix(1);
+  while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
+  const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+  if (t.empty() || ec != std::errc() || end != t.data() + t.size()) {
+    throw Error("'" + std::string(text) + "' is not a number: expected " + range_text(p));
+  }
+  try {
+    check_param(p, v);
+  } catch (const Error& e) {
+    // Drop the "name = " prefix: the caller names the parameter.
+    const std::string m = e.what();
+    const auto at = m.find(" = ");
+    throw Error(at == std::string::npos ? m : m.substr(at + 3));
+  }
+  return v;
+}
+
+ParamValues::ParamValues(std::span<const ParamSpec* const> specs) {
+  for (const ParamSpec* p : specs) {
+    if (p->required) continue;
+    Slot s;
+    switch (p->type) {
+      case ParamType::text:
+        s.value = std::string(p->default_string);
+        break;
+      case ParamType::text_list:
+        s.value = std::vector<std::string>{};
+        break;
+      case ParamType::choice:
+        s.value = p->default_value;
+        break;
+      default:
+        s.value = param_default<double>(*p);
+        break;
+    }
+    slots_.emplace(std::string(p->name), std::move(s));
+  }
+}
+
+void ParamValues::set(const ParamSpec& p, ParamValue v) {
+  slots_[std::string(p.name)] = Slot{std::move(v), true};
+}
+
+bool ParamValues::given(const ParamSpec& p) const {
+  const auto it = slots_.find(p.name);
+  return it != slots_.end() && it->second.given;
+}
+
+bool ParamValues::has(const ParamSpec& p) const {
+  return slots_.find(p.name) != slots_.end();
+}
+
+const ParamValues::Slot& ParamValues::slot(const ParamSpec& p) const {
+  const auto it = slots_.find(p.name);
+  if (it == slots_.end()) throw Error("parameter " + std::string(p.name) + " has no value");
+  return it->second;
+}
+
+double ParamValues::number(const ParamSpec& p) const {
+  return std::get<double>(slot(p).value);
+}
+const std::string& ParamValues::text(const ParamSpec& p) const {
+  return std::get<std::string>(slot(p).value);
+}
+const std::vector<std::string>& ParamValues::list(const ParamSpec& p) const {
+  return std::get<std::vector<std::string>>(slot(p).value);
+}
+
+std::string ParamValues::describe(const ParamSpec& p) const {
+  const auto it = slots_.find(p.name);
+  if (it == slots_.end()) return "(unset)";
+  const ParamValue& v = it->second.value;
+  if (const auto* l = std::get_if<std::vector<std::string>>(&v)) {
+    std::string s = "[";
+    for (std::size_t i = 0; i < l->size(); ++i) s += (i ? ", " : "") + (*l)[i];
+    return s + "]";
+  }
+  if (const auto* t = std::get_if<std::string>(&v)) return *t;
+  const double d = std::get<double>(v);
+  if (p.type == ParamType::choice) return std::string(p.choices[static_cast<std::size_t>(d)]);
+  if (p.has_special && d == p.special_value) return "auto";
+  return number_text(d);
 }
 
 }  // namespace driftflow

@@ -300,4 +300,45 @@ template class NeighbourModel<3>;
 template class NeighbourModel<4>;
 template class NeighbourModel<5>;
 
+void check_phase_space(int m, int tau, int l, int theiler, std::size_t prior) {
+  if (m < 2 || m > 5) {
+    throw Error("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
+  }
+  if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
+  if (l <= m + 1) {
+    throw Error("l = " + std::to_string(l) + " must be greater than m + 1 = " +
+                std::to_string(m + 1) + " (the paper's condition on the neighbours)");
+  }
+  check_param(neighbour_params::l, l);
+  check_param(neighbour_params::theiler, theiler);
+  const long long span = static_cast<long long>(m - 1) * tau;
+  const long long library = static_cast<long long>(prior) - span - 1 - theiler;
+  if (library < l) {
+    throw Error("the prior window of " + std::to_string(prior) + " samples gives only " +
+                std::to_string(std::max(0LL, library)) +
+                " library phase points for m = " + std::to_string(m) +
+                ", tau = " + std::to_string(tau) + "; l = " + std::to_string(l) + " are needed");
+  }
+}
+
+AnyNeighbourModel make_neighbour_model(int m, int tau, int n_max, int theiler,
+                                       NeighbourSearch search) {
+  switch (m) {
+    case 2:
+      return NeighbourModel<2>(tau, n_max, theiler, search);
+    case 3:
+      return NeighbourModel<3>(tau, n_max, theiler, search);
+    case 4:
+      return NeighbourModel<4>(tau, n_max, theiler, search);
+    case 5:
+      return NeighbourModel<5>(tau, n_max, theiler, search);
+    default:
+      throw Error("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
+  }
+}
+
+int dimension_of(const AnyNeighbourModel& model) {
+  return model.index() == 0 ? 0 : static_cast<int>(model.index()) + 1;
+}
+
 }  // namespace driftflow

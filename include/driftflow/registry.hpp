@@ -1,0 +1,77 @@
+// The registry of stage types: every source, lane stage and sink a pipeline can name, with its
+// parameter declarations, a one-line summary, where it comes from, and a factory. YAML
+// validation, `driftflow stages` and the generated reference all read from it.
+//
+// Threading: fill a registry from one thread, then read it from any number. Lifetime: the
+// StageType objects live as long as their registry; pointers to them stay valid while entries
+// are added.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <driftflow/params.hpp>
+#include <driftflow/stage.hpp>
+
+namespace driftflow {
+
+class Source;
+class Sink;
+struct SourceContext;
+struct SinkContext;
+
+// source: makes lanes from a file or a device; lane: one step of every lane; sink: takes the
+// lanes' outputs.
+enum class StageKind { source, lane, sink };
+std::string_view kind_name(StageKind kind);
+
+// What a stage's check may look at besides its own values.
+struct StageCheck {
+  std::uint64_t n_min = 0;          // the pipeline's prior window
+  std::vector<std::string> before;  // the lane stages before this one, by type name, in order
+};
+
+struct StageType {
+  std::string name;  // as written in YAML `type:`
+  StageKind kind = StageKind::lane;
+  std::string summary;  // one line
+  std::string details;  // a paragraph for `driftflow stages NAME`; may be empty
+  std::vector<const ParamSpec*> params;
+  std::string origin = "built-in";  // or the plugin's path and version
+  // Checks the parameter values against each other, the pipeline's prior window and the lane
+  // stages before this one, before anything runs. Throws driftflow::Error.
+  std::function<void(const ParamValues&, const StageCheck&)> check;
+  // The factory of the kind; the others stay empty.
+  std::function<std::unique_ptr<LaneStage>(const ParamValues&)> make_lane;
+  std::function<std::unique_ptr<Source>(const ParamValues&, const SourceContext&)> make_source;
+  std::function<std::unique_ptr<Sink>(const ParamValues&, const SinkContext&)> make_sink;
+};
+
+class Registry {
+ public:
+  // Adds a type. Throws driftflow::Error when the kind already has a type of that name, naming
+  // both origins.
+  void add(StageType type);
+  const StageType* find(StageKind kind, std::string_view name) const;
+  // Every type, sources first, then lane stages, then sinks, each by name.
+  std::vector<const StageType*> all() const;
+  // Up to `count` names of the kind closest to `name` (edit distance), for "did you mean".
+  std::vector<std::string> nearest(StageKind kind, std::string_view name,
+                                   std::size_t count = 3) const;
+
+ private:
+  std::deque<StageType> types_;
+};
+
+// A registry holding every built-in stage type.
+Registry builtin_registry();
+
+// Edit distance between two names, for suggestions.
+std::size_t edit_distance(std::string_view a, std::string_view b);
+
+}  // namespace driftflow

@@ -1,0 +1,153 @@
+// The stage interface: what one stage does for one lane. A lane is one scalar stream (one axis
+// of one device); each lane has its own instance of every stage, so nothing is shared between
+// lanes and lanes run in parallel.
+//
+// A lane's life has two phases. Its first n_min samples are the prior window: they pass through
+// unchanged, and once the window is complete every stage is fitted on it in order (fit()),
+// each transforming the window for the next and publishing what later stages need in the
+// LaneModel. After that every sample goes through every stage in order (process()).
+//
+// The flow graph runs each stage of a lane as its own serial node, fed batches of that lane in
+// order; LaneChain below runs the same stages in-process, one call after another (it is what
+// driftflow::Compensator uses). Both call the stages in the same order on the same samples,
+// so their outputs are the same bit for bit.
+//
+// Threading: a LaneStage is called by one thread at a time (its lane's node or chain), never
+// concurrently; different instances are independent. fit() may use oneTBB tasks inside.
+// Lifetime: stages are owned by their node or chain and live for the whole run; a LaneModel is
+// shared along the chain of one lane and outlives the run's stages' use of it.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <driftflow/cc_estimate.hpp>
+#include <driftflow/neighbour_model.hpp>
+#include <driftflow/normaliser.hpp>
+#include <driftflow/outlier_clip.hpp>
+
+namespace driftflow {
+
+class AkfPsr;
+class Ar1Kalman;
+
+// One sample of a lane on its way through the stages.
+struct Sample {
+  enum Flag : std::uint8_t {
+    prior = 1,    // inside the prior window: it passes through, the stages fit on it
+    held = 2,     // a bad row after the prior window, replaced by the last good value
+    skipped = 4,  // a bad row left out of the lane: no stage sees it, its output is empty
+    missing = 8,  // a non-finite value after the prior window: the filter predicts only
+  };
+  double raw = 0;    // the value as read (divided by the source's scale)
+  double value = 0;  // the working value, transformed in place by each stage
+  std::uint8_t flags = 0;
+};
+
+// What the stages of one lane learn on its prior window. Filled along the chain by fit().
+struct LaneModel {
+  std::string lane;  // "<device>.<column>"
+  std::uint64_t n_min = 0;
+  // The prior window in the units of the stage being fitted; each fit() may transform it in
+  // place for the next stage.
+  std::vector<double> prior;
+  // Maps a working value after the last stage back to input units. A stage that changes units
+  // (the normaliser) composes its inverse onto it.
+  std::function<double(double)> to_input = [](double v) { return v; };
+  // Published by the built-in stages for later stages and the report; empty when no stage set
+  // them.
+  std::optional<OutlierClip> clip;
+  std::optional<Normaliser> normaliser;
+  std::optional<CcResult> cc;
+  int tau = 0, m = 0;            // the phase space: from cc_estimate, or given to neighbours
+  AnyNeighbourModel neighbours;  // built by the neighbours stage on the prior, taken by akf
+  int l = 0;                     // neighbours used per step
+  const AkfPsr* akf = nullptr;   // the filter in use, for reading its noise levels
+  const Ar1Kalman* ar1 = nullptr;
+  // Figures for the report (name -> value), e.g. "q", "r", "tau_w".
+  std::map<std::string, double> figures;
+  std::vector<std::string> warnings;
+};
+
+class LaneStage {
+ public:
+  virtual ~LaneStage() = default;
+  // The prior window is complete and `model.prior` holds it in this stage's input units. Fit,
+  // transform `model.prior` for the next stage where this stage changes values, and publish what
+  // later stages need. Throws driftflow::Error when the window cannot be used.
+  virtual void fit(LaneModel& model) = 0;
+  // Samples after the prior window, in order; transform each `value` in place. A sample flagged
+  // Sample::missing carries no measurement (its value is NaN): a filter advances on its
+  // prediction and leaves the value NaN. `first` is the lane's index of samples[0], for errors:
+  // throw driftflow::Error(message, first + i) naming the sample.
+  virtual void process(std::span<Sample> samples, std::uint64_t first) = 0;
+};
+
+// Runs one stage of a lane over batches: fits it when a batch brings the completed prior
+// window, then processes the batch's samples after the window, leaving out skipped ones. The
+// flow-graph node of a stage and LaneChain both call it, so the two cannot differ.
+//
+// Threading: as LaneStage. Lifetime: owns its stage.
+class StageRunner {
+ public:
+  StageRunner(std::string name, std::unique_ptr<LaneStage> stage);
+  const std::string& name() const { return name_; }
+  LaneStage& stage() { return *stage_; }
+  // `first`: the lane's index of batch[0]. `model`: non-null on the batch in which the prior
+  // window completes (set by the lane's PriorWindow).
+  void run(std::span<Sample> batch, std::uint64_t first, LaneModel* model);
+
+ private:
+  std::string name_;
+  std::unique_ptr<LaneStage> stage_;
+  bool fitted_ = false;
+};
+
+// The entry of a lane: marks the first n_min samples (skipped ones aside) as prior and, when
+// the window is complete, makes the LaneModel that the stages are fitted on. Throws
+// driftflow::Error, with the sample, for a non-finite or missing value inside the window.
+class PriorWindow {
+ public:
+  PriorWindow(std::string lane, std::uint64_t n_min);
+  // Marks `batch` (the lane's samples from index `first`); returns the model when the window
+  // completed inside this batch, null otherwise.
+  std::shared_ptr<LaneModel> mark(std::span<Sample> batch, std::uint64_t first);
+  bool complete() const { return done_; }
+  std::uint64_t n_min() const { return n_min_; }
+
+ private:
+  std::string lane_;
+  std::uint64_t n_min_;
+  std::vector<double> values_;
+  bool done_ = false;
+};
+
+// The output of a sample in input units: the raw value inside the prior window, NaN for a
+// missing or skipped sample, the last stage's value mapped back through model.to_input
+// otherwise.
+double output_of(const Sample& s, const LaneModel* model);
+
+// The stages of one lane run in-process, in order, sample batch by sample batch.
+class LaneChain {
+ public:
+  LaneChain(std::string lane, std::uint64_t n_min, std::vector<StageRunner> stages);
+  // Processes a batch in place. Throws driftflow::Error naming the stage and the sample.
+  void push(std::span<Sample> batch);
+  bool fitted() const { return model_ != nullptr; }
+  const LaneModel* model() const { return model_.get(); }
+  std::uint64_t samples() const { return count_; }
+
+ private:
+  PriorWindow prior_;
+  std::vector<StageRunner> stages_;
+  std::shared_ptr<LaneModel> model_;
+  std::uint64_t count_ = 0;
+};
+
+}  // namespace driftflow

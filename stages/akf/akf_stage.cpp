@@ -1,0 +1,88 @@
+#include "akf/akf_stage.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <variant>
+
+#include <driftflow/error.hpp>
+
+#include "core/builtin.hpp"
+
+namespace driftflow {
+
+void AkfStage::fit(LaneModel& model) {
+  if (model.neighbours.index() == 0) {
+    throw Error("no neighbour model: the akf stage needs a neighbours stage before it");
+  }
+  AkfPsrOptions a;
+  a.tau = model.tau;
+  a.m = model.m;
+  a.l = model.l;
+  std::visit(
+      [&](const auto& nm) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
+          a.n_max = nm.n_max();
+          a.theiler = nm.theiler();
+          a.search = nm.search();
+        }
+      },
+      model.neighbours);
+  a.transition = options_.transition;
+  a.adaptive = options_.adaptive;
+  a.q = options_.q;
+  a.r = options_.r;
+  a.p0 = options_.p0;
+  a.ridge = options_.ridge;
+  a.b = options_.b;
+  a.r_bound = options_.r_bound;
+  akf_.emplace(model.prior, a, std::move(model.neighbours));
+  model.neighbours = std::monostate{};
+  model.akf = &*akf_;
+  model.figures["q"] = akf_->q();
+  model.figures["r"] = akf_->r();
+}
+
+void AkfStage::process(std::span<Sample> samples, std::uint64_t) {
+  for (Sample& s : samples) {
+    if (s.flags & Sample::missing) {
+      akf_->predict_only();
+      s.value = std::numeric_limits<double>::quiet_NaN();
+    } else {
+      s.value = akf_->update(s.value);
+    }
+  }
+}
+
+void builtin::register_akf(Registry& r) {
+  StageType t;
+  t.name = "akf";
+  t.summary = "local transition matrix and adaptive Kalman update per sample (eqs. 21-27)";
+  t.details =
+      "For each sample: the l nearest library points of the current phase point, the transition "
+      "matrix (paper: A = X_k X_bar^T / X_bar^T X_bar; local_linear: a ridge least-squares fit), "
+      "the Kalman prediction and update with the measured phase vector, and the output stored "
+      "as the next a-priori value. Defaults Q = q I, R = r I, P_0 = r I from the prior window "
+      "(spec section 5); sage_husa adapts R from the innovations. Needs neighbours before it.";
+  t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
+  t.check = [](const ParamValues&, const StageCheck& c) {
+    if (std::find(c.before.begin(), c.before.end(), "neighbours") == c.before.end()) {
+      throw Error("akf needs a neighbours stage before it (the phase space and its index)");
+    }
+  };
+  t.make_lane = [](const ParamValues& v) {
+    AkfStageOptions o;
+    o.transition = v.choice_as<Transition>(akf_params::transition);
+    o.adaptive = v.choice_as<Adaptive>(akf_params::adaptive);
+    o.q = v.number(akf_params::q);
+    o.r = v.number(akf_params::r);
+    o.p0 = v.number(akf_params::p0);
+    o.ridge = v.number(akf_params::ridge);
+    o.b = v.number(akf_params::b);
+    o.r_bound = v.number(akf_params::r_bound);
+    return std::make_unique<AkfStage>(o);
+  };
+  r.add(std::move(t));
+}
+
+}  // namespace driftflow

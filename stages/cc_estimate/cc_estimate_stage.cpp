@@ -1,0 +1,52 @@
+#include "cc_estimate/cc_estimate_stage.hpp"
+
+#include <driftflow/error.hpp>
+
+#include "core/builtin.hpp"
+
+namespace driftflow {
+
+void CcEstimateStage::fit(LaneModel& model) {
+  CcResult r = CcEstimate(options_)(model.prior);
+  model.tau = r.tau;
+  model.m = r.m;
+  model.figures["tau_w"] = r.tau_w;
+  model.figures["m_unclamped"] = r.m_unclamped;
+  for (const std::string& w : r.warnings) model.warnings.push_back("cc_estimate: " + w);
+  model.cc = std::move(r);
+}
+
+void builtin::register_cc_estimate(Registry& r) {
+  StageType t;
+  t.name = "cc_estimate";
+  t.summary = "C-C estimate of the lag tau and the dimension m on the prior window (eqs. 8-17)";
+  t.details =
+      "Computes S_bar, dS_bar and S_cor for t = 1..t_max on the prior window (which should be "
+      "clipped and normalised before), then tau (first local minimum of dS_bar, or first zero "
+      "of S_bar), tau_w (global minimum of S_cor) and m = round(tau_w / tau) + 1 clamped to "
+      "[2, m_max]. Each subseries needs at least 7 points: the prior must be at least "
+      "7 t_max samples.";
+  t.params.assign(std::begin(cc_params::all), std::end(cc_params::all));
+  t.check = [](const ParamValues& v, const StageCheck& c) {
+    const int t_max = v.integer(cc_params::t_max);
+    const auto need = static_cast<std::uint64_t>(CcEstimate::kMinSubseriesPoints);
+    if (c.n_min / static_cast<std::uint64_t>(t_max) < need) {
+      throw Error("t_max = " + std::to_string(t_max) + " leaves " +
+                  std::to_string(c.n_min / static_cast<std::uint64_t>(t_max)) +
+                  " points per subseries for a prior of " + std::to_string(c.n_min) +
+                  "; at least " + std::to_string(need) +
+                  " are needed: t_max <= " + std::to_string(c.n_min / need) + " would fit");
+    }
+  };
+  t.make_lane = [](const ParamValues& v) {
+    CcOptions o;
+    o.t_max = v.integer(cc_params::t_max);
+    o.tau_rule = v.choice_as<TauRule>(cc_params::tau_rule);
+    o.m_rule = v.choice_as<MRule>(cc_params::m_rule);
+    o.m_max = v.integer(cc_params::m_max);
+    return std::make_unique<CcEstimateStage>(o);
+  };
+  r.add(std::move(t));
+}
+
+}  // namespace driftflow

@@ -1,0 +1,86 @@
+// The lane machinery shared by the flow graph and the in-process chain.
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <driftflow/error.hpp>
+#include <driftflow/stage.hpp>
+
+namespace driftflow {
+
+StageRunner::StageRunner(std::string name, std::unique_ptr<LaneStage> stage)
+    : name_(std::move(name)), stage_(std::move(stage)) {}
+
+void StageRunner::run(std::span<Sample> batch, std::uint64_t first, LaneModel* model) {
+  try {
+    if (model && !fitted_) {
+      stage_->fit(*model);
+      fitted_ = true;
+    }
+    if (!fitted_) return;  // the whole batch is prior
+    // The samples after the window, in runs without skipped ones.
+    std::size_t i = 0;
+    while (i < batch.size()) {
+      while (i < batch.size() && (batch[i].flags & (Sample::prior | Sample::skipped))) ++i;
+      std::size_t j = i;
+      while (j < batch.size() && !(batch[j].flags & (Sample::prior | Sample::skipped))) ++j;
+      if (j > i) stage_->process(batch.subspan(i, j - i), first + i);
+      i = j;
+    }
+  } catch (const Error& e) {
+    const std::string what = "stage " + name_ + ": " + e.what();
+    if (e.sample()) throw Error(what, *e.sample());
+    throw Error(what);
+  }
+}
+
+PriorWindow::PriorWindow(std::string lane, std::uint64_t n_min)
+    : lane_(std::move(lane)), n_min_(n_min) {
+  values_.reserve(static_cast<std::size_t>(n_min));
+}
+
+std::shared_ptr<LaneModel> PriorWindow::mark(std::span<Sample> batch, std::uint64_t first) {
+  if (done_) return nullptr;
+  std::shared_ptr<LaneModel> model;
+  for (std::size_t i = 0; i < batch.size() && !done_; ++i) {
+    Sample& s = batch[i];
+    if (s.flags & Sample::skipped) continue;
+    if ((s.flags & Sample::missing) || !std::isfinite(s.value)) {
+      throw Error("sample " + std::to_string(first + i) + " inside the prior window (n_min = " +
+                      std::to_string(n_min_) + ") is not a finite number",
+                  first + i);
+    }
+    s.flags |= Sample::prior;
+    values_.push_back(s.value);
+    if (values_.size() == n_min_) {
+      done_ = true;
+      model = std::make_shared<LaneModel>();
+      model->lane = lane_;
+      model->n_min = n_min_;
+      model->prior = std::move(values_);
+      values_ = {};
+    }
+  }
+  return model;
+}
+
+double output_of(const Sample& s, const LaneModel* model) {
+  if (s.flags & Sample::prior) return s.raw;
+  if ((s.flags & (Sample::missing | Sample::skipped)) || !model) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  return model->to_input(s.value);
+}
+
+LaneChain::LaneChain(std::string lane, std::uint64_t n_min, std::vector<StageRunner> stages)
+    : prior_(std::move(lane), n_min), stages_(std::move(stages)) {}
+
+void LaneChain::push(std::span<Sample> batch) {
+  const std::uint64_t first = count_;
+  count_ += batch.size();
+  std::shared_ptr<LaneModel> completed = prior_.mark(batch, first);
+  for (StageRunner& s : stages_) s.run(batch, first, completed.get());
+  if (completed) model_ = completed;  // fitted: every stage took it without an error
+}
+
+}  // namespace driftflow
