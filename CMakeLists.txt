@@ -21,6 +21,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(TBB 2021 REQUIRED)
 find_package(CLI11 2 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
 
 # nanoflann 1.4 is header-only and ships no CMake config in Debian: find the header and check
 # its version macro.
@@ -56,7 +57,8 @@ target_include_directories(driftflow PUBLIC
 target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow
   PUBLIC Eigen3::Eigen
-  PRIVATE TBB::tbb driftflow_nanoflann driftflow_warnings driftflow_fp)
+  PRIVATE TBB::tbb driftflow_nanoflann yaml-cpp nlohmann_json::nlohmann_json driftflow_warnings
+          driftflow_fp)
 add_subdirectory(stages)
 
 # --- the command-line tool ------------------------------------------------------------------

@@ -18,4 +18,15 @@ target_sources(driftflow PRIVATE
   compensator/compensator.cpp
   report/metrics.cpp
   source_file/csv.cpp
+  source_file/file_source.cpp
+  core/output_file.cpp
+  core/pipeline_yaml.cpp
+  core/run.cpp
+  core/builtin.cpp
+  core/text.cpp
+  source_serial/serial_source.cpp
+  sink_csv/csv_sink.cpp
+  report/report_sink.cpp
+  report/streaming.cpp
+  report/svg_plot.cpp
 )

@@ -186,7 +186,8 @@ TEST_CASE("cli error: a constant prior names the column") {
   const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                                       "/o.csv' --n-min 500 --t-max 50");
   // About the window as a whole, so no single cell is named.
-  check_fails(r, "flat.csv: column 'x', prior window (lines 2-501)", dir + "/o.csv");
+  check_fails(r, "flat.csv: lane flat.x: stage normalise: the prior window is constant",
+              dir + "/o.csv");
   CHECK(r.err.find("constant") != std::string::npos);
 }
 
@@ -339,10 +340,44 @@ TEST_CASE("cli error: a file that does not exist") {
 
 TEST_CASE("cli error: a row with a missing field names the line") {
   const std::string dir = test::temp_dir("cli-fields");
-  const std::string f = make_csv(dir, "cut.csv", 700, [](int i) { return i == 600 ? "1,2" : ""; });
+  const std::string f = make_csv(dir, "cut.csv", 700, [](int i) { return i == 60 ? "1,2" : ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                               "/o.csv' --n-min 500 --t-max 50"),
-              "cut.csv:602: the row has 3 fields, the header has 2", dir + "/o.csv");
+              "cut.csv:62:", dir + "/o.csv");
+  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 500 --t-max 50");
+  CHECK(r.err.find("the row has 3 fields, the header has 2 inside the prior window") !=
+        std::string::npos);
+}
+
+TEST_CASE("cli: bad rows after the prior window are held by default, and counted") {
+  const std::string dir = test::temp_dir("cli-bad-rows");
+  const std::string f = make_csv(dir, "bad.csv", 800, [](int i) {
+    return i == 650 ? "NaN" : i == 700 ? "abc" : i == 750 ? "" : "";
+  });
+  // Row 720 (line 722) loses its value field altogether (a short row).
+  std::string text = test::read_file(f);
+  const auto lines = lines_of(text);
+  std::string cut;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    cut += (i == 721 ? lines[i].substr(0, lines[i].find(',')) : lines[i]) + "\n";
+  }
+  test::write_file(f, cut);
+  const test::Run r =
+      test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                      "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir + "/r.json'");
+  REQUIRE(r.status == 0);
+  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  REQUIRE(out.size() == 801);  // every row, the bad ones too
+  CHECK(out[651].rfind("6.5,NaN,", 0) == 0);
+  CHECK(out[651] != "6.5,NaN,");           // a held value was compensated
+  CHECK(out[721].rfind("7.2,,", 0) == 0);  // the short row is padded to the header's width
+  std::ifstream jf(dir + "/r.json");
+  const nlohmann::json j = nlohmann::json::parse(jf);
+  CHECK(j["x"]["bad_rows"] == 3);
+  CHECK(j["x"]["n_held"] == 3);
+  CHECK(j["x"]["first_bad_rows"] == std::vector<int>{652, 702, 722});
+  CHECK(r.out.find("3 held at the last good value") != std::string::npos);
 }
 
 TEST_CASE("cli error: estimate on a file shorter than n-min") {
@@ -351,19 +386,20 @@ TEST_CASE("cli error: estimate on a file shorter than n-min") {
   check_fails(test::driftflow("estimate '" + f + "' --column x"), "fewer than --n-min 5000");
 }
 
-TEST_CASE("cli: a NaN after the prior window passes through as nan and is counted") {
+TEST_CASE("cli: --bad-rows predict passes a NaN after the prior window through as nan") {
   const std::string dir = test::temp_dir("cli-nan-stream");
   const std::string f = make_csv(dir, "gap.csv", 800, [](int i) { return i == 650 ? "NaN" : ""; });
   // (--tau and --m given: no C-C estimate, so a 500-row prior needs no smaller --t-max.)
-  const test::Run r =
-      test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                      "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir + "/r.json'");
+  const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
+                                      "/o.csv' --n-min 500 --tau 1 --m 2 --bad-rows predict "
+                                      "--report '" +
+                                      dir + "/r.json'");
   REQUIRE(r.status == 0);
   const auto out = lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == 801);
   CHECK(out[651] == "6.5,NaN,nan");
   std::ifstream jf(dir + "/r.json");
   const nlohmann::json j = nlohmann::json::parse(jf);
-  CHECK(j["x"]["n_nonfinite"] == 1);
-  CHECK(r.out.find("1 non-finite samples") != std::string::npos);
+  CHECK(j["x"]["n_missing"] == 1);
+  CHECK(r.out.find("1 samples without a measurement") != std::string::npos);
 }

@@ -4,8 +4,8 @@ add_executable(driftflow_cli
   cli_params.cpp
   cmd_estimate.cpp
   cmd_filter.cpp
-  input.cpp
-  svg_plot.cpp
+  cmd_run.cpp
+  cmd_stages.cpp
 )
 set_target_properties(driftflow_cli PROPERTIES OUTPUT_NAME driftflow
                       RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")

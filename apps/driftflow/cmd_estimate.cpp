@@ -17,13 +17,19 @@
 #include <driftflow/error.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
 
 #include "app_util.hpp"
 #include "commands.hpp"
-#include "input.hpp"
-#include "svg_plot.hpp"
+#include "core/output_file.hpp"
+#include "report/svg_plot.hpp"
+#include "source_file/file_source.hpp"
 
 namespace driftflow::cli {
+
+using plot::Panel;
+using plot::render_svg;
 
 namespace {
 
@@ -98,26 +104,27 @@ int EstimateCommand::run() {
   check_cc_fits(n_min, cc.t_max);
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
 
-  InputRequest req;
-  req.path = file_;
-  req.columns = {column_};
-  req.time_column = "none";
-  req.max_rows = static_cast<std::size_t>(n_min);
-  req.keep_lines = true;
-  const Input in = read_input(req);
-  std::vector<double> y = in.values[0];
+  // The first n_min rows of the column, through the file source: a bad cell there is an error
+  // naming file, line and column, as in a pipeline.
+  StageConfig src;
+  src.type = builtin_stages().find(StageKind::source, "file");
+  src.values = ParamValues(src.type->params);
+  src.values.set(file_params::path, file_);
+  src.values.set(file_params::columns, std::vector<std::string>{column_});
+  src.values.set(file_params::time, std::string("none"));
+  src.values.set(file_params::max_rows, static_cast<double>(n_min));
+  SourceContext ctx;
+  ctx.n_min = static_cast<std::uint64_t>(n_min);
+  ctx.chunk_rows = 65536;
+  const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
+  std::vector<double> y;
+  for (Chunk c; source->next(c); c = Chunk{}) {
+    for (const Sample& s : c.lanes[0]) y.push_back(s.value);
+  }
   if (y.size() < static_cast<std::size_t>(n_min)) {
     throw Error(file_ + ": " + std::to_string(y.size()) + " data rows, fewer than --n-min " +
                 std::to_string(n_min) + "; lower --n-min (at least " +
                 std::to_string(CcEstimate::kMinSamples) + ")");
-  }
-  for (std::size_t i = 0; i < y.size(); ++i) {
-    if (!std::isfinite(y[i])) {
-      const char* what = std::isnan(y[i]) ? "nan" : (y[i] > 0 ? "inf" : "-inf");
-      throw Error(in.where(i, column_) + ": column '" + column_ + "': " + what +
-                  " inside the prior window (the first " + std::to_string(n_min) +
-                  " rows); the C-C method needs finite samples there");
-    }
   }
   const OutlierClip clip = OutlierClip::fit(y, {k_sigma, ClipApply::prior});
   const std::size_t clipped = clip.clamp_prior(y);

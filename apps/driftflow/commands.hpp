@@ -6,7 +6,12 @@
 // CLI::App it was set up on.
 #pragma once
 
+#include <atomic>
+#include <functional>
 #include <string>
+#include <vector>
+
+#include <driftflow/pipeline.hpp>
 
 #include "cli_params.hpp"
 
@@ -34,5 +39,38 @@ class FilterCommand {
   CLI::Option* columns_option_ = nullptr;
   bool quiet_ = false;
 };
+
+class RunCommand {
+ public:
+  void setup(CLI::App& app);
+  int run();
+
+ private:
+  ParamFlags flags_;
+  std::string file_, out_dir_;
+  std::vector<std::string> sets_;
+  bool quiet_ = false;
+};
+
+class StagesCommand {
+ public:
+  void setup(CLI::App& app);
+  int run();
+
+ private:
+  std::string name_;
+  bool markdown_ = false;
+};
+
+// Ctrl-C and SIGTERM: the first asks a running pipeline to stop cleanly (it finishes what is in
+// flight and writes it), a second one ends the program at once.
+std::atomic<bool>& stop_flag();
+void install_stop_handlers();
+// The exit status for a run that ended by a signal: 128 + its number.
+int stop_status();
+
+// Renders a run's progress on stderr when it is a terminal.
+std::function<void(const RunProgress&)> progress_printer(const std::string& label,
+                                                         std::uint64_t lanes);
 
 }  // namespace driftflow::cli

@@ -13,19 +13,27 @@ int main(int argc, char** argv) {
       "driftflow " DRIFTFLOW_VERSION_STRING
       ": compensates the random drift of MEMS gyroscopes sample by sample with AKF-PSR "
       "(Xiao et al., IEEE Sensors Journal 19(14), 2019), or with the paper's AR(1) Kalman "
-      "baseline.\n\nStart with:\n  driftflow filter FILE.csv --columns gx,gy,gz --output "
-      "OUT.csv      compensate columns\n  driftflow estimate FILE.csv --column gx          "
-      "           the C-C estimate of tau and m\nand `driftflow COMMAND --help` for each "
-      "command's options.",
+      "baseline.\n\nStart with:\n"
+      "  driftflow filter FILE.csv --columns gx,gy,gz --output OUT.csv   compensate columns\n"
+      "  driftflow run PIPELINE.yaml                   many lanes and devices from YAML\n"
+      "  driftflow stages [NAME]                       the stages a pipeline can use\n"
+      "  driftflow estimate FILE.csv --column gx       the C-C estimate of tau and m\n"
+      "and `driftflow COMMAND --help` for each command's options.",
       "driftflow"};
   app.set_version_flag("--version", DRIFTFLOW_VERSION_STRING);
   app.require_subcommand(1);
   driftflow::cli::EstimateCommand estimate;
   driftflow::cli::FilterCommand filter;
-  CLI::App* est = app.add_subcommand("estimate", "C-C estimate of the lag tau and dimension m");
+  driftflow::cli::RunCommand run;
+  driftflow::cli::StagesCommand stages;
   CLI::App* fil = app.add_subcommand("filter", "compensate gyro columns of a CSV file");
-  estimate.setup(*est);
+  CLI::App* rn = app.add_subcommand("run", "run a YAML pipeline: many lanes and devices at once");
+  CLI::App* est = app.add_subcommand("estimate", "C-C estimate of the lag tau and dimension m");
+  CLI::App* stg = app.add_subcommand("stages", "the stage types a pipeline can use");
   filter.setup(*fil);
+  run.setup(*rn);
+  estimate.setup(*est);
+  stages.setup(*stg);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
@@ -37,6 +45,8 @@ int main(int argc, char** argv) {
   }
   try {
     if (est->parsed()) return estimate.run();
+    if (rn->parsed()) return run.run();
+    if (stg->parsed()) return stages.run();
     return filter.run();
   } catch (const driftflow::Error& e) {
     std::cerr << "driftflow: error: " << e.what() << "\n";

@@ -135,8 +135,10 @@ class Compensator {
   std::optional<std::string> failure_;  // the fit's error, once it failed
 };
 
-// The lane stages that a Compensator with these options runs, in order: outlier_clip,
-// normalise, cc_estimate (unless tau and m are given), neighbours, akf; or ar1_kf alone.
-std::vector<StageRunner> compensator_stages(const CompensatorOptions& options);
+struct StageConfig;
+// The lane stages that a Compensator with these options runs, in order, as pipeline stage
+// configurations of the built-in types: outlier_clip, normalise, cc_estimate (unless tau and m
+// are given), neighbours, akf; or ar1_kf alone. `driftflow filter` runs the same list.
+std::vector<StageConfig> compensator_stages(const CompensatorOptions& options);
 
 }  // namespace driftflow

@@ -21,7 +21,13 @@ struct AllanDeviation {
   std::vector<double> tau;           // cluster times, s
   std::vector<double> adev;          // overlapping Allan deviation, in the rate's units
   std::vector<std::size_t> cluster;  // cluster sizes n (tau = n dt)
+  std::size_t samples = 0;           // N, the length of the series
 };
+
+// angle_random_walk() and bias_instability() read only cluster sizes with at least this many
+// clusters in the series (N / n >= 20): beyond, an estimate rests on so few clusters that its
+// relative error passes 16% and a noisy point would be taken for the -1/2 slope or the minimum.
+inline constexpr double kMinClusters = 20;
 
 // Overlapping Allan deviation of a rate series sampled every `dt` seconds (IEEE Std 952-1997,
 // annex C): with the angle theta_k = dt sum_{i<k} rate_i, k = 0..N,
@@ -32,12 +38,14 @@ struct AllanDeviation {
 AllanDeviation allan_deviation(std::span<const double> rate, double dt, int per_decade = 10);
 
 // Angle random walk: the value at tau = 1 s of the slope -1/2 line through the point where the
-// log-log slope of the curve is closest to -1/2. In the rate's units times s^(1/2) (deg/s
-// input gives deg/sqrt(s); times 60 for deg/sqrt(h)). NaN for fewer than 2 points.
+// log-log slope of the curve is closest to -1/2 (among well-estimated points, kMinClusters). In the
+// rate's units times s^(1/2) (deg/s input gives deg/sqrt(s); times 60 for deg/sqrt(h)). NaN for
+// fewer than 2 points.
 double angle_random_walk(const AllanDeviation& a);
 
-// Bias instability: the minimum of the curve divided by sqrt(2 ln 2 / pi) = 0.664 (the flat
-// part of the bias-instability noise), in the rate's units. NaN for an empty curve.
+// Bias instability: the minimum of the curve (among well-estimated points, kMinClusters)
+// divided by sqrt(2 ln 2 / pi) = 0.664 (the flat part of the bias-instability noise), in the
+// rate's units. NaN for an empty curve.
 double bias_instability(const AllanDeviation& a);
 
 // The angle of a bias-removed rate by the trapezoid rule over the time stamps t (s):

@@ -91,6 +91,8 @@ class ParamValues {
   // Fills every parameter of `specs` with its default; required ones stay unset.
   explicit ParamValues(std::span<const ParamSpec* const> specs = {});
   void set(const ParamSpec& p, ParamValue v);
+  // A number (an integer, a real, or the index of a choice).
+  void set(const ParamSpec& p, double v) { set(p, ParamValue(v)); }
   bool given(const ParamSpec& p) const;  // set explicitly, not by default
   bool has(const ParamSpec& p) const;    // set or defaulted
 

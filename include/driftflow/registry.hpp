@@ -70,6 +70,8 @@ class Registry {
 
 // A registry holding every built-in stage type.
 Registry builtin_registry();
+// One such registry for the whole program, made on first use (thread-safe).
+const Registry& builtin_stages();
 
 // Edit distance between two names, for suggestions.
 std::size_t edit_distance(std::string_view a, std::string_view b);

@@ -5,13 +5,8 @@
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
-
-#include "akf/akf_stage.hpp"
-#include "ar1_kf/ar1_kf_stage.hpp"
-#include "cc_estimate/cc_estimate_stage.hpp"
-#include "neighbours/neighbours_stage.hpp"
-#include "normalise/normalise_stage.hpp"
-#include "outlier_clip/outlier_clip_stage.hpp"
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
 
 namespace driftflow {
 
@@ -44,45 +39,60 @@ void validate(const CompensatorOptions& o) {
   }
 }
 
-std::vector<StageRunner> compensator_stages(const CompensatorOptions& o) {
-  std::vector<StageRunner> stages;
+std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
+  const Registry& r = builtin_stages();
+  std::vector<StageConfig> stages;
+  auto add = [&](const char* name) -> ParamValues& {
+    StageConfig c;
+    c.type = r.find(StageKind::lane, name);
+    c.values = ParamValues(c.type->params);
+    c.where = std::string("stage ") + name;
+    stages.push_back(std::move(c));
+    return stages.back().values;
+  };
   if (o.method == Method::ar1_kf) {
     // The paper's baseline is fitted on the raw prior, not clipped (spec section 7).
-    stages.emplace_back("ar1_kf", std::make_unique<Ar1KfStage>());
+    add("ar1_kf");
     return stages;
   }
-  stages.emplace_back("outlier_clip", std::make_unique<OutlierClipStage>(
-                                          OutlierClipOptions{o.k_sigma, o.clip_apply}));
-  stages.emplace_back("normalise", std::make_unique<NormaliseStage>());
+  ParamValues& clip = add("outlier_clip");
+  clip.set(outlier_clip_params::k_sigma, o.k_sigma);
+  clip.set(outlier_clip_params::apply, static_cast<double>(o.clip_apply));
+  add("normalise");
   if (o.tau == 0 || o.m == 0) {
-    stages.emplace_back("cc_estimate", std::make_unique<CcEstimateStage>(
-                                           CcOptions{o.t_max, o.tau_rule, o.m_rule, o.m_max}));
+    ParamValues& cc = add("cc_estimate");
+    cc.set(cc_params::t_max, o.t_max);
+    cc.set(cc_params::tau_rule, static_cast<double>(o.tau_rule));
+    cc.set(cc_params::m_rule, static_cast<double>(o.m_rule));
+    cc.set(cc_params::m_max, o.m_max);
   }
-  NeighboursOptions n;
-  n.tau = o.tau;
-  n.m = o.m;
-  n.n_max = o.n_max;
-  n.l = o.l;
-  n.theiler = o.theiler;
-  n.search = o.search;
-  stages.emplace_back("neighbours", std::make_unique<NeighboursStage>(n));
-  AkfStageOptions a;
-  a.transition = o.transition;
-  a.adaptive = o.adaptive;
-  a.q = o.q;
-  a.r = o.r;
-  a.p0 = o.p0;
-  a.ridge = o.ridge;
-  a.b = o.b;
-  a.r_bound = o.r_bound;
-  stages.emplace_back("akf", std::make_unique<AkfStage>(a));
+  ParamValues& nb = add("neighbours");
+  nb.set(neighbour_params::tau, o.tau);
+  nb.set(neighbour_params::m, o.m);
+  nb.set(neighbour_params::n_max, o.n_max);
+  nb.set(neighbour_params::l, o.l);
+  nb.set(neighbour_params::theiler, o.theiler);
+  nb.set(neighbour_params::search, static_cast<double>(o.search));
+  ParamValues& akf = add("akf");
+  akf.set(akf_params::transition, static_cast<double>(o.transition));
+  akf.set(akf_params::adaptive, static_cast<double>(o.adaptive));
+  akf.set(akf_params::q, o.q);
+  akf.set(akf_params::r, o.r);
+  akf.set(akf_params::p0, o.p0);
+  akf.set(akf_params::ridge, o.ridge);
+  akf.set(akf_params::b, o.b);
+  akf.set(akf_params::r_bound, o.r_bound);
   return stages;
 }
 
 Compensator::Compensator(const CompensatorOptions& options) : options_(options) {
   validate(options_);
+  std::vector<StageRunner> runners;
+  for (const StageConfig& c : compensator_stages(options_)) {
+    runners.emplace_back(c.type->name, c.type->make_lane(c.values));
+  }
   chain_ = std::make_unique<LaneChain>("", static_cast<std::uint64_t>(options_.n_min),
-                                       compensator_stages(options_));
+                                       std::move(runners));
 }
 
 Compensator::~Compensator() = default;

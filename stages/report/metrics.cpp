@@ -33,6 +33,7 @@ AllanDeviation allan_deviation(std::span<const double> rate, double dt, int per_
   const double mu = mean(rate);
   std::vector<double> theta(N + 1, 0.0);
   for (std::size_t i = 0; i < N; ++i) theta[i + 1] = theta[i] + (rate[i] - mu);
+  a.samples = N;
   const std::size_t n_max = (N - 1) / 2;
   std::size_t last = 0;
   for (int j = 0;; ++j) {
@@ -55,11 +56,25 @@ AllanDeviation allan_deviation(std::span<const double> rate, double dt, int per_
   return a;
 }
 
+namespace {
+// Points [0, usable) rest on at least kMinClusters clusters (all when N is not known).
+std::size_t usable(const AllanDeviation& a) {
+  if (a.samples == 0) return a.tau.size();
+  std::size_t k = 0;
+  while (k < a.cluster.size() &&
+         static_cast<double>(a.samples) / static_cast<double>(a.cluster[k]) >= kMinClusters) {
+    ++k;
+  }
+  return k;
+}
+}  // namespace
+
 double angle_random_walk(const AllanDeviation& a) {
-  if (a.tau.size() < 2) return kNaN;
+  const std::size_t n = usable(a);
+  if (n < 2) return kNaN;
   std::size_t best = 0;
   double best_gap = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i + 1 < a.tau.size(); ++i) {
+  for (std::size_t i = 0; i + 1 < n; ++i) {
     if (!(a.adev[i] > 0 && a.adev[i + 1] > 0)) continue;
     const double slope = (std::log10(a.adev[i + 1]) - std::log10(a.adev[i])) /
                          (std::log10(a.tau[i + 1]) - std::log10(a.tau[i]));
@@ -75,8 +90,10 @@ double angle_random_walk(const AllanDeviation& a) {
 }
 
 double bias_instability(const AllanDeviation& a) {
-  if (a.adev.empty()) return kNaN;
-  return *std::min_element(a.adev.begin(), a.adev.end()) / std::sqrt(2.0 * std::log(2.0) / M_PI);
+  const std::size_t n = usable(a);
+  if (n == 0) return kNaN;
+  return *std::min_element(a.adev.begin(), a.adev.begin() + static_cast<std::ptrdiff_t>(n)) /
+         std::sqrt(2.0 * std::log(2.0) / M_PI);
 }
 
 std::vector<double> integrate_angle(std::span<const double> rate, std::span<const double> t,

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include <driftflow/error.hpp>
+#include <driftflow/registry.hpp>
 
 namespace driftflow::csv {
 
@@ -28,22 +29,9 @@ bool iequals(std::string_view a, std::string_view b) {
   return true;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
-  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    cur[0] = i;
-    for (std::size_t j = 1; j <= b.size(); ++j) {
-      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (a[i - 1] != b[j - 1])});
-    }
-    std::swap(prev, cur);
-  }
-  return prev[b.size()];
-}
-
 }  // namespace
 
-bool split(Row& row, std::string& error) {
+bool split(Row& row, std::string& error, char delimiter) {
   row.fields.clear();
   row.unquoted.clear();
   const std::string_view s = row.text;
@@ -53,7 +41,7 @@ bool split(Row& row, std::string& error) {
   while (true) {
     const std::size_t start = i;
     std::size_t lead = i;
-    while (lead < s.size() && (s[lead] == ' ' || s[lead] == '\t')) ++lead;
+    while (lead < s.size() && s[lead] != delimiter && (s[lead] == ' ' || s[lead] == '\t')) ++lead;
     if (lead < s.size() && s[lead] == '"') {
       const std::size_t begin = row.unquoted.size();
       std::size_t j = lead + 1;
@@ -77,20 +65,20 @@ bool split(Row& row, std::string& error) {
       }
       row.fields.push_back(
           {std::string_view(row.unquoted).substr(begin, row.unquoted.size() - begin), lead + 1});
-      while (j < s.size() && (s[j] == ' ' || s[j] == '\t')) ++j;  // spaces after the quote
-      if (j < s.size() && s[j] != ',') {
+      while (j < s.size() && s[j] != delimiter && (s[j] == ' ' || s[j] == '\t')) ++j;
+      if (j < s.size() && s[j] != delimiter) {
         error = "unexpected text after the closing quote at column " + std::to_string(j + 1);
         return false;
       }
       i = j;
     } else {
       std::size_t j = i;
-      while (j < s.size() && s[j] != ',') ++j;
+      while (j < s.size() && s[j] != delimiter) ++j;
       row.fields.push_back({trim(s.substr(start, j - start)), start + 1});
       i = j;
     }
     if (i >= s.size()) break;
-    ++i;  // the comma
+    ++i;  // the delimiter
   }
   return true;
 }
@@ -147,18 +135,50 @@ std::string quote(std::string_view field) {
   return out + "\"";
 }
 
-Reader::Reader(std::string path) : path_(std::move(path)), in_(path_, std::ios::binary) {
+Reader::Reader(std::string path, ReaderOptions options)
+    : path_(std::move(path)), options_(std::move(options)), in_(path_, std::ios::binary) {
   if (!in_) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
   Row row;
-  if (!std::getline(in_, row.text)) throw Error(path_ + ": the file is empty (no header line)");
-  line_ = 1;
-  if (!row.text.empty() && row.text.back() == '\r') row.text.pop_back();
-  // A UTF-8 byte-order mark is not part of the first column's name.
-  if (row.text.rfind("\xEF\xBB\xBF", 0) == 0) row.text.erase(0, 3);
+  bool found = false;
+  while (read_line(row.text)) {
+    ++line_;
+    if (line_ == 1 && row.text.rfind("\xEF\xBB\xBF", 0) == 0) row.text.erase(0, 3);  // a BOM
+    if (!skippable(row.text)) {
+      found = true;
+      break;
+    }
+  }
+  if (!found) {
+    throw Error(path_ + (line_ == 0 ? ": the file is empty (no header line)"
+                                    : ": no header line, only blank or comment lines"));
+  }
   std::string error;
-  if (!split(row, error)) throw Error(where(1) + ": " + error);
+  if (!split(row, error, options_.delimiter)) throw Error(where(line_) + ": " + error);
   for (const Field& f : row.fields) header_.emplace_back(f.text);
   header_text_ = row.text;
+}
+
+bool Reader::read_line(std::string& text) {
+  if (!std::getline(in_, text)) return false;
+  bytes_ += text.size() + 1;
+  if (!text.empty() && text.back() == '\r') text.pop_back();
+  return true;
+}
+
+bool Reader::skippable(const std::string& text) {
+  if (trim(text).empty()) {
+    ++blank_;
+    return true;
+  }
+  if (!options_.comment.empty()) {
+    std::string_view t = text;
+    while (!t.empty() && (t.front() == ' ' || t.front() == '\t')) t.remove_prefix(1);
+    if (t.rfind(options_.comment, 0) == 0) {
+      ++comments_;
+      return true;
+    }
+  }
+  return false;
 }
 
 int Reader::column(std::string_view name) const {
@@ -182,14 +202,13 @@ std::string Reader::nearest(std::string_view name) const {
 }
 
 bool Reader::next(Row& row) {
-  while (std::getline(in_, row.text)) {
+  while (read_line(row.text)) {
     ++line_;
-    if (!row.text.empty() && row.text.back() == '\r') row.text.pop_back();
-    if (trim(row.text).empty()) continue;
+    if (skippable(row.text)) continue;
     row.line = line_;
     std::string error;
-    if (!split(row, error)) throw Error(where(line_) + ": " + error);
-    if (row.fields.size() != header_.size()) {
+    if (!split(row, error, options_.delimiter)) throw Error(where(line_) + ": " + error);
+    if (options_.strict && row.fields.size() != header_.size()) {
       throw Error(where(line_) + ": the row has " + std::to_string(row.fields.size()) +
                   " fields, the header has " + std::to_string(header_.size()));
     }

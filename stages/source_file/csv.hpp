@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <fstream>
 #include <optional>
 #include <string>
@@ -26,8 +27,9 @@ struct Row {
   std::string unquoted;  // storage for quoted fields, referenced by `fields`
 };
 
-// Splits `row.text` into `row.fields`. Returns false and sets `error` for an unterminated quote.
-bool split(Row& row, std::string& error);
+// Splits `row.text` into `row.fields` at `delimiter`. Returns false and sets `error` for an
+// unterminated quote or text after a closing quote.
+bool split(Row& row, std::string& error, char delimiter = ',');
 
 // Parses a number: optional spaces, an optional sign, decimal or exponent notation, or nan/inf
 // (any case). Returns nullopt for anything else, including an empty field.
@@ -40,11 +42,20 @@ void append_number(std::string& out, double v);
 // leading or trailing spaces; as it is otherwise.
 std::string quote(std::string_view field);
 
+struct ReaderOptions {
+  char delimiter = ',';
+  std::string comment;  // lines starting with it (after spaces) are not rows; "" = none
+  // Throw for a row whose field count differs from the header's (true), or hand it back with
+  // its fields as they are and let the caller decide (false).
+  bool strict = true;
+};
+
 class Reader {
  public:
-  // Opens the file and reads the header line. Throws driftflow::Error naming the file when it
-  // cannot be opened, is empty, or its header cannot be split.
-  explicit Reader(std::string path);
+  // Opens the file and reads the header line (comment and blank lines before it are skipped).
+  // Throws driftflow::Error naming the file when it cannot be opened, has no header, or its
+  // header cannot be split.
+  explicit Reader(std::string path, ReaderOptions options = {});
 
   const std::string& path() const { return path_; }
   const std::vector<std::string>& header() const { return header_; }
@@ -55,20 +66,31 @@ class Reader {
   // The header name closest to `name` (edit distance), for "did you mean" messages.
   std::string nearest(std::string_view name) const;
 
-  // Reads the next data row into `row`, skipping blank lines. Returns false at the end of the
-  // file. Throws driftflow::Error naming file and line for a row whose number of fields differs
-  // from the header's, or an unterminated quote.
+  // Reads the next data row into `row`, skipping (and counting) blank and comment lines.
+  // Returns false at the end of the file. Throws driftflow::Error naming file and line for an
+  // unterminated quote, and in strict mode for a row whose number of fields differs from the
+  // header's.
   bool next(Row& row);
+
+  std::uint64_t blank_lines() const { return blank_; }
+  std::uint64_t comment_lines() const { return comments_; }
+  std::uint64_t bytes_read() const { return bytes_; }
+  char delimiter() const { return options_.delimiter; }
 
   // "FILE:LINE:COL" for messages.
   std::string where(std::size_t line, std::size_t column = 0) const;
 
  private:
+  bool read_line(std::string& text);
+  bool skippable(const std::string& text);
+
   std::string path_;
+  ReaderOptions options_;
   std::ifstream in_;
   std::vector<std::string> header_;
   std::string header_text_;
   std::size_t line_ = 0;
+  std::uint64_t blank_ = 0, comments_ = 0, bytes_ = 0;
 };
 
 }  // namespace driftflow::csv

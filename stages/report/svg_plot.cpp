@@ -1,4 +1,4 @@
-#include "svg_plot.hpp"
+#include "report/svg_plot.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <limits>
 #include <sstream>
 
-namespace driftflow::cli {
+namespace driftflow::plot {
 
 namespace {
 
@@ -106,10 +106,13 @@ Axis make_axis(const Panel& p, bool is_x) {
 
 }  // namespace
 
-std::string render_svg(const std::string& title, const std::vector<Panel>& panels, int width,
-                       int panel_height) {
-  const int top = 40, left = 80, right = 170, bottom = 50;
-  const int height = top + static_cast<int>(panels.size()) * (panel_height + bottom);
+std::string render_svg(const std::string& title, const std::vector<Panel>& panels, int columns,
+                       int panel_width, int panel_height) {
+  const int top = 40, left = 80, right = 20, bottom = 56;
+  columns = std::max(1, columns);
+  const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
+  const int width = columns * panel_width;
+  const int height = top + rows * (panel_height + bottom);
   std::ostringstream o;
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
     << "\" font-family=\"sans-serif\" font-size=\"12\">\n"
@@ -118,8 +121,9 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
     << esc(title) << "</text>\n";
   for (std::size_t pi = 0; pi < panels.size(); ++pi) {
     const Panel& p = panels[pi];
-    const double x0 = left, x1 = width - right;
-    const double y0 = top + static_cast<double>(pi) * (panel_height + bottom) + 20;
+    const int col = static_cast<int>(pi) % columns, row = static_cast<int>(pi) / columns;
+    const double x0 = col * panel_width + left, x1 = (col + 1) * panel_width - right;
+    const double y0 = top + static_cast<double>(row) * (panel_height + bottom) + 20;
     const double y1 = y0 + panel_height - 20;
     const Axis ax = make_axis(p, true), ay = make_axis(p, false);
     o << "<text x=\"" << x0 << "\" y=\"" << y0 - 6 << "\" font-size=\"13\">" << esc(p.title)
@@ -150,33 +154,34 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
       o << "<line x1=\"" << px << "\" y1=\"" << y0 << "\" x2=\"" << px << "\" y2=\"" << y1
         << "\" stroke=\"#999\" stroke-dasharray=\"2,3\"/>\n";
     }
-    for (std::size_t si = 0; si < p.series.size(); ++si) {
-      const Series& s = p.series[si];
+    o << "<svg x=\"" << x0 << "\" y=\"" << y0 << "\" width=\"" << x1 - x0 << "\" height=\""
+      << y1 - y0 << "\" overflow=\"hidden\">\n";  // clip the lines to the plot area
+    for (const Series& s : p.series) {
       // Per-pixel-column min and max keep spikes visible in long series.
       const std::size_t n = std::min(s.x.size(), s.y.size());
-      const int columns = static_cast<int>(x1 - x0);
-      const bool bucket = n > static_cast<std::size_t>(4 * columns);
+      const int pixels = static_cast<int>(x1 - x0);
+      const bool bucket = n > static_cast<std::size_t>(4 * pixels);
       std::ostringstream path;
       path.precision(6);
       bool pen = false;
       auto point = [&](double px, double py) {
-        path << (pen ? 'L' : 'M') << px << ' ' << py << ' ';
+        path << (pen ? 'L' : 'M') << px - x0 << ' ' << py - y0 << ' ';
         pen = true;
       };
       if (bucket) {
-        int col = -1;
+        int c = -1;
         double lo = 0, hi = 0;
         auto flush = [&] {
-          if (col < 0) return;
-          point(x0 + col, ay.map(lo, y1, y0));
-          if (hi != lo) point(x0 + col, ay.map(hi, y1, y0));
+          if (c < 0) return;
+          point(x0 + c, ay.map(lo, y1, y0));
+          if (hi != lo) point(x0 + c, ay.map(hi, y1, y0));
         };
         for (std::size_t i = 0; i < n; ++i) {
           if (!usable(s.x[i], p.log_x) || !usable(s.y[i], p.log_y)) continue;
-          const int c = static_cast<int>(ax.map(s.x[i], 0, columns));
-          if (c != col) {
+          const int ci = static_cast<int>(ax.map(s.x[i], 0, pixels));
+          if (ci != c) {
             flush();
-            col = c;
+            c = ci;
             lo = hi = s.y[i];
           } else {
             lo = std::min(lo, s.y[i]);
@@ -194,11 +199,30 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
         }
       }
       o << "<path d=\"" << path.str() << "\" fill=\"none\" stroke=\"" << s.color
-        << "\" stroke-width=\"1.2\"" << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << "/>\n";
-      const double ly = y0 + 14 + 18 * static_cast<double>(si);
-      o << "<line x1=\"" << x1 + 12 << "\" y1=\"" << ly - 4 << "\" x2=\"" << x1 + 36 << "\" y2=\""
+        << "\" stroke-width=\"" << (s.dotted ? "1" : "1.3") << "\""
+        << (s.dashed ? " stroke-dasharray=\"6,3\"" : "")
+        << (s.dotted ? " stroke-dasharray=\"1,3\"" : "") << "/>\n";
+    }
+    o << "</svg>\n";
+    // The legend, top right inside the plot.
+    std::size_t longest = 0, labelled = 0;
+    for (const Series& s : p.series) {
+      longest = std::max(longest, s.label.size());
+      labelled += !s.label.empty();
+    }
+    if (labelled == 0) continue;
+    const double lw = 40 + 6.5 * static_cast<double>(longest);
+    const double lx = x1 - lw - 6, ly0 = y0 + 6;
+    o << "<rect x=\"" << lx << "\" y=\"" << ly0 << "\" width=\"" << lw << "\" height=\""
+      << 16 * labelled + 6 << "\" fill=\"white\" fill-opacity=\"0.85\" stroke=\"#ccc\"/>\n";
+    std::size_t row_in_legend = 0;
+    for (const Series& s : p.series) {  // series without a label are left out of the legend
+      if (s.label.empty()) continue;
+      const double ly = ly0 + 16 + 16 * static_cast<double>(row_in_legend++);
+      o << "<line x1=\"" << lx + 6 << "\" y1=\"" << ly - 4 << "\" x2=\"" << lx + 30 << "\" y2=\""
         << ly - 4 << "\" stroke=\"" << s.color << "\" stroke-width=\"2\""
-        << (s.dashed ? " stroke-dasharray=\"6,3\"" : "") << "/><text x=\"" << x1 + 42 << "\" y=\""
+        << (s.dashed ? " stroke-dasharray=\"6,3\"" : "")
+        << (s.dotted ? " stroke-dasharray=\"1,3\"" : "") << "/><text x=\"" << lx + 36 << "\" y=\""
         << ly << "\">" << esc(s.label) << "</text>\n";
     }
   }
@@ -206,4 +230,4 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
   return o.str();
 }
 
-}  // namespace driftflow::cli
+}  // namespace driftflow::plot

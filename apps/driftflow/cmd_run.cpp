@@ -1,0 +1,126 @@
+// driftflow run: a YAML pipeline, validated, then run as one flow graph.
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include <driftflow/error.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
+
+#include "app_util.hpp"
+#include "commands.hpp"
+
+namespace driftflow::cli {
+
+namespace {
+
+std::atomic<int> last_signal{0};
+
+extern "C" void on_stop_signal(int sig) {
+  if (stop_flag().exchange(true)) {
+    // A second signal: stop now.
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+    return;
+  }
+  last_signal.store(sig);
+}
+
+}  // namespace
+
+std::atomic<bool>& stop_flag() {
+  static std::atomic<bool> flag{false};
+  return flag;
+}
+
+void install_stop_handlers() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+int stop_status() {
+  return 128 + (last_signal.load() ? last_signal.load() : SIGINT);
+}
+
+std::function<void(const RunProgress&)> progress_printer(const std::string& label,
+                                                         std::uint64_t lanes) {
+  if (!is_terminal(stderr)) return {};
+  return [label, lanes](const RunProgress& p) {
+    const double rate = p.seconds > 0 ? static_cast<double>(p.samples) / p.seconds : 0;
+    std::string left;
+    if (std::isfinite(p.fraction) && p.fraction > 0 && p.fraction < 1) {
+      left = ", " + fmt(p.seconds * (1 - p.fraction) / p.fraction, 2) + " s left";
+    }
+    std::string done = std::isfinite(p.fraction) ? fmt(100 * p.fraction, 3) + "%  " : "";
+    std::fprintf(
+        stderr, "\r\033[K%s: %s%s samples (%s rows per lane), %s samples/s%s", label.c_str(),
+        done.c_str(), fmt(static_cast<double>(p.samples), 3).c_str(),
+        fmt(lanes ? static_cast<double>(p.samples) / static_cast<double>(lanes) : 0, 3).c_str(),
+        fmt(rate, 3).c_str(), left.c_str());
+    std::fflush(stderr);
+  };
+}
+
+void RunCommand::setup(CLI::App& app) {
+  app.description(
+      "Run a YAML pipeline: sources that make lanes (one per column of a file, or per field of "
+      "a serial device), the stages every lane runs in order, and the sinks that write the "
+      "results. The pipeline is checked completely before anything runs; relative paths "
+      "resolve against the YAML file's folder (outputs against --out when given). Ctrl-C stops "
+      "cleanly: what was computed is written.\n\nExamples:\n"
+      "  driftflow run pipelines/mpu6050_paper.yaml\n"
+      "  driftflow run pipelines/multi_device.yaml --threads 2 --set prior=2000 --out /tmp/out\n"
+      "  driftflow stages            (the stage types and their parameters)");
+  app.add_option("pipeline", file_, "the pipeline's YAML file")
+      ->required()
+      ->type_name("PIPELINE.yaml");
+  app.add_option("--set", sets_,
+                 "change a value of the YAML before it is checked, by its path: prior=2000, "
+                 "stages[2].t_max=100, sources[0].path=other.csv (repeatable)")
+      ->type_name("KEY.PATH=VALUE");
+  app.add_option("--out", out_dir_,
+                 "resolve relative output paths here instead of the YAML's folder")
+      ->type_name("DIR");
+  flags_.add(app, tool_params::threads);
+  app.add_flag("--quiet", quiet_, "print no summary and no progress");
+}
+
+int RunCommand::run() {
+  const int threads = flags_.integer(tool_params::threads);
+  PipelineSpec spec;
+  try {
+    spec = load_pipeline(file_, builtin_stages(), sets_, out_dir_);
+  } catch (const PipelineError& e) {
+    for (const std::string& p : e.problems()) std::cerr << "driftflow: error: " << p << "\n";
+    return 2;
+  }
+  install_stop_handlers();
+  RunOptions options;
+  options.threads = threads;
+  options.stop = &stop_flag();
+  if (!quiet_) options.progress_callback = progress_printer("run " + spec.name, 0);
+  const RunSummary r = run_pipeline(spec, options);
+  if (options.progress_callback) std::fprintf(stderr, "\r\033[K");
+  if (!quiet_) {
+    for (const std::string& t : r.texts) std::cout << t << "\n";
+    std::uint64_t rows = 0;
+    for (std::uint64_t n : r.rows_written) rows += n;
+    std::cout << spec.name << ": " << rows << " rows from " << r.rows_written.size()
+              << (r.rows_written.size() == 1 ? " source" : " sources") << ", " << r.models.size()
+              << " lanes, in " << fmt(r.seconds, 3) << " s\n";
+    for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
+  }
+  switch (r.status) {
+    case RunSummary::Status::complete:
+      return 0;
+    case RunSummary::Status::interrupted:
+      std::cerr << "driftflow: stopped by a signal; what was computed is written\n";
+      return stop_status();
+    case RunSummary::Status::failed:
+      std::cerr << "driftflow: error: " << r.error << "\n";
+      return r.input_error ? 2 : 1;
+  }
+  return 1;
+}
+
+}  // namespace driftflow::cli

@@ -1,0 +1,222 @@
+// Pipelines: sources that make lanes, the lane stages every lane runs, and sinks that take the
+// outputs, declared in YAML, validated before anything runs, and executed as one oneTBB flow
+// graph per run.
+//
+// The graph: each source feeds chunks of rows (at most `in_flight` per source at a time, so
+// memory does not grow with the input) to a node that marks each lane's prior window; each
+// lane then runs its stages as a chain of serial nodes, one per stage, so a lane's samples stay
+// in order while lanes run in parallel; a serial writer node collects the lanes of each chunk
+// and hands complete chunks to the sinks in order. Outputs are therefore the same bit for bit
+// whatever the number of threads and whatever the order in which lanes finish.
+//
+// Threading: load_pipeline() and run_pipeline() are called from one thread; run_pipeline()
+// uses oneTBB's threads (and one thread per live device source) inside and returns when the
+// run is over. A Source is called from one thread at a time; a Sink's begin(), write() and
+// finish() are called from one thread at a time, in that order. Lifetime: a PipelineSpec keeps
+// pointers to the stage types of the Registry it was validated against, which must outlive it.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <driftflow/error.hpp>
+#include <driftflow/params.hpp>
+#include <driftflow/registry.hpp>
+#include <driftflow/stage.hpp>
+
+namespace driftflow {
+
+// A block of consecutive rows of one source.
+struct Chunk {
+  std::size_t source = 0;                   // the source's index in the pipeline
+  std::uint64_t seq = 0;                    // dense per source from 0
+  std::uint64_t first_row = 0;              // the source's index of the chunk's first row
+  std::vector<std::string> lines;           // each row's text as read (for the csv sink)
+  std::vector<std::uint64_t> line_numbers;  // each row's line in its file (0 for a device)
+  std::vector<double> time;                 // seconds from the first row, when there is a time
+  // The source's sample period in seconds as known when the chunk was read (from the time
+  // column, or a given rate); NaN while unknown.
+  double period = std::numeric_limits<double>::quiet_NaN();
+  // [k][i]: the i-th row's sample of the source's k-th lane; the lane stages transform them in
+  // place, so after the last stage they hold the lane's outputs.
+  std::vector<std::vector<Sample>> lanes;
+  std::size_t rows() const { return lines.size(); }
+};
+
+// Faults a source counts, per lane and for the source as a whole.
+struct LaneFaults {
+  std::uint64_t bad_rows = 0;            // empty, non-numeric, non-finite or missing cells
+  std::vector<std::uint64_t> first_bad;  // their lines (up to 10)
+};
+struct SourceFaults {
+  std::uint64_t blank_lines = 0;  // lines with nothing on them (not rows)
+  std::uint64_t comment_lines = 0;
+  std::uint64_t time_backwards = 0;  // time stamps not after the one before
+  std::uint64_t time_jumps = 0;      // steps longer than 1.5 times the median step
+  std::uint64_t time_unreadable = 0;
+  std::vector<std::uint64_t> first_time_faults;  // their lines (up to 10)
+  std::uint64_t garbage_lines = 0;               // a device's lines that did not parse
+  std::uint64_t reopens = 0;                     // a device that went away and came back
+  bool truncated = false;                        // max_rows stopped it with rows left
+  std::vector<LaneFaults> lanes;
+};
+
+// Where a source or sink runs: the pipeline's name and folder, the prior window, the stop flag.
+struct SourceContext {
+  std::string pipeline;
+  std::filesystem::path base_dir;  // relative input paths resolve against it
+  std::uint64_t n_min = 0;         // bad rows inside the prior window are errors
+  std::size_t chunk_rows = 4096;
+  const std::atomic<bool>* stop = nullptr;  // set when the run must end (Ctrl-C, a failure)
+};
+struct SinkContext {
+  std::string pipeline;
+  std::filesystem::path base_dir;  // relative output paths resolve against it
+};
+
+class Source {
+ public:
+  virtual ~Source() = default;
+  virtual const std::string& device() const = 0;
+  virtual const std::vector<std::string>& columns() const = 0;  // one lane each, in order
+  virtual const std::string& header_text() const = 0;           // the header line for the csv sink
+  virtual std::string where() const = 0;                        // its path or port, for messages
+  // Fills `chunk` (cleared by the caller) with the next rows, at most chunk_rows; false when
+  // there are none left or the stop flag is set. Throws driftflow::Error naming file and line
+  // for a row it cannot accept (a bad row inside the prior window, or bad_rows: fail).
+  virtual bool next(Chunk& chunk) = 0;
+  // True for a device: next() waits for data, so the source runs on a thread of its own.
+  virtual bool live() const { return false; }
+  // The fraction of the input read so far (files), NaN when unknown (devices).
+  virtual double progress() const { return std::numeric_limits<double>::quiet_NaN(); }
+  // The sample period in seconds from the time column or a given rate; NaN when unknown. It
+  // may become known while reading; each chunk carries the value of its time (Chunk::period).
+  virtual double sample_period() const = 0;
+  // The field delimiter of its rows, for the csv sink.
+  virtual char delimiter() const { return ','; }
+  virtual SourceFaults faults() const = 0;
+};
+
+// The lanes of a run, for the sinks.
+struct LaneInfo {
+  std::string name;    // "<device>.<column>"
+  std::string device;  // of its source
+  std::string column;
+  std::size_t source = 0;  // index of its source
+  std::size_t index = 0;   // its index among the lanes of its source
+};
+struct RunInfo {
+  std::string pipeline;
+  std::uint64_t n_min = 0;
+  std::vector<LaneInfo> lanes;
+  std::vector<const Source*> sources;
+  std::vector<std::vector<std::size_t>> lanes_of_source;  // global lane indices per source
+  std::vector<std::string> stages;                        // the lane stages, by type
+};
+
+// How a run ended.
+struct RunSummary {
+  enum class Status { complete, interrupted, failed };
+  Status status = Status::complete;
+  std::string error;         // for failed: lane, stage and sample, or the I/O error
+  bool input_error = false;  // the failure came from the data (exit 2), not the environment
+  std::vector<std::uint64_t> rows_written;  // per source
+  std::vector<SourceFaults> faults;         // per source
+  // Per lane, null when its prior window never completed. Their `akf` and `ar1` pointers are
+  // valid only inside Sink::finish(); run_pipeline() clears them before it returns.
+  std::vector<std::shared_ptr<const LaneModel>> models;
+  std::vector<double> lane_seconds;  // per lane, time in its stages
+  double seconds = 0;
+  std::vector<std::string> outputs;  // the files the sinks wrote
+  std::vector<std::string> texts;    // the sinks' summaries for a terminal
+};
+
+// Progress of a running pipeline, reported about five times a second.
+struct RunProgress {
+  std::uint64_t samples = 0;                                   // samples written, all lanes
+  double fraction = std::numeric_limits<double>::quiet_NaN();  // of the inputs read; NaN: unknown
+  double seconds = 0;
+};
+
+class Sink {
+ public:
+  virtual ~Sink() = default;
+  // Before the first chunk. Throws driftflow::Error for an output it cannot open.
+  virtual void begin(const RunInfo& run) = 0;
+  // A chunk whose lanes have passed every stage, in order for each source. `models[k]` is the
+  // model of the source's k-th lane once its prior window completed (null before).
+  virtual void write(const Chunk& chunk, std::span<const LaneModel* const> models) = 0;
+  // After the last chunk, also when the run was interrupted or failed: complete the outputs
+  // with what was written.
+  virtual void finish(const RunSummary& summary) = 0;
+  // After finish(): the files it wrote, and a few lines for a terminal ("" for none).
+  virtual std::vector<std::string> outputs() const { return {}; }
+  virtual std::string summary() const { return {}; }
+};
+
+// A validated stage, source or sink of a pipeline: its type, its values, and where it was
+// declared ("pipelines/x.yaml:12:5 stages[2]") for messages while running.
+struct StageConfig {
+  const StageType* type = nullptr;
+  ParamValues values;
+  std::string where;
+};
+
+struct PipelineSpec {
+  std::string name;
+  std::filesystem::path file;      // the YAML file ("" when built in code)
+  std::filesystem::path base_dir;  // relative input paths resolve against it
+  std::filesystem::path out_dir;   // relative output paths resolve against it
+  std::uint64_t n_min = 5000;
+  std::size_t chunk_rows = 4096;  // rows per chunk
+  std::size_t in_flight = 4;      // chunks per source in the graph at a time
+  std::vector<StageConfig> sources, stages, sinks;
+};
+
+// A pipeline that failed validation: every problem found, one per line, each as
+// "FILE:LINE:COLUMN: PATH: message".
+class PipelineError : public Error {
+ public:
+  explicit PipelineError(std::vector<std::string> problems);
+  const std::vector<std::string>& problems() const { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
+};
+
+// Reads and validates a YAML pipeline. `overrides` are "key.path=value" settings applied to the
+// YAML before validation (`prior=2000`, `stages[2].t_max=100`, `sources[0].path=x.csv`). Throws
+// PipelineError listing every problem: an unknown key or stage type (with the nearest names), a
+// wrong type, a missing required value, an out-of-range value, stages in an order that cannot
+// work. `out_dir`: where relative output paths resolve ("" = the YAML file's folder).
+PipelineSpec load_pipeline(const std::filesystem::path& file, const Registry& registry,
+                           const std::vector<std::string>& overrides = {},
+                           const std::filesystem::path& out_dir = {});
+// The same from YAML text; `name` stands for the file in messages and `base_dir` for its folder.
+PipelineSpec load_pipeline_text(const std::string& text, const std::string& name,
+                                const std::filesystem::path& base_dir, const Registry& registry,
+                                const std::vector<std::string>& overrides = {},
+                                const std::filesystem::path& out_dir = {});
+
+struct RunOptions {
+  int threads = 0;  // 0: one per core
+  // Set from outside (a signal handler) to end the run early: sources stop, what is in flight
+  // is finished and written, sinks complete their outputs.
+  std::atomic<bool>* stop = nullptr;
+  // Called from a thread of its own while the run goes on; empty for none.
+  std::function<void(const RunProgress&)> progress_callback;
+};
+
+// Runs a pipeline. Sources, stages and sinks are made from the spec first (errors: Error).
+// Returns how the run ended; a failure inside a stage names lane, stage and sample and stops
+// the run with everything before it written.
+RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options = {});
+
+}  // namespace driftflow

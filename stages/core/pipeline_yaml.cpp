@@ -1,0 +1,382 @@
+// Reading and validating YAML pipelines.
+#include <algorithm>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <yaml-cpp/yaml.h>
+
+#include <driftflow/compensator.hpp>
+#include <driftflow/pipeline.hpp>
+
+namespace driftflow {
+
+namespace {
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+// The top-level keys and their declarations.
+namespace top {
+inline constexpr ParamSpec name{.name = "pipeline",
+                                .type = ParamType::text,
+                                .doc = "the pipeline's name, used in output paths as {pipeline}",
+                                .required = true};
+inline constexpr ParamSpec chunk_rows{"chunk_rows", ParamType::integer,
+                                      "rows",       16,
+                                      1e7,          4096,
+                                      {},           "rows per chunk passed through the graph"};
+inline constexpr ParamSpec in_flight{
+    "in_flight", ParamType::integer,
+    "chunks",    1,
+    1024,        4,
+    {},          "chunks per source in the graph at a time (bounds memory)"};
+}  // namespace top
+
+class Loader {
+ public:
+  Loader(std::string file, const Registry& registry, std::set<std::string> overridden)
+      : file_(std::move(file)), registry_(registry), overridden_(std::move(overridden)) {}
+
+  void problem(const YAML::Node& at, const std::string& path, const std::string& message) {
+    std::string where;
+    if (overridden_.count(path)) {
+      where = "--set " + path;
+    } else {
+      const YAML::Mark m = at.Mark();
+      where = file_;
+      if (m.line >= 0)
+        where += ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+      if (!path.empty()) where += ": " + path;
+    }
+    problems_.push_back(where + ": " + message);
+  }
+
+  std::string where(const YAML::Node& at, const std::string& path) const {
+    const YAML::Mark m = at.Mark();
+    std::string w = file_;
+    if (m.line >= 0) w += ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+    return w + " " + path;
+  }
+
+  // A value of a parameter from a YAML node; nullopt after a problem.
+  std::optional<ParamValue> value(const ParamSpec& p, const YAML::Node& n,
+                                  const std::string& path) {
+    if (p.type == ParamType::text_list) {
+      if (!n.IsSequence()) {
+        problem(n, path, "expected a list of names, [a, b, c]");
+        return std::nullopt;
+      }
+      std::vector<std::string> out;
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        if (!n[i].IsScalar()) {
+          problem(n[i], path + "[" + std::to_string(i) + "]", "expected a name");
+          return std::nullopt;
+        }
+        out.push_back(n[i].Scalar());
+      }
+      if (out.empty()) {
+        problem(n, path, "the list is empty");
+        return std::nullopt;
+      }
+      return out;
+    }
+    if (!n.IsScalar()) {
+      problem(n, path,
+              "expected " + type_text(p) + (n.IsSequence() ? ", not a list" : ", not a map"));
+      return std::nullopt;
+    }
+    try {
+      return parse_param(p, n.Scalar());
+    } catch (const Error& e) {
+      problem(n, path, e.what());
+      return std::nullopt;
+    }
+  }
+
+  // One entry of `sources`, `stages` or `sinks`.
+  std::optional<StageConfig> entry(const YAML::Node& n, const std::string& path, StageKind kind,
+                                   const StageCheck& check) {
+    if (!n.IsMap()) {
+      problem(n, path, "expected a map with a type, like {type: ...}");
+      return std::nullopt;
+    }
+    const YAML::Node type = n["type"];
+    if (!type) {
+      problem(n, path, "no type");
+      return std::nullopt;
+    }
+    if (!type.IsScalar()) {
+      problem(type, path + ".type", "expected a name");
+      return std::nullopt;
+    }
+    const StageType* t = registry_.find(kind, type.Scalar());
+    if (!t) {
+      problem(type, path + ".type",
+              "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
+                  "'; the nearest are " + join(registry_.nearest(kind, type.Scalar()), ", "));
+      return std::nullopt;
+    }
+    StageConfig c;
+    c.type = t;
+    c.values = ParamValues(t->params);
+    c.where = where(n, path);
+    bool ok = true;
+    std::set<std::string> seen;
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (key == "type") continue;
+      const std::string kpath = path + "." + key;
+      if (!seen.insert(key).second) {
+        problem(it->first, kpath, "given twice");
+        ok = false;
+        continue;
+      }
+      const auto spec = std::find_if(t->params.begin(), t->params.end(),
+                                     [&](const ParamSpec* p) { return p->name == key; });
+      if (spec == t->params.end()) {
+        std::vector<std::pair<std::size_t, std::string>> near;
+        for (const ParamSpec* p : t->params)
+          near.emplace_back(edit_distance(key, p->name), std::string(p->name));
+        std::sort(near.begin(), near.end());
+        std::string hint = t->params.empty() ? "; " + t->name + " takes no parameters"
+                                             : "; did you mean '" + near.front().second + "'? (" +
+                                                   t->name + " takes " + names_of(*t) + ")";
+        problem(it->first, kpath, "unknown key '" + key + "'" + hint);
+        ok = false;
+        continue;
+      }
+      const auto v = value(**spec, it->second, kpath);
+      if (v) {
+        c.values.set(**spec, *v);
+      } else {
+        ok = false;
+      }
+    }
+    for (const ParamSpec* p : t->params) {
+      if (p->required && !c.values.given(*p)) {
+        problem(n, path + "." + std::string(p->name), "missing: " + std::string(p->doc));
+        ok = false;
+      }
+    }
+    if (ok && t->check) {
+      try {
+        t->check(c.values, check);
+      } catch (const Error& e) {
+        problem(n, path, e.what());
+        ok = false;
+      }
+    }
+    if (!ok) return std::nullopt;
+    return c;
+  }
+
+  static std::string names_of(const StageType& t) {
+    std::vector<std::string> n;
+    for (const ParamSpec* p : t.params) n.emplace_back(p->name);
+    return join(n, ", ");
+  }
+
+  PipelineSpec load(const YAML::Node& root) {
+    PipelineSpec spec;
+    if (!root.IsMap()) {
+      problem(root, "",
+              "a pipeline is a map with the keys pipeline, prior, sources, stages, sinks");
+      throw PipelineError(problems_);
+    }
+    static const std::vector<std::string> keys = {"pipeline", "prior",      "sources",  "stages",
+                                                  "sinks",    "chunk_rows", "in_flight"};
+    std::set<std::string> seen;
+    for (auto it = root.begin(); it != root.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      if (!seen.insert(key).second) problem(it->first, key, "given twice");
+      if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
+        std::vector<std::pair<std::size_t, std::string>> near;
+        for (const std::string& k : keys) near.emplace_back(edit_distance(key, k), k);
+        std::sort(near.begin(), near.end());
+        problem(it->first, key,
+                "unknown key '" + key + "'; did you mean '" + near.front().second +
+                    "'? (a pipeline has " + join(keys, ", ") + ")");
+      }
+    }
+    if (const YAML::Node n = root["pipeline"]; !n) {
+      problem(root, "pipeline", "missing: " + std::string(top::name.doc));
+    } else if (const auto v = value(top::name, n, "pipeline")) {
+      spec.name = std::get<std::string>(*v);
+      const bool plain =
+          !spec.name.empty() && std::all_of(spec.name.begin(), spec.name.end(), [](char c) {
+            return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
+          });
+      if (!plain)
+        problem(n, "pipeline", "use letters, digits, '-', '_' and '.' (it names folders)");
+    }
+    if (const YAML::Node n = root["prior"]) {
+      if (const auto v = value(compensator_params::n_min, n, "prior")) {
+        spec.n_min = static_cast<std::uint64_t>(std::get<double>(*v));
+      }
+    }
+    if (const YAML::Node n = root["chunk_rows"]) {
+      if (const auto v = value(top::chunk_rows, n, "chunk_rows")) {
+        spec.chunk_rows = static_cast<std::size_t>(std::get<double>(*v));
+      }
+    }
+    if (const YAML::Node n = root["in_flight"]) {
+      if (const auto v = value(top::in_flight, n, "in_flight")) {
+        spec.in_flight = static_cast<std::size_t>(std::get<double>(*v));
+      }
+    }
+    StageCheck check;
+    check.n_min = spec.n_min;
+    auto list = [&](const char* key, StageKind kind, std::vector<StageConfig>& out, bool required) {
+      const YAML::Node n = root[key];
+      if (!n) {
+        if (required)
+          problem(root, key,
+                  std::string("missing: a list of ") + std::string(kind_name(kind)) + "s");
+        return;
+      }
+      if (!n.IsSequence()) {
+        problem(n, key, "expected a list, each entry a map like {type: ...}");
+        return;
+      }
+      if (required && n.size() == 0) problem(n, key, "the list is empty");
+      for (std::size_t i = 0; i < n.size(); ++i) {
+        const std::string path = std::string(key) + "[" + std::to_string(i) + "]";
+        auto c = entry(n[i], path, kind, check);
+        if (kind == StageKind::lane) {
+          const YAML::Node type = n[i].IsMap() ? n[i]["type"] : YAML::Node();
+          check.before.push_back(type && type.IsScalar() ? type.Scalar() : "");
+        }
+        if (c) out.push_back(std::move(*c));
+      }
+    };
+    list("sources", StageKind::source, spec.sources, true);
+    list("stages", StageKind::lane, spec.stages, false);
+    list("sinks", StageKind::sink, spec.sinks, true);
+    if (!problems_.empty()) throw PipelineError(problems_);
+    return spec;
+  }
+
+ private:
+  std::string file_;
+  const Registry& registry_;
+  std::set<std::string> overridden_;
+  std::vector<std::string> problems_;
+};
+
+// Applies "a.b[2].c=value" to the YAML tree; returns the canonical path ("b[2].c").
+std::string apply_override(YAML::Node root, const std::string& setting) {
+  const auto eq = setting.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw PipelineError({"--set " + setting + ": expected key.path=value"});
+  }
+  const std::string path = setting.substr(0, eq);
+  YAML::Node value;
+  try {
+    value = YAML::Load(setting.substr(eq + 1));
+  } catch (const YAML::Exception& e) {
+    throw PipelineError({"--set " + path + ": the value is not YAML: " + e.msg});
+  }
+  YAML::Node cur;
+  cur.reset(root);
+  std::string done;
+  std::size_t i = 0;
+  while (i < path.size()) {
+    std::size_t j = path.find_first_of(".[", i);
+    if (j == std::string::npos) j = path.size();
+    const std::string key = path.substr(i, j - i);
+    if (key.empty()) throw PipelineError({"--set " + path + ": an empty key"});
+    const bool last = j == path.size();
+    done += (done.empty() ? "" : ".") + key;
+    if (!cur.IsMap() && cur.IsDefined() && !cur.IsNull()) {
+      throw PipelineError(
+          {"--set " + path + ": '" + done + "' is inside a value that is not a map"});
+    }
+    if (last) {
+      cur[key] = value;
+      return path;
+    }
+    YAML::Node next = cur[key];
+    i = j;
+    while (i < path.size() && path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      if (close == std::string::npos)
+        throw PipelineError({"--set " + path + ": a '[' without ']'"});
+      const std::string digits = path.substr(i + 1, close - i - 1);
+      if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) {
+        throw PipelineError({"--set " + path + ": '[" + digits + "]' is not an index"});
+      }
+      const std::size_t k = std::stoul(digits);
+      if (!next.IsSequence() || k >= next.size()) {
+        throw PipelineError({"--set " + path + ": " + done + " has " +
+                             std::to_string(next.IsSequence() ? next.size() : 0) + " entries"});
+      }
+      done += "[" + digits + "]";
+      YAML::Node element = next[k];
+      next.reset(element);
+      i = close + 1;
+    }
+    if (i < path.size()) {
+      if (path[i] != '.') throw PipelineError({"--set " + path + ": expected '.' after ']'"});
+      ++i;
+      if (i == path.size()) throw PipelineError({"--set " + path + ": an empty key at the end"});
+    } else {
+      // The path ended with an index: replace that element.
+      next = value;
+      return path;
+    }
+    cur.reset(next);
+  }
+  return path;
+}
+
+PipelineSpec load(const std::string& text, const std::string& name,
+                  const std::filesystem::path& base_dir, const Registry& registry,
+                  const std::vector<std::string>& overrides, const std::filesystem::path& out_dir) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::ParserException& e) {
+    throw PipelineError({name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                         std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg});
+  }
+  if (!root || root.IsNull()) throw PipelineError({name + ": the file is empty"});
+  std::set<std::string> overridden;
+  for (const std::string& o : overrides) overridden.insert(apply_override(root, o));
+  Loader loader(name, registry, overridden);
+  PipelineSpec spec = loader.load(root);
+  spec.base_dir = base_dir;
+  spec.out_dir = out_dir.empty() ? base_dir : out_dir;
+  return spec;
+}
+
+}  // namespace
+
+PipelineError::PipelineError(std::vector<std::string> problems)
+    : Error(join(problems, "\n")), problems_(std::move(problems)) {}
+
+PipelineSpec load_pipeline(const std::filesystem::path& file, const Registry& registry,
+                           const std::vector<std::string>& overrides,
+                           const std::filesystem::path& out_dir) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw PipelineError({"cannot open " + file.string()});
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::filesystem::path base = file.parent_path();
+  if (base.empty()) base = ".";
+  PipelineSpec spec = load(ss.str(), file.string(), base, registry, overrides, out_dir);
+  spec.file = file;
+  return spec;
+}
+
+PipelineSpec load_pipeline_text(const std::string& text, const std::string& name,
+                                const std::filesystem::path& base_dir, const Registry& registry,
+                                const std::vector<std::string>& overrides,
+                                const std::filesystem::path& out_dir) {
+  return load(text, name, base_dir, registry, overrides, out_dir);
+}
+
+}  // namespace driftflow

@@ -1,0 +1,26 @@
+// Text for terminals: aligned tables and short numbers. Internal to the library and the tool.
+//
+// Threading: plain values and pure functions.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace driftflow {
+
+// Columns of text, the first left-aligned and the rest right-aligned.
+class Table {
+ public:
+  explicit Table(std::vector<std::string> header) : header_(std::move(header)) {}
+  void add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
+  std::string str() const;
+
+ private:
+  std::vector<std::string> header_;
+  std::vector<std::vector<std::string>> rows_;
+};
+
+// A number with `digits` significant digits, or "-" when it is not finite.
+std::string fmt(double v, int digits = 4);
+
+}  // namespace driftflow

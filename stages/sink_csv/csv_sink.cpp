@@ -1,0 +1,174 @@
+// The csv sink: one output file per source, every input row with its columns unchanged and a
+// <column>_comp column per lane.
+#include <filesystem>
+#include <memory>
+#include <optional>
+
+#include <driftflow/error.hpp>
+#include <driftflow/pipeline.hpp>
+
+#include "core/builtin.hpp"
+#include "core/output_file.hpp"
+#include "source_file/csv.hpp"
+
+namespace driftflow {
+
+namespace {
+
+namespace csv_params {
+inline constexpr ParamSpec path{
+    .name = "path",
+    .type = ParamType::text,
+    .doc = "output file per source; {pipeline} and {device} are replaced",
+    .default_string = "out/{pipeline}/{device}.csv"};
+inline constexpr const ParamSpec* all[] = {&path};
+}  // namespace csv_params
+
+std::string expand(std::string s, const std::string& pipeline, const std::string& device) {
+  for (const auto& [key, value] :
+       {std::pair<std::string, std::string>{"{pipeline}", pipeline}, {"{device}", device}}) {
+    for (std::size_t at = s.find(key); at != std::string::npos;
+         at = s.find(key, at + value.size())) {
+      s.replace(at, key.size(), value);
+    }
+  }
+  return s;
+}
+
+class CsvSink final : public Sink {
+ public:
+  CsvSink(const ParamValues& v, const SinkContext& ctx)
+      : pattern_(v.text(csv_params::path)), ctx_(ctx) {}
+
+  void begin(const RunInfo& run) override {
+    files_.resize(run.sources.size());
+    for (std::size_t s = 0; s < run.sources.size(); ++s) {
+      const Source& src = *run.sources[s];
+      std::filesystem::path p(expand(pattern_, run.pipeline, src.device()));
+      if (p.is_relative() && !ctx_.base_dir.empty()) p = ctx_.base_dir / p;
+      for (std::size_t t = 0; t < s; ++t) {
+        if (files_[t].path == p) {
+          throw Error("csv path " + p.string() +
+                      " is the same for two sources: put {device} in it");
+        }
+      }
+      std::error_code ec;
+      if (std::filesystem::exists(p, ec) && std::filesystem::equivalent(p, src.where(), ec)) {
+        throw Error("csv path " + p.string() + " is the input file of " + src.device());
+      }
+      for (const std::string& c : src.columns()) {
+        // The output column must not clash with an input column of the same name.
+        for (const std::string& h : split_header(src)) {
+          if (h == c + "_comp") {
+            throw Error(src.where() + ":1: the input already has a column '" + h +
+                        "', the name of the output column for '" + c + "'");
+          }
+        }
+      }
+      make_parent_dirs(p.string());
+      File& f = files_[s];
+      f.path = p;
+      f.delimiter = src.delimiter();
+      // A device's output is followed while it runs: written under its name as it comes.
+      f.out = std::make_unique<AtomicFile>(p.string(), src.live());
+      std::string header = src.header_text();
+      for (const std::string& c : src.columns()) {
+        header += f.delimiter;
+        header += csv::quote(c + "_comp");
+      }
+      f.out->write(header + "\n");
+    }
+  }
+
+  void write(const Chunk& chunk, std::span<const LaneModel* const> models) override {
+    File& f = files_[chunk.source];
+    std::string& buf = f.buffer;
+    buf.clear();
+    for (std::size_t i = 0; i < chunk.rows(); ++i) {
+      buf += chunk.lines[i];
+      for (std::size_t k = 0; k < chunk.lanes.size(); ++k) {
+        buf += f.delimiter;
+        const Sample& s = chunk.lanes[k][i];
+        if (!(s.flags & Sample::skipped)) csv::append_number(buf, output_of(s, models[k]));
+      }
+      buf += '\n';
+    }
+    try {
+      f.out->write(buf);
+    } catch (...) {
+      f.broken = true;
+      throw;
+    }
+  }
+
+  std::vector<std::string> outputs() const override {
+    std::vector<std::string> out;
+    for (const File& f : files_) {
+      if (f.committed) out.push_back(f.path.string());
+    }
+    return out;
+  }
+
+  void finish(const RunSummary& summary) override {
+    // What was written is a complete prefix of the rows, also after a failure or an interrupt:
+    // it goes under its name. A file whose writing failed does not, nor one of a failed run that
+    // got no row written (a fault in the prior window): it would hold nothing but a header.
+    for (std::size_t s = 0; s < files_.size(); ++s) {
+      File& f = files_[s];
+      if (!f.out) continue;
+      const bool empty = s >= summary.rows_written.size() || summary.rows_written[s] == 0;
+      if (f.broken || (summary.status == RunSummary::Status::failed && empty)) {
+        f.out->abandon();
+      } else {
+        f.out->commit();
+        f.committed = true;
+      }
+    }
+  }
+
+ private:
+  struct File {
+    std::filesystem::path path;
+    char delimiter = ',';
+    std::unique_ptr<AtomicFile> out;
+    std::string buffer;
+    bool broken = false, committed = false;
+  };
+
+  static std::vector<std::string> split_header(const Source& src) {
+    csv::Row row;
+    row.text = src.header_text();
+    std::string error;
+    std::vector<std::string> out;
+    if (csv::split(row, error, src.delimiter())) {
+      for (const csv::Field& f : row.fields) out.emplace_back(f.text);
+    }
+    return out;
+  }
+  std::string pattern_;
+  SinkContext ctx_;
+  std::vector<File> files_;
+};
+
+}  // namespace
+
+void builtin::register_sink_csv(Registry& r) {
+  StageType t;
+  t.name = "csv";
+  t.kind = StageKind::sink;
+  t.summary = "one CSV per source: every input row unchanged, plus <column>_comp per lane";
+  t.details =
+      "The output holds every input row in order with all its columns as read, then one column "
+      "<column>_comp per lane: the raw value inside the prior window, the compensated value "
+      "after it (in the source's units divided by its scale), nan for a missing sample, empty "
+      "for a skipped one. It is written under a temporary name and renamed when the run ends, "
+      "with every row written so far also after a failure or Ctrl-C; a device's output is "
+      "written under its name as it comes.";
+  t.params.assign(std::begin(csv_params::all), std::end(csv_params::all));
+  t.make_sink = [](const ParamValues& v, const SinkContext& ctx) -> std::unique_ptr<Sink> {
+    return std::make_unique<CsvSink>(v, ctx);
+  };
+  r.add(std::move(t));
+}
+
+}  // namespace driftflow

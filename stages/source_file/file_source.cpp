@@ -1,0 +1,314 @@
+// The file source: a CSV file with a header, one lane per chosen column, read in chunks.
+#include "source_file/file_source.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+
+#include <driftflow/error.hpp>
+#include <driftflow/pipeline.hpp>
+
+#include "core/builtin.hpp"
+#include "source_file/csv.hpp"
+
+namespace driftflow {
+
+namespace {
+
+enum class BadRows { hold, skip, predict, fail };
+constexpr std::size_t kFirstFaults = 10;
+
+void note(std::vector<std::uint64_t>& first, std::uint64_t line) {
+  if (first.size() < kFirstFaults) first.push_back(line);
+}
+
+class FileSource final : public Source {
+ public:
+  FileSource(const ParamValues& v, const SourceContext& ctx)
+      : ctx_(ctx),
+        path_(resolve(v.text(file_params::path), ctx.base_dir)),
+        reader_(path_.string(), reader_options(v)),
+        scale_(v.number(file_params::scale)),
+        bad_rows_(v.choice_as<BadRows>(file_params::bad_rows)),
+        max_rows_(static_cast<std::uint64_t>(v.number(file_params::max_rows))),
+        ns_(v.choice(file_params::unit) == 1) {
+    device_ = v.given(file_params::device) ? v.text(file_params::device) : path_.stem().string();
+    const std::string time = v.text(file_params::time);
+    if (time == "none") {
+      // no time column
+    } else if (!time.empty()) {
+      time_index_ = reader_.column(time);
+      if (time_index_ < 0) throw missing(time, "time column");
+    } else {
+      time_index_ = reader_.column("t_s");
+    }
+    columns_ = v.list(file_params::columns);
+    if (columns_.empty()) {
+      for (int i = 0; i < static_cast<int>(reader_.header().size()); ++i) {
+        if (i != time_index_) columns_.push_back(reader_.header()[static_cast<std::size_t>(i)]);
+      }
+    }
+    for (const std::string& c : columns_) {
+      const int k = reader_.column(c);
+      if (k < 0) throw missing(c, "column");
+      const auto& h = reader_.header();
+      const auto twice = std::find(h.begin() + k + 1, h.end(), c);
+      if (twice != h.end()) {
+        throw Error(path_.string() + ":1: the header names column '" + c + "' twice (fields " +
+                    std::to_string(k + 1) + " and " + std::to_string(twice - h.begin() + 1) + ")");
+      }
+      if (std::count(columns_.begin(), columns_.end(), c) > 1) {
+        throw Error(path_.string() + ": column '" + c + "' is asked for more than once");
+      }
+      index_.push_back(k);
+    }
+    if (columns_.empty()) throw Error(path_.string() + ": there is no column to compensate");
+    faults_.lanes.resize(columns_.size());
+    last_good_.assign(columns_.size(), 0.0);
+    std::error_code ec;
+    size_ = static_cast<double>(std::filesystem::file_size(path_, ec));
+    if (v.number(file_params::rate) > 0) period_ = 1.0 / v.number(file_params::rate);
+  }
+
+  const std::string& device() const override { return device_; }
+  const std::vector<std::string>& columns() const override { return columns_; }
+  const std::string& header_text() const override { return reader_.header_text(); }
+  std::string where() const override { return path_.string(); }
+  double progress() const override {
+    return size_ > 0 ? std::min(1.0, static_cast<double>(reader_.bytes_read()) / size_) : 1.0;
+  }
+  double sample_period() const override { return period_; }
+  SourceFaults faults() const override {
+    SourceFaults f = faults_;
+    f.blank_lines = reader_.blank_lines();
+    f.comment_lines = reader_.comment_lines();
+    return f;
+  }
+  char delimiter() const override { return reader_.delimiter(); }
+
+  bool next(Chunk& chunk) override {
+    chunk.lanes.resize(columns_.size());
+    csv::Row row;
+    while (chunk.rows() < ctx_.chunk_rows) {
+      if (ctx_.stop && ctx_.stop->load(std::memory_order_relaxed)) break;
+      if (max_rows_ > 0 && rows_ >= max_rows_) {
+        if (!checked_rest_) {  // is the file longer than what was read?
+          checked_rest_ = true;
+          faults_.truncated = reader_.next(row);
+        }
+        break;
+      }
+      if (!reader_.next(row)) break;
+      take(row, chunk);
+    }
+    if (chunk.rows() == 0) finish_time();
+    chunk.period = period_;
+    return chunk.rows() > 0;
+  }
+
+ private:
+  static std::filesystem::path resolve(const std::string& p, const std::filesystem::path& base) {
+    const std::filesystem::path path(p);
+    return path.is_absolute() || base.empty() ? path : base / path;
+  }
+
+  static csv::ReaderOptions reader_options(const ParamValues& v) {
+    csv::ReaderOptions o;
+    const std::string d = v.text(file_params::delimiter);
+    if (d == "tab" || d == "\\t") {
+      o.delimiter = '\t';
+    } else if (d.size() == 1 && d != "\"") {
+      o.delimiter = d[0];
+    } else {
+      throw Error("delimiter '" + d + "' must be one character (not a quote), or tab");
+    }
+    o.comment = v.text(file_params::comment);
+    o.strict = false;  // short and long rows are bad rows, handled below
+    return o;
+  }
+
+  Error missing(const std::string& name, const char* what) const {
+    std::string list;
+    for (std::size_t i = 0; i < reader_.header().size(); ++i) {
+      list += (i ? ", " : "") + reader_.header()[i];
+    }
+    return Error(path_.string() + ":1: no " + what + " '" + name + "' (did you mean '" +
+                 reader_.nearest(name) + "'?); the header has: " + list);
+  }
+
+  // One data row into the chunk.
+  void take(csv::Row& row, Chunk& chunk) {
+    const std::uint64_t r = rows_++;
+    const bool in_prior = r < ctx_.n_min;
+    const std::size_t want = reader_.header().size();
+    std::string text = row.text;
+    if (row.fields.size() < want) {
+      // Keep the output rectangular: a short row gets empty fields up to the header's width.
+      text.append(want - row.fields.size(), reader_.delimiter());
+    }
+    chunk.lines.push_back(std::move(text));
+    chunk.line_numbers.push_back(row.line);
+    read_time(row, chunk);
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
+      const auto idx = static_cast<std::size_t>(index_[k]);
+      std::optional<double> v;
+      std::string why;
+      if (row.fields.size() != want) {
+        why = "the row has " + std::to_string(row.fields.size()) + " fields, the header has " +
+              std::to_string(want);
+      } else if (!(v = csv::parse_number(row.fields[idx].text))) {
+        why = row.fields[idx].text.empty()
+                  ? "the cell is empty"
+                  : "'" + std::string(row.fields[idx].text) + "' is not a number";
+      } else if (!std::isfinite(*v)) {
+        why = std::string(row.fields[idx].text) + " is not a finite number";
+      }
+      Sample s;
+      if (why.empty()) {
+        s.raw = s.value = *v / scale_;
+        last_good_[k] = s.raw;
+        chunk.lanes[k].push_back(s);
+        continue;
+      }
+      const std::string at =
+          reader_.where(row.line, idx < row.fields.size() ? row.fields[idx].column : 0);
+      if (in_prior) {
+        throw Error(at + ": column '" + columns_[k] + "': " + why +
+                        " inside the prior window (the first " + std::to_string(ctx_.n_min) +
+                        " rows), where every value must be a number",
+                    r);
+      }
+      if (bad_rows_ == BadRows::fail) {
+        throw Error(at + ": column '" + columns_[k] + "': " + why + " (bad_rows: fail)", r);
+      }
+      ++faults_.lanes[k].bad_rows;
+      note(faults_.lanes[k].first_bad, row.line);
+      if (bad_rows_ == BadRows::hold) {
+        s.raw = s.value = last_good_[k];
+        s.flags = Sample::held;
+      } else {
+        s.raw = s.value = std::numeric_limits<double>::quiet_NaN();
+        // predict: no measurement, the filter advances on its prediction (output nan);
+        // skip: the sample is left out of the lane altogether (output empty).
+        s.flags = bad_rows_ == BadRows::predict ? Sample::missing : Sample::skipped;
+      }
+      chunk.lanes[k].push_back(s);
+    }
+  }
+
+  void read_time(const csv::Row& row, Chunk& chunk) {
+    if (time_index_ < 0) return;
+    const auto idx = static_cast<std::size_t>(time_index_);
+    double t = std::numeric_limits<double>::quiet_NaN();
+    if (idx < row.fields.size()) {
+      const std::string_view f = row.fields[idx].text;
+      if (ns_) {
+        // Integer nanoseconds keep full precision relative to the first stamp.
+        long long ns = 0;
+        const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), ns);
+        if (ec == std::errc() && end == f.data() + f.size()) {
+          if (!first_ns_) first_ns_ = ns;
+          t = static_cast<double>(ns - *first_ns_) * 1e-9;
+        } else if (const auto d = csv::parse_number(f)) {
+          if (!first_ns_) first_ns_ = static_cast<long long>(*d);
+          t = (*d - static_cast<double>(*first_ns_)) * 1e-9;
+        }
+      } else if (const auto d = csv::parse_number(f)) {
+        t = *d;
+      }
+    }
+    chunk.time.push_back(t);
+    if (!std::isfinite(t)) {
+      ++faults_.time_unreadable;
+      note(faults_.first_time_faults, row.line);
+      return;
+    }
+    if (have_time_) {
+      const double dt = t - last_time_;
+      if (!(dt > 0)) {
+        ++faults_.time_backwards;
+        note(faults_.first_time_faults, row.line);
+      } else if (steps_.size() < kNominalSteps) {
+        steps_.push_back(dt);
+        step_lines_.push_back(row.line);
+        if (steps_.size() == kNominalSteps) settle_period();
+      } else if (dt > 1.5 * period_) {
+        ++faults_.time_jumps;
+        note(faults_.first_time_faults, row.line);
+      }
+    }
+    have_time_ = true;
+    last_time_ = t;
+  }
+
+  // The sample period is the median of the first steps; jumps among those are counted once it
+  // is known.
+  void settle_period() {
+    std::vector<double> s = steps_;
+    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
+    const double median = s[s.size() / 2];
+    if (!(period_ > 0)) period_ = median;
+    for (std::size_t i = 0; i < steps_.size(); ++i) {
+      if (steps_[i] > 1.5 * period_) {
+        ++faults_.time_jumps;
+        note(faults_.first_time_faults, step_lines_[i]);
+      }
+    }
+  }
+
+  void finish_time() {
+    if (steps_.size() < kNominalSteps && !steps_.empty() && !settled_) {
+      settled_ = true;
+      settle_period();
+    }
+  }
+
+  static constexpr std::size_t kNominalSteps = 100;
+  SourceContext ctx_;
+  std::filesystem::path path_;
+  csv::Reader reader_;
+  double scale_;
+  BadRows bad_rows_;
+  std::uint64_t max_rows_;
+  bool ns_;
+  std::string device_;
+  int time_index_ = -1;
+  std::vector<std::string> columns_;
+  std::vector<int> index_;
+  std::vector<double> last_good_;
+  std::uint64_t rows_ = 0;
+  double size_ = 0;
+  double period_ = std::numeric_limits<double>::quiet_NaN();
+  SourceFaults faults_;
+  bool have_time_ = false, settled_ = false, checked_rest_ = false;
+  double last_time_ = 0;
+  std::optional<long long> first_ns_;
+  std::vector<double> steps_;
+  std::vector<std::uint64_t> step_lines_;
+};
+
+}  // namespace
+
+void builtin::register_source_file(Registry& r) {
+  StageType t;
+  t.name = "file";
+  t.kind = StageKind::source;
+  t.summary = "a CSV file with a header: one lane per chosen column, read in chunks";
+  t.details =
+      "Reads the file a chunk of rows at a time, never whole. Columns are chosen by header name; "
+      "lanes are named <device>.<column>. Blank and comment lines are counted, not rows. A bad "
+      "cell (empty, not a number, NaN or Inf, or a row with too few or too many fields) inside the "
+      "prior window is an error; after it, bad_rows decides: hold repeats the lane's last good "
+      "value (flagged in the report), skip leaves the sample out (its output is empty), predict "
+      "lets the filter advance on its prediction (its output is nan), fail stops. Time stamps "
+      "that do not increase or "
+      "jump by more than 1.5 sample periods are counted and reported.";
+  t.params.assign(std::begin(file_params::all), std::end(file_params::all));
+  t.make_source = [](const ParamValues& v, const SourceContext& ctx) -> std::unique_ptr<Source> {
+    return std::make_unique<FileSource>(v, ctx);
+  };
+  r.add(std::move(t));
+}
+
+}  // namespace driftflow

@@ -1,0 +1,81 @@
+// The file source's parameters, for the tool's flags. Internal to the library and the tool.
+#pragma once
+
+#include <string_view>
+
+#include <driftflow/params.hpp>
+
+namespace driftflow {
+
+namespace file_params {
+inline constexpr std::string_view unit_choices[] = {"s", "ns"};
+inline constexpr std::string_view bad_rows_choices[] = {"hold", "skip", "predict", "fail"};
+inline constexpr ParamSpec path{.name = "path",
+                                .type = ParamType::text,
+                                .doc = "the CSV file, relative to the pipeline's folder",
+                                .required = true};
+inline constexpr ParamSpec device{
+    .name = "device",
+    .type = ParamType::text,
+    .doc = "the device's name; lanes are named <device>.<column> (default: the file's stem)"};
+inline constexpr ParamSpec columns{
+    .name = "columns",
+    .type = ParamType::text_list,
+    .doc = "the columns to compensate, by header name (default: all but the time column)"};
+inline constexpr ParamSpec time{
+    .name = "time",
+    .type = ParamType::text,
+    .doc = "the time column (default: t_s when the file has it; none for no time column)"};
+inline constexpr ParamSpec unit{"unit",
+                                ParamType::choice,
+                                "",
+                                0,
+                                0,
+                                0,
+                                unit_choices,
+                                "unit of the time column: seconds, or nanoseconds (EuRoC)"};
+inline constexpr ParamSpec scale{"scale",
+                                 ParamType::real,
+                                 "input units per output unit",
+                                 1e-12,
+                                 1e12,
+                                 1,
+                                 {},
+                                 "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr ParamSpec delimiter{.name = "delimiter",
+                                     .type = ParamType::text,
+                                     .doc = "the field delimiter: one character, or tab",
+                                     .default_string = ","};
+inline constexpr ParamSpec comment{
+    .name = "comment",
+    .type = ParamType::text,
+    .doc = "lines starting with this text are comments, not rows (default: none)"};
+inline constexpr ParamSpec bad_rows{
+    "bad_rows",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    0,
+    bad_rows_choices,
+    "a bad cell after the prior window: hold the last good value, skip it, predict it, or fail"};
+inline constexpr ParamSpec max_rows{
+    "max_rows", ParamType::integer, "rows", 1, 1e15, 0, {}, "read only the first N data rows", true,
+    0,          "all rows"};
+inline constexpr ParamSpec rate{"rate",
+                                ParamType::real,
+                                "Hz",
+                                1e-6,
+                                1e9,
+                                0,
+                                {},
+                                "sample rate when there is no time column",
+                                true,
+                                0,
+                                "from the time column"};
+inline constexpr const ParamSpec* all[] = {&path,     &device,   &columns,   &time,
+                                           &unit,     &scale,    &delimiter, &comment,
+                                           &bad_rows, &max_rows, &rate};
+}  // namespace file_params
+
+}  // namespace driftflow

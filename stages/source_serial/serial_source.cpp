@@ -1,0 +1,321 @@
+// The serial source: comma-separated lines from a serial port (or anything that reads like
+// one: a pseudo-terminal, a FIFO), one lane per field.
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <fcntl.h>
+#include <poll.h>
+#include <termios.h>
+#include <thread>
+#include <unistd.h>
+
+#include <driftflow/error.hpp>
+#include <driftflow/pipeline.hpp>
+
+#include "core/builtin.hpp"
+#include "source_file/csv.hpp"
+
+namespace driftflow {
+
+namespace {
+
+namespace serial_params {
+inline constexpr ParamSpec port{.name = "port",
+                                .type = ParamType::text,
+                                .doc = "the device, e.g. /dev/ttyUSB0 or a /dev/serial/by-id link",
+                                .required = true};
+inline constexpr ParamSpec device{.name = "device",
+                                  .type = ParamType::text,
+                                  .doc = "the device's name; lanes are named <device>.<column>",
+                                  .required = true};
+inline constexpr ParamSpec baud{
+    "baud", ParamType::integer, "bit/s", 50, 4000000, 115200, {}, "line speed (a standard rate)"};
+inline constexpr ParamSpec columns{
+    .name = "columns",
+    .type = ParamType::text_list,
+    .doc = "names of the comma-separated fields of each line, in order",
+    .required = true};
+inline constexpr ParamSpec scale{"scale",
+                                 ParamType::real,
+                                 "input units per output unit",
+                                 1e-12,
+                                 1e12,
+                                 1,
+                                 {},
+                                 "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr ParamSpec rate{"rate",   ParamType::real,
+                                "Hz",     1e-6,
+                                1e9,      0,
+                                {},       "the device's sample rate, for the Allan deviation",
+                                true,     0,
+                                "unknown"};
+inline constexpr ParamSpec max_samples{"max_samples",
+                                       ParamType::integer,
+                                       "samples",
+                                       1,
+                                       1e15,
+                                       0,
+                                       {},
+                                       "stop after this many samples",
+                                       true,
+                                       0,
+                                       "run until stopped"};
+inline constexpr ParamSpec reopen_timeout{
+    "reopen_timeout",
+    ParamType::real,
+    "s",
+    0.01,
+    1e9,
+    0,
+    {},
+    "when the device goes away, keep trying to reopen it for this long",
+    true,
+    0,
+    "forever"};
+inline constexpr ParamSpec line_max{"line_max", ParamType::integer,        "bytes", 16, 1e7, 4096,
+                                    {},         "longer lines are garbage"};
+inline constexpr ParamSpec latency{
+    "latency", ParamType::real,
+    "ms",      1,
+    60000,     100,
+    {},        "a chunk goes on at least this often while data come"};
+inline constexpr const ParamSpec* all[] = {&port,     &device, &baud,        &columns,
+                                           &scale,    &rate,   &max_samples, &reopen_timeout,
+                                           &line_max, &latency};
+}  // namespace serial_params
+
+speed_t speed_of(int baud) {
+  static const std::pair<int, speed_t> rates[] = {
+      {50, B50},           {75, B75},           {110, B110},         {134, B134},
+      {150, B150},         {200, B200},         {300, B300},         {600, B600},
+      {1200, B1200},       {1800, B1800},       {2400, B2400},       {4800, B4800},
+      {9600, B9600},       {19200, B19200},     {38400, B38400},     {57600, B57600},
+      {115200, B115200},   {230400, B230400},   {460800, B460800},   {500000, B500000},
+      {576000, B576000},   {921600, B921600},   {1000000, B1000000}, {1152000, B1152000},
+      {1500000, B1500000}, {2000000, B2000000}, {2500000, B2500000}, {3000000, B3000000},
+      {3500000, B3500000}, {4000000, B4000000}};
+  std::string list;
+  for (const auto& [b, s] : rates) {
+    if (b == baud) return s;
+    list += (list.empty() ? "" : ", ") + std::to_string(b);
+  }
+  throw Error("baud " + std::to_string(baud) + " is not a standard rate: one of " + list);
+}
+
+using Clock = std::chrono::steady_clock;
+
+class SerialSource final : public Source {
+ public:
+  SerialSource(const ParamValues& v, const SourceContext& ctx)
+      : ctx_(ctx),
+        port_(v.text(serial_params::port)),
+        device_(v.text(serial_params::device)),
+        columns_(v.list(serial_params::columns)),
+        speed_(speed_of(v.integer(serial_params::baud))),
+        scale_(v.number(serial_params::scale)),
+        max_samples_(static_cast<std::uint64_t>(v.number(serial_params::max_samples))),
+        reopen_timeout_(v.number(serial_params::reopen_timeout)),
+        line_max_(static_cast<std::size_t>(v.integer(serial_params::line_max))),
+        latency_(std::chrono::duration<double, std::milli>(v.number(serial_params::latency))) {
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      if (i) header_ += ',';
+      header_ += csv::quote(columns_[i]);
+    }
+    if (v.number(serial_params::rate) > 0) period_ = 1.0 / v.number(serial_params::rate);
+    faults_.lanes.resize(columns_.size());
+    std::string why;
+    if (!open_port(why)) throw Error("cannot open " + port_ + ": " + why);
+  }
+  ~SerialSource() override {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+  const std::string& device() const override { return device_; }
+  const std::vector<std::string>& columns() const override { return columns_; }
+  const std::string& header_text() const override { return header_; }
+  std::string where() const override { return port_; }
+  bool live() const override { return true; }
+  double sample_period() const override { return period_; }
+  SourceFaults faults() const override { return faults_; }
+
+  bool next(Chunk& chunk) override {
+    chunk.lanes.resize(columns_.size());
+    const auto begun = Clock::now();
+    while (true) {
+      if (stopped()) break;
+      if (max_samples_ > 0 && rows_ >= max_samples_) break;
+      if (chunk.rows() >= ctx_.chunk_rows) break;
+      if (chunk.rows() > 0 && Clock::now() - begun >= latency_) break;
+      if (fd_ < 0 && !reopen()) {
+        gone_ = true;
+        break;
+      }
+      pollfd p{fd_, POLLIN, 0};
+      const int ready = ::poll(&p, 1, 50);
+      if (ready < 0 && errno != EINTR) {
+        lost();
+        continue;
+      }
+      if (ready <= 0) continue;
+      char buf[4096];
+      const ssize_t n = ::read(fd_, buf, sizeof buf);
+      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+        lost();  // the device went away (EIO on a pseudo-terminal whose other end closed)
+        continue;
+      }
+      if (n < 0) continue;
+      for (ssize_t i = 0; i < n; ++i) take(buf[i], chunk);
+    }
+    chunk.period = period_;
+    // The loop only ends without rows when the input is over (stopped, gone, or max_samples).
+    return chunk.rows() > 0;
+  }
+
+ private:
+  bool stopped() const { return ctx_.stop && ctx_.stop->load(std::memory_order_relaxed); }
+
+  bool open_port(std::string& why) {
+    const int fd = ::open(port_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) {
+      why = std::strerror(errno);
+      return false;
+    }
+    if (::isatty(fd)) {
+      termios t{};
+      if (::tcgetattr(fd, &t) != 0) {
+        why = std::string("tcgetattr: ") + std::strerror(errno);
+        ::close(fd);
+        return false;
+      }
+      ::cfmakeraw(&t);
+      t.c_cflag |= CLOCAL | CREAD;
+      t.c_cc[VMIN] = 0;
+      t.c_cc[VTIME] = 0;
+      ::cfsetispeed(&t, speed_);
+      ::cfsetospeed(&t, speed_);
+      if (::tcsetattr(fd, TCSANOW, &t) != 0) {
+        why = std::string("tcsetattr: ") + std::strerror(errno);
+        ::close(fd);
+        return false;
+      }
+    }
+    fd_ = fd;
+    discarding_ = true;  // the first line read may have begun before we opened
+    line_.clear();
+    return true;
+  }
+
+  void lost() {
+    ::close(fd_);
+    fd_ = -1;
+    lost_at_ = Clock::now();
+  }
+
+  // Tries to open the device again, waiting longer between tries (0.1 s up to 2 s), for
+  // reopen_timeout seconds (0: forever). The lanes' filters go on where they were.
+  bool reopen() {
+    auto wait = std::chrono::milliseconds(100);
+    while (!stopped()) {
+      std::string why;
+      if (open_port(why)) {
+        ++faults_.reopens;
+        return true;
+      }
+      if (reopen_timeout_ > 0 &&
+          std::chrono::duration<double>(Clock::now() - lost_at_).count() > reopen_timeout_) {
+        return false;
+      }
+      const auto until = Clock::now() + wait;
+      while (Clock::now() < until && !stopped())
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      wait = std::min(wait * 2, std::chrono::milliseconds(2000));
+    }
+    return false;
+  }
+
+  void take(char c, Chunk& chunk) {
+    if (c != '\n') {
+      if (line_.size() < line_max_) {
+        line_.push_back(c);
+      } else {
+        overlong_ = true;  // drop the rest of the line; it is garbage
+      }
+      return;
+    }
+    if (!line_.empty() && line_.back() == '\r') line_.pop_back();
+    const bool skip = discarding_;
+    discarding_ = false;
+    if (skip) {
+      line_.clear();
+      overlong_ = false;
+      return;
+    }
+    if (overlong_ || !accept(chunk)) ++faults_.garbage_lines;
+    line_.clear();
+    overlong_ = false;
+  }
+
+  bool accept(Chunk& chunk) {
+    if (line_.find_first_not_of(" \t") == std::string::npos) return false;
+    csv::Row row;
+    row.text = line_;
+    std::string error;
+    if (!csv::split(row, error) || row.fields.size() != columns_.size()) return false;
+    std::vector<double> v(columns_.size());
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      const auto x = csv::parse_number(row.fields[k].text);
+      if (!x || !std::isfinite(*x)) return false;
+      v[k] = *x / scale_;
+    }
+    chunk.lines.push_back(line_);
+    chunk.line_numbers.push_back(0);
+    for (std::size_t k = 0; k < v.size(); ++k) {
+      Sample s;
+      s.raw = s.value = v[k];
+      chunk.lanes[k].push_back(s);
+    }
+    ++rows_;
+    return true;
+  }
+
+  SourceContext ctx_;
+  std::string port_, device_;
+  std::vector<std::string> columns_;
+  speed_t speed_;
+  double scale_;
+  std::uint64_t max_samples_;
+  double reopen_timeout_;
+  std::size_t line_max_;
+  std::chrono::duration<double, std::milli> latency_;
+  std::string header_;
+  double period_ = std::numeric_limits<double>::quiet_NaN();
+  int fd_ = -1;
+  bool discarding_ = true, overlong_ = false, gone_ = false;
+  std::string line_;
+  std::uint64_t rows_ = 0;
+  Clock::time_point lost_at_;
+  SourceFaults faults_;
+};
+
+}  // namespace
+
+void builtin::register_source_serial(Registry& r) {
+  StageType t;
+  t.name = "serial";
+  t.kind = StageKind::source;
+  t.summary = "comma-separated lines from a serial port: one lane per field";
+  t.details =
+      "Puts the port in raw mode at the given baud rate, discards the first (possibly partial) "
+      "line, strips \\r, and skips and counts lines that do not parse (a wrong number of fields, "
+      "a field that is not a finite number, garbage bytes, a line longer than line_max). When "
+      "the device goes away it is reopened with a growing wait, and the lanes' filters go on "
+      "where they were. Runs until stopped (Ctrl-C), max_samples, or the device staying away "
+      "longer than reopen_timeout.";
+  t.params.assign(std::begin(serial_params::all), std::end(serial_params::all));
+  t.make_source = [](const ParamValues& v, const SourceContext& ctx) -> std::unique_ptr<Source> {
+    return std::make_unique<SerialSource>(v, ctx);
+  };
+  r.add(std::move(t));
+}
+
+}  // namespace driftflow
