@@ -17,6 +17,9 @@ add_executable(driftflow_tests
   test_cli.cpp
   test_paper_reproduction.cpp
   test_examples.cpp
+  test_pipeline.cpp
+  test_cli_run.cpp
+  test_serial.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

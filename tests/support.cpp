@@ -2,11 +2,14 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <signal.h>
 #include <sstream>
 #include <stdexcept>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -113,6 +116,61 @@ Run driftflow(const std::string& args) {
   Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_file(out), read_file(err)};
   fs::remove_all(dir);
   return r;
+}
+
+Process::Process(const std::vector<std::string>& args) {
+  static int count = 0;
+  dir_ = temp_dir("process-" + std::to_string(++count));
+  const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
+  pid_ = ::fork();
+  if (pid_ == 0) {
+    const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(o, 1);
+    ::dup2(e, 2);
+    // Nothing of the test's own open files reaches the tool: a pseudo-terminal the test holds
+    // must close when the test closes it.
+    ::close_range(3, ~0U, 0);
+    std::vector<char*> argv;
+    std::string exe = DRIFTFLOW_CLI;
+    argv.push_back(exe.data());
+    std::vector<std::string> copy = args;
+    for (std::string& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(exe.c_str(), argv.data());
+    ::_exit(127);
+  }
+  if (pid_ < 0) throw std::runtime_error("fork failed");
+}
+
+Process::~Process() {
+  if (!waited_ && pid_ > 0) {
+    ::kill(pid_, SIGKILL);
+    wait();
+  }
+  fs::remove_all(dir_);
+}
+
+void Process::signal(int sig) {
+  ::kill(pid_, sig);
+}
+
+int Process::wait() {
+  if (waited_) return status_;
+  int st = 0;
+  rusage ru{};
+  ::wait4(pid_, &st, 0, &ru);
+  waited_ = true;
+  max_rss_kb_ = ru.ru_maxrss;
+  status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return status_;
+}
+
+std::string Process::out() const {
+  return read_file(dir_ + "/stdout");
+}
+std::string Process::err() const {
+  return read_file(dir_ + "/stderr");
 }
 
 }  // namespace test

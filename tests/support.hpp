@@ -47,4 +47,24 @@ struct Run {
 // Runs the driftflow tool with `args` (passed to the shell as written).
 Run driftflow(const std::string& args);
 
+// A driftflow process started in the background (arguments as a list, no shell).
+class Process {
+ public:
+  explicit Process(const std::vector<std::string>& args);
+  ~Process();
+  void signal(int sig);
+  // Waits for the end; returns the exit status (128 + signal when killed by one).
+  int wait();
+  long max_rss_kb() const { return max_rss_kb_; }  // after wait()
+  std::string out() const;
+  std::string err() const;
+
+ private:
+  int pid_ = -1;
+  std::string dir_;
+  long max_rss_kb_ = 0;
+  bool waited_ = false;
+  int status_ = -1;
+};
+
 }  // namespace test

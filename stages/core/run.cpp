@@ -78,6 +78,10 @@ struct LaneState {
   std::vector<StageRunner> runners;
   std::vector<double> seconds;       // per stage; each written by its own node only
   std::shared_ptr<LaneModel> model;  // set by the writer node when the batch arrives
+  // After its failure a lane passes its batches on unprocessed, marked failed. The other lanes
+  // go on with what is in flight, so every chunk before the failing one is written, whatever
+  // the timing of the threads.
+  std::shared_ptr<std::atomic<bool>> failed = std::make_shared<std::atomic<bool>>(false);
 };
 
 // "data/mpu.csv: lane mpu0.gx: stage akf: ... (sample 5123, line 5125)"
@@ -99,7 +103,7 @@ std::string lane_message(const LaneState& lane, const Chunk& c, const Error& e) 
 
 RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   const auto start = Clock::now();
-  std::atomic<bool> stop{false};
+  std::atomic<bool> stop{options.stop && options.stop->load()};
   Failure failure(stop);
 
   // Everything is made before the graph exists, so that errors here cost nothing.
@@ -244,9 +248,9 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
             Pending done = std::move(pending[s].begin()->second);
             pending[s].erase(pending[s].begin());
             ++next_seq[s];
-            // After a failure nothing more of this source is written, so what was written is a
-            // prefix of the rows.
-            source_stopped[s] = source_stopped[s] || done.failed || failure.failed();
+            // From the first failed chunk on nothing more of this source is written, so what
+            // was written is a prefix of the rows.
+            source_stopped[s] = source_stopped[s] || done.failed;
             if (!source_stopped[s]) {
               try {
                 write_chunk(*done.chunk);
@@ -270,7 +274,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       for (std::size_t i = 0; i < lane.runners.size(); ++i) {
         lane_nodes[L].push_back(
             std::make_unique<StageNode>(g, flow::serial, [&lane, &failure, i](LaneBatch b) {
-              if (b.failed || failure.failed()) {
+              if (b.failed || lane.failed->load()) {
                 b.failed = true;
                 return b;
               }
@@ -286,6 +290,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
                             false);
                 b.failed = true;
               }
+              if (b.failed) lane.failed->store(true);
               lane.seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
               return b;
             }));
@@ -302,17 +307,15 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
         for (const std::size_t L : info.lanes_of_source[s]) {
           LaneState& lane = lanes[L];
           LaneBatch b{c, L, lane.info.index, nullptr, false};
-          if (failure.failed()) {
+          if (lane.failed->load()) {
             b.failed = true;
           } else {
             try {
               b.model = lane.prior->mark(c->lanes[b.k], c->first_row);
             } catch (const Error& e) {
-              failure.set(lane_message(lane, *c,
-                                       Error(std::string("prior window: ") + e.what(),
-                                             e.sample().value_or(0))),
-                          true);
+              failure.set(lane_message(lane, *c, e), true);
               b.failed = true;
+              lane.failed->store(true);
             }
           }
           if (lane_nodes[L].empty()) {

@@ -1,0 +1,251 @@
+// `driftflow run` and `driftflow stages` as a user meets them.
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kGood = R"(pipeline: good
+prior: 600
+sources:
+  - type: file
+    path: d.csv
+    columns: [x]
+stages:
+  - {type: outlier_clip, k_sigma: 3}
+  - {type: normalise}
+  - {type: cc_estimate, t_max: 50}
+  - {type: neighbours, n_max: 1000}
+  - {type: akf, transition: paper}
+sinks:
+  - {type: csv, path: "out/{device}.csv"}
+)";
+
+// A folder with d.csv (800 rows of noise) and p.yaml holding `yaml`.
+std::string setup(const std::string& name, const std::string& yaml) {
+  const std::string dir = test::temp_dir(name);
+  test::Noise noise(11);
+  std::string csv = "t_s,x\n";
+  for (int i = 0; i < 800; ++i)
+    csv += std::to_string(i * 0.01) + "," + std::to_string(noise.normal()) + "\n";
+  test::write_file(dir + "/d.csv", csv);
+  test::write_file(dir + "/p.yaml", yaml);
+  return dir;
+}
+
+std::string replace(std::string s, const std::string& from, const std::string& to) {
+  const auto at = s.find(from);
+  REQUIRE(at != std::string::npos);
+  return s.replace(at, from.size(), to);
+}
+
+// A validation failure: status 2, the problem on stderr, nothing run, no output.
+void check_invalid(const std::string& dir, const std::string& args, const std::string& what) {
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' " + args);
+  CHECK(r.status == 2);
+  CHECK(r.err.find(what) != std::string::npos);
+  if (r.err.find(what) == std::string::npos) MESSAGE("stderr was: " << r.err);
+  CHECK(r.err.rfind("driftflow: error: ", 0) == 0);
+  CHECK(r.out.empty());
+  CHECK_FALSE(fs::exists(dir + "/out"));
+}
+
+}  // namespace
+
+TEST_CASE("run: a valid pipeline runs, with relative paths against the YAML's folder") {
+  const std::string dir = setup("run-good", kGood);
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  REQUIRE(r.status == 0);
+  CHECK(r.out.empty());
+  CHECK(r.err.empty());  // no progress line: stderr is not a terminal
+  const test::Run loud = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(loud.err.empty());
+  CHECK(loud.out.find("lane") != std::string::npos);  // the summary table on stdout
+  CHECK(fs::exists(dir + "/out/d.csv"));
+  // --out moves the outputs and leaves the inputs where they are.
+  const std::string elsewhere = test::temp_dir("run-good-out");
+  REQUIRE(test::driftflow("run '" + dir + "/p.yaml' --quiet --out '" + elsewhere + "'").status ==
+          0);
+  CHECK(fs::exists(elsewhere + "/out/d.csv"));
+}
+
+TEST_CASE("run error: an unknown key at the top names file, line, column and the nearest key") {
+  const std::string dir = setup("run-top-key", replace(kGood, "prior: 600", "priro: 600"));
+  check_invalid(dir, "", "p.yaml:2:1: priro: unknown key 'priro'; did you mean 'prior'?");
+}
+
+TEST_CASE("run error: an unknown key in a stage names the path and the stage's keys") {
+  const std::string dir = setup("run-stage-key", replace(kGood, "k_sigma: 3", "k_sgima: 3"));
+  check_invalid(dir, "",
+                "p.yaml:8:26: stages[0].k_sgima: unknown key 'k_sgima'; did you mean 'k_sigma'?");
+}
+
+TEST_CASE("run error: an unknown stage type lists the nearest names") {
+  const std::string dir = setup("run-type", replace(kGood, "type: normalise", "type: normalize"));
+  check_invalid(
+      dir, "",
+      "p.yaml:9:12: stages[1].type: unknown stage type 'normalize'; the nearest are normalise");
+}
+
+TEST_CASE("run error: a wrong type") {
+  const std::string dir = setup("run-wrong-type", replace(kGood, "t_max: 50", "t_max: [50]"));
+  check_invalid(dir, "", "p.yaml:10:32: stages[2].t_max: expected integer, not a list");
+  const std::string dir2 = setup("run-wrong-type2", replace(kGood, "columns: [x]", "columns: x"));
+  check_invalid(dir2, "", "p.yaml:6:14: sources[0].columns: expected a list of names");
+  const std::string dir3 = setup("run-wrong-type3", replace(kGood, "prior: 600", "prior: many"));
+  check_invalid(dir3, "", "p.yaml:2:8: prior: 'many' is not a number");
+}
+
+TEST_CASE("run error: a missing required value") {
+  const std::string dir = setup("run-missing", replace(kGood, "    path: d.csv\n", ""));
+  check_invalid(dir, "", "p.yaml:4:5: sources[0].path: missing: the CSV file");
+  const std::string dir2 = setup("run-missing2", replace(kGood, "pipeline: good\n", ""));
+  check_invalid(dir2, "", "pipeline: missing");
+}
+
+TEST_CASE("run error: an out-of-range value") {
+  const std::string dir = setup("run-range", replace(kGood, "t_max: 50", "t_max: 1"));
+  check_invalid(
+      dir, "", "p.yaml:10:32: stages[2].t_max: 1 is out of range: expected integer in [2, 100000]");
+  const std::string dir2 = setup("run-range2", replace(kGood, "prior: 600", "prior: 100"));
+  check_invalid(dir2, "", "p.yaml:2:8: prior: 100 is out of range");
+}
+
+TEST_CASE("run error: stages in an order that cannot work") {
+  const std::string dir =
+      setup("run-order", replace(kGood, "  - {type: neighbours, n_max: 1000}\n", ""));
+  check_invalid(dir, "", "stages[3]: akf needs a neighbours stage before it");
+  const std::string dir2 =
+      setup("run-order2", replace(kGood, "  - {type: cc_estimate, t_max: 50}\n", ""));
+  check_invalid(dir2, "", "stages[2]: tau and m are auto, but no cc_estimate stage comes before");
+  const std::string dir3 = setup("run-order3", replace(kGood, "t_max: 50", "t_max: 200"));
+  check_invalid(dir3, "",
+                "stages[2]: t_max = 200 leaves 3 points per subseries for a prior of 600");
+}
+
+TEST_CASE("run error: every problem is listed at once") {
+  std::string yaml = replace(kGood, "prior: 600", "prior: 10");
+  yaml = replace(yaml, "k_sigma: 3", "k_sigma: -3");
+  const std::string dir = setup("run-many", yaml);
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("prior: 10 is out of range") != std::string::npos);
+  CHECK(r.err.find("stages[0].k_sigma: -3 is out of range") != std::string::npos);
+}
+
+TEST_CASE("run error: YAML that does not parse names the line") {
+  const std::string dir = setup("run-syntax", replace(kGood, "columns: [x]", "columns: [x"));
+  check_invalid(dir, "", "p.yaml:7:");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.err.find("not valid YAML") != std::string::npos);
+}
+
+TEST_CASE("run: --set changes values before the check, and its errors name the setting") {
+  const std::string dir = setup("run-set", replace(kGood, "t_max: 50", "t_max: 400"));
+  // t_max 400 does not fit a 600 prior; --set mends it.
+  check_invalid(dir, "", "t_max = 400");
+  check_invalid(dir, "--set stages[2].t_max=1", "--set stages[2].t_max: 1 is out of range");
+  check_invalid(dir, "--set stages[9].t_max=50", "--set stages[9].t_max: stages has 5 entries");
+  check_invalid(dir, "--set prior", "--set prior: expected key.path=value");
+  CHECK(test::driftflow("run '" + dir + "/p.yaml' --quiet --set stages[2].t_max=50").status == 0);
+}
+
+TEST_CASE("run error: a missing input file names it, before anything runs") {
+  const std::string dir = setup("run-no-input", replace(kGood, "path: d.csv", "path: none.csv"));
+  check_invalid(dir, "", "sources[0]: cannot open");
+}
+
+TEST_CASE("run: the example pipelines run, and the paper's reproduction holds") {
+  const std::string out = test::temp_dir("run-examples");
+  const test::Run r = test::driftflow("run '" + test::repo("pipelines/mpu6050_paper.yaml") +
+                                      "' --quiet --out '" + out + "'");
+  REQUIRE(r.status == 0);
+  std::ifstream f(out + "/out/mpu6050-paper/report.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  CHECK(j["status"] == "complete");
+  REQUIRE(j["lanes"].size() == 3);
+  for (const auto& [name, lane] : j["lanes"].items()) {
+    CHECK_MESSAGE(lane["ratio"].get<double>() <= 0.65, name);
+    CHECK(lane["n_prior"] == 5000);
+  }
+  CHECK(fs::exists(out + "/out/mpu6050-paper/report.md"));
+  CHECK(fs::exists(out + "/out/mpu6050-paper/mpu0.svg"));
+  const test::Run m = test::driftflow("run '" + test::repo("pipelines/multi_device.yaml") +
+                                      "' --quiet --threads 2 --out '" + out + "'");
+  REQUIRE(m.status == 0);
+  std::ifstream g(out + "/out/multi-device/report.json");
+  const nlohmann::json k = nlohmann::json::parse(g);
+  CHECK(k["lanes"].size() == 9);
+  CHECK(k["sources"].size() == 3);
+  for (const char* d : {"mpu0", "ngimu", "xio"}) {
+    CHECK(fs::exists(out + "/out/multi-device/" + d + ".csv"));
+  }
+  // The NGIMU's repeated time stamps are reported, not hidden.
+  CHECK(k["sources"][1]["faults"]["time_backwards"].get<int>() > 0);
+}
+
+TEST_CASE("run: memory does not grow with the input (a 10x longer file)") {
+  const std::string dir = test::temp_dir("run-memory");
+  auto write = [&](const std::string& name, int rows) {
+    std::ofstream f(dir + "/" + name);
+    f << "t_s,x,y\n";
+    test::Noise noise(12);
+    for (int i = 0; i < rows; ++i)
+      f << i * 0.01 << ',' << noise.normal() << ',' << noise.normal() << '\n';
+  };
+  write("short.csv", 200000);
+  write("long.csv", 2000000);
+  const std::string yaml = R"(pipeline: mem
+prior: 1000
+sources: [{type: file, path: FILE}]
+stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2}, {type: ar1_kf}]
+sinks: [{type: csv, path: "out/{device}.csv"}, {type: report, path: out, svg: ""}]
+)";
+  long rss[2] = {0, 0};
+  int i = 0;
+  for (const char* name : {"short.csv", "long.csv"}) {
+    std::string y = yaml;
+    y.replace(y.find("FILE"), 4, name);
+    test::write_file(dir + "/p.yaml", y);
+    test::Process p({"run", dir + "/p.yaml", "--quiet"});
+    REQUIRE(p.wait() == 0);
+    rss[i++] = p.max_rss_kb();
+  }
+  MESSAGE("peak resident memory: " << rss[0] << " kB for 200,000 rows, " << rss[1]
+                                   << " kB for 2,000,000 rows");
+  CHECK(rss[1] < rss[0] * 1.25);
+}
+
+TEST_CASE("stages: lists every type and describes one from its declarations") {
+  const test::Run list = test::driftflow("stages");
+  REQUIRE(list.status == 0);
+  for (const char* t : {"file", "serial", "outlier_clip", "normalise", "cc_estimate", "neighbours",
+                        "akf", "ar1_kf", "csv", "report"}) {
+    CHECK_MESSAGE(list.out.find("  " + std::string(t) + " ") != std::string::npos, t);
+  }
+  const test::Run akf = test::driftflow("stages akf");
+  REQUIRE(akf.status == 0);
+  for (const char* p : {"transition", "adaptive", "q", "r", "p0", "ridge", "b", "r_bound"}) {
+    CHECK_MESSAGE(akf.out.find("  " + std::string(p) + " ") != std::string::npos, p);
+  }
+  CHECK(akf.out.find("one of paper, local_linear") != std::string::npos);
+  CHECK(akf.out.find("- {type: akf, transition: paper") != std::string::npos);
+  const test::Run bad = test::driftflow("stages akff");
+  CHECK(bad.status == 2);
+  CHECK(bad.err.find("no stage type 'akff'; the nearest are akf") != std::string::npos);
+}
+
+TEST_CASE("stages: docs/PIPELINES.md is what `driftflow stages --markdown` prints") {
+  const test::Run md = test::driftflow("stages --markdown");
+  REQUIRE(md.status == 0);
+  CHECK(md.out == test::read_file(test::repo("docs/PIPELINES.md")));
+}

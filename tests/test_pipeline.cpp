@@ -1,0 +1,347 @@
+// Pipelines in-process: the same outputs as the Compensator, determinism across threads,
+// failures that name lane, stage and sample, and the file source's edge cases.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <driftflow/compensator.hpp>
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
+
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) out.push_back(line);
+  return out;
+}
+
+RunSummary run_text(const std::string& yaml, const std::string& dir, int threads = 0,
+                    const Registry& registry = builtin_stages()) {
+  const PipelineSpec spec = load_pipeline_text(yaml, dir + "/p.yaml", dir, registry);
+  RunOptions o;
+  o.threads = threads;
+  return run_pipeline(spec, o);
+}
+
+// A CSV of `columns` lanes of AR(1) noise, `rows` rows, with a time column.
+void write_noise(const std::string& path, int columns, int rows, std::uint64_t seed) {
+  test::Noise noise(seed);
+  std::vector<double> state(static_cast<std::size_t>(columns), 0.0);
+  std::string s = "t_s";
+  for (int c = 0; c < columns; ++c) s += ",c" + std::to_string(c);
+  s += "\n";
+  char buf[64];
+  for (int r = 0; r < rows; ++r) {
+    std::snprintf(buf, sizeof buf, "%.2f", r * 0.01);
+    s += buf;
+    for (int c = 0; c < columns; ++c) {
+      double& a = state[static_cast<std::size_t>(c)];
+      a = 0.5 * a + noise.normal();
+      std::snprintf(buf, sizeof buf, ",%.6f", a + 0.01 * c);
+      s += buf;
+    }
+    s += "\n";
+  }
+  test::write_file(path, s);
+}
+
+}  // namespace
+
+TEST_CASE("pipeline: outputs equal the Compensator's bit for bit") {
+  const std::string dir = test::temp_dir("pipe-compensator");
+  const std::string data = test::repo("tests/data/synthetic_ar1.csv");
+  const RunSummary r = run_text(R"(
+pipeline: same
+prior: 2000
+sources:
+  - {type: file, path: )" + data + R"(, device: syn}
+stages:
+  - {type: outlier_clip}
+  - {type: normalise}
+  - {type: cc_estimate, t_max: 200}
+  - {type: neighbours}
+  - {type: akf, transition: local_linear, adaptive: sage_husa}
+sinks:
+  - {type: csv, path: out.csv}
+)",
+                                dir);
+  REQUIRE(r.status == RunSummary::Status::complete);
+  CompensatorOptions o;
+  o.n_min = 2000;
+  o.transition = Transition::local_linear;
+  o.adaptive = Adaptive::sage_husa;
+  Compensator c(o);
+  const auto x = test::read_column(data, "x");
+  const auto out = test::read_column(dir + "/out.csv", "x_comp");
+  REQUIRE(out.size() == x.size());
+  for (std::size_t i = 0; i < x.size(); ++i) REQUIRE(out[i] == c.push(x[i]));
+}
+
+TEST_CASE("pipeline: 64 lanes x 100,000 samples, the same with 1 thread and with all") {
+  const std::string dir = test::temp_dir("pipe-determinism");
+  write_noise(dir + "/a.csv", 32, 100000, 1);
+  write_noise(dir + "/b.csv", 32, 100000, 2);
+  auto yaml = [&](const std::string& out) {
+    return R"(
+pipeline: many
+prior: 1000
+chunk_rows: 2048
+sources:
+  - {type: file, path: a.csv, device: a}
+  - {type: file, path: b.csv, device: b}
+stages:
+  - {type: outlier_clip}
+  - {type: normalise}
+  - {type: neighbours, tau: 2, m: 2, n_max: 1000}
+  - {type: akf}
+sinks:
+  - {type: csv, path: ")" +
+           out + R"(/{device}.csv"}
+  - {type: report, path: ")" +
+           out + R"(", svg: "", markdown: ""}
+)";
+  };
+  const RunSummary one = run_text(yaml("one"), dir, 1);
+  const RunSummary all = run_text(yaml("all"), dir, 0);
+  REQUIRE(one.status == RunSummary::Status::complete);
+  REQUIRE(all.status == RunSummary::Status::complete);
+  CHECK(one.models.size() == 64);
+  CHECK(one.rows_written == std::vector<std::uint64_t>{100000, 100000});
+  for (const char* d : {"a", "b"}) {
+    const std::string a = test::read_file(dir + "/one/" + d + ".csv");
+    const std::string b = test::read_file(dir + "/all/" + d + ".csv");
+    CHECK(a.size() > 100000 * 32 * 8);
+    CHECK(a == b);
+  }
+  // The reports agree on every figure but the times.
+  std::ifstream f1(dir + "/one/report.json"), f2(dir + "/all/report.json");
+  nlohmann::json j1 = nlohmann::json::parse(f1), j2 = nlohmann::json::parse(f2);
+  for (auto* j : {&j1, &j2}) {
+    (*j).erase("seconds");
+    for (auto& [name, lane] : (*j)["lanes"].items()) lane.erase("seconds");
+  }
+  CHECK(j1 == j2);
+}
+
+namespace {
+
+// A stage that fails at one sample of one lane, to see how a run reports a failure while
+// running.
+class FailAt final : public LaneStage {
+ public:
+  FailAt(std::string lane, std::uint64_t at) : lane_(std::move(lane)), at_(at) {}
+  void fit(LaneModel& m) override { mine_ = m.lane == lane_; }
+  void process(std::span<Sample> samples, std::uint64_t first) override {
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (mine_ && first + i == at_) throw Error("cannot go on", first + i);
+    }
+  }
+
+ private:
+  std::string lane_;
+  std::uint64_t at_;
+  bool mine_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("pipeline: a failure inside a running stage names lane, stage and sample") {
+  Registry r = builtin_registry();
+  StageType t;
+  t.name = "fail_at";
+  t.summary = "fails at sample 3000 of lane dev.c0";
+  t.make_lane = [](const ParamValues&) { return std::make_unique<FailAt>("dev.c0", 3000); };
+  r.add(t);
+  const std::string dir = test::temp_dir("pipe-failure");
+  write_noise(dir + "/d.csv", 2, 6000, 3);
+  const RunSummary s = run_text(R"(
+pipeline: fails
+prior: 600
+chunk_rows: 500
+sources: [{type: file, path: d.csv, device: dev}]
+stages: [{type: fail_at}]
+sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: "", markdown: ""}]
+)",
+                                dir, 0, r);
+  CHECK(s.status == RunSummary::Status::failed);
+  CHECK(s.input_error);
+  CHECK(s.error.find("lane dev.c0: stage fail_at: cannot go on (sample 3000, line 3002)") !=
+        std::string::npos);
+  // What was written is kept: the rows before the chunk that failed, complete and in order.
+  const auto out = lines_of(test::read_file(dir + "/out.csv"));
+  const auto in = lines_of(test::read_file(dir + "/d.csv"));
+  REQUIRE(out.size() == 3001);  // the header and the six chunks before row 3000
+  for (std::size_t i = 1; i < out.size(); ++i) REQUIRE(out[i].rfind(in[i] + ",", 0) == 0);
+  std::ifstream f(dir + "/report.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  CHECK(j["status"] == "failed");
+  CHECK(j["sources"][0]["rows_written"] == 3000);
+}
+
+TEST_CASE("pipeline: an outside stop ends the run cleanly with what was computed") {
+  const std::string dir = test::temp_dir("pipe-stop");
+  write_noise(dir + "/d.csv", 1, 20000, 4);
+  const PipelineSpec spec = load_pipeline_text(R"(
+pipeline: stop
+prior: 600
+chunk_rows: 100
+in_flight: 1
+sources: [{type: file, path: d.csv}]
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: out.csv}]
+)",
+                                               dir + "/p.yaml", dir, builtin_stages());
+  std::atomic<bool> stop{true};  // asked to stop before it starts: no row is read
+  RunOptions o;
+  o.stop = &stop;
+  const RunSummary s = run_pipeline(spec, o);
+  CHECK(s.status == RunSummary::Status::interrupted);
+  CHECK(s.rows_written[0] == 0);
+  // The output is complete with what was computed: here its header.
+  CHECK(test::read_file(dir + "/out.csv") == "t_s,c0,c0_comp\n");
+}
+
+TEST_CASE("file source: CRLF, no final newline, comments, blank lines, a delimiter") {
+  const std::string dir = test::temp_dir("pipe-file-edges");
+  std::string text = "# a comment before the header\r\nt_s;x\r\n";
+  test::Noise noise(5);
+  for (int i = 0; i < 700; ++i) {
+    text += std::to_string(i) + ";" + std::to_string(noise.normal()) + "\r\n";
+    if (i == 100) text += "# a comment\r\n\r\n";
+  }
+  text += "700;0.5";  // no final newline
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: edges
+prior: 600
+sources: [{type: file, path: d.csv, delimiter: ";", comment: "#", time: none, columns: [x], rate: 100}]
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: "", markdown: ""}]
+)",
+                                dir);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  CHECK(s.rows_written[0] == 701);
+  CHECK(s.faults[0].comment_lines == 2);
+  CHECK(s.faults[0].blank_lines == 1);
+  const auto out = lines_of(test::read_file(dir + "/out.csv"));
+  REQUIRE(out.size() == 702);
+  CHECK(out[0] == "t_s;x;x_comp");  // the delimiter of the input, no CR
+  CHECK(out.back().rfind("700;0.5;", 0) == 0);
+}
+
+TEST_CASE("file source: a header only, and an empty file") {
+  const std::string dir = test::temp_dir("pipe-file-empty");
+  test::write_file(dir + "/header.csv", "t_s,x\n");
+  test::write_file(dir + "/empty.csv", "");
+  const std::string yaml = R"(
+pipeline: e
+prior: 600
+sources: [{type: file, path: FILE}]
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: out.csv}]
+)";
+  auto with = [&](const std::string& f) {
+    std::string y = yaml;
+    y.replace(y.find("FILE"), 4, f);
+    return y;
+  };
+  const RunSummary s = run_text(with("header.csv"), dir);
+  CHECK(s.status == RunSummary::Status::complete);
+  CHECK(s.rows_written[0] == 0);
+  CHECK(s.models[0] == nullptr);  // the prior never completed
+  CHECK(test::read_file(dir + "/out.csv") == "t_s,x,x_comp\n");
+  CHECK_THROWS_WITH_AS(run_text(with("empty.csv"), dir),
+                       doctest::Contains("empty.csv: the file is empty"), Error);
+}
+
+TEST_CASE("file source: NaN inside the prior window is an error naming file, line and column") {
+  const std::string dir = test::temp_dir("pipe-file-nan");
+  std::string text = "t_s,x\n";
+  for (int i = 0; i < 700; ++i) text += std::to_string(i) + "," + (i == 42 ? "nan" : "1.5") + "\n";
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: n
+prior: 600
+sources: [{type: file, path: d.csv}]
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: out.csv}]
+)",
+                                dir);
+  CHECK(s.status == RunSummary::Status::failed);
+  CHECK(s.error.find("d.csv:44:4: column 'x': nan is not a finite number inside the prior "
+                     "window") != std::string::npos);
+}
+
+TEST_CASE("file source: nanosecond time stamps, and time faults counted") {
+  const std::string dir = test::temp_dir("pipe-file-ns");
+  std::string text = "ts_ns,x\n";
+  long long t = 1403636579758560000LL;
+  test::Noise noise(6);
+  for (int i = 0; i < 800; ++i) {
+    t += i == 700 ? 20000000 : (i == 710 ? 0 : 5000000);  // a 20 ms gap, a repeated stamp
+    text += std::to_string(t) + "," + std::to_string(noise.normal()) + "\n";
+  }
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: ns
+prior: 600
+sources: [{type: file, path: d.csv, time: ts_ns, unit: ns}]
+stages: [{type: ar1_kf}]
+sinks: [{type: report, path: ".", svg: "", markdown: ""}]
+)",
+                                dir);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  CHECK(s.faults[0].time_jumps == 1);
+  CHECK(s.faults[0].time_backwards == 1);
+  CHECK(s.faults[0].first_time_faults == std::vector<std::uint64_t>{702, 712});
+  std::ifstream f(dir + "/report.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  CHECK(j["lanes"]["d.x"]["allan"]["dt_s"].get<double>() == doctest::Approx(0.005));
+}
+
+TEST_CASE("report: streaming Allan deviation equals the whole-series one for small clusters") {
+  const std::string dir = test::temp_dir("pipe-allan");
+  write_noise(dir + "/d.csv", 1, 30000, 7);
+  const RunSummary s = run_text(R"(
+pipeline: allan
+prior: 600
+sources: [{type: file, path: d.csv}]
+stages: []
+sinks: [{type: report, path: ".", svg: "", markdown: "", baseline: none}]
+)",
+                                dir);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  std::ifstream f(dir + "/report.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  const auto& al = j["lanes"]["d.c0"]["allan"];
+  const auto x = test::read_column(dir + "/d.csv", "c0");
+  const AllanDeviation want = allan_deviation(std::vector<double>(x.begin() + 600, x.end()), 0.01);
+  const auto tau = al["tau_s"].get<std::vector<double>>();
+  const auto adev = al["raw_adev"].get<std::vector<double>>();
+  REQUIRE(tau.size() >= 20);
+  for (std::size_t i = 0; i < tau.size(); ++i) {
+    // the same cluster size in the whole-series curve
+    std::size_t k = 0;
+    while (k < want.tau.size() && std::abs(want.tau[k] - tau[i]) > 1e-9) ++k;
+    if (k == want.tau.size()) continue;  // a cluster size rounded to a multiple of its step
+    if (want.cluster[k] < 32) {
+      CHECK(adev[i] == doctest::Approx(want.adev[k]).epsilon(1e-9));
+    } else if (want.cluster[k] * 20 <= want.samples) {
+      CHECK(adev[i] == doctest::Approx(want.adev[k]).epsilon(0.05));
+    }
+  }
+}

@@ -1,0 +1,229 @@
+// The serial source against a pseudo-terminal fed at a paced rate, through `driftflow run` and
+// pipelines/serial_example.yaml, as a device on a cable would feed it.
+#include <atomic>
+#include <chrono>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <pty.h>
+#include <signal.h>
+#include <sstream>
+#include <string>
+#include <termios.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+namespace {
+
+// A pseudo-terminal standing for a device, reached through a link as /dev/serial/by-id gives
+// one; "unplugging" closes it, "plugging in" opens a new one behind the same link.
+class FakeDevice {
+ public:
+  explicit FakeDevice(std::string link) : link_(std::move(link)) { plug(); }
+  ~FakeDevice() { unplug(); }
+
+  void plug() {
+    int slave = -1;
+    char name[256];
+    // Raw from the start: a cooked terminal would echo what is written back to this side, and
+    // the echo, never read here, would stall it.
+    termios raw{};
+    ::cfmakeraw(&raw);
+    REQUIRE(::openpty(&master_, &slave, name, &raw, nullptr) == 0);
+    ::close(slave);  // the source opens its own
+    ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
+    ::fcntl(master_, F_SETFD, FD_CLOEXEC);  // a tool started later must not hold it open
+    const std::string tmp = link_ + ".new";
+    fs::remove(tmp);
+    fs::create_symlink(name, tmp);
+    fs::rename(tmp, link_);
+  }
+  void unplug() {
+    if (master_ >= 0) ::close(master_);
+    master_ = -1;
+  }
+  // Writes all of `s`, waiting while the terminal's buffer is full (the reader is slower), for
+  // at most 10 s or until `cancel` is set. Returns false when it gave up. (No doctest assertion
+  // here: a feeder thread calls it.)
+  bool write(const std::string& s, const std::atomic<bool>* cancel = nullptr) {
+    std::size_t done = 0;
+    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    while (done < s.size()) {
+      const ssize_t n = ::write(master_, s.data() + done, s.size() - done);
+      if (n > 0) {
+        done += static_cast<std::size_t>(n);
+        continue;
+      }
+      if (n < 0 && errno != EAGAIN && errno != EINTR) return false;
+      if ((cancel && *cancel) || std::chrono::steady_clock::now() > deadline) return false;
+      std::this_thread::sleep_for(1ms);
+    }
+    return true;
+  }
+  // Lines in batches of `batch` every `pause`, as a device sending at a fixed rate.
+  void feed(const std::vector<std::string>& lines, std::size_t batch = 20,
+            std::chrono::milliseconds pause = 5ms) {
+    std::string chunk;
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      chunk += lines[i] + "\r\n";
+      if ((i + 1) % batch == 0 || i + 1 == lines.size()) {
+        REQUIRE(write(chunk));
+        chunk.clear();
+        std::this_thread::sleep_for(pause);
+      }
+    }
+  }
+
+ private:
+  std::string link_;
+  int master_ = -1;
+};
+
+// The shipped MPU-6050 recording as a device would send it: "gx,gy,gz" in counts.
+std::vector<std::string> mpu_lines(std::size_t n, std::size_t from = 0) {
+  std::ifstream f(test::repo("pipelines/data/mpu6050_static_test.csv"));
+  std::string line;
+  std::getline(f, line);
+  std::vector<std::string> out;
+  for (std::size_t i = 0; std::getline(f, line) && out.size() < n; ++i) {
+    if (i < from) continue;
+    out.push_back(line.substr(line.find(',') + 1));
+  }
+  return out;
+}
+
+std::vector<std::string> data_lines(const std::string& csv) {
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);  // the header
+  std::vector<std::string> out;
+  while (std::getline(f, line)) out.push_back(line);
+  return out;
+}
+
+std::vector<std::string> run_args(const std::string& dir, const std::string& link,
+                                  const std::string& max_samples) {
+  std::vector<std::string> a = {"run",
+                                test::repo("pipelines/serial_example.yaml"),
+                                "--quiet",
+                                "--out",
+                                dir,
+                                "--set",
+                                "sources[0].port=" + link,
+                                "--set",
+                                "prior=600",
+                                "--set",
+                                "stages[2].t_max=50",
+                                "--set",
+                                "sources[0].reopen_timeout=5"};
+  if (!max_samples.empty()) {
+    a.push_back("--set");
+    a.push_back("sources[0].max_samples=" + max_samples);
+  }
+  return a;
+}
+
+nlohmann::json report_of(const std::string& dir) {
+  std::ifstream f(dir + "/out/serial-example/report.json");
+  return nlohmann::json::parse(f);
+}
+
+}  // namespace
+
+TEST_CASE("serial: paced lines, a cut line, garbage bytes and an overlong line") {
+  const std::string dir = test::temp_dir("serial-basic");
+  FakeDevice dev(dir + "/ttyIMU");
+  REQUIRE(
+      dev.write("3,-12"));  // the device was mid-line when the port opened: this line is dropped
+  test::Process p(run_args(dir, dir + "/ttyIMU", "1000"));
+  std::this_thread::sleep_for(300ms);  // the port is open
+  std::vector<std::string> lines = mpu_lines(1000);
+  std::vector<std::string> fed = lines;
+  fed.insert(fed.begin() + 100, "-430,14");                                    // cut mid-sample
+  fed.insert(fed.begin() + 200, std::string("\x01\x7f\xfe\xff garbage", 12));  // noise bytes
+  fed.insert(fed.begin() + 300, std::string(6000, '7'));  // far longer than any line
+  fed.insert(fed.begin() + 400, "1,2,abc");               // not a number
+  REQUIRE(dev.write(",7\n"));                             // ends the partial line above
+  dev.feed(fed);
+  REQUIRE(p.wait() == 0);
+  // Every good line is in the output, in order; nothing else is.
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  REQUIRE(out.size() == lines.size());
+  for (std::size_t i = 0; i < lines.size(); ++i) REQUIRE(out[i].rfind(lines[i] + ",", 0) == 0);
+  const auto j = report_of(dir);
+  CHECK(j["status"] == "complete");
+  CHECK(j["sources"][0]["faults"]["garbage_lines"] == 4);
+  CHECK(j["lanes"]["imu7.gx"]["n_prior"] == 600);
+  CHECK(j["lanes"]["imu7.gx"]["comp_std"].get<double>() <
+        j["lanes"]["imu7.gx"]["raw_std"].get<double>());
+}
+
+TEST_CASE("serial: the device goes away and comes back; the lanes' filters go on") {
+  const std::string dir = test::temp_dir("serial-reopen");
+  FakeDevice dev(dir + "/ttyIMU");
+  test::Process p(run_args(dir, dir + "/ttyIMU", "1199"));
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("\n"));  // a first, empty line to drop
+  dev.feed(mpu_lines(500));
+  std::this_thread::sleep_for(200ms);
+  dev.unplug();  // the cable is pulled
+  std::this_thread::sleep_for(500ms);
+  dev.plug();                          // and put back
+  std::this_thread::sleep_for(300ms);  // the source finds it again
+  REQUIRE(dev.write("\n"));
+  dev.feed(mpu_lines(699, 500));
+  REQUIRE(p.wait() == 0);
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  const auto want = mpu_lines(1199);
+  REQUIRE(out.size() == want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  const auto j = report_of(dir);
+  CHECK(j["sources"][0]["faults"]["reopens"] == 1);
+  // The prior window spans the gap: one fit, not a restart after the device came back.
+  CHECK(j["lanes"]["imu7.gx"]["n_prior"] == 600);
+  CHECK(j["lanes"]["imu7.gx"]["n_evaluated"] == 599);
+}
+
+TEST_CASE("serial: Ctrl-C stops cleanly and keeps what was computed") {
+  const std::string dir = test::temp_dir("serial-sigint");
+  FakeDevice dev(dir + "/ttyIMU");
+  test::Process p(run_args(dir, dir + "/ttyIMU", ""));
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("\n"));
+  std::atomic<bool> done{false};
+  std::thread feeder([&] {
+    const auto lines = mpu_lines(9000);
+    for (std::size_t i = 0; i < lines.size() && !done; i += 20) {
+      std::string chunk;
+      for (std::size_t k = i; k < i + 20 && k < lines.size(); ++k) chunk += lines[k] + "\n";
+      if (!dev.write(chunk, &done)) break;
+      std::this_thread::sleep_for(5ms);
+    }
+  });
+  // Wait until the output shows rows after the prior window, then interrupt.
+  const std::string csv = dir + "/out/serial-example/imu7.csv";
+  for (int i = 0; i < 200 && data_lines(csv).size() < 1000; ++i) std::this_thread::sleep_for(50ms);
+  p.signal(SIGINT);
+  const int status = p.wait();
+  done = true;
+  feeder.join();
+  CHECK(status == 128 + SIGINT);
+  CHECK(p.err().find("stopped by a signal; what was computed is written") != std::string::npos);
+  const auto out = data_lines(csv);
+  CHECK(out.size() >= 1000);
+  for (const std::string& line : out) {  // complete rows only: 3 inputs and 3 outputs
+    REQUIRE(std::count(line.begin(), line.end(), ',') == 5);
+  }
+  const auto j = report_of(dir);
+  CHECK(j["status"] == "interrupted");
+  CHECK(j["sources"][0]["rows_written"] == out.size());
+}
