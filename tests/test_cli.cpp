@@ -174,8 +174,12 @@ TEST_CASE("cli error: a NaN inside the prior window names the row") {
   const std::string dir = test::temp_dir("cli-nan-prior");
   const std::string f = make_csv(dir, "nan.csv", 700, [](int i) { return i == 20 ? "nan" : ""; });
   const test::Run r = test::driftflow("filter '" + f + "' --columns x --output '" + dir +
-                                      "/o.csv' --n-min 500 --t-max 50");
+                                      "/o.csv' --n-min 500 --t-max 50 --report '" + dir +
+                                      "/r.json' --plot '" + dir + "/p.svg'");
   check_fails(r, "nan.csv:22:", dir + "/o.csv");
+  CHECK_FALSE(fs::exists(dir + "/r.json"));  // no output at all: the report neither
+  CHECK_FALSE(fs::exists(dir + "/p.svg"));
+  CHECK(std::distance(fs::directory_iterator(dir), fs::directory_iterator()) == 1);  // nan.csv
   CHECK(r.err.find("prior window") != std::string::npos);
   CHECK(r.err.find("not a finite number") != std::string::npos);
 }

@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <termios.h>
 #include <thread>
 #include <unistd.h>
@@ -226,4 +227,49 @@ TEST_CASE("serial: Ctrl-C stops cleanly and keeps what was computed") {
   const auto j = report_of(dir);
   CHECK(j["status"] == "interrupted");
   CHECK(j["sources"][0]["rows_written"] == out.size());
+}
+
+TEST_CASE("progress: a line on a terminal, cleared at the end") {
+  // The tool's stderr is a pseudo-terminal here, as when a user runs it in one.
+  const std::string dir = test::temp_dir("progress-tty");
+  {
+    std::ofstream f(dir + "/d.csv");
+    f << "t_s,x,y\n";
+    test::Noise noise(13);
+    for (int i = 0; i < 300000; ++i)
+      f << i * 0.01 << ',' << noise.normal() << ',' << noise.normal() << '\n';
+  }
+  test::write_file(dir + "/p.yaml", R"(pipeline: tty
+prior: 1000
+sources: [{type: file, path: d.csv}]
+stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2}, {type: akf}]
+sinks: [{type: csv, path: "out/{device}.csv"}]
+)");
+  int master = -1;
+  const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const int null = ::open("/dev/null", O_WRONLY);
+    ::dup2(null, 1);  // stdout away: only stderr is the terminal
+    const std::string p = dir + "/p.yaml";
+    ::execl(DRIFTFLOW_CLI, DRIFTFLOW_CLI, "run", p.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::string seen;
+  char buf[4096];
+  while (true) {
+    const ssize_t n = ::read(master, buf, sizeof buf);
+    if (n <= 0) break;  // EIO once the tool has exited
+    seen.append(buf, static_cast<std::size_t>(n));
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  ::close(master);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK(seen.find("run tty: ") != std::string::npos);
+  CHECK(seen.find("samples/s") != std::string::npos);
+  CHECK(seen.find("s left") != std::string::npos);  // a file: its time left is known
+  CHECK(seen.size() >= 4);
+  CHECK(seen.substr(seen.size() - 4) == "\r\033[K");  // the line is cleared at the end
 }

@@ -209,6 +209,16 @@ class ReportSink final : public Sink {
   }
 
   void finish(const RunSummary& summary) override {
+    // A run that failed before a single row was written leaves no output: its error message
+    // says all there is to say.
+    std::uint64_t rows = 0;
+    for (std::uint64_t n : summary.rows_written) rows += n;
+    if (summary.status == RunSummary::Status::failed && rows == 0) {
+      if (json_file_) json_file_->abandon();
+      if (md_file_) md_file_->abandon();
+      for (auto& f : svg_files_) f->abandon();
+      return;
+    }
     // Outputs are written with what the run got to, whatever its end.
     if (json_file_) {
       json_file_->write(json_report(summary).dump(2) + "\n");
@@ -287,6 +297,11 @@ class ReportSink final : public Sink {
     if (sf && a.info.index < sf->lanes.size()) {
       o["bad_rows"] = sf->lanes[a.info.index].bad_rows;
       o["first_bad_rows"] = sf->lanes[a.info.index].first_bad;
+    }
+    if (sf) {  // the lane's time stamps are its source's
+      o["time_backwards"] = sf->time_backwards;
+      o["time_jumps"] = sf->time_jumps;
+      o["time_unreadable"] = sf->time_unreadable;
     }
     o["raw_std"] = num(a.raw.std_dev());
     o["comp_std"] = num(a.comp.std_dev());
