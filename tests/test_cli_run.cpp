@@ -1,8 +1,14 @@
 // `driftflow run` and `driftflow stages` as a user meets them.
+#include <chrono>
+#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <signal.h>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
+#include <thread>
+#include <unistd.h>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -222,7 +228,11 @@ sinks: [{type: csv, path: "out/{device}.csv"}, {type: report, path: out, svg: ""
   }
   MESSAGE("peak resident memory: " << rss[0] << " kB for 200,000 rows, " << rss[1]
                                    << " kB for 2,000,000 rows");
-  CHECK(rss[1] < rss[0] * 1.25);
+  // The longer file has 3,600,000 lane samples more. Keeping as little as one double per
+  // sample would take 28 MB more; a run whose memory is bounded differs only by noise (which
+  // threads touch which allocator arenas: a few MB on a loaded machine). 24 MB is 6.7 bytes
+  // per extra lane sample.
+  CHECK(rss[1] < rss[0] + 24 * 1024);
 }
 
 TEST_CASE("stages: lists every type and describes one from its declarations") {
@@ -248,4 +258,134 @@ TEST_CASE("stages: docs/PIPELINES.md is what `driftflow stages --markdown` print
   const test::Run md = test::driftflow("stages --markdown");
   REQUIRE(md.status == 0);
   CHECK(md.out == test::read_file(test::repo("docs/PIPELINES.md")));
+}
+
+TEST_CASE("run: an output that is a device is written to, never replaced; a link is followed") {
+  const std::string dir =
+      setup("run-device-out", replace(kGood, "path: \"out/{device}.csv\"", "path: \"/dev/null\""));
+  REQUIRE(test::driftflow("run '" + dir + "/p.yaml' --quiet").status == 0);
+  CHECK(fs::is_character_file("/dev/null"));
+  const std::string dir2 =
+      setup("run-link-out", replace(kGood, "path: \"out/{device}.csv\"", "path: \"link.csv\""));
+  test::write_file(dir2 + "/target.csv", "old\n");
+  fs::create_symlink("target.csv", dir2 + "/link.csv");
+  REQUIRE(test::driftflow("run '" + dir2 + "/p.yaml' --quiet").status == 0);
+  CHECK(fs::is_symlink(dir2 + "/link.csv"));
+  CHECK(test::read_file(dir2 + "/target.csv").rfind("t_s,x,x_comp\n", 0) == 0);
+}
+
+TEST_CASE("run error: an output that is an input, or named twice, before anything runs") {
+  const std::string yaml = R"(pipeline: clash
+prior: 600
+sources:
+  - {type: file, path: x.csv, device: y, columns: [x]}
+  - {type: file, path: y.csv, device: x, columns: [x]}
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: "{device}.csv"}]
+)";
+  const std::string dir = setup("run-clash", yaml);
+  fs::copy_file(dir + "/d.csv", dir + "/x.csv");
+  fs::copy_file(dir + "/d.csv", dir + "/y.csv");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("is also the input of") != std::string::npos);
+  CHECK(test::read_file(dir + "/x.csv") == test::read_file(dir + "/d.csv"));
+  const std::string dir2 = setup(
+      "run-clash2",
+      replace(kGood, "  - {type: csv, path: \"out/{device}.csv\"}",
+              "  - {type: csv, path: out/a.csv}\n  - {type: report, path: out, json: a.csv}"));
+  check_invalid(dir2, "", "output ");
+}
+
+TEST_CASE("run error: an output path that is a folder, found before any row is read") {
+  const std::string dir = setup("run-folder-out", kGood);
+  fs::create_directories(dir + "/out/d.csv");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.status == 1);
+  CHECK(r.err.find("it is a folder") != std::string::npos);
+}
+
+TEST_CASE("run error: no lane completed its prior window") {
+  const std::string dir = setup("run-no-prior", replace(kGood, "prior: 600", "prior: 5000"));
+  const test::Run r = test::driftflow(
+      "run '" + dir + "/p.yaml' --quiet --set stages[2].t_max=200 --set stages[3].n_max=5000");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("lane d.x never completed its prior window") != std::string::npos);
+  CHECK(r.err.find("no lane completed its prior window of 5000 samples") != std::string::npos);
+}
+
+TEST_CASE("run error: YAML mistakes that are easy to make") {
+  // a key without a value
+  check_invalid(setup("run-null", replace(kGood, "k_sigma: 3", "k_sigma: ")), "",
+                "p.yaml:8:26: stages[0].k_sigma: has no value: expected number");
+  // type given twice
+  check_invalid(
+      setup("run-type-twice", replace(kGood, "{type: normalise}", "{type: normalise, type: akf}")),
+      "", "stages[1].type: given twice");
+  // two documents
+  check_invalid(setup("run-two-docs", kGood + "---\npipeline: other\n"), "", "2 YAML documents");
+  // one neighbours stage, two akf
+  check_invalid(setup("run-akf-twice", replace(kGood, "  - {type: akf, transition: paper}\n",
+                                               "  - {type: akf}\n  - {type: akf}\n")),
+                "", "stages[5]: akf needs a neighbours stage of its own");
+  // a device name that would leave the output folder
+  check_invalid(setup("run-device-name",
+                      replace(kGood, "    path: d.csv\n", "    path: d.csv\n    device: ../x\n")),
+                "", "sources[0]: '../x' cannot be a device name");
+}
+
+TEST_CASE("run: --set problems name the setting, with indices written plainly") {
+  const std::string dir = setup("run-set-where", kGood);
+  check_invalid(dir, "--set stages[02].t_max=1", "--set stages[2].t_max: 1 is out of range");
+  check_invalid(dir, "--set 'stages[1]={type: cc_estimat}'",
+                "--set stages[1]: stages[1].type: unknown stage type 'cc_estimat'");
+  check_invalid(dir, "--set stages[2].t_max=200", "--set stages[2].t_max: stages[2]: t_max = 200");
+}
+
+TEST_CASE("run: Ctrl-C during a long fit of the prior window stops at once") {
+  const std::string dir = test::temp_dir("run-sigint-fit");
+  {
+    std::ofstream f(dir + "/d.csv");
+    f << "t_s,x\n";
+    test::Noise noise(14);
+    for (int i = 0; i < 31000; ++i) f << i * 0.01 << ',' << noise.normal() << '\n';
+  }
+  test::write_file(dir + "/p.yaml", R"(pipeline: slow
+prior: 30000
+sources: [{type: file, path: d.csv}]
+stages: [{type: outlier_clip}, {type: normalise}, {type: cc_estimate, t_max: 3000},
+         {type: neighbours}, {type: akf}]
+sinks: [{type: csv, path: out.csv}]
+)");
+  test::Process p({"run", dir + "/p.yaml", "--quiet"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // inside the C-C estimate
+  const auto asked = std::chrono::steady_clock::now();
+  p.signal(SIGINT);
+  CHECK(p.wait() == 128 + SIGINT);
+  const double waited =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
+  MESSAGE("stopped " << waited << " s after Ctrl-C (the estimate alone takes about 20 s)");
+  CHECK(waited < 5);
+}
+
+TEST_CASE("run: Ctrl-C while a file source waits on a pipe") {
+  const std::string dir = test::temp_dir("run-sigint-fifo");
+  REQUIRE(::mkfifo((dir + "/d.csv").c_str(), 0644) == 0);
+  test::write_file(dir + "/p.yaml", R"(pipeline: fifo
+prior: 600
+sources: [{type: file, path: d.csv}]
+stages: [{type: ar1_kf}]
+sinks: [{type: csv, path: out.csv}]
+)");
+  test::Process p({"run", dir + "/p.yaml", "--quiet"});
+  // A writer that sends the header and a few rows, then holds the pipe open.
+  const int w = ::open((dir + "/d.csv").c_str(), O_WRONLY);
+  REQUIRE(w >= 0);
+  const std::string rows = "t_s,x\n0,1\n1,2\n";
+  REQUIRE(::write(w, rows.data(), rows.size()) == static_cast<ssize_t>(rows.size()));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  p.signal(SIGINT);
+  const int status = p.wait();
+  ::close(w);
+  CHECK(status == 128 + SIGINT);
 }

@@ -1,9 +1,13 @@
 // Pipelines in-process: the same outputs as the Compensator, determinism across threads,
 // failures that name lane, stage and sample, and the file source's edge cases.
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -18,6 +22,7 @@
 #include "support.hpp"
 
 using namespace driftflow;
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -189,7 +194,7 @@ sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: "", markdown:
   std::ifstream f(dir + "/report.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   CHECK(j["status"] == "failed");
-  CHECK(j["sources"][0]["rows_written"] == 3000);
+  CHECK(j["sources"][0]["rows"] == 3000);
 }
 
 TEST_CASE("pipeline: an outside stop ends the run cleanly with what was computed") {
@@ -344,4 +349,159 @@ sinks: [{type: report, path: ".", svg: "", markdown: "", baseline: none}]
       CHECK(adev[i] == doctest::Approx(want.adev[k]).epsilon(0.05));
     }
   }
+}
+
+TEST_CASE("file source: a long row is cut at the header's width and counted") {
+  const std::string dir = test::temp_dir("pipe-long-row");
+  std::string text = "t_s,x\n";
+  for (int i = 0; i < 700; ++i)
+    text += std::to_string(i) + (i == 650 ? ",1.5,99,\"x,y\"" : ",1.5") + "\n";
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: long
+prior: 600
+sources: [{type: file, path: d.csv, time: none, columns: [x]}]
+stages: []
+sinks: [{type: csv, path: out.csv}]
+)",
+                                dir);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  const auto out = lines_of(test::read_file(dir + "/out.csv"));
+  CHECK(out[651] == "650,1.5,1.5");  // held at the last good value, the extra fields cut
+  CHECK(s.faults[0].lanes[0].bad_rows == 1);
+  CHECK(s.faults[0].lanes[0].first_bad == std::vector<std::uint64_t>{652});
+}
+
+TEST_CASE("file source: bad_rows fail keeps the rows before the bad one") {
+  const std::string dir = test::temp_dir("pipe-fail-rows");
+  std::string text = "t_s,x\n";
+  for (int i = 0; i < 700; ++i)
+    text += std::to_string(i) + "," + (i == 650 ? "oops" : "1.5") + "\n";
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: fail
+prior: 600
+sources: [{type: file, path: d.csv, bad_rows: fail}]
+stages: []
+sinks: [{type: csv, path: out.csv}]
+)",
+                                dir);
+  CHECK(s.status == RunSummary::Status::failed);
+  CHECK(s.error.find("d.csv:652:5: column 'x': 'oops' is not a number (bad_rows: fail)") !=
+        std::string::npos);
+  CHECK(lines_of(test::read_file(dir + "/out.csv")).size() == 651);  // header and rows 0..649
+}
+
+TEST_CASE("file source: a bad cell in the prior window leaves no output, whatever the chunks") {
+  const std::string dir = test::temp_dir("pipe-prior-chunks");
+  std::string text = "t_s,x\n";
+  for (int i = 0; i < 700; ++i) text += std::to_string(i) + "," + (i == 400 ? "nan" : "1.5") + "\n";
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: prior
+prior: 600
+chunk_rows: 16
+sources: [{type: file, path: d.csv}]
+stages: []
+sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: ""}]
+)",
+                                dir);
+  CHECK(s.status == RunSummary::Status::failed);
+  CHECK_FALSE(fs::exists(dir + "/out.csv"));
+  CHECK_FALSE(fs::exists(dir + "/report.json"));
+}
+
+TEST_CASE("file source: every time-stamp fault is counted once") {
+  const std::string dir = test::temp_dir("pipe-time-faults");
+  std::string text = "t_s,x\n";
+  test::Noise noise(8);
+  for (int i = 0; i < 800; ++i) {
+    std::string t = std::to_string(i * 0.01);
+    if (i == 300) t = std::to_string(2.5);  // goes back
+    if (i == 400) t = "x";                  // unreadable
+    if (i == 500) continue;                 // a sample missing: a jump
+    text += t + "," + std::to_string(noise.normal()) + "\n";
+  }
+  test::write_file(dir + "/d.csv", text);
+  const RunSummary s = run_text(R"(
+pipeline: t
+prior: 600
+sources: [{type: file, path: d.csv}]
+stages: []
+sinks: [{type: csv, path: out.csv}]
+)",
+                                dir);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  CHECK(s.faults[0].time_backwards == 1);
+  CHECK(s.faults[0].time_unreadable == 1);
+  CHECK(s.faults[0].time_jumps == 1);
+  CHECK(s.faults[0].first_time_faults == std::vector<std::uint64_t>{302, 402, 502});
+}
+
+namespace {
+
+// A stage that takes a varying time per batch and fails if a batch reaches it out of order:
+// with several stages per lane and several threads, any reordering between two nodes of a lane
+// shows up here, where a filter would only compute something slightly different.
+class OrderCheck final : public LaneStage {
+ public:
+  explicit OrderCheck(std::uint64_t seed) : state_(seed * 2654435761u + 1) {}
+  void fit(LaneModel&) override {}
+  void process(std::span<Sample> samples, std::uint64_t first) override {
+    if (samples.empty()) return;
+    if (seen_ && first <= last_) throw Error("batch out of order", first);
+    seen_ = true;
+    last_ = first;
+    state_ = state_ * 6364136223846793005u + 1442695040888963407u;
+    const auto spin = std::chrono::microseconds((state_ >> 33) % 3);
+    const auto until = std::chrono::steady_clock::now() + spin;
+    while (std::chrono::steady_clock::now() < until) {
+    }
+  }
+
+ private:
+  std::uint64_t state_;
+  std::uint64_t last_ = 0;
+  bool seen_ = false;
+};
+
+}  // namespace
+
+TEST_CASE("pipeline: every stage of a lane sees its batches in order, whatever the threads") {
+  Registry r = builtin_registry();
+  StageType t;
+  t.name = "order_check";
+  t.summary = "fails when a batch arrives out of order";
+  std::atomic<std::uint64_t> made{0};
+  t.make_lane = [&made](const ParamValues&) {
+    return std::make_unique<OrderCheck>(made.fetch_add(1));
+  };
+  r.add(t);
+  const std::string dir = test::temp_dir("pipe-order");
+  write_noise(dir + "/d.csv", 8, 100000, 5);
+  // Threads that only spin, so that the run's workers are preempted at any instruction, as on
+  // a loaded machine: that is when a reordering between two nodes happens.
+  std::atomic<bool> done{false};
+  std::vector<std::thread> load;
+  for (unsigned i = 0; i < std::max(2u, std::thread::hardware_concurrency()); ++i) {
+    load.emplace_back([&done] {
+      while (!done.load(std::memory_order_relaxed)) {
+      }
+    });
+  }
+  const RunSummary s = run_text(R"(
+pipeline: order
+prior: 500
+chunk_rows: 16
+in_flight: 256
+sources: [{type: file, path: d.csv, device: dev}]
+stages: [{type: order_check}, {type: order_check}, {type: order_check}, {type: order_check}]
+sinks: [{type: csv, path: out.csv}]
+)",
+                                dir, 2, r);
+  done = true;
+  for (std::thread& th : load) th.join();
+  INFO(s.error);
+  CHECK(s.status == RunSummary::Status::complete);
+  CHECK(s.rows_written.at(0) == 100000);
 }

@@ -226,7 +226,7 @@ TEST_CASE("serial: Ctrl-C stops cleanly and keeps what was computed") {
   }
   const auto j = report_of(dir);
   CHECK(j["status"] == "interrupted");
-  CHECK(j["sources"][0]["rows_written"] == out.size());
+  CHECK(j["sources"][0]["rows"] == out.size());
 }
 
 TEST_CASE("progress: a line on a terminal, cleared at the end") {
@@ -272,4 +272,28 @@ sinks: [{type: csv, path: "out/{device}.csv"}]
   CHECK(seen.find("s left") != std::string::npos);  // a file: its time left is known
   CHECK(seen.size() >= 4);
   CHECK(seen.substr(seen.size() - 4) == "\r\033[K");  // the line is cleared at the end
+}
+
+TEST_CASE("serial: max_samples is exact, whatever arrives in one read") {
+  const std::string dir = test::temp_dir("serial-burst");
+  FakeDevice dev(dir + "/ttyIMU");
+  test::Process p(run_args(dir, dir + "/ttyIMU", "650"));
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("\n"));
+  dev.feed(mpu_lines(1000), 500, 1ms);  // bursts far larger than a line
+  REQUIRE(p.wait() == 0);
+  CHECK(data_lines(dir + "/out/serial-example/imu7.csv").size() == 650);
+}
+
+TEST_CASE("serial: a regular file as the port is read once, to its end") {
+  const std::string dir = test::temp_dir("serial-file");
+  std::string text;
+  for (const std::string& l : mpu_lines(900)) text += l + "\n";
+  test::write_file(dir + "/lines.txt", text);
+  auto args = run_args(dir, dir + "/lines.txt", "");
+  test::Process p(args);
+  REQUIRE(p.wait() == 0);
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  CHECK(out.size() == 900);  // every line, the first too (a file starts at a line's start)
+  CHECK(report_of(dir)["sources"][0]["faults"]["reopens"] == 0);
 }

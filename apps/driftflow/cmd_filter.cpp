@@ -227,7 +227,7 @@ int FilterCommand::run() {
   RunOptions run;
   run.threads = threads;
   run.stop = &stop_flag();
-  if (!quiet_) run.progress_callback = progress_printer("filter", 0);
+  if (!quiet_) run.progress_callback = progress_printer("filter");
   const RunSummary r = run_pipeline(spec, run);
   if (run.progress_callback) std::fprintf(stderr, "\r\033[K");
 

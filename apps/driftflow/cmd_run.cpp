@@ -2,6 +2,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <signal.h>
 
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
@@ -19,8 +20,10 @@ std::atomic<int> last_signal{0};
 extern "C" void on_stop_signal(int sig) {
   if (stop_flag().exchange(true)) {
     // A second signal: stop now.
-    std::signal(sig, SIG_DFL);
-    std::raise(sig);
+    struct sigaction sa {};
+    sa.sa_handler = SIG_DFL;
+    ::sigaction(sig, &sa, nullptr);
+    ::raise(sig);
     return;
   }
   last_signal.store(sig);
@@ -34,29 +37,34 @@ std::atomic<bool>& stop_flag() {
 }
 
 void install_stop_handlers() {
-  std::signal(SIGINT, on_stop_signal);
-  std::signal(SIGTERM, on_stop_signal);
+  // Without SA_RESTART, so that a read waiting on a pipe or a device returns and the source
+  // sees the stop, rather than the read going on as if nothing happened.
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;
+  ::sigaction(SIGINT, &sa, nullptr);
+  ::sigaction(SIGTERM, &sa, nullptr);
 }
 
 int stop_status() {
   return 128 + (last_signal.load() ? last_signal.load() : SIGINT);
 }
 
-std::function<void(const RunProgress&)> progress_printer(const std::string& label,
-                                                         std::uint64_t lanes) {
+std::function<void(const RunProgress&)> progress_printer(const std::string& label) {
   if (!is_terminal(stderr)) return {};
-  return [label, lanes](const RunProgress& p) {
+  return [label](const RunProgress& p) {
     const double rate = p.seconds > 0 ? static_cast<double>(p.samples) / p.seconds : 0;
     std::string left;
     if (std::isfinite(p.fraction) && p.fraction > 0 && p.fraction < 1) {
       left = ", " + fmt(p.seconds * (1 - p.fraction) / p.fraction, 2) + " s left";
     }
-    std::string done = std::isfinite(p.fraction) ? fmt(100 * p.fraction, 3) + "%  " : "";
-    std::fprintf(
-        stderr, "\r\033[K%s: %s%s samples (%s rows per lane), %s samples/s%s", label.c_str(),
-        done.c_str(), fmt(static_cast<double>(p.samples), 3).c_str(),
-        fmt(lanes ? static_cast<double>(p.samples) / static_cast<double>(lanes) : 0, 3).c_str(),
-        fmt(rate, 3).c_str(), left.c_str());
+    const std::string done = std::isfinite(p.fraction) ? fmt(100 * p.fraction, 3) + "%  " : "";
+    const double per_lane =
+        p.lanes ? static_cast<double>(p.samples) / static_cast<double>(p.lanes) : 0;
+    std::fprintf(stderr, "\r\033[K%s: %s%s samples (%s per lane), %s samples/s%s", label.c_str(),
+                 done.c_str(), fmt(static_cast<double>(p.samples), 3).c_str(),
+                 fmt(per_lane, 3).c_str(), fmt(rate, 3).c_str(), left.c_str());
     std::fflush(stderr);
   };
 }
@@ -98,7 +106,7 @@ int RunCommand::run() {
   RunOptions options;
   options.threads = threads;
   options.stop = &stop_flag();
-  if (!quiet_) options.progress_callback = progress_printer("run " + spec.name, 0);
+  if (!quiet_) options.progress_callback = progress_printer("run " + spec.name);
   const RunSummary r = run_pipeline(spec, options);
   if (options.progress_callback) std::fprintf(stderr, "\r\033[K");
   if (!quiet_) {
@@ -109,6 +117,22 @@ int RunCommand::run() {
               << (r.rows_written.size() == 1 ? " source" : " sources") << ", " << r.models.size()
               << " lanes, in " << fmt(r.seconds, 3) << " s\n";
     for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
+  }
+  // Lanes that never completed their prior window compensated nothing.
+  std::size_t fitted = 0;
+  for (std::size_t L = 0; L < r.models.size(); ++L) {
+    if (r.models[L]) {
+      ++fitted;
+    } else if (r.status == RunSummary::Status::complete) {
+      std::cerr << "driftflow: warning: lane " << r.lanes[L]
+                << " never completed its prior window (prior: " << spec.n_min
+                << " samples): it was not compensated\n";
+    }
+  }
+  if (r.status == RunSummary::Status::complete && fitted == 0 && !r.models.empty()) {
+    std::cerr << "driftflow: error: no lane completed its prior window of " << spec.n_min
+              << " samples: nothing was compensated\n";
+    return 2;
   }
   switch (r.status) {
     case RunSummary::Status::complete:

@@ -70,7 +70,6 @@ void install_stop_handlers();
 int stop_status();
 
 // Renders a run's progress on stderr when it is a terminal.
-std::function<void(const RunProgress&)> progress_printer(const std::string& label,
-                                                         std::uint64_t lanes);
+std::function<void(const RunProgress&)> progress_printer(const std::string& label);
 
 }  // namespace driftflow::cli

@@ -10,6 +10,7 @@
 // Lifetime: results are plain values that own their memory.
 #pragma once
 
+#include <atomic>
 #include <span>
 #include <string>
 #include <string_view>
@@ -64,6 +65,9 @@ struct CcOptions {
   TauRule tau_rule = choice_default<TauRule>(cc_params::tau_rule);
   MRule m_rule = choice_default<MRule>(cc_params::m_rule);
   int m_max = param_default<int>(cc_params::m_max);
+  // When set while the statistics are computed, they stop early and throw
+  // driftflow::Interrupted (a run asked to stop does not wait for a long estimate).
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 // The statistics over t = 1..t_max; element t-1 belongs to lag t.
@@ -107,7 +111,8 @@ class CcEstimate {
   // S(m, r, t) = (1/t) sum_s [C_s(m, r) - C_s(1, r)^m]. Each pair's distance is carried from
   // m-1 to m along its diagonal and tested against all four radii in the same pass.
   // Same checks as operator().
-  static CcCurves statistics(std::span<const double> y, int t_max);
+  static CcCurves statistics(std::span<const double> y, int t_max,
+                             const std::atomic<bool>* cancel = nullptr);
 
   // The choice rules of spec section 3 applied to given curves.
   CcResult choose(CcCurves curves) const;

@@ -15,15 +15,24 @@ namespace driftflow {
 
 class Error : public std::runtime_error {
  public:
-  explicit Error(const std::string& message) : std::runtime_error(message) {}
+  explicit Error(const std::string& message);
   // `sample`: zero-based index of the lane's sample that caused the error.
-  Error(const std::string& message, std::uint64_t sample)
-      : std::runtime_error(message), sample_(sample) {}
+  Error(const std::string& message, std::uint64_t sample);
+  // Defined in the library, so that the type is one type in every library that catches it
+  // (plugins are loaded with their own copies of inline code).
+  ~Error() override;
 
   const std::optional<std::uint64_t>& sample() const { return sample_; }
 
  private:
   std::optional<std::uint64_t> sample_;
+};
+
+// Work stopped because the run was asked to stop (Ctrl-C), not because anything is wrong.
+class Interrupted : public Error {
+ public:
+  Interrupted();
+  ~Interrupted() override;
 };
 
 }  // namespace driftflow

@@ -40,7 +40,9 @@ struct Chunk {
   std::uint64_t first_row = 0;              // the source's index of the chunk's first row
   std::vector<std::string> lines;           // each row's text as read (for the csv sink)
   std::vector<std::uint64_t> line_numbers;  // each row's line in its file (0 for a device)
-  std::vector<double> time;                 // seconds from the first row, when there is a time
+  // The time column in seconds as written (for `unit: ns`, seconds from the first stamp), NaN
+  // where it could not be read; empty when the source has no time.
+  std::vector<double> time;
   // The source's sample period in seconds as known when the chunk was read (from the time
   // column, or a given rate); NaN while unknown.
   double period = std::numeric_limits<double>::quiet_NaN();
@@ -101,6 +103,8 @@ class Source {
   virtual double sample_period() const = 0;
   // The field delimiter of its rows, for the csv sink.
   virtual char delimiter() const { return ','; }
+  // The file it reads, so that no output may replace it; empty for none.
+  virtual std::filesystem::path input_path() const { return {}; }
   virtual SourceFaults faults() const = 0;
 };
 
@@ -133,6 +137,7 @@ struct RunSummary {
   // valid only inside Sink::finish(); run_pipeline() clears them before it returns.
   std::vector<std::shared_ptr<const LaneModel>> models;
   std::vector<double> lane_seconds;  // per lane, time in its stages
+  std::vector<std::string> lanes;    // per lane, its name
   double seconds = 0;
   std::vector<std::string> outputs;  // the files the sinks wrote
   std::vector<std::string> texts;    // the sinks' summaries for a terminal
@@ -140,7 +145,8 @@ struct RunSummary {
 
 // Progress of a running pipeline, reported about five times a second.
 struct RunProgress {
-  std::uint64_t samples = 0;                                   // samples written, all lanes
+  std::uint64_t samples = 0;  // samples written, all lanes
+  std::uint64_t lanes = 0;
   double fraction = std::numeric_limits<double>::quiet_NaN();  // of the inputs read; NaN: unknown
   double seconds = 0;
 };
@@ -148,6 +154,9 @@ struct RunProgress {
 class Sink {
  public:
   virtual ~Sink() = default;
+  // The files it will write for this run, before begin(): the run refuses outputs that name
+  // an input or each other.
+  virtual std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const = 0;
   // Before the first chunk. Throws driftflow::Error for an output it cannot open.
   virtual void begin(const RunInfo& run) = 0;
   // A chunk whose lanes have passed every stage, in order for each source. `models[k]` is the

@@ -76,4 +76,8 @@ const Registry& builtin_stages();
 // Edit distance between two names, for suggestions.
 std::size_t edit_distance(std::string_view a, std::string_view b);
 
+// Names that become file and folder names ({pipeline}, {device}): letters, digits, '-', '_'
+// and '.', not empty, not "." or "..". Throws driftflow::Error saying what `what` must be.
+void check_plain_name(std::string_view name, std::string_view what);
+
 }  // namespace driftflow

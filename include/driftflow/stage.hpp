@@ -18,6 +18,7 @@
 // shared along the chain of one lane and outlives the run's stages' use of it.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -73,6 +74,8 @@ struct LaneModel {
   // Figures for the report (name -> value), e.g. "q", "r", "tau_w".
   std::map<std::string, double> figures;
   std::vector<std::string> warnings;
+  // Set when the run is asked to stop; a long fit may watch it and throw Interrupted.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 class LaneStage {

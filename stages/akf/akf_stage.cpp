@@ -66,8 +66,16 @@ void builtin::register_akf(Registry& r) {
       "(spec section 5); sage_husa adapts R from the innovations. Needs neighbours before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
   t.check = [](const ParamValues&, const StageCheck& c) {
-    if (std::find(c.before.begin(), c.before.end(), "neighbours") == c.before.end()) {
+    // Each akf takes the index of a neighbours stage before it; one index serves one filter.
+    const auto built = std::count(c.before.begin(), c.before.end(), "neighbours");
+    const auto taken = std::count(c.before.begin(), c.before.end(), "akf");
+    if (built == 0) {
       throw Error("akf needs a neighbours stage before it (the phase space and its index)");
+    }
+    if (built <= taken) {
+      throw Error(
+          "akf needs a neighbours stage of its own before it: the one before is taken "
+          "by the akf before this one");
     }
   };
   t.make_lane = [](const ParamValues& v) {

@@ -115,7 +115,8 @@ CcEstimate::CcEstimate(const CcOptions& options) : options_(options) {
   check_param(cc_params::m_max, options.m_max);
 }
 
-CcCurves CcEstimate::statistics(std::span<const double> y, int t_max) {
+CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
+                                const std::atomic<bool>* cancel) {
   check_input(y, t_max);
   const double sigma = sample_std(y);
   if (!(sigma > 0)) throw Error("the C-C method needs a non-constant prior window");
@@ -155,6 +156,7 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max) {
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       Scratch& sc = scratch.local();
                       for (std::size_t k = range.begin(); k != range.end(); ++k) {
+                        if (cancel && cancel->load(std::memory_order_relaxed)) return;
                         const Item& it = items[k];
                         const int n = N / it.t;
                         // Subseries s (0-based): y[s], y[s+t], ..., cut to n = floor(N/t).
@@ -163,6 +165,8 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max) {
                                         counts[k]);
                       }
                     });
+
+  if (cancel && cancel->load()) throw Interrupted();
 
   CcCurves curves;
   curves.s_bar.resize(t_max);
@@ -279,7 +283,7 @@ int CcEstimate::dimension(int tau_w, int tau) const {
 }
 
 CcResult CcEstimate::operator()(std::span<const double> y) const {
-  CcResult res = choose(statistics(y, options_.t_max));
+  CcResult res = choose(statistics(y, options_.t_max, options_.cancel));
   res.sigma = sample_std(y);
   res.n = static_cast<int>(y.size());
   return res;

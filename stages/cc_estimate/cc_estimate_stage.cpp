@@ -7,7 +7,9 @@
 namespace driftflow {
 
 void CcEstimateStage::fit(LaneModel& model) {
-  CcResult r = CcEstimate(options_)(model.prior);
+  CcOptions o = options_;
+  o.cancel = model.stop;
+  CcResult r = CcEstimate(o)(model.prior);
   model.tau = r.tau;
   model.m = r.m;
   model.figures["tau_w"] = r.tau_w;

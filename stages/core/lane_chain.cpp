@@ -27,6 +27,8 @@ void StageRunner::run(std::span<Sample> batch, std::uint64_t first, LaneModel* m
       if (j > i) stage_->process(batch.subspan(i, j - i), first + i);
       i = j;
     }
+  } catch (const Interrupted&) {
+    throw;
   } catch (const Error& e) {
     const std::string what = "stage " + name_ + ": " + e.what();
     if (e.sample()) throw Error(what, *e.sample());

@@ -7,6 +7,13 @@
 
 namespace driftflow {
 
+Error::Error(const std::string& message) : std::runtime_error(message) {}
+Error::Error(const std::string& message, std::uint64_t sample)
+    : std::runtime_error(message), sample_(sample) {}
+Error::~Error() = default;
+Interrupted::Interrupted() : Error("interrupted") {}
+Interrupted::~Interrupted() = default;
+
 namespace {
 
 std::string number_text(double v) {

@@ -43,16 +43,33 @@ class Loader {
 
   void problem(const YAML::Node& at, const std::string& path, const std::string& message) {
     std::string where;
-    if (overridden_.count(path)) {
-      where = "--set " + path;
+    // A problem at or inside a value that --set gave, or at an entry that a --set changed, is
+    // the setting's: the YAML file's line would point at what the setting replaced.
+    const std::string* setting = nullptr;
+    for (const std::string& o : overridden_) {
+      if (within(path, o) || within(o, path)) {
+        setting = &o;
+        break;
+      }
+    }
+    if (setting) {
+      where = "--set " + *setting;
+      if (path != *setting && !path.empty()) where += ": " + path;
     } else {
       const YAML::Mark m = at.Mark();
       where = file_;
-      if (m.line >= 0)
+      if (m.line >= 0) {
         where += ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+      }
       if (!path.empty()) where += ": " + path;
     }
     problems_.push_back(where + ": " + message);
+  }
+
+  // `inner` is `outer` or a path inside it (outer.key, outer[i]).
+  static bool within(const std::string& inner, const std::string& outer) {
+    if (outer.empty() || inner.rfind(outer, 0) != 0) return false;
+    return inner.size() == outer.size() || inner[outer.size()] == '.' || inner[outer.size()] == '[';
   }
 
   std::string where(const YAML::Node& at, const std::string& path) const {
@@ -63,8 +80,14 @@ class Loader {
   }
 
   // A value of a parameter from a YAML node; nullopt after a problem.
-  std::optional<ParamValue> value(const ParamSpec& p, const YAML::Node& n,
-                                  const std::string& path) {
+  // `key`: where the key stands, for a value that is missing (its own position is the next
+  // token's).
+  std::optional<ParamValue> value(const ParamSpec& p, const YAML::Node& n, const std::string& path,
+                                  const YAML::Node& key) {
+    if (!n.IsDefined() || n.IsNull()) {
+      problem(key, path, "has no value: expected " + type_text(p));
+      return std::nullopt;
+    }
     if (p.type == ParamType::text_list) {
       if (!n.IsSequence()) {
         problem(n, path, "expected a list of names, [a, b, c]");
@@ -128,13 +151,13 @@ class Loader {
     std::set<std::string> seen;
     for (auto it = n.begin(); it != n.end(); ++it) {
       const std::string key = it->first.Scalar();
-      if (key == "type") continue;
       const std::string kpath = path + "." + key;
       if (!seen.insert(key).second) {
         problem(it->first, kpath, "given twice");
         ok = false;
         continue;
       }
+      if (key == "type") continue;
       const auto spec = std::find_if(t->params.begin(), t->params.end(),
                                      [&](const ParamSpec* p) { return p->name == key; });
       if (spec == t->params.end()) {
@@ -149,7 +172,7 @@ class Loader {
         ok = false;
         continue;
       }
-      const auto v = value(**spec, it->second, kpath);
+      const auto v = value(**spec, it->second, kpath, it->first);
       if (v) {
         c.values.set(**spec, *v);
       } else {
@@ -202,29 +225,34 @@ class Loader {
                     "'? (a pipeline has " + join(keys, ", ") + ")");
       }
     }
+    auto key_of = [&](const char* name) {
+      for (auto it = root.begin(); it != root.end(); ++it) {
+        if (it->first.Scalar() == name) return it->first;
+      }
+      return root;
+    };
     if (const YAML::Node n = root["pipeline"]; !n) {
       problem(root, "pipeline", "missing: " + std::string(top::name.doc));
-    } else if (const auto v = value(top::name, n, "pipeline")) {
+    } else if (const auto v = value(top::name, n, "pipeline", key_of("pipeline"))) {
       spec.name = std::get<std::string>(*v);
-      const bool plain =
-          !spec.name.empty() && std::all_of(spec.name.begin(), spec.name.end(), [](char c) {
-            return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
-          });
-      if (!plain)
-        problem(n, "pipeline", "use letters, digits, '-', '_' and '.' (it names folders)");
+      try {
+        check_plain_name(spec.name, "the pipeline's name");
+      } catch (const Error& e) {
+        problem(n, "pipeline", e.what());
+      }
     }
     if (const YAML::Node n = root["prior"]) {
-      if (const auto v = value(compensator_params::n_min, n, "prior")) {
+      if (const auto v = value(compensator_params::n_min, n, "prior", key_of("prior"))) {
         spec.n_min = static_cast<std::uint64_t>(std::get<double>(*v));
       }
     }
     if (const YAML::Node n = root["chunk_rows"]) {
-      if (const auto v = value(top::chunk_rows, n, "chunk_rows")) {
+      if (const auto v = value(top::chunk_rows, n, "chunk_rows", key_of("chunk_rows"))) {
         spec.chunk_rows = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
     if (const YAML::Node n = root["in_flight"]) {
-      if (const auto v = value(top::in_flight, n, "in_flight")) {
+      if (const auto v = value(top::in_flight, n, "in_flight", key_of("in_flight"))) {
         spec.in_flight = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
@@ -297,7 +325,7 @@ std::string apply_override(YAML::Node root, const std::string& setting) {
     }
     if (last) {
       cur[key] = value;
-      return path;
+      return done;  // the path with its indices written plainly
     }
     YAML::Node next = cur[key];
     i = j;
@@ -314,7 +342,11 @@ std::string apply_override(YAML::Node root, const std::string& setting) {
         throw PipelineError({"--set " + path + ": " + done + " has " +
                              std::to_string(next.IsSequence() ? next.size() : 0) + " entries"});
       }
-      done += "[" + digits + "]";
+      // stages[01] is stages[1]. Appended piece by piece: GCC 12 warns (-Wrestrict, a false
+      // positive) on a chained operator+ here.
+      done += '[';
+      done += std::to_string(k);
+      done += ']';
       YAML::Node element = next[k];
       next.reset(element);
       i = close + 1;
@@ -326,7 +358,7 @@ std::string apply_override(YAML::Node root, const std::string& setting) {
     } else {
       // The path ended with an index: replace that element.
       next = value;
-      return path;
+      return done;
     }
     cur.reset(next);
   }
@@ -338,7 +370,12 @@ PipelineSpec load(const std::string& text, const std::string& name,
                   const std::vector<std::string>& overrides, const std::filesystem::path& out_dir) {
   YAML::Node root;
   try {
-    root = YAML::Load(text);
+    const std::vector<YAML::Node> docs = YAML::LoadAll(text);
+    if (docs.size() > 1) {
+      throw PipelineError({name + ": the file holds " + std::to_string(docs.size()) +
+                           " YAML documents (separated by ---); a pipeline is one"});
+    }
+    if (!docs.empty()) root = docs[0];
   } catch (const YAML::ParserException& e) {
     throw PipelineError({name + ":" + std::to_string(e.mark.line + 1) + ":" +
                          std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg});

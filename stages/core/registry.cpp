@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cctype>
 
 #include <driftflow/error.hpp>
 #include <driftflow/registry.hpp>
@@ -28,6 +29,18 @@ std::size_t edit_distance(std::string_view a, std::string_view b) {
     std::swap(prev, cur);
   }
   return prev[b.size()];
+}
+
+void check_plain_name(std::string_view name, std::string_view what) {
+  const bool plain =
+      !name.empty() && name != "." && name != ".." &&
+      std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
+      });
+  if (!plain) {
+    throw Error("'" + std::string(name) + "' cannot be " + std::string(what) +
+                ": use letters, digits, '-', '_' and '.' (it names files and folders)");
+  }
 }
 
 void Registry::add(StageType type) {

@@ -1,11 +1,17 @@
 // Running a pipeline as one oneTBB flow graph.
 //
-//   file source:   input_node -> limiter_node (in_flight chunks) -> split
-//   device source: a thread of its own, bounded by a semaphore    -> split
+//   file source:   input_node -> limiter_node (in_flight chunks) -> [seq] split
+//   device source: a thread of its own, bounded by a semaphore    -> [seq] split
 //   split (serial, per source): marks each lane's prior window, sends each lane its batch
-//   lane: stage 1 -> stage 2 -> ... (serial function_nodes; FIFO, so each lane stays in order)
+//   lane: [seq] stage 1 -> [seq] stage 2 -> ... (serial function_nodes)
 //   write (serial, one for the run): collects the lanes of each chunk, hands complete chunks to
 //          the sinks in order per source, then releases the source's limiter or semaphore
+//
+// [seq] is a sequencer_node that lets chunks through in the order of their number. It is needed:
+// a serial function_node hands its next queued message to another worker *before* it passes on
+// the output of the current one (oneTBB's function_input::apply_body_impl_bypass), so two nodes
+// in a chain can see messages in different orders, and a filter fed chunk 8 before chunk 7
+// computes something else. The writer puts the lanes of a chunk back together by number too.
 //
 // The graph's queues are unbounded, but nothing enters the graph unless the limiter lets it, so
 // at most in_flight chunks per source exist at a time, whatever the input's length.
@@ -151,12 +157,34 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   }
   SinkContext kctx{spec.name, spec.out_dir};
   std::vector<std::unique_ptr<Sink>> sinks;
+  auto in_context = [](const StageConfig& c, const std::exception& e) {
+    return Error(c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
+  };
+  // Every output of every sink, checked before any is opened: none may be an input, none may
+  // be named twice.
+  std::map<std::filesystem::path, std::string> claimed;
+  for (std::size_t s = 0; s < sources.size(); ++s) {
+    const std::filesystem::path in = sources[s]->input_path();
+    if (!in.empty())
+      claimed[std::filesystem::weakly_canonical(in)] = "the input of " + sources[s]->device();
+  }
   for (const StageConfig& c : spec.sinks) {
     try {
       sinks.push_back(c.type->make_sink(c.values, kctx));
-      sinks.back()->begin(info);
+      for (const std::filesystem::path& p : sinks.back()->outputs_for(info)) {
+        const std::filesystem::path key = std::filesystem::weakly_canonical(p);
+        const auto [it, fresh] = claimed.emplace(key, "an output of " + c.type->name);
+        if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
+      }
     } catch (const Error& e) {
-      throw Error(c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
+      throw in_context(c, e);
+    }
+  }
+  for (std::size_t k = 0; k < sinks.size(); ++k) {
+    try {
+      sinks[k]->begin(info);
+    } catch (const Error& e) {
+      throw in_context(spec.sinks[k], e);
     }
   }
 
@@ -182,6 +210,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
         last = Clock::now();
         RunProgress p;
         p.samples = samples_written.load();
+        p.lanes = lanes.size();
         double sum = 0;
         bool known = true;
         for (const auto& src : sources) {
@@ -268,10 +297,14 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
 
     // The lanes: a chain of serial nodes per lane, one per stage.
     using StageNode = flow::function_node<LaneBatch, LaneBatch>;
+    using LaneOrder = flow::sequencer_node<LaneBatch>;
+    const auto batch_seq = [](const LaneBatch& b) -> std::size_t { return b.chunk->seq; };
     std::vector<std::vector<std::unique_ptr<StageNode>>> lane_nodes(lanes.size());
+    std::vector<std::vector<std::unique_ptr<LaneOrder>>> lane_order(lanes.size());
     for (std::size_t L = 0; L < lanes.size(); ++L) {
       LaneState& lane = lanes[L];
       for (std::size_t i = 0; i < lane.runners.size(); ++i) {
+        lane_order[L].push_back(std::make_unique<LaneOrder>(g, batch_seq));
         lane_nodes[L].push_back(
             std::make_unique<StageNode>(g, flow::serial, [&lane, &failure, i](LaneBatch b) {
               if (b.failed || lane.failed->load()) {
@@ -281,6 +314,8 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
               const auto t0 = Clock::now();
               try {
                 lane.runners[i].run(b.chunk->lanes[b.k], b.chunk->first_row, b.model.get());
+              } catch (const Interrupted&) {
+                b.failed = true;  // the run was asked to stop: not a failure of the lane
               } catch (const Error& e) {
                 failure.set(lane_message(lane, *b.chunk, e), true);
                 b.failed = true;
@@ -294,15 +329,20 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
               lane.seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
               return b;
             }));
-        if (i > 0) flow::make_edge(*lane_nodes[L][i - 1], *lane_nodes[L][i]);
+        flow::make_edge(*lane_order[L][i], *lane_nodes[L][i]);
+        if (i > 0) flow::make_edge(*lane_nodes[L][i - 1], *lane_order[L][i]);
       }
       if (!lane_nodes[L].empty()) flow::make_edge(*lane_nodes[L].back(), writer);
     }
 
     // The split of each source: prior windows, then one batch per lane.
     using SplitNode = flow::function_node<ChunkPtr, flow::continue_msg>;
+    using ChunkOrder = flow::sequencer_node<ChunkPtr>;
     std::vector<std::unique_ptr<SplitNode>> splits;
+    std::vector<std::unique_ptr<ChunkOrder>> split_order;
     for (std::size_t s = 0; s < n_sources; ++s) {
+      split_order.push_back(
+          std::make_unique<ChunkOrder>(g, [](const ChunkPtr& c) -> std::size_t { return c->seq; }));
       splits.push_back(std::make_unique<SplitNode>(g, flow::serial, [&, s](const ChunkPtr& c) {
         for (const std::size_t L : info.lanes_of_source[s]) {
           LaneState& lane = lanes[L];
@@ -312,6 +352,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           } else {
             try {
               b.model = lane.prior->mark(c->lanes[b.k], c->first_row);
+              if (b.model) b.model->stop = &stop;  // a long fit can see a stop
             } catch (const Error& e) {
               failure.set(lane_message(lane, *c, e), true);
               b.failed = true;
@@ -321,10 +362,11 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           if (lane_nodes[L].empty()) {
             writer.try_put(b);
           } else {
-            lane_nodes[L].front()->try_put(b);
+            lane_order[L].front()->try_put(b);
           }
         }
       }));
+      flow::make_edge(*split_order[s], *splits[s]);
     }
 
     // The sources.
@@ -366,7 +408,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           });
       limiters[s] = std::make_unique<flow::limiter_node<ChunkPtr>>(g, spec.in_flight);
       flow::make_edge(*inputs[s], *limiters[s]);
-      flow::make_edge(*limiters[s], *splits[s]);
+      flow::make_edge(*limiters[s], *split_order[s]);
     }
     for (std::size_t s = 0; s < n_sources; ++s) {
       if (inputs[s]) inputs[s]->activate();
@@ -388,7 +430,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           }
           ++seqs[s];
           rows[s] += c->rows();
-          splits[s]->try_put(c);
+          split_order[s]->try_put(c);
         }
         g.release_wait();
       });
@@ -415,6 +457,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   }
   for (const auto& src : sources) summary.faults.push_back(src->faults());
   for (LaneState& lane : lanes) {
+    summary.lanes.push_back(lane.info.name);
     summary.models.push_back(lane.model);
     double t = 0;
     for (double s : lane.seconds) t += s;

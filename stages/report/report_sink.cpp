@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
@@ -97,6 +98,7 @@ struct LaneAccount {
   std::vector<double> zt, zraw, zcomp, zbase;  // the close-up after the prior window
   std::size_t zoom_samples = 500;
   std::uint64_t evaluated = 0;
+  double last_t = kNaN;  // the time of the row before
 };
 
 class ReportSink final : public Sink {
@@ -110,6 +112,18 @@ class ReportSink final : public Sink {
     by_column_ = v.choice(report_params::layout) == 1;
     baseline_ = v.choice(report_params::baseline) == 0;
     zoom_seconds_ = v.number(report_params::zoom);
+  }
+
+  std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const override {
+    std::vector<std::filesystem::path> out;
+    if (!json_.empty()) out.push_back(where(json_));
+    if (!markdown_.empty()) out.push_back(where(markdown_));
+    if (!svg_.empty()) {
+      for (const Source* s : run.sources) {
+        out.push_back(where(replace_all(svg_, "{device}", s->device())));
+      }
+    }
+    return out;
   }
 
   void begin(const RunInfo& run) override {
@@ -139,11 +153,17 @@ class ReportSink final : public Sink {
       for (std::size_t i = 0; i < chunk.rows(); ++i) {
         const Sample& s = chunk.lanes[k][i];
         ++a.rows;
-        const double t =
-            i < chunk.time.size() && std::isfinite(chunk.time[i])
-                ? chunk.time[i]
-                : (std::isfinite(a.dt) ? static_cast<double>(chunk.first_row + i) * a.dt
-                                       : static_cast<double>(chunk.first_row + i));
+        // The row's time; where a stamp could not be read, one sample period after the last.
+        double t;
+        if (i < chunk.time.size() && std::isfinite(chunk.time[i])) {
+          t = chunk.time[i];
+        } else if (std::isfinite(a.last_t) && std::isfinite(chunk.period)) {
+          t = a.last_t + chunk.period;
+        } else {
+          t = std::isfinite(chunk.period) ? static_cast<double>(chunk.first_row + i) * chunk.period
+                                          : static_cast<double>(chunk.first_row + i);
+        }
+        a.last_t = t;
         if (s.flags & Sample::skipped) {
           ++a.skipped;
           continue;
@@ -209,42 +229,46 @@ class ReportSink final : public Sink {
   }
 
   void finish(const RunSummary& summary) override {
-    // A run that failed before a single row was written leaves no output: its error message
-    // says all there is to say.
-    std::uint64_t rows = 0;
-    for (std::uint64_t n : summary.rows_written) rows += n;
-    if (summary.status == RunSummary::Status::failed && rows == 0) {
+    // A run that failed before it compensated a single sample leaves no output: its error
+    // message says all there is to say.
+    std::uint64_t evaluated = 0;
+    for (const LaneAccount& a : lanes_) evaluated += a.evaluated + a.missing;
+    if (summary.status == RunSummary::Status::failed && evaluated == 0) {
       if (json_file_) json_file_->abandon();
       if (md_file_) md_file_->abandon();
       for (auto& f : svg_files_) f->abandon();
       return;
     }
-    // Outputs are written with what the run got to, whatever its end.
-    if (json_file_) {
-      json_file_->write(json_report(summary).dump(2) + "\n");
-      json_file_->commit();
-      outputs_.push_back(json_file_->path());
-    }
-    if (md_file_) {
-      md_file_->write(markdown_report(summary));
-      md_file_->commit();
-      outputs_.push_back(md_file_->path());
-    }
-    for (std::size_t s = 0; s < svg_files_.size(); ++s) {
-      svg_files_[s]->write(plots(s));
-      svg_files_[s]->commit();
-      outputs_.push_back(svg_files_[s]->path());
-    }
+    // Outputs are written with what the run got to, whatever its end; each is completed before
+    // an error is passed on.
+    std::string error;
+    auto put = [&](std::unique_ptr<AtomicFile>& f, const std::string& text) {
+      try {
+        f->write(text);
+        f->commit();
+        outputs_.push_back(f->path());
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
+      }
+    };
+    if (json_file_) put(json_file_, json_report(summary).dump(2) + "\n");
+    if (md_file_) put(md_file_, markdown_report(summary));
+    for (std::size_t s = 0; s < svg_files_.size(); ++s) put(svg_files_[s], plots(s));
     summary_ = text_summary(summary);
+    if (!error.empty()) throw std::runtime_error(error);
   }
 
   std::vector<std::string> outputs() const override { return outputs_; }
   std::string summary() const override { return summary_; }
 
  private:
-  std::unique_ptr<AtomicFile> open(const std::string& name) {
+  std::filesystem::path where(const std::string& name) const {
     std::filesystem::path p(name);
-    if (p.is_relative()) p = dir_ / p;
+    return p.is_relative() ? dir_ / p : p;
+  }
+
+  std::unique_ptr<AtomicFile> open(const std::string& name) {
+    const std::filesystem::path p = where(name);
     make_parent_dirs(p.string());
     return std::make_unique<AtomicFile>(p.string());
   }
@@ -390,7 +414,8 @@ class ReportSink final : public Sink {
       nlohmann::json o;
       o["device"] = run_.sources[s]->device();
       o["input"] = run_.sources[s]->where();
-      o["rows_written"] = s < summary.rows_written.size() ? summary.rows_written[s] : 0;
+      // Rows that passed every stage and reached the sinks.
+      o["rows"] = s < summary.rows_written.size() ? summary.rows_written[s] : 0;
       if (s < summary.faults.size()) o["faults"] = faults_json(summary.faults[s]);
       j["sources"].push_back(o);
     }
@@ -464,7 +489,7 @@ class ReportSink final : public Sink {
       const SourceFaults& f = s < summary.faults.size() ? summary.faults[s] : SourceFaults{};
       o << "- " << run_.sources[s]->device() << " (" << run_.sources[s]->where()
         << "): " << (s < summary.rows_written.size() ? summary.rows_written[s] : 0)
-        << " rows written";
+        << " rows through the stages";
       std::uint64_t bad = 0;
       for (const LaneFaults& l : f.lanes) bad += l.bad_rows;
       o << "; " << bad << " bad cells";

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
@@ -40,22 +41,17 @@ class CsvSink final : public Sink {
   CsvSink(const ParamValues& v, const SinkContext& ctx)
       : pattern_(v.text(csv_params::path)), ctx_(ctx) {}
 
+  std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const override {
+    std::vector<std::filesystem::path> out;
+    for (const Source* src : run.sources) out.push_back(path_of(run, *src));
+    return out;
+  }
+
   void begin(const RunInfo& run) override {
     files_.resize(run.sources.size());
     for (std::size_t s = 0; s < run.sources.size(); ++s) {
       const Source& src = *run.sources[s];
-      std::filesystem::path p(expand(pattern_, run.pipeline, src.device()));
-      if (p.is_relative() && !ctx_.base_dir.empty()) p = ctx_.base_dir / p;
-      for (std::size_t t = 0; t < s; ++t) {
-        if (files_[t].path == p) {
-          throw Error("csv path " + p.string() +
-                      " is the same for two sources: put {device} in it");
-        }
-      }
-      std::error_code ec;
-      if (std::filesystem::exists(p, ec) && std::filesystem::equivalent(p, src.where(), ec)) {
-        throw Error("csv path " + p.string() + " is the input file of " + src.device());
-      }
+      const std::filesystem::path p = path_of(run, src);
       for (const std::string& c : src.columns()) {
         // The output column must not clash with an input column of the same name.
         for (const std::string& h : split_header(src)) {
@@ -90,6 +86,7 @@ class CsvSink final : public Sink {
         buf += f.delimiter;
         const Sample& s = chunk.lanes[k][i];
         if (!(s.flags & Sample::skipped)) csv::append_number(buf, output_of(s, models[k]));
+        if (!(s.flags & (Sample::prior | Sample::skipped))) f.compensated = true;
       }
       buf += '\n';
     }
@@ -111,19 +108,26 @@ class CsvSink final : public Sink {
 
   void finish(const RunSummary& summary) override {
     // What was written is a complete prefix of the rows, also after a failure or an interrupt:
-    // it goes under its name. A file whose writing failed does not, nor one of a failed run that
-    // got no row written (a fault in the prior window): it would hold nothing but a header.
-    for (std::size_t s = 0; s < files_.size(); ++s) {
-      File& f = files_[s];
+    // it goes under its name. A file whose writing failed does not, nor one of a failed run
+    // that compensated nothing (a fault in the prior window): it would hold no result. Every
+    // file is completed before an error is passed on, so one bad output costs no other.
+    std::string error;
+    for (File& f : files_) {
       if (!f.out) continue;
-      const bool empty = s >= summary.rows_written.size() || summary.rows_written[s] == 0;
-      if (f.broken || (summary.status == RunSummary::Status::failed && empty)) {
-        f.out->abandon();
-      } else {
-        f.out->commit();
-        f.committed = true;
+      try {
+        if (f.broken) {
+          f.out->abandon();
+        } else if (summary.status == RunSummary::Status::failed && !f.compensated) {
+          f.out->discard();
+        } else {
+          f.out->commit();
+          f.committed = true;
+        }
+      } catch (const std::exception& e) {
+        if (error.empty()) error = e.what();
       }
     }
+    if (!error.empty()) throw std::runtime_error(error);
   }
 
  private:
@@ -133,6 +137,7 @@ class CsvSink final : public Sink {
     std::unique_ptr<AtomicFile> out;
     std::string buffer;
     bool broken = false, committed = false;
+    bool compensated = false;  // a row after the prior window was written
   };
 
   static std::vector<std::string> split_header(const Source& src) {
@@ -145,6 +150,12 @@ class CsvSink final : public Sink {
     }
     return out;
   }
+  std::filesystem::path path_of(const RunInfo& run, const Source& src) const {
+    std::filesystem::path p(expand(pattern_, run.pipeline, src.device()));
+    if (p.is_relative() && !ctx_.base_dir.empty()) p = ctx_.base_dir / p;
+    return p;
+  }
+
   std::string pattern_;
   SinkContext ctx_;
   std::vector<File> files_;

@@ -5,7 +5,11 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <fcntl.h>
 #include <limits>
+#include <poll.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <driftflow/error.hpp>
 #include <driftflow/registry.hpp>
@@ -136,8 +140,13 @@ std::string quote(std::string_view field) {
 }
 
 Reader::Reader(std::string path, ReaderOptions options)
-    : path_(std::move(path)), options_(std::move(options)), in_(path_, std::ios::binary) {
-  if (!in_) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
+    : path_(std::move(path)), options_(std::move(options)) {
+  fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
+  struct stat st {};
+  regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
+  if (regular_) ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+  buf_.resize(1 << 16);
   Row row;
   bool found = false;
   while (read_line(row.text)) {
@@ -158,9 +167,52 @@ Reader::Reader(std::string path, ReaderOptions options)
   header_text_ = row.text;
 }
 
+Reader::~Reader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
 bool Reader::read_line(std::string& text) {
-  if (!std::getline(in_, text)) return false;
-  bytes_ += text.size() + 1;
+  while (true) {
+    const char* from = buf_.data() + begin_;
+    if (const void* nl = std::memchr(from, '\n', end_ - begin_)) {
+      const auto n = static_cast<std::size_t>(static_cast<const char*>(nl) - from);
+      text.assign(from, n);
+      begin_ += n + 1;
+      bytes_.fetch_add(n + 1, std::memory_order_relaxed);
+      break;
+    }
+    if (eof_) {
+      if (begin_ == end_) return false;
+      text.assign(from, end_ - begin_);  // the last line, without its newline
+      bytes_.fetch_add(end_ - begin_, std::memory_order_relaxed);
+      begin_ = end_;
+      break;
+    }
+    // Keep the part of a line read so far at the front; grow for a line longer than the buffer.
+    if (begin_ > 0) {
+      std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
+      end_ -= begin_;
+      begin_ = 0;
+    }
+    if (end_ == buf_.size()) buf_.resize(buf_.size() * 2);
+    if (!regular_) {
+      // A pipe may wait for its writer: wait in short steps, so that a stop is seen.
+      pollfd p{fd_, POLLIN, 0};
+      const int ready = ::poll(&p, 1, 100);
+      if (options_.stop && options_.stop->load()) return false;
+      if (ready == 0 || (ready < 0 && errno == EINTR)) continue;
+    }
+    const ssize_t n = ::read(fd_, buf_.data() + end_, buf_.size() - end_);
+    if (n > 0) {
+      end_ += static_cast<std::size_t>(n);
+    } else if (n == 0) {
+      eof_ = true;
+    } else if (errno == EINTR) {
+      if (options_.stop && options_.stop->load()) return false;
+    } else {
+      throw Error("reading " + path_ + " failed: " + std::strerror(errno));
+    }
+  }
   if (!text.empty() && text.back() == '\r') text.pop_back();
   return true;
 }
@@ -214,7 +266,6 @@ bool Reader::next(Row& row) {
     }
     return true;
   }
-  if (in_.bad()) throw Error("reading " + path_ + " failed: " + std::strerror(errno));
   return false;
 }
 

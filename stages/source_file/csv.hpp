@@ -5,9 +5,9 @@
 // point into its own `text` and stay valid until the row is reused.
 #pragma once
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
-#include <fstream>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -48,6 +48,8 @@ struct ReaderOptions {
   // Throw for a row whose field count differs from the header's (true), or hand it back with
   // its fields as they are and let the caller decide (false).
   bool strict = true;
+  // A reader of a pipe waiting for data returns as at the end when this is set.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 class Reader {
@@ -56,6 +58,9 @@ class Reader {
   // Throws driftflow::Error naming the file when it cannot be opened, has no header, or its
   // header cannot be split.
   explicit Reader(std::string path, ReaderOptions options = {});
+  ~Reader();
+  Reader(const Reader&) = delete;
+  Reader& operator=(const Reader&) = delete;
 
   const std::string& path() const { return path_; }
   const std::vector<std::string>& header() const { return header_; }
@@ -74,7 +79,8 @@ class Reader {
 
   std::uint64_t blank_lines() const { return blank_; }
   std::uint64_t comment_lines() const { return comments_; }
-  std::uint64_t bytes_read() const { return bytes_; }
+  // May be read from another thread while the reader reads (for progress).
+  std::uint64_t bytes_read() const { return bytes_.load(std::memory_order_relaxed); }
   char delimiter() const { return options_.delimiter; }
 
   // "FILE:LINE:COL" for messages.
@@ -86,11 +92,16 @@ class Reader {
 
   std::string path_;
   ReaderOptions options_;
-  std::ifstream in_;
+  int fd_ = -1;
+  bool regular_ = true;    // a regular file (not a pipe or a device)
+  std::vector<char> buf_;  // [begin_, end_) read and not yet taken
+  std::size_t begin_ = 0, end_ = 0;
+  bool eof_ = false;
   std::vector<std::string> header_;
   std::string header_text_;
   std::size_t line_ = 0;
-  std::uint64_t blank_ = 0, comments_ = 0, bytes_ = 0;
+  std::uint64_t blank_ = 0, comments_ = 0;
+  std::atomic<std::uint64_t> bytes_{0};
 };
 
 }  // namespace driftflow::csv

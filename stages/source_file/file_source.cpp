@@ -28,7 +28,7 @@ class FileSource final : public Source {
   FileSource(const ParamValues& v, const SourceContext& ctx)
       : ctx_(ctx),
         path_(resolve(v.text(file_params::path), ctx.base_dir)),
-        reader_(path_.string(), reader_options(v)),
+        reader_(path_.string(), reader_options(v, ctx.stop)),
         scale_(v.number(file_params::scale)),
         bad_rows_(v.choice_as<BadRows>(file_params::bad_rows)),
         max_rows_(static_cast<std::uint64_t>(v.number(file_params::max_rows))),
@@ -81,13 +81,20 @@ class FileSource final : public Source {
   double sample_period() const override { return period_; }
   SourceFaults faults() const override {
     SourceFaults f = faults_;
+    std::sort(f.first_time_faults.begin(), f.first_time_faults.end());
     f.blank_lines = reader_.blank_lines();
     f.comment_lines = reader_.comment_lines();
     return f;
   }
   char delimiter() const override { return reader_.delimiter(); }
+  std::filesystem::path input_path() const override { return path_; }
 
   bool next(Chunk& chunk) override {
+    if (pending_) {  // the row that stopped the chunk before this one
+      Error e = std::move(*pending_);
+      pending_.reset();
+      throw e;
+    }
     chunk.lanes.resize(columns_.size());
     csv::Row row;
     while (chunk.rows() < ctx_.chunk_rows) {
@@ -99,8 +106,20 @@ class FileSource final : public Source {
         }
         break;
       }
-      if (!reader_.next(row)) break;
-      take(row, chunk);
+      bool more = false;
+      try {
+        more = reader_.next(row);
+      } catch (const Error&) {
+        // A read cut short by Ctrl-C (a pipe that was waiting) is the end of the input.
+        if (ctx_.stop && ctx_.stop->load()) break;
+        throw;
+      }
+      if (!more) break;
+      if (auto error = take(row, chunk)) {
+        if (chunk.rows() == 0) throw *error;
+        pending_ = std::move(*error);  // after the rows before it
+        break;
+      }
     }
     if (chunk.rows() == 0) finish_time();
     chunk.period = period_;
@@ -113,7 +132,7 @@ class FileSource final : public Source {
     return path.is_absolute() || base.empty() ? path : base / path;
   }
 
-  static csv::ReaderOptions reader_options(const ParamValues& v) {
+  static csv::ReaderOptions reader_options(const ParamValues& v, const std::atomic<bool>* stop) {
     csv::ReaderOptions o;
     const std::string d = v.text(file_params::delimiter);
     if (d == "tab" || d == "\\t") {
@@ -124,6 +143,7 @@ class FileSource final : public Source {
       throw Error("delimiter '" + d + "' must be one character (not a quote), or tab");
     }
     o.comment = v.text(file_params::comment);
+    o.stop = stop;
     o.strict = false;  // short and long rows are bad rows, handled below
     return o;
   }
@@ -138,18 +158,15 @@ class FileSource final : public Source {
   }
 
   // One data row into the chunk.
-  void take(csv::Row& row, Chunk& chunk) {
-    const std::uint64_t r = rows_++;
+  // One data row into the chunk; or, for a row that must stop the run (a bad cell inside the
+  // prior window, or bad_rows: fail), the error, with the chunk left as it was, so that the
+  // rows before it still go on.
+  std::optional<Error> take(csv::Row& row, Chunk& chunk) {
+    const std::uint64_t r = rows_;
     const bool in_prior = r < ctx_.n_min;
     const std::size_t want = reader_.header().size();
-    std::string text = row.text;
-    if (row.fields.size() < want) {
-      // Keep the output rectangular: a short row gets empty fields up to the header's width.
-      text.append(want - row.fields.size(), reader_.delimiter());
-    }
-    chunk.lines.push_back(std::move(text));
-    chunk.line_numbers.push_back(row.line);
-    read_time(row, chunk);
+    std::vector<Sample>& samples = row_samples_;
+    samples.assign(columns_.size(), Sample{});
     for (std::size_t k = 0; k < columns_.size(); ++k) {
       const auto idx = static_cast<std::size_t>(index_[k]);
       std::optional<double> v;
@@ -164,26 +181,22 @@ class FileSource final : public Source {
       } else if (!std::isfinite(*v)) {
         why = std::string(row.fields[idx].text) + " is not a finite number";
       }
-      Sample s;
+      Sample& s = samples[k];
       if (why.empty()) {
         s.raw = s.value = *v / scale_;
-        last_good_[k] = s.raw;
-        chunk.lanes[k].push_back(s);
         continue;
       }
       const std::string at =
           reader_.where(row.line, idx < row.fields.size() ? row.fields[idx].column : 0);
       if (in_prior) {
-        throw Error(at + ": column '" + columns_[k] + "': " + why +
-                        " inside the prior window (the first " + std::to_string(ctx_.n_min) +
-                        " rows), where every value must be a number",
-                    r);
+        return Error(at + ": column '" + columns_[k] + "': " + why +
+                         " inside the prior window (the first " + std::to_string(ctx_.n_min) +
+                         " rows), where every value must be a number",
+                     r);
       }
       if (bad_rows_ == BadRows::fail) {
-        throw Error(at + ": column '" + columns_[k] + "': " + why + " (bad_rows: fail)", r);
+        return Error(at + ": column '" + columns_[k] + "': " + why + " (bad_rows: fail)", r);
       }
-      ++faults_.lanes[k].bad_rows;
-      note(faults_.lanes[k].first_bad, row.line);
       if (bad_rows_ == BadRows::hold) {
         s.raw = s.value = last_good_[k];
         s.flags = Sample::held;
@@ -193,8 +206,34 @@ class FileSource final : public Source {
         // skip: the sample is left out of the lane altogether (output empty).
         s.flags = bad_rows_ == BadRows::predict ? Sample::missing : Sample::skipped;
       }
+    }
+    // The row is taken.
+    ++rows_;
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
+      const Sample& s = samples[k];
+      if (s.flags == 0) {
+        last_good_[k] = s.raw;
+      } else {
+        ++faults_.lanes[k].bad_rows;
+        note(faults_.lanes[k].first_bad, row.line);
+      }
       chunk.lanes[k].push_back(s);
     }
+    std::string text = row.text;
+    if (row.fields.size() < want) {
+      // Keep the output rectangular: a short row gets empty fields up to the header's width.
+      text.append(want - row.fields.size(), reader_.delimiter());
+    } else if (row.fields.size() > want) {
+      // A long row is cut at the header's width (it is a bad row, counted with its line): its
+      // extra fields would otherwise stand where the <column>_comp columns are.
+      std::size_t cut = row.fields[want].column - 1;  // where the first extra field starts
+      while (cut > 0 && text[cut - 1] != reader_.delimiter()) --cut;
+      text.resize(cut > 0 ? cut - 1 : 0);
+    }
+    chunk.lines.push_back(std::move(text));
+    chunk.line_numbers.push_back(row.line);
+    read_time(row, chunk);
+    return std::nullopt;
   }
 
   void read_time(const csv::Row& row, Chunk& chunk) {
@@ -219,16 +258,27 @@ class FileSource final : public Source {
       }
     }
     chunk.time.push_back(t);
+    // Each fault is counted once: steps are measured from the last good stamp, a stamp that
+    // does not increase does not become the reference, and the step after an unreadable or a
+    // backward stamp (two sample periods from the last good one) is not a jump.
     if (!std::isfinite(t)) {
       ++faults_.time_unreadable;
       note(faults_.first_time_faults, row.line);
+      after_unreadable_ = true;
       return;
     }
+    const bool skip_step = after_unreadable_;
+    after_unreadable_ = false;
     if (have_time_) {
       const double dt = t - last_time_;
       if (!(dt > 0)) {
         ++faults_.time_backwards;
         note(faults_.first_time_faults, row.line);
+        after_unreadable_ = true;  // the next step, from the last good stamp, spans two
+        return;                    // the reference stays the last good stamp
+      }
+      if (skip_step) {
+        // not measured
       } else if (steps_.size() < kNominalSteps) {
         steps_.push_back(dt);
         step_lines_.push_back(row.line);
@@ -277,11 +327,13 @@ class FileSource final : public Source {
   std::vector<std::string> columns_;
   std::vector<int> index_;
   std::vector<double> last_good_;
+  std::vector<Sample> row_samples_;
+  std::optional<Error> pending_;
   std::uint64_t rows_ = 0;
   double size_ = 0;
   double period_ = std::numeric_limits<double>::quiet_NaN();
   SourceFaults faults_;
-  bool have_time_ = false, settled_ = false, checked_rest_ = false;
+  bool have_time_ = false, settled_ = false, checked_rest_ = false, after_unreadable_ = false;
   double last_time_ = 0;
   std::optional<long long> first_ns_;
   std::vector<double> steps_;
@@ -305,6 +357,10 @@ void builtin::register_source_file(Registry& r) {
       "that do not increase or "
       "jump by more than 1.5 sample periods are counted and reported.";
   t.params.assign(std::begin(file_params::all), std::end(file_params::all));
+  t.check = [](const ParamValues& v, const StageCheck&) {
+    if (v.given(file_params::device))
+      check_plain_name(v.text(file_params::device), "a device name");
+  };
   t.make_source = [](const ParamValues& v, const SourceContext& ctx) -> std::unique_ptr<Source> {
     return std::make_unique<FileSource>(v, ctx);
   };

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/stat.h>
 #include <termios.h>
 #include <thread>
 #include <unistd.h>
@@ -141,11 +142,16 @@ class SerialSource final : public Source {
   bool next(Chunk& chunk) override {
     chunk.lanes.resize(columns_.size());
     const auto begun = Clock::now();
+    auto full = [&] {
+      return (max_samples_ > 0 && rows_ >= max_samples_) || chunk.rows() >= ctx_.chunk_rows;
+    };
     while (true) {
-      if (stopped()) break;
-      if (max_samples_ > 0 && rows_ >= max_samples_) break;
-      if (chunk.rows() >= ctx_.chunk_rows) break;
+      // Bytes read before but not yet taken: a chunk or max_samples may have stopped at a line
+      // in the middle of a read.
+      while (in_at_ < in_.size() && !full()) take(in_[in_at_++], chunk);
+      if (stopped() || full()) break;
       if (chunk.rows() > 0 && Clock::now() - begun >= latency_) break;
+      if (ended_) break;
       if (fd_ < 0 && !reopen()) {
         gone_ = true;
         break;
@@ -157,14 +163,20 @@ class SerialSource final : public Source {
         continue;
       }
       if (ready <= 0) continue;
-      char buf[4096];
-      const ssize_t n = ::read(fd_, buf, sizeof buf);
-      if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
-        lost();  // the device went away (EIO on a pseudo-terminal whose other end closed)
+      in_.resize(4096);
+      const ssize_t n = ::read(fd_, in_.data(), in_.size());
+      in_at_ = 0;
+      if (n > 0) {
+        in_.resize(static_cast<std::size_t>(n));
         continue;
       }
-      if (n < 0) continue;
-      for (ssize_t i = 0; i < n; ++i) take(buf[i], chunk);
+      in_.clear();
+      if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+      if (tty_) {
+        lost();  // the device went away (EIO, or 0 on a pseudo-terminal whose other end closed)
+      } else {
+        ended_ = true;  // the end of a file or a pipe is the end of the input
+      }
     }
     chunk.period = period_;
     // The loop only ends without rows when the input is over (stopped, gone, or max_samples).
@@ -180,7 +192,8 @@ class SerialSource final : public Source {
       why = std::strerror(errno);
       return false;
     }
-    if (::isatty(fd)) {
+    tty_ = ::isatty(fd) == 1;
+    if (tty_) {
       termios t{};
       if (::tcgetattr(fd, &t) != 0) {
         why = std::string("tcgetattr: ") + std::strerror(errno);
@@ -200,7 +213,10 @@ class SerialSource final : public Source {
       }
     }
     fd_ = fd;
-    discarding_ = true;  // the first line read may have begun before we opened
+    // The first line read from a device or a pipe may have begun before we opened it; a
+    // regular file starts at its beginning.
+    struct stat st {};
+    discarding_ = !(::fstat(fd, &st) == 0 && S_ISREG(st.st_mode));
     line_.clear();
     return true;
   }
@@ -290,6 +306,10 @@ class SerialSource final : public Source {
   std::string header_;
   double period_ = std::numeric_limits<double>::quiet_NaN();
   int fd_ = -1;
+  bool tty_ = false;    // a terminal: its end means the device went away, so it is reopened
+  bool ended_ = false;  // a file or a pipe ended
+  std::string in_;      // the last read
+  std::size_t in_at_ = 0;
   bool discarding_ = true, overlong_ = false, gone_ = false;
   std::string line_;
   std::uint64_t rows_ = 0;
@@ -312,6 +332,9 @@ void builtin::register_source_serial(Registry& r) {
       "where they were. Runs until stopped (Ctrl-C), max_samples, or the device staying away "
       "longer than reopen_timeout.";
   t.params.assign(std::begin(serial_params::all), std::end(serial_params::all));
+  t.check = [](const ParamValues& v, const StageCheck&) {
+    check_plain_name(v.text(serial_params::device), "a device name");
+  };
   t.make_source = [](const ParamValues& v, const SourceContext& ctx) -> std::unique_ptr<Source> {
     return std::make_unique<SerialSource>(v, ctx);
   };
