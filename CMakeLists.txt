@@ -2,7 +2,7 @@ cmake_minimum_required(VERSION 3.25)
 
 # The version lives here and nowhere else; include/driftflow/version.hpp is generated from it.
 project(driftflow VERSION 0.1.0 DESCRIPTION "Random-drift compensation for MEMS gyroscopes (AKF-PSR)"
-        LANGUAGES CXX)
+        LANGUAGES C CXX)
 
 option(DRIFTFLOW_BUILD_TESTS "Build the doctest suite" ON)
 option(DRIFTFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
@@ -15,6 +15,16 @@ set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# The build tree is laid out like an install: the library in lib/, the plugins in
+# lib/driftflow/plugins/, so the library finds its plugins beside itself in both.
+include(GNUInstallDirs)
+set(DRIFTFLOW_PLUGIN_SUBDIR "driftflow/plugins")
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/lib")
+set(DRIFTFLOW_PLUGIN_OUTPUT_DIR "${PROJECT_BINARY_DIR}/lib/${DRIFTFLOW_PLUGIN_SUBDIR}")
+set(CMAKE_BUILD_RPATH "${PROJECT_BINARY_DIR}/lib")
+# Installed programs find the installed library relative to themselves.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # --- dependencies: all from Debian 12 ---------------------------------------------------------
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -46,26 +56,47 @@ target_compile_options(driftflow_fp INTERFACE -ffp-contract=off)
 
 configure_file(include/driftflow/version.hpp.in "${PROJECT_BINARY_DIR}/include/driftflow/version.hpp"
                @ONLY)
+configure_file(include/driftflow/version.h.in "${PROJECT_BINARY_DIR}/include/driftflow/version.h"
+               @ONLY)
 
 # --- the library --------------------------------------------------------------------------
-add_library(driftflow)
+# Shared, so that plugins loaded at run time and the program use one copy of the registry and
+# of the stage interface. 0.x: every minor version may change the ABI, so it is in the soname.
+add_library(driftflow SHARED)
 add_library(driftflow::driftflow ALIAS driftflow)
+set_target_properties(driftflow PROPERTIES
+  VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+  EXPORT_NAME driftflow)
 target_include_directories(driftflow PUBLIC
   "$<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>"
-  "$<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>")
+  "$<BUILD_INTERFACE:${PROJECT_BINARY_DIR}/include>"
+  "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
+target_compile_definitions(driftflow PRIVATE
+  DRIFTFLOW_PLUGIN_SUBDIR="${DRIFTFLOW_PLUGIN_SUBDIR}")
 # Internal headers of the stages (CSV reading and writing) for the tool and the tests.
 target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow
   PUBLIC Eigen3::Eigen
   PRIVATE TBB::tbb driftflow_nanoflann yaml-cpp nlohmann_json::nlohmann_json driftflow_warnings
-          driftflow_fp)
+          driftflow_fp ${CMAKE_DL_LIBS})
 add_subdirectory(stages)
+
+# Before the plugins, whose folders add tests of their own.
+if(DRIFTFLOW_BUILD_TESTS)
+  enable_testing()
+endif()
+
+# --- plugins built with the library, installed into its plugin directory ---------------------
+add_subdirectory(plugins)
 
 # --- the command-line tool ------------------------------------------------------------------
 add_subdirectory(apps/driftflow)
 add_subdirectory(apps/examples)
 
+# --- the installed package ----------------------------------------------------------------
+include(cmake/install.cmake)
+
 if(DRIFTFLOW_BUILD_TESTS)
-  enable_testing()
   add_subdirectory(tests)
 endif()

@@ -16,12 +16,14 @@ target_sources(driftflow PRIVATE
   akf/akf_psr.cpp
   ar1_kf/ar1_kalman.cpp
   compensator/compensator.cpp
+  compensator/c_api.cpp
   report/metrics.cpp
   source_file/csv.cpp
   source_file/file_source.cpp
   core/output_file.cpp
   core/pipeline_yaml.cpp
   core/run.cpp
+  core/plugin_loader.cpp
   core/builtin.cpp
   core/text.cpp
   source_serial/serial_source.cpp

@@ -20,6 +20,7 @@ add_executable(driftflow_tests
   test_pipeline.cpp
   test_cli_run.cpp
   test_serial.cpp
+  test_plugins.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
@@ -30,8 +31,11 @@ target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DRIFTFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>"
-  DRIFTFLOW_EXAMPLE_COMPENSATE="$<TARGET_FILE:driftflow_example_compensate>")
-add_dependencies(driftflow_tests driftflow_cli driftflow_example_compensate)
+  DRIFTFLOW_EXAMPLE_COMPENSATE="$<TARGET_FILE:driftflow_example_compensate>"
+  DRIFTFLOW_EXAMPLE_COMPENSATE_C="$<TARGET_FILE:driftflow_example_compensate_c>"
+  DRIFTFLOW_EXAMPLE_BIAS_PLUGIN="$<TARGET_FILE:driftflow_example_bias>")
+add_dependencies(driftflow_tests driftflow_cli driftflow_example_compensate
+                 driftflow_example_compensate_c driftflow_example_bias)
 
 # Steady-state allocations, in a program of its own (it replaces the global operator new).
 add_executable(driftflow_allocation_test test_allocations.cpp)
@@ -52,3 +56,58 @@ endif()
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+
+# Plugins for the loader's tests (tests/test_plugins.cpp), kept out of the plugin folder.
+set(DRIFTFLOW_TEST_PLUGIN_DIR "${PROJECT_BINARY_DIR}/tests/plugins")
+foreach(p IN ITEMS alpha beta)
+  add_library(test_plugin_${p} MODULE plugins/test_plugin.cpp)
+  target_compile_definitions(test_plugin_${p} PRIVATE TEST_PLUGIN_NAME="${p}")
+  target_link_libraries(test_plugin_${p} PRIVATE driftflow driftflow_warnings)
+endforeach()
+add_library(test_plugin_bad_abi MODULE plugins/bad_abi.c)
+target_include_directories(test_plugin_bad_abi PRIVATE "${PROJECT_SOURCE_DIR}/include")
+add_library(test_plugin_no_entry MODULE plugins/no_entry.c)
+foreach(p IN ITEMS alpha beta bad_abi no_entry)
+  set_target_properties(test_plugin_${p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY
+                        "${DRIFTFLOW_TEST_PLUGIN_DIR}" C_VISIBILITY_PRESET hidden
+                        CXX_VISIBILITY_PRESET hidden)
+  target_compile_options(test_plugin_${p} PRIVATE -Wall -Wextra -Wpedantic
+                         $<$<BOOL:${DRIFTFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
+  add_dependencies(driftflow_tests test_plugin_${p})
+endforeach()
+target_compile_definitions(driftflow_tests PRIVATE
+  DRIFTFLOW_TEST_PLUGIN_DIR="${DRIFTFLOW_TEST_PLUGIN_DIR}"
+  DRIFTFLOW_DESPIKE_PLUGIN="$<TARGET_FILE:despike>")
+
+# The installed package, as a third party meets it: install into a prefix in the build tree,
+# then build outside projects against it. The golden input is ../shared's when it is there,
+# else the copy in tests/data (the same file).
+set(DRIFTFLOW_INSTALL_TEST_DIR "${PROJECT_BINARY_DIR}/install-test")
+set(DRIFTFLOW_INSTALL_CHECK bash "${PROJECT_SOURCE_DIR}/tests/install/check.sh")
+if(EXISTS "${PROJECT_SOURCE_DIR}/../shared/golden/synthetic_ar1.csv")
+  set(DRIFTFLOW_GOLDEN_DIR "${PROJECT_SOURCE_DIR}/../shared/golden")
+else()
+  set(DRIFTFLOW_GOLDEN_DIR "${PROJECT_SOURCE_DIR}/tests/data")
+endif()
+add_test(NAME "install: cmake --install into a temporary prefix"
+         COMMAND ${DRIFTFLOW_INSTALL_CHECK} install "${PROJECT_BINARY_DIR}"
+                 "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix")
+add_test(NAME "install: an outside C++ app via find_package gives the golden outputs"
+         COMMAND ${DRIFTFLOW_INSTALL_CHECK} cxx "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix"
+                 "${DRIFTFLOW_INSTALL_TEST_DIR}/cxx" "${DRIFTFLOW_GOLDEN_DIR}/synthetic_ar1.csv"
+                 "${DRIFTFLOW_GOLDEN_DIR}/akf_paper_synthetic_ar1.csv")
+add_test(NAME "install: a C program via pkg-config and the C API gives the golden outputs"
+         COMMAND ${DRIFTFLOW_INSTALL_CHECK} c "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix"
+                 "${DRIFTFLOW_INSTALL_TEST_DIR}/c" "${DRIFTFLOW_GOLDEN_DIR}/synthetic_ar1.csv"
+                 "${DRIFTFLOW_GOLDEN_DIR}/akf_paper_synthetic_ar1.csv")
+add_test(NAME "install: the despike plugin built out of tree, tested, and run from YAML"
+         COMMAND ${DRIFTFLOW_INSTALL_CHECK} plugin "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix"
+                 "${DRIFTFLOW_INSTALL_TEST_DIR}/plugin" "${PROJECT_SOURCE_DIR}")
+set_tests_properties("install: cmake --install into a temporary prefix" PROPERTIES
+                     FIXTURES_SETUP driftflow_installed)
+set_tests_properties(
+  "install: an outside C++ app via find_package gives the golden outputs"
+  "install: a C program via pkg-config and the C API gives the golden outputs"
+  "install: the despike plugin built out of tree, tested, and run from YAML"
+  PROPERTIES FIXTURES_REQUIRED driftflow_installed
+             ENVIRONMENT "CXX=${CMAKE_CXX_COMPILER};CC=${CMAKE_C_COMPILER}")

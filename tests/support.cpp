@@ -107,11 +107,11 @@ double Noise::normal() {
   return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
 }
 
-Run driftflow(const std::string& args) {
+Run driftflow(const std::string& args, const std::string& env) {
   const std::string dir = temp_dir("run");
   const std::string out = dir + "/stdout", err = dir + "/stderr";
-  const std::string cmd =
-      std::string("'") + DRIFTFLOW_CLI + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const std::string cmd = (env.empty() ? "" : env + " ") + "'" + DRIFTFLOW_CLI + "' " + args +
+                          " >'" + out + "' 2>'" + err + "'";
   const int rc = std::system(cmd.c_str());
   Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_file(out), read_file(err)};
   fs::remove_all(dir);

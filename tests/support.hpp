@@ -44,8 +44,9 @@ struct Run {
   int status;
   std::string out, err;
 };
-// Runs the driftflow tool with `args` (passed to the shell as written).
-Run driftflow(const std::string& args);
+// Runs the driftflow tool with `args` (passed to the shell as written), with `env`
+// ("NAME=value ...") set for it.
+Run driftflow(const std::string& args, const std::string& env = "");
 
 // A driftflow process started in the background (arguments as a list, no shell).
 class Process {

@@ -1,8 +1,10 @@
 // driftflow stages: the stage types a pipeline can use, generated from their declarations.
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
 #include <driftflow/error.hpp>
+#include <driftflow/plugin.hpp>
 #include <driftflow/registry.hpp>
 
 #include "app_util.hpp"
@@ -79,6 +81,12 @@ std::string describe(const StageType& t) {
     }
     o << table.str();
   }
+  if (t.origin != "built-in") {
+    // "plugin NAME VERSION, PATH": the file name is what a pipeline names.
+    const std::string path = t.origin.substr(t.origin.find(", ") + 2);
+    o << "\n  in a pipeline, with plugins: [" << std::filesystem::path(path).filename().string()
+      << "]";
+  }
   o << "\n  in a pipeline, under " << section(t.kind) << ":\n    " << example(t) << "\n";
   return o.str();
 }
@@ -98,7 +106,9 @@ std::string markdown(const Registry& r) {
     << "| `sinks` | a list of sinks (required) |\n"
     << "| `chunk_rows` | rows per chunk passed through the graph (default 4096) |\n"
     << "| `in_flight` | chunks per source in the graph at a time, which bounds memory (default 4) "
-       "|\n\n"
+       "|\n"
+    << "| `plugins` | plugins whose stages the pipeline uses: paths (relative to the YAML file) or "
+       "file names looked up in `DRIFTFLOW_PLUGIN_PATH`, then the install's plugin folder |\n\n"
     << "Each entry of `sources`, `stages` and `sinks` is a map with `type` and the parameters "
        "below. A parameter marked auto accepts the word `auto` (or leaving it out) for the "
        "meaning given. Relative paths resolve against the YAML file's folder.\n";
@@ -112,7 +122,10 @@ std::string markdown(const Registry& r) {
       last = t->kind;
       first = false;
     }
-    o << "\n### " << t->name << "\n\n" << t->summary << ".";
+    o << "\n### " << t->name << "\n\n";
+    // A plugin's path depends on the machine; its name and version do not.
+    if (t->origin != "built-in") o << "From " << t->origin.substr(0, t->origin.find(',')) << ". ";
+    o << t->summary << ".";
     if (!t->details.empty()) o << " " << t->details;
     o << "\n\n";
     if (!t->params.empty()) {
@@ -138,13 +151,22 @@ void StagesCommand::setup(CLI::App& app) {
       "List the stage types a pipeline can use (sources, lane stages, sinks), or describe one: "
       "its parameters with what they accept, their defaults, units and meaning, and a YAML "
       "line to start from.\n\nExamples:\n  driftflow stages\n  driftflow stages akf\n"
-      "  driftflow stages --markdown > docs/PIPELINES.md");
+      "  driftflow stages --markdown > docs/PIPELINES.md\n"
+      "  driftflow stages --plugin ./libacme.so acme.despike\n\n"
+      "Besides the built-in types it lists those of every plugin in DRIFTFLOW_PLUGIN_PATH "
+      "(folders separated by ':') and in the install's plugin folder, each with its origin.");
   app.add_option("name", name_, "a type to describe")->type_name("NAME");
+  app.add_option("--plugin", plugins_, "also load this plugin (a path or a file name; repeatable)")
+      ->type_name("FILE");
   app.add_flag("--markdown", markdown_, "print the whole reference as Markdown");
 }
 
 int StagesCommand::run() {
-  const Registry& r = builtin_stages();
+  Registry r = builtin_stages();
+  for (const std::string& p : plugins_) load_plugin(r, p, ".");
+  const PluginScan scan = load_installed_plugins(r);
+  // A refused plugin is said, not hidden: its stages are missing from the list.
+  for (const auto& [path, why] : scan.refused) std::cerr << "driftflow: skipped " << why << "\n";
   if (markdown_) {
     std::cout << markdown(r);
     return 0;

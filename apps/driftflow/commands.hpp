@@ -60,6 +60,7 @@ class StagesCommand {
  private:
   std::string name_;
   bool markdown_ = false;
+  std::vector<std::string> plugins_;
 };
 
 // Ctrl-C and SIGTERM: the first asks a running pipeline to stop cleanly (it finishes what is in

@@ -28,6 +28,7 @@
 
 #include <driftflow/error.hpp>
 #include <driftflow/params.hpp>
+#include <driftflow/plugin.hpp>
 #include <driftflow/registry.hpp>
 #include <driftflow/stage.hpp>
 
@@ -123,6 +124,7 @@ struct RunInfo {
   std::vector<const Source*> sources;
   std::vector<std::vector<std::size_t>> lanes_of_source;  // global lane indices per source
   std::vector<std::string> stages;                        // the lane stages, by type
+  std::vector<std::string> plugins;  // the plugins named, as "plugin NAME VERSION, PATH"
 };
 
 // How a run ended.
@@ -187,6 +189,10 @@ struct PipelineSpec {
   std::size_t chunk_rows = 4096;  // rows per chunk
   std::size_t in_flight = 4;      // chunks per source in the graph at a time
   std::vector<StageConfig> sources, stages, sinks;
+  // The plugins the YAML named, and the registry they were loaded into (the caller's plus
+  // theirs), which the StageConfig types point into; null when the YAML names no plugin.
+  std::vector<PluginInfo> plugins;
+  std::shared_ptr<const Registry> registry;
 };
 
 // A pipeline that failed validation: every problem found, one per line, each as

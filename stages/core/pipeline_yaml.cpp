@@ -8,6 +8,7 @@
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/pipeline.hpp>
+#include <driftflow/plugin.hpp>
 
 namespace driftflow {
 
@@ -38,8 +39,12 @@ inline constexpr ParamSpec in_flight{
 
 class Loader {
  public:
-  Loader(std::string file, const Registry& registry, std::set<std::string> overridden)
-      : file_(std::move(file)), registry_(registry), overridden_(std::move(overridden)) {}
+  Loader(std::string file, std::filesystem::path base_dir, const Registry& registry,
+         std::set<std::string> overridden)
+      : file_(std::move(file)),
+        base_dir_(std::move(base_dir)),
+        registry_(&registry),
+        overridden_(std::move(overridden)) {}
 
   void problem(const YAML::Node& at, const std::string& path, const std::string& message) {
     std::string where;
@@ -136,11 +141,16 @@ class Loader {
       problem(type, path + ".type", "expected a name");
       return std::nullopt;
     }
-    const StageType* t = registry_.find(kind, type.Scalar());
+    const StageType* t = registry_->find(kind, type.Scalar());
     if (!t) {
-      problem(type, path + ".type",
-              "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
-                  "'; the nearest are " + join(registry_.nearest(kind, type.Scalar()), ", "));
+      std::string msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
+                        "'; the nearest are " + join(registry_->nearest(kind, type.Scalar()), ", ");
+      if (const PluginInfo* p = installed_provider(kind, type.Scalar())) {
+        msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
+              "': the installed plugin " + p->name + " " + p->version + " (" + p->path.string() +
+              ") has it; name it under plugins: [" + p->path.filename().string() + "]";
+      }
+      problem(type, path + ".type", msg);
       return std::nullopt;
     }
     StageConfig c;
@@ -210,8 +220,8 @@ class Loader {
               "a pipeline is a map with the keys pipeline, prior, sources, stages, sinks");
       throw PipelineError(problems_);
     }
-    static const std::vector<std::string> keys = {"pipeline", "prior",      "sources",  "stages",
-                                                  "sinks",    "chunk_rows", "in_flight"};
+    static const std::vector<std::string> keys = {"pipeline", "prior",      "sources",   "stages",
+                                                  "sinks",    "chunk_rows", "in_flight", "plugins"};
     std::set<std::string> seen;
     for (auto it = root.begin(); it != root.end(); ++it) {
       const std::string key = it->first.Scalar();
@@ -256,6 +266,7 @@ class Loader {
         spec.in_flight = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
+    plugins(root["plugins"], spec);
     StageCheck check;
     check.n_min = spec.n_min;
     auto list = [&](const char* key, StageKind kind, std::vector<StageConfig>& out, bool required) {
@@ -288,9 +299,52 @@ class Loader {
     return spec;
   }
 
+  // `plugins: [...]`: each is loaded into the pipeline's own copy of the registry, so its
+  // stages are known to the entries below and the caller's registry is left as it was.
+  void plugins(const YAML::Node& n, PipelineSpec& spec) {
+    if (!n) return;
+    if (!n.IsSequence()) {
+      problem(n, "plugins", "expected a list of plugin files or names, like [libacme.so]");
+      return;
+    }
+    auto own = std::make_shared<Registry>(*registry_);
+    for (std::size_t i = 0; i < n.size(); ++i) {
+      const std::string path = "plugins[" + std::to_string(i) + "]";
+      if (!n[i].IsScalar() || n[i].Scalar().empty()) {
+        problem(n[i], path, "expected a plugin's file name or path");
+        continue;
+      }
+      try {
+        spec.plugins.push_back(load_plugin(*own, n[i].Scalar(), base_dir_));
+      } catch (const PluginError& e) {
+        problem(n[i], path, e.what());
+      }
+    }
+    registry_ = own.get();
+    spec.registry = std::move(own);
+  }
+
+  // The installed plugin that has a type of this kind and name, for a hint; scanned once.
+  const PluginInfo* installed_provider(StageKind kind, const std::string& name) {
+    if (!scanned_) {
+      scanned_ = true;
+      scan_ = load_installed_plugins(installed_);
+    }
+    const StageType* t = installed_.find(kind, name);
+    if (!t) return nullptr;
+    for (const PluginInfo& p : scan_.loaded) {
+      if (t->origin == p.origin()) return &p;
+    }
+    return nullptr;
+  }
+
  private:
   std::string file_;
-  const Registry& registry_;
+  std::filesystem::path base_dir_;
+  const Registry* registry_;
+  bool scanned_ = false;
+  Registry installed_;
+  PluginScan scan_;
   std::set<std::string> overridden_;
   std::vector<std::string> problems_;
 };
@@ -383,7 +437,7 @@ PipelineSpec load(const std::string& text, const std::string& name,
   if (!root || root.IsNull()) throw PipelineError({name + ": the file is empty"});
   std::set<std::string> overridden;
   for (const std::string& o : overrides) overridden.insert(apply_override(root, o));
-  Loader loader(name, registry, overridden);
+  Loader loader(name, base_dir, registry, overridden);
   PipelineSpec spec = loader.load(root);
   spec.base_dir = base_dir;
   spec.out_dir = out_dir.empty() ? base_dir : out_dir;

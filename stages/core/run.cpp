@@ -131,6 +131,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   info.pipeline = spec.name;
   info.n_min = spec.n_min;
   for (const StageConfig& c : spec.stages) info.stages.push_back(c.type->name);
+  for (const PluginInfo& p : spec.plugins) info.plugins.push_back(p.origin());
   std::vector<LaneState> lanes;
   std::set<std::string> names;
   info.lanes_of_source.resize(sources.size());
@@ -147,7 +148,10 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       }
       lane.prior = std::make_unique<PriorWindow>(lane.info.name, spec.n_min);
       for (const StageConfig& c : spec.stages) {
-        lane.runners.emplace_back(c.type->name, c.type->make_lane(c.values));
+        // A stage from a plugin is named with its plugin, so a failure points at the library.
+        std::string name = c.type->name;
+        if (c.type->origin != "built-in") name += " (" + c.type->origin + ")";
+        lane.runners.emplace_back(std::move(name), c.type->make_lane(c.values));
       }
       lane.seconds.assign(spec.stages.size(), 0.0);
       info.lanes_of_source[s].push_back(lanes.size());
@@ -322,6 +326,12 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
               } catch (const std::exception& e) {
                 failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
                                 lane.runners[i].name() + ": " + e.what(),
+                            false);
+                b.failed = true;
+              } catch (...) {
+                failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
+                                lane.runners[i].name() +
+                                ": threw something that is not a std::exception",
                             false);
                 b.failed = true;
               }

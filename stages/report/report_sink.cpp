@@ -349,6 +349,12 @@ class ReportSink final : public Sink {
     o["tau_w"] = figure("tau_w");
     o["m_unclamped"] = figure("m_unclamped");
     o["clipped_in_prior"] = figure("clipped");
+    // Every figure the lane's stages published, plugins' included, under their own names.
+    nlohmann::json figs = nlohmann::json::object();
+    if (m) {
+      for (const auto& [key, value] : m->figures) figs[key] = num(value);
+    }
+    o["figures"] = figs;
     o["warnings"] = m ? m->warnings : std::vector<std::string>{};
     o["seconds"] = L < summary.lane_seconds.size() ? summary.lane_seconds[L] : 0.0;
     if (a.allan_raw) {
@@ -409,6 +415,7 @@ class ReportSink final : public Sink {
     j["seconds"] = summary.seconds;
     j["n_min"] = run_.n_min;
     j["stages"] = run_.stages;
+    j["plugins"] = run_.plugins;
     j["sources"] = nlohmann::json::array();
     for (std::size_t s = 0; s < run_.sources.size(); ++s) {
       nlohmann::json o;
@@ -434,7 +441,9 @@ class ReportSink final : public Sink {
     if (run_.stages.empty()) o << " none (outputs are the raw values)";
     for (std::size_t i = 0; i < run_.stages.size(); ++i)
       o << (i ? " ->" : "") << " " << run_.stages[i];
-    o << ".\n\n";
+    o << ".";
+    for (const std::string& p : run_.plugins) o << " Loaded " << p << ".";
+    o << "\n\n";
     o << "## Standard deviation after the prior window\n\n"
       << "| lane | samples | raw std | compensated std | ratio | AR(1) KF std | AR(1) ratio | tau "
          "| m | l |\n"

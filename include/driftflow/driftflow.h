@@ -1,0 +1,118 @@
+/* The C API of driftflow: one gyro axis compensated sample by sample, for C programs, Python
+   ctypes, or firmware tools. It wraps driftflow::Compensator (driftflow/compensator.hpp); the
+   method and every default are the same.
+
+     driftflow_options o;
+     driftflow_options_init(&o);          // the defaults: n_min 5000, tau and m estimated, ...
+     o.n_min = 2000;
+     driftflow_compensator* c = NULL;
+     if (driftflow_compensator_new(&o, &c) != DRIFTFLOW_OK) { ... driftflow_last_error() ... }
+     double y;
+     driftflow_compensator_push(c, x, &y);  // y == x during the prior window
+     driftflow_compensator_free(c);
+
+   Errors: every function returns a driftflow_status; no C++ exception crosses this API. The
+   message of the last failure on the calling thread is driftflow_last_error() (a failure of a
+   compensator is also kept by it: driftflow_compensator_error()).
+
+   Threading: a compensator is used by one thread at a time; different compensators are
+   independent and may run on different threads. driftflow_last_error() is per thread.
+   Lifetime: a compensator lives from _new to _free; the strings returned stay valid until the
+   next call on the same compensator (or, for driftflow_last_error, on the same thread). */
+#ifndef DRIFTFLOW_H
+#define DRIFTFLOW_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include <driftflow/version.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum driftflow_status {
+  DRIFTFLOW_OK = 0,
+  DRIFTFLOW_INVALID_ARGUMENT = 1, /* a null pointer, or an option out of its range */
+  DRIFTFLOW_BAD_DATA = 2,  /* a sample or prior window the method cannot use; sticky once fit */
+  DRIFTFLOW_NOT_READY = 3, /* the model is asked for before the prior window is complete */
+  DRIFTFLOW_OUT_OF_MEMORY = 4,
+  DRIFTFLOW_INTERNAL = 5 /* anything else; the message says what */
+} driftflow_status;
+
+typedef enum driftflow_method { DRIFTFLOW_AKF_PSR = 0, DRIFTFLOW_AR1_KF = 1 } driftflow_method;
+typedef enum driftflow_transition {
+  DRIFTFLOW_TRANSITION_PAPER = 0,
+  DRIFTFLOW_TRANSITION_LOCAL_LINEAR = 1
+} driftflow_transition;
+typedef enum driftflow_adaptive {
+  DRIFTFLOW_ADAPTIVE_NONE = 0,
+  DRIFTFLOW_ADAPTIVE_SAGE_HUSA = 1
+} driftflow_adaptive;
+typedef enum driftflow_clip_apply {
+  DRIFTFLOW_CLIP_PRIOR = 0,
+  DRIFTFLOW_CLIP_STREAM = 1
+} driftflow_clip_apply;
+
+/* The options of driftflow::CompensatorOptions that embedders set; fill with
+   driftflow_options_init() first, then change what you need. 0 and negative values mean what
+   they mean there: tau, m = 0 estimate; l = 0 is 2m + 2; n_max = 0 is n_min; q, r < 0 the
+   defaults of the algorithm. */
+typedef struct driftflow_options {
+  int method;     /* driftflow_method */
+  int n_min;      /* samples in the prior window */
+  int n_max;      /* phase-space store */
+  int tau;        /* lag */
+  int m;          /* embedding dimension */
+  int l;          /* neighbours */
+  int transition; /* driftflow_transition */
+  int adaptive;   /* driftflow_adaptive */
+  int clip_apply; /* driftflow_clip_apply */
+  double q;       /* process noise */
+  double r;       /* measurement noise */
+} driftflow_options;
+
+/* What the compensator chose on its prior window. */
+typedef struct driftflow_model {
+  int tau, m, l;
+  double q, r;
+} driftflow_model;
+
+typedef struct driftflow_compensator driftflow_compensator;
+
+/* "0.1.0": the library's version, which may differ from DRIFTFLOW_VERSION_STRING above (the
+   headers') when a program runs against another build of the library. */
+const char* driftflow_version(void);
+/* A short fixed text for a status, e.g. "invalid argument". */
+const char* driftflow_status_text(driftflow_status status);
+/* The message of the last failure on this thread; "" when none. */
+const char* driftflow_last_error(void);
+
+driftflow_status driftflow_options_init(driftflow_options* options);
+/* Checks the options and makes a compensator; *out is NULL on failure. */
+driftflow_status driftflow_compensator_new(const driftflow_options* options,
+                                           driftflow_compensator** out);
+void driftflow_compensator_free(driftflow_compensator* c); /* NULL is allowed */
+
+/* One raw sample in; *out is the compensated value (the raw value during the prior window, NaN
+   for a non-finite sample after it). DRIFTFLOW_BAD_DATA for a non-finite sample inside the
+   prior window or a prior the method cannot use; after a failed fit every push fails the same
+   way. */
+driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw, double* out);
+/* n samples at once; out may be the same array as raw. On failure *done (if not NULL) is the
+   number of samples written. */
+driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const double* raw,
+                                                 double* out, size_t n, size_t* done);
+
+/* 1 once the prior window is complete and the model fitted, else 0 (also for NULL). */
+int driftflow_compensator_ready(const driftflow_compensator* c);
+uint64_t driftflow_compensator_samples(const driftflow_compensator* c);
+driftflow_status driftflow_compensator_model(const driftflow_compensator* c, driftflow_model* out);
+/* The compensator's own last failure; "" when none. */
+const char* driftflow_compensator_error(const driftflow_compensator* c);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

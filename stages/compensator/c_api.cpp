@@ -1,0 +1,178 @@
+// The C API (driftflow/driftflow.h) over driftflow::Compensator: every exception is caught here
+// and turned into a status and a message.
+#include <cmath>
+#include <new>
+#include <string>
+
+#include <driftflow/compensator.hpp>
+#include <driftflow/driftflow.h>
+#include <driftflow/error.hpp>
+#include <driftflow/version.hpp>
+
+struct driftflow_compensator {
+  driftflow::Compensator compensator;
+  std::string error;
+};
+
+namespace {
+
+thread_local std::string last_error;
+
+driftflow_status fail(driftflow_status s, const std::string& message,
+                      driftflow_compensator* c = nullptr) {
+  last_error = message;
+  if (c) c->error = message;
+  return s;
+}
+
+// Runs f, mapping what it throws to a status. `bad` is the status of a driftflow::Error.
+template <class F>
+driftflow_status guarded(driftflow_status bad, driftflow_compensator* c, F&& f) noexcept {
+  try {
+    f();
+    return DRIFTFLOW_OK;
+  } catch (const driftflow::Error& e) {
+    return fail(bad, e.what(), c);
+  } catch (const std::bad_alloc&) {
+    return fail(DRIFTFLOW_OUT_OF_MEMORY, "out of memory", c);
+  } catch (const std::exception& e) {
+    return fail(DRIFTFLOW_INTERNAL, e.what(), c);
+  } catch (...) {
+    return fail(DRIFTFLOW_INTERNAL, "an unknown exception", c);
+  }
+}
+
+driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOptions& out) {
+  auto in_range = [](int v, int n) { return v >= 0 && v < n; };
+  if (!in_range(o.method, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "method: not 0 or 1");
+  if (!in_range(o.transition, 2))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "transition: not 0 (paper) or 1 (local_linear)");
+  if (!in_range(o.adaptive, 2))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "adaptive: not 0 (none) or 1 (sage_husa)");
+  if (!in_range(o.clip_apply, 2))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "clip_apply: not 0 (prior) or 1 (stream)");
+  out = driftflow::CompensatorOptions{};
+  out.method = static_cast<driftflow::Method>(o.method);
+  out.n_min = o.n_min;
+  out.n_max = o.n_max;
+  out.tau = o.tau;
+  out.m = o.m;
+  out.l = o.l;
+  out.transition = static_cast<driftflow::Transition>(o.transition);
+  out.adaptive = static_cast<driftflow::Adaptive>(o.adaptive);
+  out.clip_apply = static_cast<driftflow::ClipApply>(o.clip_apply);
+  out.q = o.q;
+  out.r = o.r;
+  return DRIFTFLOW_OK;
+}
+
+}  // namespace
+
+extern "C" {
+
+const char* driftflow_version(void) {
+  return driftflow::version_string;
+}
+
+const char* driftflow_status_text(driftflow_status s) {
+  switch (s) {
+    case DRIFTFLOW_OK:
+      return "ok";
+    case DRIFTFLOW_INVALID_ARGUMENT:
+      return "invalid argument";
+    case DRIFTFLOW_BAD_DATA:
+      return "bad data";
+    case DRIFTFLOW_NOT_READY:
+      return "not ready";
+    case DRIFTFLOW_OUT_OF_MEMORY:
+      return "out of memory";
+    case DRIFTFLOW_INTERNAL:
+      return "internal error";
+  }
+  return "unknown status";
+}
+
+const char* driftflow_last_error(void) {
+  return last_error.c_str();
+}
+
+driftflow_status driftflow_options_init(driftflow_options* o) {
+  if (!o) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_options_init: options is NULL");
+  const driftflow::CompensatorOptions d;
+  o->method = static_cast<int>(d.method);
+  o->n_min = d.n_min;
+  o->n_max = d.n_max;
+  o->tau = d.tau;
+  o->m = d.m;
+  o->l = d.l;
+  o->transition = static_cast<int>(d.transition);
+  o->adaptive = static_cast<int>(d.adaptive);
+  o->clip_apply = static_cast<int>(d.clip_apply);
+  o->q = d.q;
+  o->r = d.r;
+  return DRIFTFLOW_OK;
+}
+
+driftflow_status driftflow_compensator_new(const driftflow_options* options,
+                                           driftflow_compensator** out) {
+  if (!out) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_new: out is NULL");
+  *out = nullptr;
+  if (!options)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_new: options is NULL");
+  driftflow::CompensatorOptions o;
+  if (const driftflow_status s = to_options(*options, o); s != DRIFTFLOW_OK) return s;
+  return guarded(DRIFTFLOW_INVALID_ARGUMENT, nullptr, [&] {
+    *out = new driftflow_compensator{driftflow::Compensator(o), {}};
+  });
+}
+
+void driftflow_compensator_free(driftflow_compensator* c) {
+  delete c;
+}
+
+driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw, double* out) {
+  if (!c || !out)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_push: a NULL argument", c);
+  return guarded(DRIFTFLOW_BAD_DATA, c, [&] { *out = c->compensator.push(raw); });
+}
+
+driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const double* raw,
+                                                 double* out, size_t n, size_t* done) {
+  if (done) *done = 0;
+  if (!c || ((!raw || !out) && n > 0))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_push_many: a NULL argument", c);
+  size_t i = 0;
+  const driftflow_status s = guarded(DRIFTFLOW_BAD_DATA, c, [&] {
+    for (; i < n; ++i) out[i] = c->compensator.push(raw[i]);
+  });
+  if (done) *done = i;
+  return s;
+}
+
+int driftflow_compensator_ready(const driftflow_compensator* c) {
+  return c && c->compensator.ready() ? 1 : 0;
+}
+
+uint64_t driftflow_compensator_samples(const driftflow_compensator* c) {
+  return c ? c->compensator.samples() : 0;
+}
+
+driftflow_status driftflow_compensator_model(const driftflow_compensator* c, driftflow_model* out) {
+  if (!c || !out)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_model: a NULL argument");
+  if (!c->compensator.ready())
+    return fail(DRIFTFLOW_NOT_READY, "the prior window is not complete yet");
+  return guarded(DRIFTFLOW_INTERNAL, nullptr, [&] {
+    out->tau = c->compensator.tau();
+    out->m = c->compensator.m();
+    out->l = c->compensator.l();
+    out->q = c->compensator.q();
+    out->r = c->compensator.r();
+  });
+}
+
+const char* driftflow_compensator_error(const driftflow_compensator* c) {
+  return c ? c->error.c_str() : "";
+}
+
+}  // extern "C"

@@ -1,0 +1,214 @@
+// Loading plugins: find the library, check it is a driftflow plugin of our ABI, register its
+// stage types, and say exactly why when any of that fails.
+#include <algorithm>
+#include <cstdlib>
+#include <dlfcn.h>
+#include <set>
+
+#include <driftflow/plugin.hpp>
+
+// The registrar handed to a plugin: the registry it fills and the origin its types get.
+struct driftflow_registrar {
+  driftflow::Registry* registry;
+  std::string origin;
+};
+
+namespace driftflow {
+
+namespace fs = std::filesystem;
+
+void PluginRegistrar::add(StageType type) {
+  type.origin = r_->origin;
+  r_->registry->add(std::move(type));
+}
+
+std::string PluginInfo::origin() const {
+  return "plugin " + name + " " + version + ", " + path.string();
+}
+
+fs::path installed_plugin_dir() {
+  // The folder of this library, found from one of its own functions: the install's libdir, or
+  // the build tree's lib/, which is laid out the same.
+  Dl_info info{};
+  if (dladdr(reinterpret_cast<void*>(&installed_plugin_dir), &info) == 0 || !info.dli_fname)
+    return {};
+  std::error_code ec;
+  fs::path lib = fs::weakly_canonical(fs::path(info.dli_fname), ec);
+  if (ec) lib = info.dli_fname;
+  return lib.parent_path() / DRIFTFLOW_PLUGIN_SUBDIR;
+}
+
+std::vector<fs::path> plugin_search_path() {
+  std::vector<fs::path> dirs;
+  if (const char* env = std::getenv("DRIFTFLOW_PLUGIN_PATH")) {
+    std::string s = env;
+    std::size_t start = 0;
+    while (start <= s.size()) {
+      const std::size_t end = std::min(s.find(':', start), s.size());
+      if (end > start) dirs.emplace_back(s.substr(start, end - start));
+      start = end + 1;
+    }
+  }
+  if (fs::path d = installed_plugin_dir(); !d.empty()) dirs.push_back(d);
+  return dirs;
+}
+
+namespace {
+
+std::string join(const std::vector<std::string>& v, const char* sep) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
+  return s;
+}
+
+bool ends_with(const std::string& s, const std::string& tail) {
+  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
+}
+
+// The file a plugin name stands for; `searched` collects every place looked at.
+fs::path find_plugin(const std::string& name, const fs::path& base_dir,
+                     std::vector<std::string>& searched) {
+  std::error_code ec;
+  if (name.find('/') != std::string::npos) {
+    fs::path p = name;
+    if (p.is_relative() && !base_dir.empty()) p = base_dir / p;
+    searched.push_back(p.string());
+    return fs::is_regular_file(p, ec) ? p : fs::path();
+  }
+  std::vector<std::string> files = {name};
+  if (!ends_with(name, ".so") && name.find(".so.") == std::string::npos) {
+    files.push_back("lib" + name + ".so");
+    files.push_back(name + ".so");
+  }
+  for (const fs::path& dir : plugin_search_path()) {
+    for (const std::string& f : files) {
+      const fs::path p = dir / f;
+      searched.push_back(p.string());
+      if (fs::is_regular_file(p, ec)) return p;
+    }
+  }
+  return {};
+}
+
+std::string text_or(const char* s, const char* fallback) {
+  return s ? s : fallback;
+}
+
+}  // namespace
+
+PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::path& base_dir) {
+  if (name.empty()) throw PluginError("a plugin's name is empty");
+  std::vector<std::string> searched;
+  fs::path path = find_plugin(name, base_dir, searched);
+  if (path.empty()) {
+    std::string msg = "plugin '" + name + "' not found; looked for ";
+    msg += searched.empty() ? "nothing (no plugin folders: set DRIFTFLOW_PLUGIN_PATH)"
+                            : join(searched, ", ");
+    throw PluginError(msg);
+  }
+  std::error_code ec;
+  if (fs::path c = fs::canonical(path, ec); !ec) path = c;
+  const std::string where = path.string();
+
+  dlerror();
+  // RTLD_LOCAL: two plugins' own symbols cannot clash; RTLD_NOW: a missing symbol shows here
+  // rather than in the middle of a run.
+  void* handle = dlopen(where.c_str(), RTLD_NOW | RTLD_LOCAL);
+  if (!handle) {
+    const char* e = dlerror();
+    throw PluginError(where + ": not a driftflow plugin: it does not load as a shared library (" +
+                      text_or(e, "unknown reason") + ")");
+  }
+  // Closes the library again when it is refused before any of its code registered anything.
+  auto refuse = [&](const std::string& why) -> PluginError {
+    dlclose(handle);
+    return PluginError(where + ": " + why);
+  };
+  void* sym = dlsym(handle, DRIFTFLOW_PLUGIN_ENTRY_NAME);
+  if (!sym) {
+    throw refuse("not a driftflow plugin: it exports no " DRIFTFLOW_PLUGIN_ENTRY_NAME " function");
+  }
+  auto entry = reinterpret_cast<driftflow_plugin_entry_fn>(sym);
+  const driftflow_plugin_info* info = entry();
+  if (!info) throw refuse("not a driftflow plugin: " DRIFTFLOW_PLUGIN_ENTRY_NAME " returned null");
+  // The major version first: with another major nothing else in the struct can be trusted.
+  if (info->abi_major != DRIFTFLOW_PLUGIN_ABI_MAJOR) {
+    throw refuse("built for plugin ABI " + std::to_string(info->abi_major) + "." +
+                 std::to_string(info->abi_minor) + ", this driftflow has ABI " +
+                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MAJOR) + "." +
+                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MINOR) +
+                 " (the major versions must be equal): rebuild it against this driftflow");
+  }
+  if (info->abi_minor > DRIFTFLOW_PLUGIN_ABI_MINOR) {
+    throw refuse("built for plugin ABI " + std::to_string(info->abi_major) + "." +
+                 std::to_string(info->abi_minor) + ", newer than this driftflow's " +
+                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MAJOR) + "." +
+                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MINOR) + ": update driftflow");
+  }
+  if (!info->register_stages) throw refuse("not a driftflow plugin: no register_stages function");
+  PluginInfo out;
+  out.name = text_or(info->name, "");
+  out.version = text_or(info->version, "");
+  out.description = text_or(info->description, "");
+  out.path = path;
+  try {
+    check_plain_name(out.name, "a plugin's name");
+  } catch (const Error& e) {
+    throw refuse(e.what());
+  }
+  if (out.version.empty()) throw refuse("the plugin gives no version");
+
+  // Registered into a registry of its own first, so a refused plugin adds nothing.
+  Registry mine;
+  driftflow_registrar r{&mine, out.origin()};
+  char error[1024] = "";
+  if (info->register_stages(&r, error, sizeof error) != 0) {
+    throw PluginError(where + ": plugin " + out.name + " " + out.version +
+                      " could not register its stages: " +
+                      (error[0] ? std::string(error) : std::string("no reason given")));
+  }
+  const std::vector<const StageType*> types = mine.all();
+  if (types.empty()) throw PluginError(where + ": plugin " + out.name + " registers no stage");
+  // The same library loaded again into the same registry: nothing to add.
+  bool all_there = true;
+  for (const StageType* t : types) {
+    const StageType* have = registry.find(t->kind, t->name);
+    if (!have || have->origin != t->origin) all_there = false;
+    out.stages.push_back(t->name);
+  }
+  if (all_there) return out;
+  for (const StageType* t : types) {
+    if (const StageType* have = registry.find(t->kind, t->name)) {
+      throw PluginError(where + ": " + std::string(kind_name(t->kind)) + " type '" + t->name +
+                        "' of plugin " + out.name + " " + out.version + " (" + where +
+                        ") is already registered by " + have->origin);
+    }
+  }
+  for (const StageType* t : types) registry.add(*t);
+  return out;
+}
+
+PluginScan load_installed_plugins(Registry& registry) {
+  PluginScan scan;
+  std::set<std::string> names;
+  for (const fs::path& dir : plugin_search_path()) {
+    std::error_code ec;
+    std::vector<fs::path> files;
+    for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+      const fs::path p = it->path();
+      if (ends_with(p.filename().string(), ".so") && fs::is_regular_file(p, ec)) files.push_back(p);
+    }
+    std::sort(files.begin(), files.end());
+    for (const fs::path& p : files) {
+      if (!names.insert(p.filename().string()).second) continue;
+      try {
+        scan.loaded.push_back(load_plugin(registry, fs::absolute(p).string()));
+      } catch (const PluginError& e) {
+        scan.refused.emplace_back(p, e.what());
+      }
+    }
+  }
+  return scan;
+}
+
+}  // namespace driftflow
