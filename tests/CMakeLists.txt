@@ -21,6 +21,7 @@ add_executable(driftflow_tests
   test_cli_run.cpp
   test_serial.cpp
   test_plugins.cpp
+  test_c_api.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

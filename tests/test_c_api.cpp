@@ -1,0 +1,140 @@
+// The C API (driftflow/driftflow.h), one failure mode per test: statuses and messages, never an
+// exception, and the same numbers as the C++ Compensator.
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <driftflow/compensator.hpp>
+#include <driftflow/driftflow.h>
+
+#include "support.hpp"
+
+namespace {
+driftflow_options golden_options() {
+  driftflow_options o;
+  driftflow_options_init(&o);
+  o.n_min = 2000;
+  o.n_max = 2000;
+  o.tau = 5;
+  o.m = 2;
+  o.l = 6;
+  o.clip_apply = DRIFTFLOW_CLIP_STREAM;
+  return o;
+}
+}  // namespace
+
+TEST_CASE("c api: the defaults are the Compensator's") {
+  driftflow_options o;
+  REQUIRE(driftflow_options_init(&o) == DRIFTFLOW_OK);
+  const driftflow::CompensatorOptions d;
+  CHECK(o.n_min == d.n_min);
+  CHECK(o.tau == d.tau);
+  CHECK(o.m == d.m);
+  CHECK(o.l == d.l);
+  CHECK(o.q == d.q);
+  CHECK(o.transition == static_cast<int>(d.transition));
+  CHECK(o.clip_apply == static_cast<int>(d.clip_apply));
+  CHECK(std::string(driftflow_version()) == DRIFTFLOW_VERSION_STRING);
+}
+
+TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
+  const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
+  const driftflow_options o = golden_options();
+  driftflow_compensator* c = nullptr;
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  driftflow::CompensatorOptions co;
+  co.n_min = co.n_max = 2000;
+  co.tau = 5;
+  co.m = 2;
+  co.l = 6;
+  co.clip_apply = driftflow::ClipApply::stream;
+  driftflow::Compensator cpp(co);
+  std::vector<double> y(x.size());
+  std::size_t done = 0;
+  REQUIRE(driftflow_compensator_push_many(c, x.data(), y.data(), x.size(), &done) == DRIFTFLOW_OK);
+  CHECK(done == x.size());
+  for (std::size_t k = 0; k < x.size(); ++k) REQUIRE(y[k] == cpp.push(x[k]));
+  driftflow_model m;
+  REQUIRE(driftflow_compensator_model(c, &m) == DRIFTFLOW_OK);
+  CHECK(m.tau == 5);
+  CHECK(m.m == 2);
+  CHECK(m.l == 6);
+  CHECK(m.q == cpp.q());
+  CHECK(driftflow_compensator_ready(c) == 1);
+  CHECK(driftflow_compensator_samples(c) == x.size());
+  driftflow_compensator_free(c);
+}
+
+TEST_CASE("c api error: NULL arguments are invalid arguments with a message") {
+  driftflow_options o = golden_options();
+  CHECK(driftflow_options_init(nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(driftflow_compensator_new(&o, nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
+  driftflow_compensator* c = reinterpret_cast<driftflow_compensator*>(1);
+  CHECK(driftflow_compensator_new(nullptr, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(c == nullptr);
+  CHECK(std::string(driftflow_last_error()) == "driftflow_compensator_new: options is NULL");
+  double y;
+  CHECK(driftflow_compensator_push(nullptr, 1.0, &y) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(driftflow_compensator_ready(nullptr) == 0);
+  driftflow_compensator_free(nullptr);  // allowed
+}
+
+TEST_CASE("c api error: an option out of range names it and its range") {
+  driftflow_options o = golden_options();
+  o.n_min = 3;
+  driftflow_compensator* c = nullptr;
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(c == nullptr);
+  CHECK(std::string(driftflow_last_error()) ==
+        "n_min = 3 is out of range: expected integer in [500, 100000000]");
+  o = golden_options();
+  o.transition = 7;
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(std::string(driftflow_last_error()) == "transition: not 0 (paper) or 1 (local_linear)");
+}
+
+TEST_CASE("c api error: a NaN inside the prior window is bad data, and stays so") {
+  driftflow_options o = golden_options();
+  o.n_min = o.n_max = 500;
+  driftflow_compensator* c = nullptr;
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  double y = 0;
+  REQUIRE(driftflow_compensator_push(c, 1.0, &y) == DRIFTFLOW_OK);
+  CHECK(y == 1.0);  // the prior window passes unchanged
+  CHECK(driftflow_compensator_push(c, std::numeric_limits<double>::quiet_NaN(), &y) ==
+        DRIFTFLOW_BAD_DATA);
+  const std::string e = driftflow_compensator_error(c);
+  CHECK(e.find("inside the prior window") != std::string::npos);
+  CHECK(std::string(driftflow_last_error()) == e);
+  CHECK(std::string(driftflow_status_text(DRIFTFLOW_BAD_DATA)) == "bad data");
+  driftflow_compensator_free(c);
+}
+
+TEST_CASE("c api error: a constant prior window fails the fit, and every later push too") {
+  driftflow_options o = golden_options();
+  o.n_min = o.n_max = 500;
+  driftflow_compensator* c = nullptr;
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  std::vector<double> x(600, 2.5), y(600, 0.0);
+  std::size_t done = 0;
+  CHECK(driftflow_compensator_push_many(c, x.data(), y.data(), x.size(), &done) ==
+        DRIFTFLOW_BAD_DATA);
+  CHECK(done == 499);  // the push that completes the window fits, and fails
+  double out;
+  CHECK(driftflow_compensator_push(c, 1.0, &out) == DRIFTFLOW_BAD_DATA);
+  CHECK(driftflow_compensator_ready(c) == 0);
+  driftflow_compensator_free(c);
+}
+
+TEST_CASE("c api error: the model before the prior window is complete is not ready") {
+  const driftflow_options o = golden_options();
+  driftflow_compensator* c = nullptr;
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  driftflow_model m;
+  CHECK(driftflow_compensator_model(c, &m) == DRIFTFLOW_NOT_READY);
+  CHECK(std::string(driftflow_last_error()) == "the prior window is not complete yet");
+  driftflow_compensator_free(c);
+}
