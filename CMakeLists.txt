@@ -74,6 +74,8 @@ target_include_directories(driftflow PUBLIC
   "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
 target_compile_definitions(driftflow PRIVATE
   DRIFTFLOW_PLUGIN_SUBDIR="${DRIFTFLOW_PLUGIN_SUBDIR}")
+# The public headers are C++20 (std::span, designated defaults): users of the target get it.
+target_compile_features(driftflow PUBLIC cxx_std_20)
 # Internal headers of the stages (CSV reading and writing) for the tool and the tests.
 target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow

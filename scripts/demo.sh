@@ -7,5 +7,5 @@ cd "$(dirname "$0")/.."
 bash scripts/install-deps.sh
 bash scripts/build.sh --target driftflow_cli
 ./build/driftflow filter pipelines/data/mpu6050_static_test.csv \
-  --columns gx_lsb,gy_lsb,gz_lsb --n-min 5000 --transition paper --clip-apply stream \
+  --columns gx_lsb,gy_lsb,gz_lsb --n-min 5000 --transition paper --adaptive none --clip-apply stream \
   --output out/demo/mpu6050_comp.csv --report out/demo/report.json --plot out/demo/mpu6050.svg

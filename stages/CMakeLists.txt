@@ -28,6 +28,7 @@ target_sources(driftflow PRIVATE
   core/text.cpp
   source_serial/serial_source.cpp
   sink_csv/csv_sink.cpp
+  report/motion_eval.cpp
   report/report_sink.cpp
   report/streaming.cpp
   report/svg_plot.cpp

@@ -60,15 +60,17 @@ doctest_discover_tests(driftflow_tests
 
 # Plugins for the loader's tests (tests/test_plugins.cpp), kept out of the plugin folder.
 set(DRIFTFLOW_TEST_PLUGIN_DIR "${PROJECT_BINARY_DIR}/tests/plugins")
-foreach(p IN ITEMS alpha beta)
+foreach(p IN ITEMS alpha beta no_factory null_factory)
   add_library(test_plugin_${p} MODULE plugins/test_plugin.cpp)
   target_compile_definitions(test_plugin_${p} PRIVATE TEST_PLUGIN_NAME="${p}")
   target_link_libraries(test_plugin_${p} PRIVATE driftflow driftflow_warnings)
 endforeach()
+target_compile_definitions(test_plugin_no_factory PRIVATE TEST_PLUGIN_NO_FACTORY)
+target_compile_definitions(test_plugin_null_factory PRIVATE TEST_PLUGIN_NULL_FACTORY)
 add_library(test_plugin_bad_abi MODULE plugins/bad_abi.c)
 target_include_directories(test_plugin_bad_abi PRIVATE "${PROJECT_SOURCE_DIR}/include")
 add_library(test_plugin_no_entry MODULE plugins/no_entry.c)
-foreach(p IN ITEMS alpha beta bad_abi no_entry)
+foreach(p IN ITEMS alpha beta no_factory null_factory bad_abi no_entry)
   set_target_properties(test_plugin_${p} PROPERTIES LIBRARY_OUTPUT_DIRECTORY
                         "${DRIFTFLOW_TEST_PLUGIN_DIR}" C_VISIBILITY_PRESET hidden
                         CXX_VISIBILITY_PRESET hidden)

@@ -21,6 +21,7 @@ driftflow_options golden_options() {
   o.tau = 5;
   o.m = 2;
   o.l = 6;
+  o.adaptive = DRIFTFLOW_ADAPTIVE_NONE;
   o.clip_apply = DRIFTFLOW_CLIP_STREAM;
   return o;
 }
@@ -37,6 +38,9 @@ TEST_CASE("c api: the defaults are the Compensator's") {
   CHECK(o.q == d.q);
   CHECK(o.transition == static_cast<int>(d.transition));
   CHECK(o.clip_apply == static_cast<int>(d.clip_apply));
+  CHECK(o.adaptive == DRIFTFLOW_ADAPTIVE_MOTION);
+  CHECK(o.motion_gate == d.motion_gate);
+  CHECK(o.rest_hold == d.rest_hold);
   CHECK(std::string(driftflow_version()) == DRIFTFLOW_VERSION_STRING);
 }
 
@@ -50,6 +54,7 @@ TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
   co.tau = 5;
   co.m = 2;
   co.l = 6;
+  co.adaptive = driftflow::Adaptive::none;
   co.clip_apply = driftflow::ClipApply::stream;
   driftflow::Compensator cpp(co);
   std::vector<double> y(x.size());
@@ -129,6 +134,15 @@ TEST_CASE("c api error: a constant prior window fails the fit, and every later p
   driftflow_compensator_free(c);
 }
 
+TEST_CASE("c api error: options that driftflow_options_init did not fill are refused") {
+  driftflow_options o{};  // struct_size 0, as a caller that forgot the init would leave it
+  o.n_min = 2000;
+  driftflow_compensator* c = nullptr;
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(c == nullptr);
+  CHECK(std::string(driftflow_last_error()).find("driftflow_options_init") != std::string::npos);
+}
+
 TEST_CASE("c api error: the model before the prior window is complete is not ready") {
   const driftflow_options o = golden_options();
   driftflow_compensator* c = nullptr;
@@ -136,5 +150,6 @@ TEST_CASE("c api error: the model before the prior window is complete is not rea
   driftflow_model m;
   CHECK(driftflow_compensator_model(c, &m) == DRIFTFLOW_NOT_READY);
   CHECK(std::string(driftflow_last_error()) == "the prior window is not complete yet");
+  CHECK(std::string(driftflow_compensator_error(c)) == "the prior window is not complete yet");
   driftflow_compensator_free(c);
 }

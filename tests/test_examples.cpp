@@ -11,6 +11,29 @@
 
 #include "support.hpp"
 
+namespace {
+
+// Runs an example program with x on standard input, one number per line; returns what it
+// printed, one number per line, and its standard error in `err`.
+std::vector<double> run_example(const char* exe, const std::vector<double>& x, std::string& err) {
+  const std::string dir = test::temp_dir("example");
+  std::ostringstream in;
+  in.precision(17);
+  for (double v : x) in << v << '\n';
+  test::write_file(dir + "/in.txt", in.str());
+  const std::string cmd = std::string("'") + exe + "' <'" + dir + "/in.txt' >'" + dir +
+                          "/out.txt' 2>'" + dir + "/err.txt'";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  std::istringstream out(test::read_file(dir + "/out.txt"));
+  std::vector<double> y;
+  double v;
+  while (out >> v) y.push_back(v);
+  err = test::read_file(dir + "/err.txt");
+  return y;
+}
+
+}  // namespace
+
 TEST_CASE("the README shows the embedding example exactly as it is built") {
   const std::string readme = test::read_file(test::repo("README.md"));
   const std::string example = test::read_file(test::repo("apps/examples/compensate.cpp"));
@@ -20,23 +43,13 @@ TEST_CASE("the README shows the embedding example exactly as it is built") {
 
 TEST_CASE("the embedding example compensates a series read from standard input") {
   const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
-  const std::string dir = test::temp_dir("example");
-  std::ostringstream in;
-  in.precision(17);
-  for (double v : x) in << v << '\n';
-  test::write_file(dir + "/in.txt", in.str());
-  const std::string cmd = std::string("'") + DRIFTFLOW_EXAMPLE_COMPENSATE + "' <'" + dir +
-                          "/in.txt' >'" + dir + "/out.txt' 2>'" + dir + "/err.txt'";
-  REQUIRE(std::system(cmd.c_str()) == 0);
-  std::istringstream out(test::read_file(dir + "/out.txt"));
-  std::vector<double> y;
-  double v;
-  while (out >> v) y.push_back(v);
+  std::string err;
+  const std::vector<double> y = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE, x, err);
   REQUIRE(y.size() == x.size());
   for (std::size_t i = 0; i < 2000; ++i) REQUIRE(y[i] == x[i]);  // the prior window, unchanged
   const std::vector<double> raw(x.begin() + 2000, x.end()), comp(y.begin() + 2000, y.end());
   CHECK(driftflow::sample_std(comp) < driftflow::sample_std(raw));
-  CHECK(test::read_file(dir + "/err.txt").find("tau ") == 0);
+  CHECK(err.find("tau ") == 0);
 }
 
 TEST_CASE("the README shows the C example and the plugin example exactly as they are built") {
@@ -61,25 +74,12 @@ TEST_CASE("the README's CMake lines are those of the outside app the install tes
 
 TEST_CASE("the C example gives the C++ example's outputs bit for bit") {
   const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
-  const std::string dir = test::temp_dir("example-c");
-  std::ostringstream in;
-  in.precision(17);
-  for (double v : x) in << v << '\n';
-  test::write_file(dir + "/in.txt", in.str());
-  std::vector<std::vector<double>> outs;
-  for (const char* exe : {DRIFTFLOW_EXAMPLE_COMPENSATE, DRIFTFLOW_EXAMPLE_COMPENSATE_C}) {
-    const std::string cmd = std::string("'") + exe + "' <'" + dir + "/in.txt' >'" + dir +
-                            "/out.txt' 2>'" + dir + "/err.txt'";
-    REQUIRE(std::system(cmd.c_str()) == 0);
-    std::istringstream out(test::read_file(dir + "/out.txt"));
-    std::vector<double> y;
-    double v;
-    while (out >> v) y.push_back(v);
-    outs.push_back(y);
-    CHECK(test::read_file(dir + "/err.txt").find("tau ") == 0);
-  }
-  REQUIRE(outs[0].size() == x.size());
-  CHECK(outs[0] == outs[1]);
+  std::string err_cpp, err_c;
+  const std::vector<double> cpp = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE, x, err_cpp);
+  const std::vector<double> c = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE_C, x, err_c);
+  REQUIRE(cpp.size() == x.size());
+  CHECK(cpp == c);
+  CHECK(err_c.find("tau ") == 0);
 }
 
 TEST_CASE("the plugin example removes the prior window's mean from a real recording") {
@@ -104,4 +104,27 @@ TEST_CASE("the plugin example removes the prior window's mean from a real record
   REQUIRE(std::abs(bias) > 100);   // the axis rests about -430 LSB from zero
   for (std::size_t k = 0; k < 1000; ++k) REQUIRE(y[k] == x[k]);
   for (std::size_t k = 1000; k < x.size(); ++k) REQUIRE(y[k] == doctest::Approx(x[k] - bias));
+}
+
+TEST_CASE("the README's demo command is the one scripts/demo.sh runs, and it runs") {
+  const std::string readme = test::read_file(test::repo("README.md"));
+  const std::string demo = test::read_file(test::repo("scripts/demo.sh"));
+  const std::string tool = "build/driftflow ";
+  const auto a = readme.find("```sh\n" + tool + "filter ");
+  REQUIRE(a != std::string::npos);
+  const std::string cmd = readme.substr(a + 6, readme.find("\n```", a + 6) - (a + 6));
+  CHECK(demo.find("./" + cmd) != std::string::npos);
+  // Run it with the built tool from the repository's top, writing into a folder of this test.
+  const std::string dir = test::temp_dir("demo");
+  std::istringstream words(cmd.substr(tool.size()));
+  std::string args, w;
+  while (words >> w) {
+    if (w == "\\") continue;  // a line continuation
+    if (w.rfind("out/demo/", 0) == 0) w = dir + "/" + w.substr(9);
+    if (w.rfind("pipelines/", 0) == 0) w = test::repo(w);
+    args += " '" + w + "'";
+  }
+  const test::Run r = test::driftflow(args + " --quiet");
+  CHECK_MESSAGE(r.status == 0, r.err);
+  CHECK(test::read_file(dir + "/report.json").find("\"gx_lsb\"") != std::string::npos);
 }

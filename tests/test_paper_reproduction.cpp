@@ -53,6 +53,7 @@ TEST_CASE("paper reproduction on the ADIS16405 recording (n_min 5000, 20,000 eva
       *test::shared_dir() + "/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv";
   CompensatorOptions o;
   o.transition = Transition::paper;
+  o.adaptive = Adaptive::none;
   o.clip_apply = ClipApply::stream;
   for (const char* axis : {"gx_dps", "gy_dps", "gz_dps"}) {
     int tau = 0, m = 0;

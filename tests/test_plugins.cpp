@@ -95,15 +95,14 @@ TEST_CASE("plugin error: a file that is no shared library is not a driftflow plu
   const std::string dir = test::temp_dir("plugin-text");
   test::write_file(dir + "/libfake.so", "this is text\n");
   const std::string e = refusal(dir + "/libfake.so");
-  CHECK(e.find(dir +
-               "/libfake.so: not a driftflow plugin: it does not load as a shared library (") == 0);
+  CHECK(e.find(dir + "/libfake.so: not a driftflow plugin: not a shared library (") == 0);
 }
 
 TEST_CASE("plugin error: another ABI major version is refused before anything is called") {
   // The plugin's register_stages traps: reaching it would end this test program.
   const std::string path = fs::canonical(plugin_dir + "/libtest_plugin_bad_abi.so").string();
   CHECK(refusal(path) == path +
-                             ": built for plugin ABI 99.0, this driftflow has ABI 1.0 (the major "
+                             ": built for plugin ABI 99, this driftflow has ABI 1 (the major "
                              "versions must be equal): rebuild it against this driftflow");
 }
 
@@ -112,8 +111,11 @@ TEST_CASE("plugin error: a stage name already registered names both libraries") 
   load_plugin(r, test_plugin("alpha"));
   const std::string a = fs::canonical(test_plugin("alpha")).string();
   const std::string b = fs::canonical(test_plugin("beta")).string();
-  CHECK(refusal(b, r) == b + ": stage type 'test.same' of plugin beta 1.0.0 (" + b +
-                             ") is already registered by plugin alpha 1.0.0, " + a);
+  CHECK(refusal(b, r) ==
+        b +
+            ": stage type 'test.same' of plugin beta 1.0.0 is already registered by plugin alpha "
+            "1.0.0, " +
+            a);
   // The refused plugin added nothing, not even its other stage.
   CHECK(r.find(StageKind::lane, "test.throws_beta") == nullptr);
 }
@@ -158,11 +160,12 @@ TEST_CASE("plugin error: a stage that throws while running names the plugin, lan
   const std::string lib = fs::canonical(test_plugin("alpha")).string();
   for (const char* kind : {"error", "std", "other"}) {
     CAPTURE(kind);
-    test::write_file(dir + "/p.yaml",
-                     "pipeline: p\nprior: 500\nplugins: [\"" + test_plugin("alpha") +
-                         "\"]\nsources: [{type: file, path: d.csv, device: dev}]\n"
-                         "stages: [{type: test.throws_alpha, at: 3000, kind: " +
-                         std::string(kind) + "}]\nsinks: [{type: csv, path: o.csv}]\n");
+    test::write_file(dir + "/p.yaml", "pipeline: p\nprior: 500\nchunk_rows: 1000\nplugins: [\"" +
+                                          test_plugin("alpha") +
+                                          "\"]\nsources: [{type: file, path: d.csv, device: dev}]\n"
+                                          "stages: [{type: test.throws_alpha, at: 3000, kind: " +
+                                          std::string(kind) +
+                                          "}]\nsinks: [{type: csv, path: o.csv}]\n");
     const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
     const std::string stage =
         "lane dev.x: stage test.throws_alpha (plugin alpha 1.0.0, " + lib + ")";
@@ -172,11 +175,12 @@ TEST_CASE("plugin error: a stage that throws while running names the plugin, lan
             std::string::npos);
     } else if (std::string(kind) == "std") {
       CHECK(r.status == 1);
-      CHECK(r.err.find(stage + ": the test stage ran out of something") != std::string::npos);
+      CHECK(r.err.find(stage + ": the test stage ran out of something (in samples 3000 to 3999)") !=
+            std::string::npos);
     } else {
       CHECK(r.status == 1);
-      CHECK(r.err.find(stage + ": threw something that is not a std::exception") !=
-            std::string::npos);
+      CHECK(r.err.find(stage + ": threw something that is not a std::exception (in samples 3000 to "
+                               "3999)") != std::string::npos);
     }
   }
 }
@@ -194,7 +198,7 @@ TEST_CASE(
   // The example plugin installed beside the library is found without any setting.
   CHECK(r.out.find("despike.median") != std::string::npos);
   CHECK(r.err.find("driftflow: skipped " + fs::canonical(dir + "/libbad.so").string() +
-                   ": built for plugin ABI 99.0") != std::string::npos);
+                   ": built for plugin ABI 99,") != std::string::npos);
   const test::Run one =
       test::driftflow("stages test.throws_alpha", "DRIFTFLOW_PLUGIN_PATH='" + dir + "'");
   CHECK(one.status == 0);
@@ -226,4 +230,27 @@ TEST_CASE("plugin: despike_paper.yaml gives the paper pipeline's outputs on the 
   const auto b = test::read_csv(out + "/out/despike-paper/mpu0.csv");
   REQUIRE(a.size() == 7);
   CHECK(a == b);
+}
+
+TEST_CASE("plugin error: a stage type without its factory is refused when it registers") {
+  const std::string path = fs::canonical(test_plugin("no_factory")).string();
+  CHECK(refusal(path) == path +
+                             ": plugin no_factory 1.0.0 could not register its stages: stage type "
+                             "'test.no_factory' has no factory for its kind (make_lane is empty)");
+}
+
+TEST_CASE("plugin error: a factory that makes nothing is named before the run starts") {
+  const std::string dir = test::temp_dir("plugin-null");
+  test::write_file(dir + "/d.csv", "t_s,x\n0,1\n");
+  test::write_file(dir + "/p.yaml", "pipeline: p\nprior: 500\nplugins: [\"" +
+                                        test_plugin("null_factory") +
+                                        "\"]\nsources: [{type: file, path: d.csv}]\n"
+                                        "stages: [{type: test.null_factory}]\n"
+                                        "sinks: [{type: csv, path: o.csv}]\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("stages[0]: stage test.null_factory (plugin null_factory 1.0.0, ") !=
+        std::string::npos);
+  CHECK(r.err.find("): its factory made nothing") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir + "/o.csv"));
 }

@@ -41,6 +41,8 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
   f.add(app, akf_params::ridge);
   f.add(app, akf_params::b);
   f.add(app, akf_params::r_bound);
+  f.add(app, akf_params::motion_gate);
+  f.add(app, akf_params::rest_hold);
 }
 
 // The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
@@ -63,7 +65,9 @@ constexpr const ParamSpec* kAkfOnly[] = {&neighbour_params::n_max,
                                          &neighbour_params::search,
                                          &akf_params::ridge,
                                          &akf_params::b,
-                                         &akf_params::r_bound};
+                                         &akf_params::r_bound,
+                                         &akf_params::motion_gate,
+                                         &akf_params::rest_hold};
 
 CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
@@ -89,6 +93,8 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   o.ridge = f.number(akf_params::ridge);
   o.b = f.number(akf_params::b);
   o.r_bound = f.number(akf_params::r_bound);
+  o.motion_gate = f.number(akf_params::motion_gate);
+  o.rest_hold = f.integer(akf_params::rest_hold);
   // The cross-field rules, with the flags' names.
   if (o.method == Method::ar1_kf) {
     for (const ParamSpec* p : kAkfOnly) {
@@ -146,7 +152,9 @@ void FilterCommand::setup(CLI::App& app) {
       "Example (the paper's reproduction settings):\n"
       "  driftflow filter pipelines/data/mpu6050_static_test.csv --columns gx_lsb,gy_lsb,gz_lsb "
       "\\\n      --output out/mpu6050_comp.csv --report out/report.json --transition paper "
-      "--clip-apply stream");
+      "--adaptive none --clip-apply stream\n\n"
+      "The default (--adaptive motion) compensates at rest and lets motion through; "
+      "--adaptive none with --clip-apply stream is the paper's experiment on a static gyro.");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
   columns_option_ = app.add_option("--columns", columns_,
                                    "comma-separated columns to filter, by header name; default: "

@@ -122,10 +122,13 @@ std::string markdown(const Registry& r) {
       last = t->kind;
       first = false;
     }
-    o << "\n### " << t->name << "\n\n";
-    // A plugin's path depends on the machine; its name and version do not.
-    if (t->origin != "built-in") o << "From " << t->origin.substr(0, t->origin.find(',')) << ". ";
-    o << t->summary << ".";
+    o << "\n### " << t->name << "\n\n" << t->summary << ".";
+    // A plugin's folder depends on the machine; its name, version and file name do not.
+    if (t->origin != "built-in") {
+      const std::string path = t->origin.substr(t->origin.find(", ") + 2);
+      o << " From " << t->origin.substr(0, t->origin.find(", ")) << ": name `"
+        << std::filesystem::path(path).filename().string() << "` under `plugins:`.";
+    }
     if (!t->details.empty()) o << " " << t->details;
     o << "\n\n";
     if (!t->params.empty()) {
@@ -164,7 +167,10 @@ void StagesCommand::setup(CLI::App& app) {
 int StagesCommand::run() {
   Registry r = builtin_stages();
   for (const std::string& p : plugins_) load_plugin(r, p, ".");
-  const PluginScan scan = load_installed_plugins(r);
+  // The reference documents what ships: the built-in stages and the plugins installed with
+  // them, whatever DRIFTFLOW_PLUGIN_PATH holds on this machine.
+  const PluginScan scan =
+      markdown_ ? load_plugins_in(r, {installed_plugin_dir()}) : load_installed_plugins(r);
   // A refused plugin is said, not hidden: its stages are missing from the list.
   for (const auto& [path, why] : scan.refused) std::cerr << "driftflow: skipped " << why << "\n";
   if (markdown_) {

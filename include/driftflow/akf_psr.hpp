@@ -15,6 +15,13 @@
 //   X+ = X- + K (Z - X-)                              (eq. 25)
 //   P  = (I - K) P-                                   (eq. 27)
 //   output = last component of X+, appended to the store.
+// adaptive: motion (the default; driftflow's own rule, docs/MOTION.md). The model only knows
+// rest, so each new measurement is tested against it before it is used:
+//   nu = z_{k+1} - X-_m,  s = P-_mm + R_mm,  d^2 = nu^2 / s   (chi-square, 1 dof, at rest)
+//   at rest, d^2 > motion_gate: the lane is moving. While moving, the output is the measurement
+//   itself, which also enters the store (so the phase point follows the motion and the next
+//   prediction is made from it), and P is left as it was. The lane rests again once rest_hold
+//   measurements in a row pass the same test; then P = P_0 and the filter goes on.
 // Defaults (spec section 5): R = r I with r = sample variance of the normalised prior;
 // Q = q I with q = residual variance of an AR(1) least-squares fit of the demeaned normalised
 // prior; P_0 = r I.
@@ -37,12 +44,13 @@ namespace driftflow {
 // affine fit over the neighbours, the reading that the condition l > m + 1 points to.
 enum class Transition { paper, local_linear };
 // none: fixed Q and R (reproduction). sage_husa: fading-memory estimate of R from the
-// innovations, kept symmetric positive definite.
-enum class Adaptive { none, sage_husa };
+// innovations, kept symmetric positive definite. motion: fixed Q and R at rest, and a sample the
+// rest model cannot explain is motion and passes through (docs/MOTION.md).
+enum class Adaptive { none, sage_husa, motion };
 
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
-inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa"};
+inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa", "motion"};
 inline constexpr ParamSpec transition{
     "transition",
     ParamType::choice,
@@ -52,14 +60,16 @@ inline constexpr ParamSpec transition{
     0,
     transition_choices,
     "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
-inline constexpr ParamSpec adaptive{"adaptive",
-                                    ParamType::choice,
-                                    "",
-                                    0,
-                                    0,
-                                    0,
-                                    adaptive_choices,
-                                    "noise adaptation: none (fixed Q, R) or sage_husa (adapt R)"};
+inline constexpr ParamSpec adaptive{
+    "adaptive",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    2,
+    adaptive_choices,
+    "motion (compensate at rest, let motion through), none (fixed Q, R: the paper), or "
+    "sage_husa (adapt R)"};
 inline constexpr ParamSpec q{"q",
                              ParamType::real,
                              "normalised^2",
@@ -107,8 +117,22 @@ inline constexpr ParamSpec r_bound{
     "",        1,
     1e6,       10,
     {},        "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
-inline constexpr const ParamSpec* all[] = {&transition, &adaptive, &q, &r,
-                                           &p0,         &ridge,    &b, &r_bound};
+inline constexpr ParamSpec motion_gate{
+    "motion_gate",
+    ParamType::real,
+    "chi2 (1 dof)",
+    1,
+    1e6,
+    16,
+    {},
+    "motion: a squared innovation or offset from rest, in variances, above this is motion"};
+inline constexpr ParamSpec rest_hold{
+    "rest_hold", ParamType::integer,
+    "samples",   1,
+    1e6,         10,
+    {},          "motion: samples in a row at the rest level before compensation resumes"};
+inline constexpr const ParamSpec* all[] = {
+    &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold};
 }  // namespace akf_params
 
 struct AkfPsrOptions {
@@ -126,6 +150,8 @@ struct AkfPsrOptions {
   double ridge = param_default<double>(akf_params::ridge);
   double b = param_default<double>(akf_params::b);
   double r_bound = param_default<double>(akf_params::r_bound);
+  double motion_gate = param_default<double>(akf_params::motion_gate);
+  int rest_hold = param_default<int>(akf_params::rest_hold);
 };
 
 class AkfPsr {
@@ -157,6 +183,11 @@ class AkfPsr {
   double p0() const { return options_.p0; }
   // The measurement noise variance in use now: r, or the mean diagonal of the adapted R.
   double r_now() const;
+  // adaptive: motion: the samples judged as motion so far (passed through), the number of
+  // motion episodes, and whether the lane is moving now. Zero under the other rules.
+  std::uint64_t motion_samples() const;
+  std::uint64_t motion_episodes() const;
+  bool moving() const;
   // The covariances in use now (copies, for diagnostics and tests).
   Eigen::MatrixXd measurement_covariance() const;
   Eigen::MatrixXd state_covariance() const;

@@ -82,6 +82,8 @@ struct CompensatorOptions {
   double ridge = param_default<double>(akf_params::ridge);
   double b = param_default<double>(akf_params::b);
   double r_bound = param_default<double>(akf_params::r_bound);
+  double motion_gate = param_default<double>(akf_params::motion_gate);
+  int rest_hold = param_default<int>(akf_params::rest_hold);
 };
 
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,

@@ -9,7 +9,7 @@
      if (driftflow_compensator_new(&o, &c) != DRIFTFLOW_OK) { ... driftflow_last_error() ... }
      double y;
      driftflow_compensator_push(c, x, &y);  // y == x during the prior window
-     driftflow_compensator_free(c);
+     driftflow_compensator_free(c) DRIFTFLOW_NOEXCEPT;
 
    Errors: every function returns a driftflow_status; no C++ exception crosses this API. The
    message of the last failure on the calling thread is driftflow_last_error() (a failure of a
@@ -28,7 +28,11 @@
 #include <driftflow/version.h>
 
 #ifdef __cplusplus
+/* No exception leaves any of these functions. */
+#define DRIFTFLOW_NOEXCEPT noexcept
 extern "C" {
+#else
+#define DRIFTFLOW_NOEXCEPT
 #endif
 
 typedef enum driftflow_status {
@@ -46,8 +50,9 @@ typedef enum driftflow_transition {
   DRIFTFLOW_TRANSITION_LOCAL_LINEAR = 1
 } driftflow_transition;
 typedef enum driftflow_adaptive {
-  DRIFTFLOW_ADAPTIVE_NONE = 0,
-  DRIFTFLOW_ADAPTIVE_SAGE_HUSA = 1
+  DRIFTFLOW_ADAPTIVE_NONE = 0,      /* fixed Q and R: the paper's experiment */
+  DRIFTFLOW_ADAPTIVE_SAGE_HUSA = 1, /* R adapted from the innovations */
+  DRIFTFLOW_ADAPTIVE_MOTION = 2     /* the default: compensate at rest, let motion through */
 } driftflow_adaptive;
 typedef enum driftflow_clip_apply {
   DRIFTFLOW_CLIP_PRIOR = 0,
@@ -59,17 +64,20 @@ typedef enum driftflow_clip_apply {
    they mean there: tau, m = 0 estimate; l = 0 is 2m + 2; n_max = 0 is n_min; q, r < 0 the
    defaults of the algorithm. */
 typedef struct driftflow_options {
-  int method;     /* driftflow_method */
-  int n_min;      /* samples in the prior window */
-  int n_max;      /* phase-space store */
-  int tau;        /* lag */
-  int m;          /* embedding dimension */
-  int l;          /* neighbours */
-  int transition; /* driftflow_transition */
-  int adaptive;   /* driftflow_adaptive */
-  int clip_apply; /* driftflow_clip_apply */
-  double q;       /* process noise */
-  double r;       /* measurement noise */
+  size_t struct_size; /* set by driftflow_options_init: lets later versions add fields */
+  int method;         /* driftflow_method */
+  int n_min;          /* samples in the prior window */
+  int n_max;          /* phase-space store */
+  int tau;            /* lag */
+  int m;              /* embedding dimension */
+  int l;              /* neighbours */
+  int transition;     /* driftflow_transition */
+  int adaptive;       /* driftflow_adaptive */
+  int clip_apply;     /* driftflow_clip_apply */
+  double q;           /* process noise */
+  double r;           /* measurement noise */
+  double motion_gate; /* adaptive motion: normalised innovation squared that is motion */
+  int rest_hold;      /* adaptive motion: samples within the gate before compensating again */
 } driftflow_options;
 
 /* What the compensator chose on its prior window. */
@@ -82,34 +90,37 @@ typedef struct driftflow_compensator driftflow_compensator;
 
 /* "0.1.0": the library's version, which may differ from DRIFTFLOW_VERSION_STRING above (the
    headers') when a program runs against another build of the library. */
-const char* driftflow_version(void);
+const char* driftflow_version(void) DRIFTFLOW_NOEXCEPT;
 /* A short fixed text for a status, e.g. "invalid argument". */
-const char* driftflow_status_text(driftflow_status status);
+const char* driftflow_status_text(driftflow_status status) DRIFTFLOW_NOEXCEPT;
 /* The message of the last failure on this thread; "" when none. */
-const char* driftflow_last_error(void);
+const char* driftflow_last_error(void) DRIFTFLOW_NOEXCEPT;
 
-driftflow_status driftflow_options_init(driftflow_options* options);
+driftflow_status driftflow_options_init(driftflow_options* options) DRIFTFLOW_NOEXCEPT;
 /* Checks the options and makes a compensator; *out is NULL on failure. */
 driftflow_status driftflow_compensator_new(const driftflow_options* options,
-                                           driftflow_compensator** out);
-void driftflow_compensator_free(driftflow_compensator* c); /* NULL is allowed */
+                                           driftflow_compensator** out) DRIFTFLOW_NOEXCEPT;
+void driftflow_compensator_free(driftflow_compensator* c) DRIFTFLOW_NOEXCEPT; /* NULL is allowed */
 
 /* One raw sample in; *out is the compensated value (the raw value during the prior window, NaN
    for a non-finite sample after it). DRIFTFLOW_BAD_DATA for a non-finite sample inside the
    prior window or a prior the method cannot use; after a failed fit every push fails the same
    way. */
-driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw, double* out);
+driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw,
+                                            double* out) DRIFTFLOW_NOEXCEPT;
 /* n samples at once; out may be the same array as raw. On failure *done (if not NULL) is the
    number of samples written. */
 driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const double* raw,
-                                                 double* out, size_t n, size_t* done);
+                                                 double* out, size_t n,
+                                                 size_t* done) DRIFTFLOW_NOEXCEPT;
 
 /* 1 once the prior window is complete and the model fitted, else 0 (also for NULL). */
-int driftflow_compensator_ready(const driftflow_compensator* c);
-uint64_t driftflow_compensator_samples(const driftflow_compensator* c);
-driftflow_status driftflow_compensator_model(const driftflow_compensator* c, driftflow_model* out);
+int driftflow_compensator_ready(const driftflow_compensator* c) DRIFTFLOW_NOEXCEPT;
+uint64_t driftflow_compensator_samples(const driftflow_compensator* c) DRIFTFLOW_NOEXCEPT;
+driftflow_status driftflow_compensator_model(const driftflow_compensator* c,
+                                             driftflow_model* out) DRIFTFLOW_NOEXCEPT;
 /* The compensator's own last failure; "" when none. */
-const char* driftflow_compensator_error(const driftflow_compensator* c);
+const char* driftflow_compensator_error(const driftflow_compensator* c) DRIFTFLOW_NOEXCEPT;
 
 #ifdef __cplusplus
 }

@@ -15,9 +15,13 @@
    NUL-terminated reason of at most `error_size` bytes into `error`; it must not let an
    exception escape.
 
-   Versioning: a change to this struct, to the stage interface (driftflow/stage.hpp) or to the
-   registry types changes the ABI major; additions that old plugins do not see change the
-   minor.
+   Versioning: this struct is C, but what register_stages hands over is C++ (StageType with
+   its std::function factories, ParamSpec, LaneStage): a plugin is tied to the compiler's C++
+   ABI and to the driftflow it was built against. A change to this struct, to the stage
+   interface (driftflow/stage.hpp) or to the registry types changes the ABI major; additions
+   that old plugins do not see change the minor. Independently, libdriftflow's soname carries
+   its major and minor version (0.x), so a plugin linked against another release does not load
+   at all, and the loader says so.
 
    Threading: the loader calls the entry point and register_stages from one thread, once per
    registry being filled. Lifetime: the struct and every string in it must live as long as the
@@ -43,8 +47,8 @@ typedef struct driftflow_registrar driftflow_registrar;
 typedef struct driftflow_plugin_info {
   uint32_t abi_major;      /* DRIFTFLOW_PLUGIN_ABI_MAJOR when built; the first field in every ABI */
   uint32_t abi_minor;      /* DRIFTFLOW_PLUGIN_ABI_MINOR when built */
-  const char* name;        /* the plugin's name: letters, digits, '-', '_' */
-  const char* version;     /* its own version, e.g. "1.2.0" */
+  const char* name;        /* the plugin's name: letters, digits, '-', '_', '.' */
+  const char* version;     /* its own version, e.g. "1.2.0": no spaces, no ',' */
   const char* description; /* one line */
   int (*register_stages)(driftflow_registrar* registrar, char* error, size_t error_size);
 } driftflow_plugin_info;

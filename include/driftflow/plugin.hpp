@@ -87,6 +87,8 @@ struct PluginScan {
   std::vector<std::pair<std::filesystem::path, std::string>> refused;  // path, reason
 };
 PluginScan load_installed_plugins(Registry& registry);
+// The same over the given folders.
+PluginScan load_plugins_in(Registry& registry, const std::vector<std::filesystem::path>& dirs);
 
 namespace detail {
 template <class F>

@@ -26,12 +26,18 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 # A MODULE library: loaded with dlopen, never linked against. Only the entry point is exported.
-add_library(despike MODULE despike_stage.cpp median_despike.cpp)
-target_link_libraries(despike PRIVATE driftflow::driftflow)
+if(DESPIKE_IN_TREE)
+  add_library(despike MODULE despike_stage.cpp median_despike.cpp)
+  target_link_libraries(despike PRIVATE driftflow::driftflow)
+  set_target_properties(despike PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden
+                                           VISIBILITY_INLINES_HIDDEN ON
+                                           INSTALL_RPATH "$ORIGIN/../..")
+else()
+  # What the installed package offers a plugin: MODULE, driftflow::driftflow, hidden symbols.
+  driftflow_add_plugin(despike despike_stage.cpp median_despike.cpp)
+endif()
 target_compile_definitions(despike PRIVATE DESPIKE_VERSION="${PROJECT_VERSION}")
 target_compile_options(despike PRIVATE -Wall -Wextra -Wpedantic)
-set_target_properties(despike PROPERTIES PREFIX "lib" CXX_VISIBILITY_PRESET hidden
-                                         VISIBILITY_INLINES_HIDDEN ON)
 
 if(TARGET driftflow_warnings)
   target_link_libraries(despike PRIVATE driftflow_warnings)  # -Werror in driftflow's CI
@@ -42,11 +48,19 @@ if(DESPIKE_IN_TREE)
   set_target_properties(despike PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${DRIFTFLOW_PLUGIN_OUTPUT_DIR}")
   install(TARGETS despike LIBRARY DESTINATION "${CMAKE_INSTALL_LIBDIR}/${DRIFTFLOW_PLUGIN_SUBDIR}")
 else()
-  install(TARGETS despike LIBRARY DESTINATION "${DRIFTFLOW_PLUGIN_DIR}")
+  # Into the driftflow install's plugin folder by default, where `plugins: [libdespike.so]`
+  # finds it; any folder in DRIFTFLOW_PLUGIN_PATH works as well.
+  set(DESPIKE_INSTALL_DIR "${DRIFTFLOW_PLUGIN_DIR}" CACHE PATH "where to install libdespike.so")
+  install(TARGETS despike LIBRARY DESTINATION "${DESPIKE_INSTALL_DIR}")
 endif()
 
 if(DESPIKE_BUILD_TESTS AND (NOT DESPIKE_IN_TREE OR DRIFTFLOW_BUILD_TESTS))
-  find_package(doctest 2.4 REQUIRED)
+  find_package(doctest 2.4 QUIET)
+  if(NOT doctest_FOUND)
+    message(WARNING "doctest not found: the plugin's tests are not built "
+                    "(apt-get install doctest-dev, or -DDESPIKE_BUILD_TESTS=OFF)")
+    return()
+  endif()
   if(NOT DESPIKE_IN_TREE)
     enable_testing()
   endif()

@@ -22,6 +22,8 @@ struct AkfPsr::Impl {
   virtual double r_now() const = 0;
   virtual Eigen::MatrixXd r_matrix() const = 0;
   virtual Eigen::MatrixXd p_matrix() const = 0;
+  std::uint64_t motion_samples = 0, motion_episodes = 0;
+  bool moving = false;
 };
 
 namespace {
@@ -42,6 +44,9 @@ class Filter final : public AkfPsr::Impl {
     R_ = o.r * Mat::Identity();
     P_ = o.p0 * Mat::Identity();
     b_pow_ = o.b;
+    double sum = 0;
+    for (double y : prior) sum += y;
+    level_ = sum / static_cast<double>(prior.size());
     r_lo_ = o.r / o.r_bound;
     r_hi_ = o.r * o.r_bound;
   }
@@ -50,8 +55,36 @@ class Filter final : public AkfPsr::Impl {
     Mat A;
     Vec x_pred;
     predict(A, x_pred);
-    const Mat P_pred = A * P_ * A.transpose() + Q_;  // eq. 23
+    Mat P_pred = A * P_ * A.transpose() + Q_;  // eq. 23
     push_z(z);
+    if (o_.adaptive == Adaptive::motion) {
+      // Two tests with the same gate: can the rest model explain z (its innovation), and is z
+      // at the rest level at all (a gyro at rest measures its bias plus noise)?
+      const double nu_m = z - x_pred(M - 1);
+      const double s = P_pred(M - 1, M - 1) + R_(M - 1, M - 1);
+      const bool unexplained = nu_m * nu_m > o_.motion_gate * s;
+      const double off = z - level_;
+      const bool off_level = off * off > o_.motion_gate * o_.r;
+      if (!moving && (unexplained || off_level)) {
+        moving = true;
+        ++motion_episodes;
+        rest_run_ = 0;
+      } else if (moving) {
+        rest_run_ = off_level ? 0 : rest_run_ + 1;
+        if (rest_run_ >= o_.rest_hold) {
+          // Rest again: the state estimate is stale, start it afresh from P_0.
+          moving = false;
+          P_ = o_.p0 * Mat::Identity();
+          P_pred = A * P_ * A.transpose() + Q_;
+        }
+      }
+      if (moving) {
+        // Motion passes. Nothing enters the store: the library keeps the dynamics of rest, so
+        // compensation resumes from it as soon as the lane rests; P waits too.
+        ++motion_samples;
+        return z;
+      }
+    }
     const Vec nu = measurement() - x_pred;  // innovation
     if (o_.adaptive == Adaptive::sage_husa) adapt_r(nu, P_pred);
     // K = P- (P- + R)^-1 (eq. 24). P- and S are symmetric, so K^T = S^-1 P-.
@@ -62,6 +95,8 @@ class Filter final : public AkfPsr::Impl {
     P_ = 0.5 * (P_ + P_.transpose()).eval();  // keep it symmetric against drift
     const double out = x_post(M - 1);
     model_.push(out);  // the compensated value is the next a-priori value
+    // The rest level follows slow bias changes, with the memory of the store.
+    level_ += (out - level_) / static_cast<double>(o_.n_max);
     return out;
   }
 
@@ -83,6 +118,20 @@ class Filter final : public AkfPsr::Impl {
  private:
   // Neighbours, transition and prediction (eqs. 18-22).
   void predict(Mat& A, Vec& x_pred) {
+    // The prediction depends on the store only: made once per value pushed.
+    if (pred_valid_ && pred_count_ == model_.values_pushed()) {
+      A = A_cache_;
+      x_pred = x_cache_;
+      return;
+    }
+    predict_from_store(A, x_pred);
+    A_cache_ = A;
+    x_cache_ = x_pred;
+    pred_count_ = model_.values_pushed();
+    pred_valid_ = true;
+  }
+
+  void predict_from_store(Mat& A, Vec& x_pred) {
     const auto nb = model_.nearest(o_.l);
     const Vec x = model_.state();
     Vec mean = Vec::Zero(), mean_next = Vec::Zero();
@@ -150,6 +199,12 @@ class Filter final : public AkfPsr::Impl {
   std::vector<double> z_;  // the last span + 1 normalised measurements, a ring
   std::uint64_t z_count_ = 0;
   Mat P_, Q_, R_;
+  int rest_run_ = 0;  // motion: measurements in a row at the rest level while moving
+  double level_ = 0;  // motion: the rest level (bias), normalised
+  bool pred_valid_ = false;
+  std::uint64_t pred_count_ = 0;  // the store's count when the cached prediction was made
+  Mat A_cache_;
+  Vec x_cache_;
   double b_pow_ = 0;            // b^(k+1) for the Sage-Husa weight of update k
   double r_lo_ = 0, r_hi_ = 0;  // the range of R's eigenvalues under sage_husa
 };
@@ -173,6 +228,8 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
   check_param(akf_params::ridge, o.ridge);
   check_param(akf_params::b, o.b);
   check_param(akf_params::r_bound, o.r_bound);
+  check_param(akf_params::motion_gate, o.motion_gate);
+  check_param(akf_params::rest_hold, o.rest_hold);
   const Ar1Fit fit = fit_ar1(prior);  // also rejects non-finite and constant priors
   if (o.r < 0) o.r = fit.variance;
   if (o.q < 0) o.q = fit.w;
@@ -224,6 +281,15 @@ double AkfPsr::predict_only() {
 }
 double AkfPsr::r_now() const {
   return impl_->r_now();
+}
+std::uint64_t AkfPsr::motion_samples() const {
+  return impl_->motion_samples;
+}
+std::uint64_t AkfPsr::motion_episodes() const {
+  return impl_->motion_episodes;
+}
+bool AkfPsr::moving() const {
+  return impl_->moving;
 }
 Eigen::MatrixXd AkfPsr::measurement_covariance() const {
   return impl_->r_matrix();

@@ -36,6 +36,15 @@ void AkfStage::fit(LaneModel& model) {
   a.ridge = options_.ridge;
   a.b = options_.b;
   a.r_bound = options_.r_bound;
+  a.motion_gate = options_.motion_gate;
+  a.rest_hold = options_.rest_hold;
+  // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
+  if (a.adaptive == Adaptive::motion && model.clip && model.clip->apply_to() == ClipApply::stream) {
+    throw Error(
+        "adaptive: motion lets motion through, but outlier_clip with apply: stream caps every "
+        "sample at k_sigma of the resting prior; use apply: prior (or adaptive: none for the "
+        "paper's experiment)");
+  }
   akf_.emplace(model.prior, a, std::move(model.neighbours));
   model.neighbours = std::monostate{};
   model.akf = &*akf_;
@@ -63,7 +72,9 @@ void builtin::register_akf(Registry& r) {
       "matrix (paper: A = X_k X_bar^T / X_bar^T X_bar; local_linear: a ridge least-squares fit), "
       "the Kalman prediction and update with the measured phase vector, and the output stored "
       "as the next a-priori value. Defaults Q = q I, R = r I, P_0 = r I from the prior window "
-      "(spec section 5); sage_husa adapts R from the innovations. Needs neighbours before it.";
+      "(spec section 5); sage_husa adapts R from the innovations; motion (the default) tests "
+      "each sample against the rest model and lets what it cannot explain through as motion "
+      "(docs/MOTION.md). Needs neighbours before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
   t.check = [](const ParamValues&, const StageCheck& c) {
     // Each akf takes the index of a neighbours stage before it; one index serves one filter.
@@ -88,6 +99,8 @@ void builtin::register_akf(Registry& r) {
     o.ridge = v.number(akf_params::ridge);
     o.b = v.number(akf_params::b);
     o.r_bound = v.number(akf_params::r_bound);
+    o.motion_gate = v.number(akf_params::motion_gate);
+    o.rest_hold = v.integer(akf_params::rest_hold);
     return std::make_unique<AkfStage>(o);
   };
   r.add(std::move(t));

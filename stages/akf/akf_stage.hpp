@@ -14,6 +14,8 @@ struct AkfStageOptions {
   double ridge = param_default<double>(akf_params::ridge);
   double b = param_default<double>(akf_params::b);
   double r_bound = param_default<double>(akf_params::r_bound);
+  double motion_gate = param_default<double>(akf_params::motion_gate);
+  int rest_hold = param_default<int>(akf_params::rest_hold);
 };
 
 // fit: takes the neighbour model built by the neighbours stage and sets up the filter (Q, R,

@@ -11,23 +11,29 @@
 
 struct driftflow_compensator {
   driftflow::Compensator compensator;
-  std::string error;
+  mutable std::string error;  // the last failure of a call on it, const ones included
 };
 
 namespace {
 
 thread_local std::string last_error;
 
-driftflow_status fail(driftflow_status s, const std::string& message,
-                      driftflow_compensator* c = nullptr) {
-  last_error = message;
-  if (c) c->error = message;
+// Keeps the message; never throws (a message that cannot be stored is dropped).
+driftflow_status fail(driftflow_status s, const char* message,
+                      const driftflow_compensator* c = nullptr) noexcept {
+  try {
+    last_error = message;
+    if (c) c->error = message;
+  } catch (...) {
+    last_error.clear();
+    if (c) c->error.clear();
+  }
   return s;
 }
 
 // Runs f, mapping what it throws to a status. `bad` is the status of a driftflow::Error.
 template <class F>
-driftflow_status guarded(driftflow_status bad, driftflow_compensator* c, F&& f) noexcept {
+driftflow_status guarded(driftflow_status bad, const driftflow_compensator* c, F&& f) noexcept {
   try {
     f();
     return DRIFTFLOW_OK;
@@ -43,12 +49,17 @@ driftflow_status guarded(driftflow_status bad, driftflow_compensator* c, F&& f) 
 }
 
 driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOptions& out) {
+  // A struct that driftflow_options_init did not fill, or one of another layout.
+  if (o.struct_size != sizeof(driftflow_options))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT,
+                "options: struct_size is not sizeof(driftflow_options); fill the struct with "
+                "driftflow_options_init first");
   auto in_range = [](int v, int n) { return v >= 0 && v < n; };
   if (!in_range(o.method, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "method: not 0 or 1");
   if (!in_range(o.transition, 2))
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "transition: not 0 (paper) or 1 (local_linear)");
-  if (!in_range(o.adaptive, 2))
-    return fail(DRIFTFLOW_INVALID_ARGUMENT, "adaptive: not 0 (none) or 1 (sage_husa)");
+  if (!in_range(o.adaptive, 3))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "adaptive: not 0 (none), 1 (sage_husa) or 2 (motion)");
   if (!in_range(o.clip_apply, 2))
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "clip_apply: not 0 (prior) or 1 (stream)");
   out = driftflow::CompensatorOptions{};
@@ -63,6 +74,8 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   out.clip_apply = static_cast<driftflow::ClipApply>(o.clip_apply);
   out.q = o.q;
   out.r = o.r;
+  out.motion_gate = o.motion_gate;
+  out.rest_hold = o.rest_hold;
   return DRIFTFLOW_OK;
 }
 
@@ -70,11 +83,11 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
 
 extern "C" {
 
-const char* driftflow_version(void) {
+const char* driftflow_version(void) noexcept {
   return driftflow::version_string;
 }
 
-const char* driftflow_status_text(driftflow_status s) {
+const char* driftflow_status_text(driftflow_status s) noexcept {
   switch (s) {
     case DRIFTFLOW_OK:
       return "ok";
@@ -92,13 +105,14 @@ const char* driftflow_status_text(driftflow_status s) {
   return "unknown status";
 }
 
-const char* driftflow_last_error(void) {
+const char* driftflow_last_error(void) noexcept {
   return last_error.c_str();
 }
 
-driftflow_status driftflow_options_init(driftflow_options* o) {
+driftflow_status driftflow_options_init(driftflow_options* o) noexcept {
   if (!o) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_options_init: options is NULL");
   const driftflow::CompensatorOptions d;
+  o->struct_size = sizeof(driftflow_options);
   o->method = static_cast<int>(d.method);
   o->n_min = d.n_min;
   o->n_max = d.n_max;
@@ -110,11 +124,13 @@ driftflow_status driftflow_options_init(driftflow_options* o) {
   o->clip_apply = static_cast<int>(d.clip_apply);
   o->q = d.q;
   o->r = d.r;
+  o->motion_gate = d.motion_gate;
+  o->rest_hold = d.rest_hold;
   return DRIFTFLOW_OK;
 }
 
 driftflow_status driftflow_compensator_new(const driftflow_options* options,
-                                           driftflow_compensator** out) {
+                                           driftflow_compensator** out) noexcept {
   if (!out) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_new: out is NULL");
   *out = nullptr;
   if (!options)
@@ -126,18 +142,19 @@ driftflow_status driftflow_compensator_new(const driftflow_options* options,
   });
 }
 
-void driftflow_compensator_free(driftflow_compensator* c) {
+void driftflow_compensator_free(driftflow_compensator* c) noexcept {
   delete c;
 }
 
-driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw, double* out) {
+driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw,
+                                            double* out) noexcept {
   if (!c || !out)
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_push: a NULL argument", c);
   return guarded(DRIFTFLOW_BAD_DATA, c, [&] { *out = c->compensator.push(raw); });
 }
 
 driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const double* raw,
-                                                 double* out, size_t n, size_t* done) {
+                                                 double* out, size_t n, size_t* done) noexcept {
   if (done) *done = 0;
   if (!c || ((!raw || !out) && n > 0))
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_push_many: a NULL argument", c);
@@ -149,20 +166,21 @@ driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const
   return s;
 }
 
-int driftflow_compensator_ready(const driftflow_compensator* c) {
+int driftflow_compensator_ready(const driftflow_compensator* c) noexcept {
   return c && c->compensator.ready() ? 1 : 0;
 }
 
-uint64_t driftflow_compensator_samples(const driftflow_compensator* c) {
+uint64_t driftflow_compensator_samples(const driftflow_compensator* c) noexcept {
   return c ? c->compensator.samples() : 0;
 }
 
-driftflow_status driftflow_compensator_model(const driftflow_compensator* c, driftflow_model* out) {
+driftflow_status driftflow_compensator_model(const driftflow_compensator* c,
+                                             driftflow_model* out) noexcept {
   if (!c || !out)
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_model: a NULL argument");
   if (!c->compensator.ready())
-    return fail(DRIFTFLOW_NOT_READY, "the prior window is not complete yet");
-  return guarded(DRIFTFLOW_INTERNAL, nullptr, [&] {
+    return fail(DRIFTFLOW_NOT_READY, "the prior window is not complete yet", c);
+  return guarded(DRIFTFLOW_INTERNAL, c, [&] {
     out->tau = c->compensator.tau();
     out->m = c->compensator.m();
     out->l = c->compensator.l();
@@ -171,7 +189,7 @@ driftflow_status driftflow_compensator_model(const driftflow_compensator* c, dri
   });
 }
 
-const char* driftflow_compensator_error(const driftflow_compensator* c) {
+const char* driftflow_compensator_error(const driftflow_compensator* c) noexcept {
   return c ? c->error.c_str() : "";
 }
 

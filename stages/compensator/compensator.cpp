@@ -26,6 +26,15 @@ void validate(const CompensatorOptions& o) {
   check_param(akf_params::ridge, o.ridge);
   check_param(akf_params::b, o.b);
   check_param(akf_params::r_bound, o.r_bound);
+  check_param(akf_params::motion_gate, o.motion_gate);
+  check_param(akf_params::rest_hold, o.rest_hold);
+  if (o.method == Method::akf_psr && o.adaptive == Adaptive::motion &&
+      o.clip_apply == ClipApply::stream) {
+    throw Error(
+        "adaptive = motion lets motion through, but clip_apply = stream caps every sample at "
+        "k_sigma of the resting prior; use clip_apply = prior (or adaptive = none for the "
+        "paper's experiment)");
+  }
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("n_max = " + std::to_string(o.n_max) +
                 " must be at least n_min = " + std::to_string(o.n_min));
@@ -82,6 +91,8 @@ std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
   akf.set(akf_params::ridge, o.ridge);
   akf.set(akf_params::b, o.b);
   akf.set(akf_params::r_bound, o.r_bound);
+  akf.set(akf_params::motion_gate, o.motion_gate);
+  akf.set(akf_params::rest_hold, o.rest_hold);
   return stages;
 }
 

@@ -145,7 +145,12 @@ class Loader {
     if (!t) {
       std::string msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
                         "'; the nearest are " + join(registry_->nearest(kind, type.Scalar()), ", ");
-      if (const PluginInfo* p = installed_provider(kind, type.Scalar())) {
+      // Plugin stages have dotted names; only for those are the plugin folders looked through
+      // (which loads every library there).
+      const PluginInfo* p = type.Scalar().find('.') != std::string::npos
+                                ? installed_provider(kind, type.Scalar())
+                                : nullptr;
+      if (p) {
         msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
               "': the installed plugin " + p->name + " " + p->version + " (" + p->path.string() +
               ") has it; name it under plugins: [" + p->path.filename().string() + "]";

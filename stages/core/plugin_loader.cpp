@@ -6,6 +6,7 @@
 #include <set>
 
 #include <driftflow/plugin.hpp>
+#include <driftflow/version.hpp>
 
 // The registrar handed to a plugin: the registry it fills and the origin its types get.
 struct driftflow_registrar {
@@ -18,6 +19,19 @@ namespace driftflow {
 namespace fs = std::filesystem;
 
 void PluginRegistrar::add(StageType type) {
+  // What the program will rely on later is checked now, with the stage named.
+  check_plain_name(type.name, "a stage type's name");
+  const std::string what = std::string(kind_name(type.kind)) + " type '" + type.name + "'";
+  const bool factory = (type.kind == StageKind::lane && type.make_lane) ||
+                       (type.kind == StageKind::source && type.make_source) ||
+                       (type.kind == StageKind::sink && type.make_sink);
+  const char* field = type.kind == StageKind::lane     ? "make_lane"
+                      : type.kind == StageKind::source ? "make_source"
+                                                       : "make_sink";
+  if (!factory) throw Error(what + " has no factory for its kind (" + field + " is empty)");
+  for (const ParamSpec* p : type.params) {
+    if (!p) throw Error(what + " declares a null parameter");
+  }
   type.origin = r_->origin;
   r_->registry->add(std::move(type));
 }
@@ -115,9 +129,17 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
   // rather than in the middle of a run.
   void* handle = dlopen(where.c_str(), RTLD_NOW | RTLD_LOCAL);
   if (!handle) {
-    const char* e = dlerror();
-    throw PluginError(where + ": not a driftflow plugin: it does not load as a shared library (" +
-                      text_or(e, "unknown reason") + ")");
+    const std::string e = text_or(dlerror(), "unknown reason");
+    if (e.find("libdriftflow.so") != std::string::npos) {
+      // A plugin of another driftflow: its soname (0.x: the minor version) is not this one.
+      throw PluginError(where + ": built against another driftflow (" + e +
+                        "); rebuild it against this driftflow " DRIFTFLOW_VERSION_STRING);
+    }
+    if (e.find("invalid ELF header") != std::string::npos ||
+        e.find("file too short") != std::string::npos) {
+      throw PluginError(where + ": not a driftflow plugin: not a shared library (" + e + ")");
+    }
+    throw PluginError(where + ": cannot be loaded (" + e + ")");
   }
   // Closes the library again when it is refused before any of its code registered anything.
   auto refuse = [&](const std::string& why) -> PluginError {
@@ -133,10 +155,8 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
   if (!info) throw refuse("not a driftflow plugin: " DRIFTFLOW_PLUGIN_ENTRY_NAME " returned null");
   // The major version first: with another major nothing else in the struct can be trusted.
   if (info->abi_major != DRIFTFLOW_PLUGIN_ABI_MAJOR) {
-    throw refuse("built for plugin ABI " + std::to_string(info->abi_major) + "." +
-                 std::to_string(info->abi_minor) + ", this driftflow has ABI " +
-                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MAJOR) + "." +
-                 std::to_string(DRIFTFLOW_PLUGIN_ABI_MINOR) +
+    throw refuse("built for plugin ABI " + std::to_string(info->abi_major) +
+                 ", this driftflow has ABI " + std::to_string(DRIFTFLOW_PLUGIN_ABI_MAJOR) +
                  " (the major versions must be equal): rebuild it against this driftflow");
   }
   if (info->abi_minor > DRIFTFLOW_PLUGIN_ABI_MINOR) {
@@ -156,7 +176,8 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
   } catch (const Error& e) {
     throw refuse(e.what());
   }
-  if (out.version.empty()) throw refuse("the plugin gives no version");
+  if (out.version.empty() || out.version.find_first_of(", \t\n") != std::string::npos)
+    throw refuse("the plugin's version '" + out.version + "' is empty or holds a space or ','");
 
   // Registered into a registry of its own first, so a refused plugin adds nothing.
   Registry mine;
@@ -180,8 +201,8 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
   for (const StageType* t : types) {
     if (const StageType* have = registry.find(t->kind, t->name)) {
       throw PluginError(where + ": " + std::string(kind_name(t->kind)) + " type '" + t->name +
-                        "' of plugin " + out.name + " " + out.version + " (" + where +
-                        ") is already registered by " + have->origin);
+                        "' of plugin " + out.name + " " + out.version +
+                        " is already registered by " + have->origin);
     }
   }
   for (const StageType* t : types) registry.add(*t);
@@ -189,9 +210,13 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
 }
 
 PluginScan load_installed_plugins(Registry& registry) {
+  return load_plugins_in(registry, plugin_search_path());
+}
+
+PluginScan load_plugins_in(Registry& registry, const std::vector<fs::path>& dirs) {
   PluginScan scan;
   std::set<std::string> names;
-  for (const fs::path& dir : plugin_search_path()) {
+  for (const fs::path& dir : dirs) {
     std::error_code ec;
     std::vector<fs::path> files;
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {

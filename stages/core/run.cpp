@@ -105,6 +105,12 @@ std::string lane_message(const LaneState& lane, const Chunk& c, const Error& e) 
   return s;
 }
 
+// For a failure that does not name its sample: the samples of the batch it happened in.
+std::string in_chunk(const Chunk& c) {
+  return " (in samples " + std::to_string(c.first_row) + " to " +
+         std::to_string(c.first_row + c.rows() - 1) + ")";
+}
+
 }  // namespace
 
 RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
@@ -151,7 +157,9 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
         // A stage from a plugin is named with its plugin, so a failure points at the library.
         std::string name = c.type->name;
         if (c.type->origin != "built-in") name += " (" + c.type->origin + ")";
-        lane.runners.emplace_back(std::move(name), c.type->make_lane(c.values));
+        std::unique_ptr<LaneStage> stage = c.type->make_lane(c.values);
+        if (!stage) throw Error(c.where + ": stage " + name + ": its factory made nothing");
+        lane.runners.emplace_back(std::move(name), std::move(stage));
       }
       lane.seconds.assign(spec.stages.size(), 0.0);
       info.lanes_of_source[s].push_back(lanes.size());
@@ -325,14 +333,14 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
                 b.failed = true;
               } catch (const std::exception& e) {
                 failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
-                                lane.runners[i].name() + ": " + e.what(),
+                                lane.runners[i].name() + ": " + e.what() + in_chunk(*b.chunk),
                             false);
                 b.failed = true;
               } catch (...) {
-                failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
-                                lane.runners[i].name() +
-                                ": threw something that is not a std::exception",
-                            false);
+                failure.set(
+                    lane.where + ": lane " + lane.info.name + ": stage " + lane.runners[i].name() +
+                        ": threw something that is not a std::exception" + in_chunk(*b.chunk),
+                    false);
                 b.failed = true;
               }
               if (b.failed) lane.failed->store(true);

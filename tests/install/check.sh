@@ -24,6 +24,16 @@ install)
   cmake --install "$build" --prefix "$prefix" >/dev/null
   echo "installed into $prefix:"
   (cd "$prefix" && find . -type f | sort | grep -v '/include/' | sed 's/^/  /')
+  # What a user of the package needs, each in its place.
+  for f in bin/driftflow include/driftflow/driftflow.hpp include/driftflow/driftflow.h \
+    include/driftflow/plugin.h include/driftflow/version.h; do
+    [ -f "$prefix/$f" ] || { echo "missing: $f" >&2; exit 1; }
+  done
+  for pattern in 'libdriftflow.so' 'driftflowConfig.cmake' 'driftflowConfigVersion.cmake' \
+    'driftflowTargets.cmake' 'driftflow.pc' 'libdespike.so'; do
+    [ -n "$(find "$prefix" -name "$pattern")" ] || { echo "missing: $pattern" >&2; exit 1; }
+  done
+  "$prefix/bin/driftflow" --version
   ;;
 cxx)
   prefix=$1 work=$2 input=$3 golden=$4

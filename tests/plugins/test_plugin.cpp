@@ -49,6 +49,23 @@ class PassThrough final : public driftflow::LaneStage {
 };
 
 void register_stages(driftflow::PluginRegistrar& r) {
+#if defined(TEST_PLUGIN_NO_FACTORY)
+  // A lane type without its factory: refused when it registers.
+  driftflow::StageType bad;
+  bad.name = "test.no_factory";
+  bad.summary = "has no make_lane";
+  r.add(bad);
+#elif defined(TEST_PLUGIN_NULL_FACTORY)
+  // A factory that makes nothing: refused when the run makes its stages.
+  driftflow::StageType bad;
+  bad.name = "test.null_factory";
+  bad.summary = "makes a null stage";
+  bad.make_lane = [](const driftflow::ParamValues&) -> std::unique_ptr<driftflow::LaneStage> {
+    return nullptr;
+  };
+  r.add(bad);
+  return;
+#endif
   driftflow::StageType same;
   same.name = "test.same";
   same.summary = "passes samples through";

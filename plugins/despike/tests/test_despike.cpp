@@ -158,6 +158,10 @@ TEST_CASE("despike: the plugin in a pipeline removes glitches put into a real MP
   const driftflow::RunSummary s = driftflow::run_pipeline(spec, {});
   INFO(s.error);
   REQUIRE(s.status == driftflow::RunSummary::Status::complete);
+  // The glitch inside the prior window was cleaned before the later stages fit on it.
+  REQUIRE(s.models.size() == 1);
+  REQUIRE(s.models[0]);
+  CHECK(s.models[0]->figures.at("despike_prior_replaced") == 1);
   const std::vector<std::string> out = lines_of(dir / "out.csv");
   REQUIRE(out.size() == in.size());
   std::size_t changed = 0;

@@ -96,7 +96,8 @@ int main(int argc, char** argv) {
   free(rows);
   free(golden);
   free(y);
-  return worst <= 1e-9 && model.tau == 5 && model.m == 2 && s == DRIFTFLOW_INVALID_ARGUMENT && !bad
+  return g > 0 && worst <= 1e-9 && model.tau == 5 && model.m == 2 &&
+                 s == DRIFTFLOW_INVALID_ARGUMENT && !bad
              ? 0
              : 1;
 }

@@ -6,5 +6,4 @@ project(golden_check LANGUAGES CXX)
 find_package(driftflow 0.1 CONFIG REQUIRED)
 
 add_executable(golden_check main.cpp)
-target_compile_features(golden_check PRIVATE cxx_std_20)
 target_link_libraries(golden_check PRIVATE driftflow::driftflow)

@@ -1,0 +1,185 @@
+#include "report/motion_eval.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
+
+namespace driftflow::motion {
+
+namespace {
+
+// Appends `seconds` of rest.
+void rest(Scenario& s, double rate, double seconds) {
+  s.truth.insert(s.truth.end(), static_cast<std::size_t>(std::lround(seconds * rate)), 0.0);
+}
+
+// A turn of `angle` deg with a raised-cosine rate of peak `peak` deg/s: rate(t) =
+// peak (1 - cos(2 pi t / T)) / 2 on [0, T], T = 2 angle / peak, so that its integral is angle.
+void turn(Scenario& s, double rate, double angle, double peak) {
+  const double T = 2 * std::abs(angle) / peak;
+  const std::size_t n = static_cast<std::size_t>(std::lround(T * rate));
+  const std::size_t begin = s.truth.size();
+  const double sign = angle < 0 ? -1 : 1;
+  for (std::size_t i = 0; i < n; ++i) {
+    // The mid-point of each sample interval, so the sum times dt is the integral.
+    const double t = (static_cast<double>(i) + 0.5) / rate;
+    s.truth.push_back(sign * peak * (1 - std::cos(2 * std::numbers::pi * t / T)) / 2);
+  }
+  double sum = 0;
+  for (std::size_t i = begin; i < s.truth.size(); ++i) sum += s.truth[i] / rate;
+  s.motions.push_back({"turn", begin, s.truth.size(), sum});
+}
+
+}  // namespace
+
+std::vector<Scenario> standard_scenarios(double rate, std::size_t samples) {
+  std::vector<Scenario> out;
+  for (double peak : {10.0, 20.0, 50.0, 100.0, 200.0}) {
+    Scenario s;
+    s.name = "turn 90 deg, peak " + std::to_string(static_cast<int>(peak)) + " deg/s";
+    rest(s, rate, 5);
+    turn(s, rate, 90, peak);
+    rest(s, rate, 12);
+    out.push_back(std::move(s));
+  }
+  {
+    Scenario s;
+    s.name = "back and forth, 2 x (+90, -90) at 50 deg/s";
+    rest(s, rate, 5);
+    for (int i = 0; i < 2; ++i) {
+      turn(s, rate, 90, 50);
+      turn(s, rate, -90, 50);
+      rest(s, rate, 1);
+    }
+    rest(s, rate, 11);
+    out.push_back(std::move(s));
+  }
+  {
+    Scenario s;
+    s.name = "step, 30 deg/s for 3 s";
+    rest(s, rate, 5);
+    const std::size_t begin = s.truth.size();
+    const std::size_t n = static_cast<std::size_t>(std::lround(3 * rate));
+    s.truth.insert(s.truth.end(), n, 30.0);
+    s.motions.push_back({"step", begin, s.truth.size(), 30.0 * static_cast<double>(n) / rate});
+    rest(s, rate, 12);
+    out.push_back(std::move(s));
+  }
+  for (double f : {0.2, 0.5, 1.0, 2.0, 5.0}) {
+    Scenario s;
+    char name[64];
+    std::snprintf(name, sizeof name, "sine %.1f Hz, 30 deg/s", f);
+    s.name = name;
+    rest(s, rate, 5);
+    const std::size_t begin = s.truth.size();
+    // Whole periods over about 10 s (at least two).
+    const double periods = std::max(2.0, std::round(10 * f));
+    const std::size_t n = static_cast<std::size_t>(std::lround(periods / f * rate));
+    for (std::size_t i = 0; i < n; ++i) {
+      s.truth.push_back(30 * std::sin(2 * std::numbers::pi * f * static_cast<double>(i) / rate));
+    }
+    s.motions.push_back({"sine", begin, s.truth.size(), 0.0});
+    rest(s, rate, 12);
+    out.push_back(std::move(s));
+  }
+  std::erase_if(out, [&](const Scenario& s) { return s.truth.size() > samples; });
+  return out;
+}
+
+Result evaluate(const Scenario& s, std::span<const double> noise, const CompensatorOptions& o,
+                double rate, std::vector<double>* output) {
+  const std::size_t n_min = static_cast<std::size_t>(o.n_min);
+  if (noise.size() < n_min + s.truth.size()) {
+    throw Error("the noise recording has " + std::to_string(noise.size()) +
+                " samples; the scenario '" + s.name + "' needs " +
+                std::to_string(n_min + s.truth.size()));
+  }
+  const double bias = mean(noise.subspan(0, n_min));
+  Compensator c(o);
+  std::vector<double> raw(s.truth.size()), out(s.truth.size());
+  if (output) output->clear();
+  for (std::size_t k = 0; k < n_min; ++k) {
+    const double y = c.push(noise[k]);
+    if (output) output->push_back(y);
+  }
+  for (std::size_t k = 0; k < s.truth.size(); ++k) {
+    raw[k] = noise[n_min + k] + s.truth[k];
+    out[k] = c.push(raw[k]);
+    if (output) output->push_back(out[k]);
+  }
+  Result r;
+  r.scenario = s.name;
+  if (c.akf()) r.motion_samples = c.akf()->motion_samples();
+  const double dt = 1 / rate;
+  std::vector<bool> moving(s.truth.size(), false);
+  for (const Motion& m : s.motions)
+    std::fill(moving.begin() + m.begin, moving.begin() + m.end, true);
+
+  // RMSE and peaks over the motion.
+  double se_raw = 0, se_comp = 0, peak_e = 0, peak_t = 0;
+  std::size_t n_motion = 0;
+  for (std::size_t k = 0; k < s.truth.size(); ++k) {
+    if (!moving[k]) continue;
+    ++n_motion;
+    se_raw += std::pow(raw[k] - bias - s.truth[k], 2);
+    se_comp += std::pow(out[k] - bias - s.truth[k], 2);
+    peak_e = std::max(peak_e, std::abs(out[k] - bias));
+    peak_t = std::max(peak_t, std::abs(s.truth[k]));
+  }
+  r.rmse_raw = std::sqrt(se_raw / static_cast<double>(std::max<std::size_t>(n_motion, 1)));
+  r.rmse_comp = std::sqrt(se_comp / static_cast<double>(std::max<std::size_t>(n_motion, 1)));
+  r.peak_ratio = peak_t > 0 ? peak_e / peak_t : 0;
+
+  // The angle of each turn and step, up to 1 s after its end.
+  for (std::size_t i = 0; i < s.motions.size(); ++i) {
+    const Motion& m = s.motions[i];
+    if (m.angle == 0) continue;
+    const std::size_t next = i + 1 < s.motions.size() ? s.motions[i + 1].begin : s.truth.size();
+    const std::size_t stop = std::min(next, m.end + static_cast<std::size_t>(rate));
+    double angle = 0;
+    for (std::size_t k = m.begin; k < stop; ++k) angle += (out[k] - bias) * dt;
+    r.angle_error_pct = std::max(r.angle_error_pct, 100 * std::abs(angle - m.angle) / m.angle);
+  }
+
+  // Rest after recovery: at least 2 s after any motion, and before the first.
+  const std::size_t settle = static_cast<std::size_t>(2 * rate);
+  std::vector<double> rest_raw, rest_out;
+  std::size_t last_end = 0;
+  bool any = false;
+  for (std::size_t k = 0; k < s.truth.size(); ++k) {
+    if (moving[k]) {
+      last_end = k + 1;
+      any = true;
+      continue;
+    }
+    if (any && k < last_end + settle) continue;
+    rest_raw.push_back(raw[k]);
+    rest_out.push_back(out[k]);
+  }
+  r.rest_ratio = sample_std(rest_out) / sample_std(rest_raw);
+
+  // Recovery: the std of e over a 1 s window, against that before the first motion.
+  const std::size_t w = static_cast<std::size_t>(rate);
+  const std::size_t first = s.motions.empty() ? s.truth.size() : s.motions.front().begin;
+  const double steady =
+      sample_std(std::span<const double>(out).subspan(0, first));  // the bias does not matter
+  for (std::size_t i = 0; i < s.motions.size(); ++i) {
+    const std::size_t end = s.motions[i].end;
+    const std::size_t next = i + 1 < s.motions.size() ? s.motions[i + 1].begin : s.truth.size();
+    if (next <= end) continue;  // motions back to back: no rest between them to recover in
+    double recovered = static_cast<double>(next - end) * dt;  // not within the rest: all of it
+    for (std::size_t t = end; t + w <= next; ++t) {
+      if (sample_std(std::span<const double>(out).subspan(t, w)) <= 1.1 * steady) {
+        recovered = static_cast<double>(t - end) * dt;
+        break;
+      }
+    }
+    r.recovery_s = std::max(r.recovery_s, recovered);
+  }
+  return r;
+}
+
+}  // namespace driftflow::motion

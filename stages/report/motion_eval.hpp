@@ -1,0 +1,65 @@
+// The motion harness: real resting noise plus known motion, so the truth is known, and the
+// figures that say whether a compensator lets motion through and still compensates at rest.
+// Internal to the library and the tool (`driftflow motion`), used by the tests and
+// docs/MOTION.md.
+//
+// A scenario is a true rate (deg/s) per sample after the prior window, with the motions
+// marked. The input of a run is noise + truth, where the noise is a static recording in deg/s
+// (its prior window first, so the compensator fits on real rest). Definitions, with b the mean
+// of the prior window (the bias, spec section 8), e = output - b, dt = 1 / rate:
+//   rmse:       sqrt(mean (e - truth)^2) over the samples where the truth is not 0, for the
+//               output and for the raw input
+//   angle:      sum e dt from the start of a turn to 1 s after its end (or to the next motion,
+//               if sooner), against the true angle (100 |angle - true| / |true| %); the extra
+//               second catches any lag
+//   rest ratio: std(output) / std(raw) over the rest samples at least 2 s after any motion
+//   recovery:   the time from the end of a motion to the first t at which the std of e over
+//               [t, t + 1 s] is within 10% of its value over the rest before the first motion
+//
+// Threading: plain functions over values; safe from any thread.
+#pragma once
+
+#include <span>
+#include <string>
+#include <vector>
+
+#include <driftflow/compensator.hpp>
+
+namespace driftflow::motion {
+
+struct Motion {
+  std::string kind;   // "turn", "step", "sine"
+  std::size_t begin;  // first sample (after the prior window)
+  std::size_t end;    // one past the last
+  double angle = 0;   // the true angle of the motion, deg (0 for whole sine periods)
+};
+
+struct Scenario {
+  std::string name;
+  std::vector<double> truth;  // deg/s, one per sample after the prior window
+  std::vector<Motion> motions;
+};
+
+// The standard set at `rate` Hz, each fitting in `samples` samples after the prior: single
+// 90-degree turns (raised-cosine rate) at peak rates 10, 20, 50, 100 and 200 deg/s;
+// back-and-forth turns; a rate step; sinusoids at 0.2, 0.5, 1, 2 and 5 Hz. Each starts with
+// 5 s of rest and ends with at least 10 s of it. Scenarios longer than `samples` are left out.
+std::vector<Scenario> standard_scenarios(double rate, std::size_t samples);
+
+struct Result {
+  std::string scenario;
+  double rmse_raw = 0, rmse_comp = 0;  // deg/s, over the motion
+  double angle_error_pct = 0;          // the largest over the scenario's turns and steps; 0 if none
+  double rest_ratio = 0;               // std(output) / std(raw), rest after recovery
+  double recovery_s = 0;               // the largest over the scenario's motions
+  double peak_ratio = 0;               // max |e| / max |truth| during the motions
+  std::uint64_t motion_samples = 0;    // judged as motion by the filter (adaptive: motion)
+};
+
+// Runs one scenario: noise[0, n_min) is the prior, noise[n_min + k] + truth[k] the input.
+// `output`, when given, receives the whole output (prior included). Throws driftflow::Error
+// when the noise is shorter than n_min + the scenario.
+Result evaluate(const Scenario& s, std::span<const double> noise, const CompensatorOptions& o,
+                double rate, std::vector<double>* output = nullptr);
+
+}  // namespace driftflow::motion
