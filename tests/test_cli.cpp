@@ -407,3 +407,44 @@ TEST_CASE("cli: --bad-rows predict passes a NaN after the prior window through a
   CHECK(j["x"]["n_missing"] == 1);
   CHECK(r.out.find("1 samples without a measurement") != std::string::npos);
 }
+
+TEST_CASE("cli: motion prints the harness table and writes its JSON and plot") {
+  const std::string dir = test::temp_dir("cli-motion");
+  const test::Run r = test::driftflow(
+      "motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+      "' --column gx_lsb --scale 131 --json '" + dir + "/m.json' --plot '" + dir + "/m.svg'");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  CHECK(r.out.find("turn 90 deg, peak 100 deg/s") != std::string::npos);
+  CHECK(r.out.find("angle clip") != std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/m.json"));
+  REQUIRE(j["scenarios"].size() == 12);
+  for (const auto& s : j["scenarios"]) {
+    CHECK(s["chosen"]["rest_ratio"].get<double>() <= 0.6);
+    CHECK(s["paper"]["motion_samples"] == 0);  // the paper's filter judges nothing as motion
+  }
+  CHECK(test::read_file(dir + "/m.svg").rfind("<svg", 0) == 0);
+}
+
+TEST_CASE("cli: motion --moving on a real walk: the output follows the raw rate") {
+  const std::string dir = test::temp_dir("cli-motion-moving");
+  const test::Run r = test::driftflow(
+      "motion '" + test::repo("pipelines/data/ngimu_short_walk_gyro.csv") +
+      "' --column gz_dps --moving --n-min 1000 --t-max 100 --json '" + dir + "/m.json'");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/m.json"));
+  CHECK(j["chosen"]["peak_ratio"].get<double>() == doctest::Approx(1).epsilon(1e-9));
+  CHECK(j["chosen"]["lag"] == 0);
+  CHECK(j["chosen"]["rms_out_minus_raw_rel"].get<double>() < 1e-12);
+  CHECK(j["chosen"]["still_ratio"].get<double>() < 0.9);
+}
+
+TEST_CASE("cli error: motion on a recording too short for any scenario says so") {
+  const std::string dir = test::temp_dir("cli-motion-short");
+  std::string csv = "t_s,x\n";
+  for (int i = 0; i < 6000; ++i)
+    csv += std::to_string(i * 0.01) + "," + std::to_string(i % 5) + "\n";
+  test::write_file(dir + "/d.csv", csv);
+  const test::Run r = test::driftflow("motion '" + dir + "/d.csv' --column x");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("are too few for any scenario") != std::string::npos);
+}

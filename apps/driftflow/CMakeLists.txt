@@ -6,6 +6,7 @@ add_executable(driftflow_cli
   cmd_filter.cpp
   cmd_run.cpp
   cmd_stages.cpp
+  cmd_motion.cpp
 )
 set_target_properties(driftflow_cli PROPERTIES OUTPUT_NAME driftflow
                       RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")

@@ -17,8 +17,6 @@
 
 namespace driftflow::cli {
 
-namespace {
-
 // The filter's flags, each from its parameter declaration. The clip's `apply` is --clip-apply
 // here, where it sits beside other stages' parameters.
 void add_compensator_flags(ParamFlags& f, CLI::App& app) {
@@ -113,6 +111,8 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   validate(o);
   return o;
 }
+
+namespace {
 
 std::vector<std::string> split_list(const std::string& s) {
   std::vector<std::string> out;

@@ -11,11 +11,17 @@
 #include <string>
 #include <vector>
 
+#include <driftflow/compensator.hpp>
 #include <driftflow/pipeline.hpp>
 
 #include "cli_params.hpp"
 
 namespace driftflow::cli {
+
+// The compensator's flags, each from its parameter declaration, and the options they give
+// (checked, with the flags' names in the messages). Shared by filter and motion.
+void add_compensator_flags(ParamFlags& f, CLI::App& app);
+CompensatorOptions compensator_options(const ParamFlags& f);
 
 class EstimateCommand {
  public:
@@ -38,6 +44,18 @@ class FilterCommand {
   std::string file_, columns_, output_, report_, plot_, time_;
   CLI::Option* columns_option_ = nullptr;
   bool quiet_ = false;
+};
+
+class MotionCommand {
+ public:
+  void setup(CLI::App& app);
+  int run();
+
+ private:
+  ParamFlags flags_;
+  std::string file_, column_, json_, plot_;
+  double scale_ = 1, start_ = 0;
+  bool moving_ = false;
 };
 
 class RunCommand {

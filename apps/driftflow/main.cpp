@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
       "  driftflow run PIPELINE.yaml                   many lanes and devices from YAML\n"
       "  driftflow stages [NAME]                       the stages a pipeline can use\n"
       "  driftflow estimate FILE.csv --column gx       the C-C estimate of tau and m\n"
+      "  driftflow motion FILE.csv --column gx         turns on real noise: does motion pass?\n"
       "and `driftflow COMMAND --help` for each command's options.",
       "driftflow"};
   app.set_version_flag("--version", DRIFTFLOW_VERSION_STRING);
@@ -26,14 +27,20 @@ int main(int argc, char** argv) {
   driftflow::cli::FilterCommand filter;
   driftflow::cli::RunCommand run;
   driftflow::cli::StagesCommand stages;
+  driftflow::cli::MotionCommand motion;
   CLI::App* fil = app.add_subcommand("filter", "compensate gyro columns of a CSV file");
   CLI::App* rn = app.add_subcommand("run", "run a YAML pipeline: many lanes and devices at once");
   CLI::App* est = app.add_subcommand("estimate", "C-C estimate of the lag tau and dimension m");
   CLI::App* stg = app.add_subcommand("stages", "the stage types a pipeline can use");
+  CLI::App* mot = app.add_subcommand(
+      "motion",
+      "how the filter handles motion: known turns on real resting noise, or a real "
+      "moving recording");
   filter.setup(*fil);
   run.setup(*rn);
   estimate.setup(*est);
   stages.setup(*stg);
+  motion.setup(*mot);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
@@ -47,6 +54,7 @@ int main(int argc, char** argv) {
     if (est->parsed()) return estimate.run();
     if (rn->parsed()) return run.run();
     if (stg->parsed()) return stages.run();
+    if (mot->parsed()) return motion.run();
     return filter.run();
   } catch (const driftflow::Error& e) {
     std::cerr << "driftflow: error: " << e.what() << "\n";

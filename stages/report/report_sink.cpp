@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
@@ -302,6 +303,16 @@ class ReportSink final : public Sink {
     return "";
   }
 
+  // The samples the filter judged as motion (adaptive: motion), or -1 when it does not judge.
+  static long long motion_samples(const LaneModel* m) {
+    if (!m || !m->akf || m->akf->options().adaptive != Adaptive::motion) return -1;
+    return static_cast<long long>(m->akf->motion_samples());
+  }
+  static std::string motion_text(const LaneModel* m) {
+    const long long n = motion_samples(m);
+    return n < 0 ? "-" : std::to_string(n);
+  }
+
   nlohmann::json lane_json(std::size_t L, const RunSummary& summary) const {
     const LaneAccount& a = lanes_[L];
     const LaneModel* m = L < summary.models.size() ? summary.models[L].get() : nullptr;
@@ -318,6 +329,14 @@ class ReportSink final : public Sink {
     o["n_held"] = a.held;
     o["n_skipped"] = a.skipped;
     o["n_missing"] = a.missing;
+    // Passed through as motion: counted among n_evaluated, their output is the measurement.
+    if (const long long n = motion_samples(m); n >= 0) {
+      o["motion_samples"] = n;
+      o["motion_episodes"] = m->akf->motion_episodes();
+    } else {
+      o["motion_samples"] = nullptr;
+      o["motion_episodes"] = nullptr;
+    }
     if (sf && a.info.index < sf->lanes.size()) {
       o["bad_rows"] = sf->lanes[a.info.index].bad_rows;
       o["first_bad_rows"] = sf->lanes[a.info.index].first_bad;
@@ -446,8 +465,8 @@ class ReportSink final : public Sink {
     o << "\n\n";
     o << "## Standard deviation after the prior window\n\n"
       << "| lane | samples | raw std | compensated std | ratio | AR(1) KF std | AR(1) ratio | tau "
-         "| m | l |\n"
-      << "|---|---|---|---|---|---|---|---|---|---|\n";
+         "| m | l | motion |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t L = 0; L < lanes_.size(); ++L) {
       const LaneAccount& a = lanes_[L];
       const LaneModel* m = L < summary.models.size() ? summary.models[L].get() : nullptr;
@@ -457,14 +476,17 @@ class ReportSink final : public Sink {
         << (a.baseline ? fmt(a.base.std_dev() / a.raw.std_dev(), 3) : "-") << " | "
         << (m && m->tau ? std::to_string(m->tau) : "-") << " | "
         << (m && m->m ? std::to_string(m->m) : "-") << " | "
-        << (m && m->l ? std::to_string(m->l) : "-") << " |\n";
+        << (m && m->l ? std::to_string(m->l) : "-") << " | " << motion_text(m) << " |\n";
     }
     o << "\nThe ratio is the paper's figure: the standard deviation (N-1) of the output over that "
          "of the raw input, on the same samples after the prior window. The AR(1) columns run "
          "the paper's baseline, a Kalman filter on an AR(1) model of the raw prior window, on "
          "the same lane for comparison. On noise that is close to white both filters mostly "
          "pull each sample towards its prediction, so a ratio near 0.5 says little about drift; "
-         "the Allan deviation below tells drift from white noise.\n\n";
+         "the Allan deviation below tells drift from white noise. Motion: the samples the filter "
+         "judged as motion and let through unchanged (adaptive: motion; docs/MOTION.md); they "
+         "count in the standard deviations, so on a moving lane the ratio mixes rest and "
+         "motion.\n\n";
     bool any_allan = false;
     for (const LaneAccount& a : lanes_) any_allan = any_allan || a.allan_raw.has_value();
     if (any_allan) {
@@ -526,7 +548,7 @@ class ReportSink final : public Sink {
   // The paper-style table, and the Allan figures, as aligned text.
   std::string text_summary(const RunSummary& summary) const {
     std::vector<std::string> head = {
-        by_column_ ? "column" : "lane", "raw std", "comp std", "ratio", "tau", "m", "l"};
+        by_column_ ? "column" : "lane", "raw std", "comp std", "ratio", "tau", "m", "l", "motion"};
     if (baseline_) head.insert(head.end(), {"AR(1) std", "AR(1) ratio"});
     Table t(head);
     std::uint64_t missing = 0, held = 0, skipped = 0;
@@ -539,7 +561,8 @@ class ReportSink final : public Sink {
                                       driftflow::fmt(a.comp.std_dev() / a.raw.std_dev(), 3),
                                       m && m->tau ? std::to_string(m->tau) : "-",
                                       m && m->m ? std::to_string(m->m) : "-",
-                                      m && m->l ? std::to_string(m->l) : "-"};
+                                      m && m->l ? std::to_string(m->l) : "-",
+                                      motion_text(m)};
       if (baseline_) {
         row.push_back(a.baseline ? driftflow::fmt(a.base.std_dev()) : "-");
         row.push_back(a.baseline ? driftflow::fmt(a.base.std_dev() / a.raw.std_dev(), 3) : "-");

@@ -1,0 +1,395 @@
+// driftflow motion: how the compensator handles motion.
+//
+// On a static recording (the default): known motion is added to its real resting noise
+// (stages/report/motion_eval.hpp), the truth is known, and each scenario gives the RMSE
+// during motion, the integrated-angle error of each turn, the rest std ratio and the recovery
+// time, beside the same for the paper's fixed filter (adaptive: none).
+//
+// On a real moving recording (--moving): there is no truth, so the output is compared with the
+// raw rate. Still samples: every sample within 0.25 s of them is within 4 prior sigmas of the
+// prior mean. Moving samples: more than 10 prior sigmas from it. Figures: the std ratio on the
+// still samples; on the moving ones the peak ratio max|out - b| / max|raw - b|, the RMS of
+// out - raw relative to the RMS of raw - b, and the lag (in samples, -20..20) that maximises
+// the correlation of out - b with raw - b.
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
+
+#include "app_util.hpp"
+#include "commands.hpp"
+#include "core/output_file.hpp"
+#include "core/text.hpp"
+#include "report/motion_eval.hpp"
+#include "report/svg_plot.hpp"
+
+namespace driftflow::cli {
+
+namespace {
+
+// One column of a CSV with a header, and the t_s column when there is one.
+struct Column {
+  std::vector<double> x, t;
+};
+
+Column read_column(const std::string& path, const std::string& name) {
+  std::ifstream f(path);
+  if (!f) throw Error("cannot open " + path);
+  std::string line;
+  if (!std::getline(f, line)) throw Error(path + ": empty file");
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  std::vector<std::string> head;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
+  const auto at = std::find(head.begin(), head.end(), name);
+  if (at == head.end()) throw Error(path + ":1: no column '" + name + "'");
+  const std::size_t k = static_cast<std::size_t>(at - head.begin());
+  const auto tt = std::find(head.begin(), head.end(), "t_s");
+  const std::size_t kt =
+      tt == head.end() ? head.size() : static_cast<std::size_t>(tt - head.begin());
+  Column out;
+  for (std::size_t row = 2; std::getline(f, line); ++row) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ls(line);
+    std::string cell;
+    for (std::size_t c = 0; std::getline(ls, cell, ','); ++c) {
+      if (c != k && c != kt) continue;
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (cell.empty() || *end != '\0' || !std::isfinite(v)) {
+        throw Error(path + ":" + std::to_string(row) + ":" + std::to_string(c + 1) + ": '" + cell +
+                    "' is not a finite number");
+      }
+      (c == k ? out.x : out.t).push_back(v);
+    }
+  }
+  return out;
+}
+
+double rate_of(const Column& c, double given) {
+  if (given > 0) return given;
+  if (c.t.size() < 2) throw Error("no t_s column: give the sample rate with --rate");
+  std::vector<double> dt;
+  for (std::size_t i = 1; i < c.t.size(); ++i) dt.push_back(c.t[i] - c.t[i - 1]);
+  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
+  const double d = dt[dt.size() / 2];
+  if (!(d > 0)) throw Error("the t_s column does not increase: give the sample rate with --rate");
+  return 1 / d;
+}
+
+std::string pct(double v) {
+  return fmt(v, 3) + "%";
+}
+
+plot::Panel panel(std::string title, std::string x, std::string y) {
+  plot::Panel p;
+  p.title = std::move(title);
+  p.x_label = std::move(x);
+  p.y_label = std::move(y);
+  return p;
+}
+
+plot::Series series(std::string label, std::string color, bool dashed = false) {
+  plot::Series s;
+  s.label = std::move(label);
+  s.color = std::move(color);
+  s.dashed = dashed;
+  return s;
+}
+
+}  // namespace
+
+void MotionCommand::setup(CLI::App& app) {
+  app.description(
+      "How the compensator handles motion. On a static recording, known motion (90-degree "
+      "turns at 10 to 200 deg/s, back-and-forth turns, a step, sinusoids from 0.2 to 5 Hz) is "
+      "added to the recording's real resting noise after the prior window, so the truth is "
+      "known; each scenario prints the RMSE against the true rate during motion, the error of "
+      "each turn's integrated angle, the rest std ratio and the recovery time, for the given "
+      "settings (default: adaptive motion) and for the paper's fixed filter. With --moving "
+      "the file is a real moving recording: the output is compared with the raw rate on its "
+      "still and moving parts. Rates in deg/s after dividing by --scale.\n\nExamples:\n"
+      "  driftflow motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131\n"
+      "  driftflow motion pipelines/data/ngimu_short_walk_gyro.csv --column gx_dps --moving "
+      "--n-min 1000");
+  app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
+  app.add_option("--column", column_, "the gyro column, by header name")
+      ->required()
+      ->type_name("NAME");
+  app.add_option("--scale", scale_, "input units per deg/s (131 for MPU-6050 counts); default 1")
+      ->type_name("X");
+  app.add_option("--json", json_, "write every figure as JSON")->type_name("OUT.json");
+  app.add_option("--plot", plot_,
+                 "SVG: raw, truth and output around a 100 deg/s turn and their integrated angle "
+                 "(static), or raw and output over the recording (--moving)")
+      ->type_name("OUT.svg");
+  app.add_flag("--moving", moving_, "the file is a real moving recording, without truth");
+  app.add_option("--start", start_,
+                 "leave out the rows before this time (s), so the prior window is a still part")
+      ->type_name("SECONDS");
+  flags_.add(app, tool_params::rate);
+  add_compensator_flags(flags_, app);
+}
+
+int MotionCommand::run() {
+  const CompensatorOptions chosen = compensator_options(flags_);
+  if (!(scale_ > 0)) throw Error("--scale must be positive");
+  if (!json_.empty()) check_output_path(json_, "--json", file_);
+  if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
+  Column col = read_column(file_, column_);
+  for (double& v : col.x) v /= scale_;
+  const double rate = rate_of(col, flags_.number(tool_params::rate));
+  if (start_ > 0) {
+    const std::size_t drop = static_cast<std::size_t>(std::lround(start_ * rate));
+    if (drop >= col.x.size()) throw Error("--start " + fmt(start_) + " s is past the end");
+    col.x.erase(col.x.begin(), col.x.begin() + static_cast<std::ptrdiff_t>(drop));
+  }
+  const std::size_t n_min = static_cast<std::size_t>(chosen.n_min);
+  if (col.x.size() <= n_min) {
+    throw Error(file_ + " has " + std::to_string(col.x.size()) +
+                " rows, not more than the prior window (--n-min " + std::to_string(n_min) + ")");
+  }
+  // The paper's fixed filter beside the chosen settings: the same options, adaptive none.
+  CompensatorOptions paper = chosen;
+  paper.adaptive = Adaptive::none;
+  // The paper's whole experiment (stream clip too), and its AR(1) baseline: what motion meets
+  // without a motion rule.
+  CompensatorOptions paper_clip = paper;
+  paper_clip.clip_apply = ClipApply::stream;
+  CompensatorOptions ar1 = chosen;
+  ar1.method = Method::ar1_kf;
+  nlohmann::json j;
+  j["file"] = file_;
+  j["column"] = column_;
+  j["rate_hz"] = rate;
+  j["n_min"] = n_min;
+  j["start_s"] = start_;
+  std::vector<plot::Panel> panels;
+
+  if (!moving_) {
+    const auto scenarios = motion::standard_scenarios(rate, col.x.size() - n_min);
+    if (scenarios.empty()) {
+      throw Error(file_ + ": " + std::to_string(col.x.size() - n_min) +
+                  " samples after the prior window are too few for any scenario (each needs "
+                  "about 30 s)");
+    }
+    Table t({"scenario", "rmse raw", "rmse", "rmse paper", "angle err", "angle paper", "angle clip",
+             "angle AR(1)", "rest ratio", "rest paper", "recovery s", "motion"});
+    for (const motion::Scenario& s : scenarios) {
+      std::vector<double> out_c, out_p;
+      const motion::Result c = motion::evaluate(s, col.x, chosen, rate, &out_c);
+      const motion::Result p = motion::evaluate(s, col.x, paper, rate, &out_p);
+      const motion::Result pc = motion::evaluate(s, col.x, paper_clip, rate);
+      const motion::Result a1 = motion::evaluate(s, col.x, ar1, rate);
+      const bool turn = std::any_of(s.motions.begin(), s.motions.end(),
+                                    [](const motion::Motion& m) { return m.angle != 0; });
+      t.add({s.name, fmt(c.rmse_raw), fmt(c.rmse_comp), fmt(p.rmse_comp),
+             turn ? pct(c.angle_error_pct) : "-", turn ? pct(p.angle_error_pct) : "-",
+             turn ? pct(pc.angle_error_pct) : "-", turn ? pct(a1.angle_error_pct) : "-",
+             fmt(c.rest_ratio, 3), fmt(p.rest_ratio, 3), fmt(c.recovery_s, 2),
+             std::to_string(c.motion_samples)});
+      nlohmann::json o;
+      o["scenario"] = s.name;
+      for (const auto& [key, r] : {std::pair{"chosen", &c}, std::pair{"paper", &p},
+                                   std::pair{"paper_stream_clip", &pc}, std::pair{"ar1_kf", &a1}}) {
+        o[key] = {{"rmse_raw", r->rmse_raw},
+                  {"rmse", r->rmse_comp},
+                  {"angle_error_pct", r->angle_error_pct},
+                  {"rest_ratio", r->rest_ratio},
+                  {"recovery_s", r->recovery_s},
+                  {"peak_ratio", r->peak_ratio},
+                  {"motion_samples", r->motion_samples}};
+      }
+      j["scenarios"].push_back(o);
+      if (s.name.find("peak 100") != std::string::npos && !plot_.empty()) {
+        // Around the turn: 1 s before to 3 s after, and the angle from the turn's start.
+        const motion::Motion& m = s.motions.front();
+        const std::size_t a =
+            m.begin > static_cast<std::size_t>(rate) ? m.begin - static_cast<std::size_t>(rate) : 0;
+        const std::size_t b = std::min(s.truth.size(), m.end + static_cast<std::size_t>(3 * rate));
+        const double bias = mean(std::span<const double>(col.x).subspan(0, n_min));
+        plot::Panel rp =
+            panel("rate around a 90-degree turn at 100 deg/s peak", "time (s)", "deg/s");
+        plot::Panel ap = panel("integrated angle (prior mean removed)", "time (s)", "deg");
+        plot::Series raw = series("raw", "#999999");
+        plot::Series tru = series("truth", "#000000", true);
+        plot::Series oc = series("adaptive motion", "#1f77b4");
+        plot::Series op = series("paper (none)", "#d62728");
+        plot::Series ar = series("raw", "#999999");
+        plot::Series at = series("truth", "#000000", true);
+        plot::Series ac = series("adaptive motion", "#1f77b4");
+        plot::Series apa = series("paper (none)", "#d62728");
+        plot::Panel ep =
+            panel("error against the truth (output - prior mean - true rate)", "time (s)", "deg/s");
+        plot::Series er = series("raw", "#999999");
+        plot::Series epp = series("paper (none)", "#d62728");
+        plot::Series ec = series("adaptive motion", "#1f77b4");
+        double th_r = 0, th_t = 0, th_c = 0, th_p = 0;
+        for (std::size_t k = a; k < b; ++k) {
+          const double x = static_cast<double>(k) / rate;
+          const double rw = col.x[n_min + k] + s.truth[k];
+          for (plot::Series* sr : {&raw, &tru, &oc, &op}) sr->x.push_back(x);
+          raw.y.push_back(rw - bias);
+          tru.y.push_back(s.truth[k]);
+          oc.y.push_back(out_c[n_min + k] - bias);
+          op.y.push_back(out_p[n_min + k] - bias);
+          for (plot::Series* sr : {&er, &epp, &ec}) sr->x.push_back(x);
+          er.y.push_back(rw - bias - s.truth[k]);
+          epp.y.push_back(out_p[n_min + k] - bias - s.truth[k]);
+          ec.y.push_back(out_c[n_min + k] - bias - s.truth[k]);
+          if (k >= m.begin) {
+            th_r += (rw - bias) / rate;
+            th_t += s.truth[k] / rate;
+            th_c += (out_c[n_min + k] - bias) / rate;
+            th_p += (out_p[n_min + k] - bias) / rate;
+          }
+          for (plot::Series* sr : {&ar, &at, &ac, &apa}) sr->x.push_back(x);
+          ar.y.push_back(th_r);
+          at.y.push_back(th_t);
+          ac.y.push_back(th_c);
+          apa.y.push_back(th_p);
+        }
+        rp.series = {raw, tru, op, oc};
+        ap.series = {ar, at, apa, ac};
+        ep.series = {er, epp, ec};
+        panels = {rp, ep, ap};
+      }
+    }
+    std::cout << t.str()
+              << "\nrmse: against the true rate during motion (deg/s); angle err: |integrated - "
+                 "true| / true, per turn, the worst; rest ratio: output/raw std at rest 2 s "
+                 "after motion; recovery: until the 1 s std is within 10% of rest; motion: "
+                 "samples judged as motion. 'paper': the same filter with adaptive none; 'clip': "
+                 "that with the stream clip too (the paper's experiment); 'AR(1)': the "
+                 "paper's baseline.\n";
+  } else {
+    const double bias = mean(std::span<const double>(col.x).subspan(0, n_min));
+    const double sigma = sample_std(std::span<const double>(col.x).subspan(0, n_min));
+    Table t({"settings", "still samples", "still ratio", "moving samples", "peak ratio",
+             "rms(out - raw) / rms(raw)", "lag", "judged motion"});
+    for (const auto& [name, o] : {std::pair<std::string, CompensatorOptions>{"chosen", chosen},
+                                  std::pair<std::string, CompensatorOptions>{"paper", paper}}) {
+      Compensator c(o);
+      std::vector<double> out(col.x.size());
+      for (std::size_t k = 0; k < col.x.size(); ++k) out[k] = c.push(col.x[k]);
+      const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.25 * rate));
+      std::vector<double> still_raw, still_out;
+      double peak_r = 0, peak_o = 0, se = 0, sr = 0;
+      std::size_t moving = 0;
+      for (std::size_t k = n_min; k < col.x.size(); ++k) {
+        const double e = col.x[k] - bias;
+        if (std::abs(e) > 10 * sigma) {
+          ++moving;
+          peak_r = std::max(peak_r, std::abs(e));
+          peak_o = std::max(peak_o, std::abs(out[k] - bias));
+          se += (out[k] - col.x[k]) * (out[k] - col.x[k]);
+          sr += e * e;
+          continue;
+        }
+        const std::size_t lo = k >= n_min + half ? k - half : n_min;
+        const std::size_t hi = std::min(col.x.size(), k + half + 1);
+        bool still = true;
+        for (std::size_t i = lo; i < hi && still; ++i)
+          still = std::abs(col.x[i] - bias) <= 4 * sigma;
+        if (still) {
+          still_raw.push_back(col.x[k]);
+          still_out.push_back(out[k]);
+        }
+      }
+      // The lag that best lines the output up with the raw rate.
+      int best_lag = 0;
+      double best = -1e300;
+      for (int lag = -20; lag <= 20; ++lag) {
+        double sum = 0;
+        for (std::size_t k = n_min + 20; k + 20 < col.x.size(); ++k) {
+          sum += (out[static_cast<std::size_t>(static_cast<long>(k) + lag)] - bias) *
+                 (col.x[k] - bias);
+        }
+        if (sum > best) {
+          best = sum;
+          best_lag = lag;
+        }
+      }
+      const double still_ratio =
+          still_raw.size() > 1 ? sample_std(still_out) / sample_std(still_raw) : NAN;
+      const double peak_ratio = peak_r > 0 ? peak_o / peak_r : NAN;
+      const double rel = sr > 0 ? std::sqrt(se / sr) : NAN;
+      const std::uint64_t judged = c.akf() ? c.akf()->motion_samples() : 0;
+      t.add({name == "chosen" ? "chosen" : "paper (none)", std::to_string(still_raw.size()),
+             fmt(still_ratio, 3), std::to_string(moving), fmt(peak_ratio, 4), fmt(rel, 3),
+             std::to_string(best_lag), std::to_string(judged)});
+      j[name] = {{"still_samples", still_raw.size()}, {"still_ratio", still_ratio},
+                 {"moving_samples", moving},          {"peak_ratio", peak_ratio},
+                 {"rms_out_minus_raw_rel", rel},      {"lag", best_lag},
+                 {"motion_samples", judged}};
+      if (!plot_.empty()) {
+        // The whole recording, a close-up of 1.5 s around its largest rate, and the output's
+        // difference from the raw rate there.
+        std::size_t top = n_min;
+        for (std::size_t k = n_min; k < col.x.size(); ++k)
+          if (std::abs(col.x[k] - bias) > std::abs(col.x[top] - bias)) top = k;
+        const std::size_t w = static_cast<std::size_t>(0.75 * rate);
+        const std::size_t a = top > n_min + w ? top - w : n_min;
+        const std::size_t b = std::min(col.x.size(), top + w);
+        if (panels.empty()) {
+          panels = {panel(column_ + ": raw and output over the recording", "time (s)", "deg/s"),
+                    panel("close-up around the largest rate", "time (s)", "deg/s"),
+                    panel("output - raw in the close-up", "time (s)", "deg/s")};
+          plot::Series raw = series("raw", "#999999"), near = series("raw", "#999999");
+          for (std::size_t k = 0; k < col.x.size(); ++k) {
+            raw.x.push_back(static_cast<double>(k) / rate);
+            raw.y.push_back(col.x[k]);
+            if (k < a || k >= b) continue;
+            near.x.push_back(static_cast<double>(k) / rate);
+            near.y.push_back(col.x[k]);
+          }
+          panels[0].series.push_back(raw);
+          panels[1].series.push_back(near);
+        }
+        const std::string label = name == "chosen" ? "adaptive motion" : "paper (none)";
+        const std::string color = name == "chosen" ? "#1f77b4" : "#d62728";
+        plot::Series so = series(label, color), sn = series(label, color),
+                     sd = series(label, color);
+        for (std::size_t k = 0; k < col.x.size(); ++k) {
+          so.x.push_back(static_cast<double>(k) / rate);
+          so.y.push_back(out[k]);
+          if (k < a || k >= b) continue;
+          sn.x.push_back(static_cast<double>(k) / rate);
+          sn.y.push_back(out[k]);
+          sd.x.push_back(static_cast<double>(k) / rate);
+          sd.y.push_back(out[k] - col.x[k]);
+        }
+        panels[0].series.push_back(so);
+        panels[1].series.push_back(sn);
+        panels[2].series.push_back(sd);
+      }
+    }
+    std::cout << t.str()
+              << "\nstill: the raw rate stays within 4 prior sigmas for 0.25 s either side; "
+                 "moving: more than 10 sigmas from the prior mean. peak ratio and rms: output "
+                 "against raw on the moving samples; lag: samples by which the output trails "
+                 "(correlation peak).\n";
+  }
+  if (!json_.empty()) {
+    make_parent_dirs(json_);
+    AtomicFile f(json_);
+    f.write(j.dump(1) + "\n");
+    f.commit();
+  }
+  if (!plot_.empty() && !panels.empty()) {
+    make_parent_dirs(plot_);
+    AtomicFile f(plot_);
+    f.write(plot::render_svg(file_ + ": " + column_, panels));
+    f.commit();
+  }
+  return 0;
+}
+
+}  // namespace driftflow::cli

@@ -1,0 +1,209 @@
+// adaptive: motion, the default: motion passes through, rest is compensated, the store keeps
+// rest only; and the harness targets on real resting noise with known motion added
+// (stages/report/motion_eval.hpp, docs/MOTION.md).
+#include <cmath>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include <driftflow/akf_psr.hpp>
+#include <driftflow/compensator.hpp>
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
+
+#include "report/motion_eval.hpp"
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+// White noise with unit variance in normalised units, as a resting gyro's.
+std::vector<double> rest_noise(std::size_t n, std::uint64_t seed) {
+  test::Noise noise(seed);
+  std::vector<double> x(n);
+  for (double& v : x) v = 0.1 * noise.normal();
+  return x;
+}
+
+AkfPsrOptions motion_options() {
+  AkfPsrOptions o;
+  o.tau = 2;
+  o.m = 2;
+  o.adaptive = Adaptive::motion;
+  return o;
+}
+
+std::vector<double> mpu_gx_dps() {
+  auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb");
+  for (double& v : x) v /= 131;  // LSB per deg/s
+  return x;
+}
+
+}  // namespace
+
+TEST_CASE("motion: the default everywhere, and the paper mode stays none") {
+  CHECK(CompensatorOptions{}.adaptive == Adaptive::motion);
+  CHECK(AkfPsrOptions{}.adaptive == Adaptive::motion);
+  CHECK(choice_name(akf_params::adaptive, Adaptive::none) == "none");
+}
+
+TEST_CASE("motion: a sample far off the rest level passes through unchanged and is counted") {
+  const std::vector<double> prior = rest_noise(1000, 1);
+  AkfPsr f(prior, motion_options());
+  const std::vector<double> rest = rest_noise(200, 2);
+  for (double z : rest) f.update(z);
+  const std::uint64_t before = f.motion_samples();
+  // A turn: 30 samples at 50 sigma.
+  for (int i = 0; i < 30; ++i) CHECK(f.update(5.0 + 0.01 * i) == 5.0 + 0.01 * i);
+  CHECK(f.moving());
+  CHECK(f.motion_samples() == before + 30);
+  CHECK(f.motion_episodes() >= 1);
+}
+
+TEST_CASE("motion: compensation resumes after rest_hold samples at the rest level") {
+  const std::vector<double> prior = rest_noise(1000, 3);
+  AkfPsrOptions o = motion_options();
+  o.rest_hold = 10;
+  AkfPsr f(prior, o);
+  for (int i = 0; i < 50; ++i) f.update(5.0);  // moving
+  REQUIRE(f.moving());
+  const std::vector<double> rest = rest_noise(40, 4);
+  // The first rest_hold samples at rest still pass through (the lane is not yet judged still).
+  for (int i = 0; i < 9; ++i)
+    CHECK(f.update(rest[static_cast<std::size_t>(i)]) == rest[static_cast<std::size_t>(i)]);
+  CHECK(f.moving());
+  // The tenth ends the motion, and it and the rest are filtered again: not the raw values.
+  int filtered = 0;
+  for (int i = 9; i < 40; ++i)
+    filtered += f.update(rest[static_cast<std::size_t>(i)]) != rest[static_cast<std::size_t>(i)];
+  CHECK_FALSE(f.moving());
+  CHECK(filtered == 31);
+}
+
+TEST_CASE("motion: a motion longer than the store leaves rest compensation as it was") {
+  // n_max = the prior's 1000 values. Had the 3000 motion samples entered the store, the
+  // library would hold nothing of rest right after the motion, and its predictions would be
+  // those of the motion. They do not enter it: right after the motion, the output at rest is as
+  // much smaller than the raw noise as before.
+  const std::vector<double> prior = rest_noise(1000, 5);
+  AkfPsr a(prior, motion_options()), b(prior, motion_options());
+  for (int i = 0; i < 3000; ++i) b.update(3.0 + std::sin(i * 0.01));
+  REQUIRE(b.motion_samples() == 3000);
+  const std::vector<double> rest = rest_noise(2000, 6);
+  std::vector<double> out_a, out_b, in;
+  for (std::size_t i = 0; i < rest.size(); ++i) {
+    const double ya = a.update(rest[i]), yb = b.update(rest[i]);
+    if (i < 10 || i >= 210) continue;  // the 200 samples after rest_hold
+    in.push_back(rest[i]);
+    out_a.push_back(ya);
+    out_b.push_back(yb);
+  }
+  const double ratio_a = sample_std(out_a) / sample_std(in);
+  const double ratio_b = sample_std(out_b) / sample_std(in);
+  CAPTURE(ratio_a);
+  CAPTURE(ratio_b);
+  CHECK(ratio_a < 0.8);  // the filter compensates white noise at all
+  CHECK(std::abs(ratio_b - ratio_a) < 0.02);
+  CHECK(std::abs(mean(out_b) - mean(out_a)) < 0.01);  // and around the same level
+}
+
+TEST_CASE("motion error: the stream clip would cap motion, so the pair is refused") {
+  CompensatorOptions o;
+  o.clip_apply = ClipApply::stream;
+  CHECK_THROWS_WITH_AS(Compensator{o},
+                       doctest::Contains("adaptive = motion lets motion through, but clip_apply "
+                                         "= stream caps every sample"),
+                       Error);
+  o.adaptive = Adaptive::none;  // the paper's experiment
+  CHECK_NOTHROW(Compensator{o});
+}
+
+TEST_CASE("motion: turns on the shipped MPU-6050's resting noise meet the targets") {
+  // Targets (docs/MOTION.md): each turn's integrated angle within 1%, the rest std at most 0.6
+  // of the raw one. RMSE and recovery are held to what docs/MOTION.md states: at most 5% above
+  // the raw RMSE during motion, back to rest within 2 s.
+  const std::vector<double> x = mpu_gx_dps();
+  const CompensatorOptions o;  // the defaults
+  const auto scenarios = motion::standard_scenarios(100, x.size() - 5000);
+  REQUIRE(scenarios.size() == 12);
+  for (const motion::Scenario& s : scenarios) {
+    const motion::Result r = motion::evaluate(s, x, o, 100);
+    CAPTURE(s.name);
+    CHECK(r.angle_error_pct <= 1.0);
+    CHECK(r.rest_ratio <= 0.6);
+    CHECK(r.rmse_comp <= 1.05 * r.rmse_raw);
+    CHECK(r.recovery_s <= 2.0);
+    CHECK(r.peak_ratio == doctest::Approx(1).epsilon(0.02));  // no shrinkage of the peaks
+    CHECK(r.motion_samples > 0);
+  }
+}
+
+TEST_CASE(
+    "motion: the paper's fixed filter fails the same harness, which is why it is not the default") {
+  // The contrast that motivates the rule: with the stream clip (the paper's experiment) a
+  // 90-degree turn integrates to a few degrees; without it the RMSE during fast motion is many
+  // times the raw one.
+  const std::vector<double> x = mpu_gx_dps();
+  CompensatorOptions paper;
+  paper.adaptive = Adaptive::none;
+  CompensatorOptions clip = paper;
+  clip.clip_apply = ClipApply::stream;
+  const auto scenarios = motion::standard_scenarios(100, x.size() - 5000);
+  const motion::Scenario& fast = scenarios[3];  // peak 100 deg/s
+  REQUIRE(fast.name == "turn 90 deg, peak 100 deg/s");
+  CHECK(motion::evaluate(fast, x, clip, 100).angle_error_pct > 90);
+  const motion::Result p = motion::evaluate(fast, x, paper, 100);
+  CHECK(p.rmse_comp > 5 * p.rmse_raw);
+}
+
+TEST_CASE("motion: the ADIS16405 recording's resting noise meets the targets too") {
+  if (!test::need_shared("the ADIS16405 recording (its licence forbids shipping it)")) return;
+  const std::vector<double> x = test::read_column(
+      *test::shared_dir() + "/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv",
+      "gx_dps", 40000);
+  const CompensatorOptions o;
+  for (const motion::Scenario& s : motion::standard_scenarios(100, x.size() - 5000)) {
+    const motion::Result r = motion::evaluate(s, x, o, 100);
+    CAPTURE(s.name);
+    CHECK(r.angle_error_pct <= 1.0);
+    CHECK(r.rest_ratio <= 0.6);
+    CHECK(r.rmse_comp <= 1.05 * r.rmse_raw);
+    CHECK(r.recovery_s <= 2.0);
+  }
+}
+
+TEST_CASE("motion: the report counts the samples judged as motion per lane") {
+  const std::string dir = test::temp_dir("motion-report");
+  // The shipped recording's gx with a 30 deg/s step (3930 LSB) for rows 7000..7299.
+  const auto cols = test::read_csv(test::repo("pipelines/data/mpu6050_static_test.csv"));
+  std::string csv = "t_s,gx,gy\n";
+  for (std::size_t k = 0; k < cols[0].size(); ++k) {
+    const double step = k >= 7000 && k < 7300 ? 3930 : 0;
+    csv += std::to_string(cols[0][k]) + "," + std::to_string(cols[1][k] + step) + "," +
+           std::to_string(cols[2][k]) + "\n";
+  }
+  test::write_file(dir + "/d.csv", csv);
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: m\nsources: [{type: file, path: d.csv, device: imu}]\n"
+                   "stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, "
+                   "m: 2}, {type: akf}]\nsinks: [{type: csv, path: o.csv}, {type: report, path: "
+                   "r, svg: \"\"}]\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  std::ifstream f(dir + "/r/report.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  const auto gx = j["lanes"]["imu.gx"]["motion_samples"].get<long long>();
+  CHECK(gx >= 300);
+  CHECK(gx <= 300 + 10 + 20);  // the step, rest_hold after it, and a few false alarms at most
+  CHECK(j["lanes"]["imu.gy"]["motion_samples"].get<long long>() <= 20);
+  // The step passed through: the outputs are the inputs there.
+  std::vector<std::string> names;
+  const auto out = test::read_csv(dir + "/o.csv", &names);
+  REQUIRE(names[3] == "gx_comp");
+  for (std::size_t k = 7000; k < 7300; ++k)
+    REQUIRE(out[3][k] == doctest::Approx(out[1][k]).epsilon(1e-12));
+}
