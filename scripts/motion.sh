@@ -25,6 +25,12 @@ if [ -f "$adis" ]; then
   head -n 40001 "$adis" >"$json/adis16405_imu1_first40000.csv"
   "$tool" motion "$json/adis16405_imu1_first40000.csv" --column gx_dps --json "$json/adis16405.json"
 fi
+memsense="$shared/data/memsense_ansfl_rapidgyrocal/memsense_test_rec00.csv"
+if [ -f "$memsense" ]; then
+  echo
+  echo "## Known motion on the Memsense MS-IMU3025's resting noise (rec00 ch0, 250 Hz, shared)"
+  "$tool" motion "$memsense" --column ch0_dps --json "$json/memsense.json"
+fi
 
 for c in gx_dps gy_dps gz_dps; do
   echo

@@ -13,6 +13,8 @@
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
 
 #include "report/motion_eval.hpp"
 #include "support.hpp"
@@ -21,7 +23,7 @@ using namespace driftflow;
 
 namespace {
 
-// White noise with unit variance in normalised units, as a resting gyro's.
+// White noise of std 0.1 in normalised units, as a resting gyro's after the normaliser.
 std::vector<double> rest_noise(std::size_t n, std::uint64_t seed) {
   test::Noise noise(seed);
   std::vector<double> x(n);
@@ -45,10 +47,17 @@ std::vector<double> mpu_gx_dps() {
 
 }  // namespace
 
-TEST_CASE("motion: the default everywhere, and the paper mode stays none") {
+TEST_CASE("motion: the default everywhere; the paper's experiment names none") {
   CHECK(CompensatorOptions{}.adaptive == Adaptive::motion);
   CHECK(AkfPsrOptions{}.adaptive == Adaptive::motion);
-  CHECK(choice_name(akf_params::adaptive, Adaptive::none) == "none");
+  // The reproduction settings keep the paper's fixed filter.
+  const PipelineSpec spec =
+      load_pipeline(test::repo("pipelines/mpu6050_paper.yaml"), builtin_stages());
+  const StageConfig& akf = spec.stages.back();
+  REQUIRE(akf.type->name == "akf");
+  CHECK(akf.values.choice_as<Adaptive>(akf_params::adaptive) == Adaptive::none);
+  CHECK(test::read_file(test::repo("scripts/demo.sh")).find("--adaptive none") !=
+        std::string::npos);
 }
 
 TEST_CASE("motion: a sample far off the rest level passes through unchanged and is counted") {
@@ -91,7 +100,7 @@ TEST_CASE("motion: a motion longer than the store leaves rest compensation as it
   // much smaller than the raw noise as before.
   const std::vector<double> prior = rest_noise(1000, 5);
   AkfPsr a(prior, motion_options()), b(prior, motion_options());
-  for (int i = 0; i < 3000; ++i) b.update(3.0 + std::sin(i * 0.01));
+  for (int i = 0; i < 3000; ++i) b.update(3.0 + std::sin(i * 0.2));  // never steady
   REQUIRE(b.motion_samples() == 3000);
   const std::vector<double> rest = rest_noise(2000, 6);
   std::vector<double> out_a, out_b, in;
@@ -109,6 +118,70 @@ TEST_CASE("motion: a motion longer than the store leaves rest compensation as it
   CHECK(ratio_a < 0.8);  // the filter compensates white noise at all
   CHECK(std::abs(ratio_b - ratio_a) < 0.02);
   CHECK(std::abs(mean(out_b) - mean(out_a)) < 0.01);  // and around the same level
+}
+
+TEST_CASE("motion: a bias that moved during a motion becomes the rest level again") {
+  // Rest at 0, a motion, then rest at 0.6: 6 sigma off the old level, so the level test alone
+  // would keep the lane moving for ever. A steady window (a tenth of the prior, 100 samples)
+  // at the new level makes it the rest level, and compensation resumes around it.
+  const std::vector<double> prior = rest_noise(1000, 11);
+  AkfPsr f(prior, motion_options());
+  for (int i = 0; i < 100; ++i) f.update(5.0 + std::sin(i * 0.3));
+  REQUIRE(f.moving());
+  const std::vector<double> rest = rest_noise(1000, 12);
+  std::vector<double> in, out;
+  for (std::size_t i = 0; i < rest.size(); ++i) {
+    const double y = f.update(0.6 + rest[i]);
+    if (i >= 300) {
+      in.push_back(0.6 + rest[i]);
+      out.push_back(y);
+    }
+  }
+  CHECK_FALSE(f.moving());
+  CHECK(f.motion_samples() < 100 + 200);                   // rested again within 200 samples
+  CHECK(sample_std(out) < 0.8 * sample_std(in));           // compensated
+  CHECK(mean(out) == doctest::Approx(0.6).epsilon(0.05));  // around the new level
+}
+
+TEST_CASE("motion: a long phase vector is free of motion before compensation resumes") {
+  // tau 10, m 3: a phase vector spans 21 samples, more than rest_hold (10). Resuming before
+  // they are all at rest would feed motion into the first update (a spike stored for good).
+  AkfPsrOptions o = motion_options();
+  o.tau = 10;
+  o.m = 3;
+  const std::vector<double> prior = rest_noise(2000, 13);
+  AkfPsr f(prior, o);
+  for (int i = 0; i < 200; ++i) f.update(50.0);
+  const std::vector<double> rest = rest_noise(1500, 14);
+  double worst = 0;
+  std::uint64_t episodes_after = 0;
+  const std::uint64_t episodes = f.motion_episodes();
+  for (double z : rest) worst = std::max(worst, std::abs(f.update(z)));
+  episodes_after = f.motion_episodes() - episodes;
+  CHECK(worst < 0.6);  // within 6 sigma of rest: no output of the motion
+  CHECK(episodes_after <= 1);
+  CHECK_FALSE(f.moving());
+}
+
+TEST_CASE("motion: a missing sample while moving leaves the store and P alone") {
+  const std::vector<double> prior = rest_noise(1000, 15);
+  AkfPsr a(prior, motion_options()), b(prior, motion_options());
+  for (AkfPsr* f : {&a, &b}) {
+    for (int i = 0; i < 50; ++i) f->update(5.0 + 0.3 * std::sin(i * 0.7));
+  }
+  const Eigen::MatrixXd P = b.state_covariance();
+  b.predict_only();  // a gap in the middle of the motion
+  CHECK(b.state_covariance() == P);
+  CHECK(b.moving());
+  // Both rest again on the same samples; with the gap stored nowhere, their outputs agree
+  // once the measurement histories are the same again.
+  const std::vector<double> rest = rest_noise(400, 16);
+  double worst = 0;
+  for (std::size_t i = 0; i < rest.size(); ++i) {
+    const double ya = a.update(rest[i]), yb = b.update(rest[i]);
+    if (i >= 20) worst = std::max(worst, std::abs(ya - yb));
+  }
+  CHECK(worst < 1e-12);
 }
 
 TEST_CASE("motion error: the stream clip would cap motion, so the pair is refused") {

@@ -181,7 +181,7 @@ int MotionCommand::run() {
                   "about 30 s)");
     }
     Table t({"scenario", "rmse raw", "rmse", "rmse paper", "angle err", "angle paper", "angle clip",
-             "angle AR(1)", "rest ratio", "rest paper", "recovery s", "motion"});
+             "angle AR(1)", "rest ratio", "rest paper", "resume s", "recovery s", "motion"});
     for (const motion::Scenario& s : scenarios) {
       std::vector<double> out_c, out_p;
       const motion::Result c = motion::evaluate(s, col.x, chosen, rate, &out_c);
@@ -193,7 +193,7 @@ int MotionCommand::run() {
       t.add({s.name, fmt(c.rmse_raw), fmt(c.rmse_comp), fmt(p.rmse_comp),
              turn ? pct(c.angle_error_pct) : "-", turn ? pct(p.angle_error_pct) : "-",
              turn ? pct(pc.angle_error_pct) : "-", turn ? pct(a1.angle_error_pct) : "-",
-             fmt(c.rest_ratio, 3), fmt(p.rest_ratio, 3), fmt(c.recovery_s, 2),
+             fmt(c.rest_ratio, 3), fmt(p.rest_ratio, 3), fmt(c.resume_s, 2), fmt(c.recovery_s, 2),
              std::to_string(c.motion_samples)});
       nlohmann::json o;
       o["scenario"] = s.name;
@@ -204,6 +204,7 @@ int MotionCommand::run() {
                   {"angle_error_pct", r->angle_error_pct},
                   {"rest_ratio", r->rest_ratio},
                   {"recovery_s", r->recovery_s},
+                  {"resume_s", r->resume_s},
                   {"peak_ratio", r->peak_ratio},
                   {"motion_samples", r->motion_samples}};
       }
@@ -264,8 +265,9 @@ int MotionCommand::run() {
     }
     std::cout << t.str()
               << "\nrmse: against the true rate during motion (deg/s); angle err: |integrated - "
-                 "true| / true, per turn, the worst; rest ratio: output/raw std at rest 2 s "
-                 "after motion; recovery: until the 1 s std is within 10% of rest; motion: "
+                 "true| / true, per turn, the worst; rest ratio: output/raw std at rest before "
+                 "and 2 s after motion; resume: until the first output that is not the input; "
+                 "recovery: until the 1 s std is at most 10% above rest; motion: "
                  "samples judged as motion. 'paper': the same filter with adaptive none; 'clip': "
                  "that with the stream clip too (the paper's experiment); 'AR(1)': the "
                  "paper's baseline.\n";

@@ -17,11 +17,17 @@
 //   output = last component of X+, appended to the store.
 // adaptive: motion (the default; driftflow's own rule, docs/MOTION.md). The model only knows
 // rest, so each new measurement is tested against it before it is used:
-//   nu = z_{k+1} - X-_m,  s = P-_mm + R_mm,  d^2 = nu^2 / s   (chi-square, 1 dof, at rest)
-//   at rest, d^2 > motion_gate: the lane is moving. While moving, the output is the measurement
-//   itself, which also enters the store (so the phase point follows the motion and the next
-//   prediction is made from it), and P is left as it was. The lane rests again once rest_hold
-//   measurements in a row pass the same test; then P = P_0 and the filter goes on.
+//   nu = z_{k+1} - X-_m,  s = P-_mm + R_mm: motion if nu^2 > motion_gate s   (the innovation)
+//   motion if (z_{k+1} - level)^2 > motion_gate r                        (the rest level)
+// with level the mean of the normalised prior, then followed by the outputs at rest
+// (level += (out - level) / n_max). While moving the output is the measurement itself, nothing
+// enters the store (the library keeps only the dynamics of rest), and P is left as it was; a
+// missing sample changes nothing either. The lane rests again once max(rest_hold, span + 1)
+// measurements in a row are at the rest level, so that no phase vector holds motion; then
+// P = P_0. A window of max(50, n_prior / 10) inputs that is steady (variance <= 2 r) but off the
+// level makes that the new rest level (a bias that moved, or a constant rotation, which a gyro
+// cannot tell from one): the filter then works on z - offset, until z is back at the level of
+// offset 0.
 // Defaults (spec section 5): R = r I with r = sample variance of the normalised prior;
 // Q = q I with q = residual variance of an AR(1) least-squares fit of the demeaned normalised
 // prior; P_0 = r I.

@@ -22,7 +22,7 @@ struct AkfPsr::Impl {
   virtual double r_now() const = 0;
   virtual Eigen::MatrixXd r_matrix() const = 0;
   virtual Eigen::MatrixXd p_matrix() const = 0;
-  std::uint64_t motion_samples = 0, motion_episodes = 0;
+  std::uint64_t motion_samples = 0, motion_episodes = 0, relevels = 0;
   bool moving = false;
 };
 
@@ -47,44 +47,50 @@ class Filter final : public AkfPsr::Impl {
     double sum = 0;
     for (double y : prior) sum += y;
     level_ = sum / static_cast<double>(prior.size());
+    last_z_ = prior.back();
+    // A tenth of the prior: longer than the steady part of any turn of the harness, short
+    // enough that a lane whose bias moved during a motion rests again within seconds.
+    window_.assign(std::max<std::size_t>(50, prior.size() / 10), 0.0);
     r_lo_ = o.r / o.r_bound;
     r_hi_ = o.r * o.r_bound;
   }
 
   double update(double z) override {
+    if (o_.adaptive == Adaptive::motion) return update_motion(z);
     Mat A;
     Vec x_pred;
     predict(A, x_pred);
-    Mat P_pred = A * P_ * A.transpose() + Q_;  // eq. 23
+    const Mat P_pred = A * P_ * A.transpose() + Q_;  // eq. 23
     push_z(z);
-    if (o_.adaptive == Adaptive::motion) {
-      // Two tests with the same gate: can the rest model explain z (its innovation), and is z
-      // at the rest level at all (a gyro at rest measures its bias plus noise)?
-      const double nu_m = z - x_pred(M - 1);
-      const double s = P_pred(M - 1, M - 1) + R_(M - 1, M - 1);
-      const bool unexplained = nu_m * nu_m > o_.motion_gate * s;
-      const double off = z - level_;
-      const bool off_level = off * off > o_.motion_gate * o_.r;
-      if (!moving && (unexplained || off_level)) {
-        moving = true;
-        ++motion_episodes;
-        rest_run_ = 0;
-      } else if (moving) {
-        rest_run_ = off_level ? 0 : rest_run_ + 1;
-        if (rest_run_ >= o_.rest_hold) {
-          // Rest again: the state estimate is stale, start it afresh from P_0.
-          moving = false;
-          P_ = o_.p0 * Mat::Identity();
-          P_pred = A * P_ * A.transpose() + Q_;
-        }
-      }
-      if (moving) {
-        // Motion passes. Nothing enters the store: the library keeps the dynamics of rest, so
-        // compensation resumes from it as soon as the lane rests; P waits too.
-        ++motion_samples;
-        return z;
-      }
+    return correct(x_pred, P_pred);
+  }
+
+  double predict_only() override {
+    Mat A;
+    Vec x_pred;
+    predict(A, x_pred);
+    if (moving) {
+      // No measurement while moving: the motion goes on as far as anyone knows. The history
+      // repeats the last measurement; the store and P wait for rest, as for a measured one.
+      push_z(last_z_);
+      ++motion_samples;
+      return last_z_ + offset_;
     }
+    P_ = A * P_ * A.transpose() + Q_;
+    const double out = x_pred(M - 1);
+    push_z(out);
+    model_.push(out);
+    return out + offset_;
+  }
+
+  double r_now() const override { return R_.trace() / M; }
+  Eigen::MatrixXd r_matrix() const override { return R_; }
+  Eigen::MatrixXd p_matrix() const override { return P_; }
+
+ private:
+  // The Kalman update with the measurement history (eqs. 24-27); stores the output and returns
+  // it plus the offset.
+  double correct(const Vec& x_pred, const Mat& P_pred) {
     const Vec nu = measurement() - x_pred;  // innovation
     if (o_.adaptive == Adaptive::sage_husa) adapt_r(nu, P_pred);
     // K = P- (P- + R)^-1 (eq. 24). P- and S are symmetric, so K^T = S^-1 P-.
@@ -97,25 +103,86 @@ class Filter final : public AkfPsr::Impl {
     model_.push(out);  // the compensated value is the next a-priori value
     // The rest level follows slow bias changes, with the memory of the store.
     level_ += (out - level_) / static_cast<double>(o_.n_max);
-    return out;
+    return out + offset_;
   }
 
-  double predict_only() override {
+  // adaptive: motion (include/driftflow/akf_psr.hpp, docs/MOTION.md). The filter works in
+  // coordinates y = z - offset, where the offset is the shift of the rest level found after a
+  // motion (0 until then).
+  double update_motion(double z) {
     Mat A;
     Vec x_pred;
     predict(A, x_pred);
-    P_ = A * P_ * A.transpose() + Q_;
-    const double out = x_pred(M - 1);
-    push_z(out);
-    model_.push(out);
-    return out;
+    Mat P_pred = A * P_ * A.transpose() + Q_;
+    last_z_ = z - offset_;
+    push_window(z);
+    const double g = o_.motion_gate;
+    // Is y at the rest level at all (a gyro at rest measures its bias plus noise)?
+    auto off_level = [&](double y) { return (y - level_) * (y - level_) > g * o_.r; };
+    if (!moving) {
+      // ... and can the rest model explain it (its innovation)?
+      const double nu_m = last_z_ - x_pred(M - 1);
+      const double s = P_pred(M - 1, M - 1) + R_(M - 1, M - 1);
+      if (nu_m * nu_m > g * s || off_level(last_z_)) {
+        moving = true;
+        ++motion_episodes;
+        rest_run_ = 0;
+      }
+    } else {
+      // Steady for a whole window, but at another level: the bias has moved (or the device
+      // turns at a constant rate, which a gyro cannot tell from a bias). That level becomes
+      // the rest level, by a shift of the filter's coordinates, and the lane can rest again.
+      if (window_n_ == window_.size()) {
+        const double n = static_cast<double>(window_n_);
+        const double mean = window_sum_ / n;
+        const double var = (window_sq_ - n * mean * mean) / (n - 1);
+        if (var <= kSteady * o_.r && off_level(mean - offset_)) {
+          offset_ = mean - level_;
+          last_z_ = z - offset_;
+          ++relevels;
+          rest_run_ = 0;
+        }
+      }
+      // Back at the level from before a shift (a constant-rate turn that ended): home again.
+      if (offset_ != 0 && !off_level(z)) {
+        offset_ = 0;
+        last_z_ = z;
+      }
+      rest_run_ = off_level(last_z_) ? 0 : rest_run_ + 1;
+      // At rest again once rest_hold samples, and a whole phase vector of them (span + 1),
+      // are at the rest level: the measurement history then holds no motion.
+      if (rest_run_ >= std::max(o_.rest_hold, span_ + 1)) {
+        moving = false;
+        P_ = o_.p0 * Mat::Identity();  // the state estimate is stale: start afresh
+        P_pred = A * P_ * A.transpose() + Q_;
+      }
+    }
+    push_z(last_z_);
+    if (moving) {
+      // Motion passes. Nothing enters the store: the library keeps the dynamics of rest, so
+      // compensation resumes from it as soon as the lane rests; P waits too.
+      ++motion_samples;
+      return z;
+    }
+    return correct(x_pred, P_pred);
   }
 
-  double r_now() const override { return R_.trace() / M; }
-  Eigen::MatrixXd r_matrix() const override { return R_; }
-  Eigen::MatrixXd p_matrix() const override { return P_; }
+  // The last inputs, for the steadiness test, with their running sums (a window of rest noise
+  // in normalised units is O(1), so the sums lose nothing that matters over 50 samples).
+  void push_window(double z) {
+    if (window_n_ == window_.size()) {
+      const double old = window_[window_next_];
+      window_sum_ -= old;
+      window_sq_ -= old * old;
+    } else {
+      ++window_n_;
+    }
+    window_[window_next_] = z;
+    window_sum_ += z;
+    window_sq_ += z * z;
+    window_next_ = (window_next_ + 1) % window_.size();
+  }
 
- private:
   // Neighbours, transition and prediction (eqs. 18-22).
   void predict(Mat& A, Vec& x_pred) {
     // The prediction depends on the store only: made once per value pushed.
@@ -199,8 +266,16 @@ class Filter final : public AkfPsr::Impl {
   std::vector<double> z_;  // the last span + 1 normalised measurements, a ring
   std::uint64_t z_count_ = 0;
   Mat P_, Q_, R_;
-  int rest_run_ = 0;  // motion: measurements in a row at the rest level while moving
-  double level_ = 0;  // motion: the rest level (bias), normalised
+  // The variance of a steady window, in units of r: a window of 50 or more samples of rest
+  // noise exceeds 2 r with probability below 1e-4 (chi-square, 49 dof).
+  static constexpr double kSteady = 2.0;
+  int rest_run_ = 0;            // motion: measurements in a row at the rest level while moving
+  double level_ = 0;            // motion: the rest level (bias), in filter coordinates
+  double offset_ = 0;           // motion: normalised input minus filter coordinates
+  double last_z_ = 0;           // motion: the last measurement, in filter coordinates
+  std::vector<double> window_;  // motion: the last max(50, n_prior / 10) inputs, a ring
+  std::size_t window_n_ = 0, window_next_ = 0;
+  double window_sum_ = 0, window_sq_ = 0;
   bool pred_valid_ = false;
   std::uint64_t pred_count_ = 0;  // the store's count when the cached prediction was made
   Mat A_cache_;

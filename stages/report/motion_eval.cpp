@@ -141,7 +141,8 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
     const std::size_t stop = std::min(next, m.end + static_cast<std::size_t>(rate));
     double angle = 0;
     for (std::size_t k = m.begin; k < stop; ++k) angle += (out[k] - bias) * dt;
-    r.angle_error_pct = std::max(r.angle_error_pct, 100 * std::abs(angle - m.angle) / m.angle);
+    r.angle_error_pct =
+        std::max(r.angle_error_pct, 100 * std::abs(angle - m.angle) / std::abs(m.angle));
   }
 
   // Rest after recovery: at least 2 s after any motion, and before the first.
@@ -170,6 +171,15 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
     const std::size_t end = s.motions[i].end;
     const std::size_t next = i + 1 < s.motions.size() ? s.motions[i + 1].begin : s.truth.size();
     if (next <= end) continue;  // motions back to back: no rest between them to recover in
+    // Compensation resumes at the first sample after the motion that is not passed through.
+    double resumed = static_cast<double>(next - end) * dt;
+    for (std::size_t t = end; t < next; ++t) {
+      if (out[t] != raw[t]) {
+        resumed = static_cast<double>(t - end) * dt;
+        break;
+      }
+    }
+    r.resume_s = std::max(r.resume_s, resumed);
     double recovered = static_cast<double>(next - end) * dt;  // not within the rest: all of it
     for (std::size_t t = end; t + w <= next; ++t) {
       if (sample_std(std::span<const double>(out).subspan(t, w)) <= 1.1 * steady) {

@@ -12,9 +12,13 @@
 //   angle:      sum e dt from the start of a turn to 1 s after its end (or to the next motion,
 //               if sooner), against the true angle (100 |angle - true| / |true| %); the extra
 //               second catches any lag
-//   rest ratio: std(output) / std(raw) over the rest samples at least 2 s after any motion
+//   rest ratio: std(output) / std(raw) over the rest samples before the first motion and at
+//               least 2 s after any motion
+//   resume:     the time from the end of a motion to the first output that is not the input
+//               (compensation has resumed)
 //   recovery:   the time from the end of a motion to the first t at which the std of e over
-//               [t, t + 1 s] is within 10% of its value over the rest before the first motion
+//               [t, t + 1 s] is at most 10% above its value over the rest before the first
+//               motion
 //
 // Threading: plain functions over values; safe from any thread.
 #pragma once
@@ -43,7 +47,7 @@ struct Scenario {
 // The standard set at `rate` Hz, each fitting in `samples` samples after the prior: single
 // 90-degree turns (raised-cosine rate) at peak rates 10, 20, 50, 100 and 200 deg/s;
 // back-and-forth turns; a rate step; sinusoids at 0.2, 0.5, 1, 2 and 5 Hz. Each starts with
-// 5 s of rest and ends with at least 10 s of it. Scenarios longer than `samples` are left out.
+// 5 s of rest and ends with at least 12 s of it. Scenarios longer than `samples` are left out.
 std::vector<Scenario> standard_scenarios(double rate, std::size_t samples);
 
 struct Result {
@@ -52,6 +56,7 @@ struct Result {
   double angle_error_pct = 0;          // the largest over the scenario's turns and steps; 0 if none
   double rest_ratio = 0;               // std(output) / std(raw), rest after recovery
   double recovery_s = 0;               // the largest over the scenario's motions
+  double resume_s = 0;                 // end of a motion to the first sample not passed through
   double peak_ratio = 0;               // max |e| / max |truth| during the motions
   std::uint64_t motion_samples = 0;    // judged as motion by the filter (adaptive: motion)
 };
