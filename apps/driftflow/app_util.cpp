@@ -9,10 +9,40 @@
 #include <stdexcept>
 #include <unistd.h>
 
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
+
+#include "source_file/file_source.hpp"
+
 namespace driftflow::cli {
 
 bool is_terminal(std::FILE* f) {
   return ::isatty(::fileno(f)) == 1;
+}
+
+ColumnValues read_column(const std::string& file, const std::string& column, double scale,
+                         std::uint64_t max_rows, const std::string& time) {
+  StageConfig src;
+  src.type = builtin_stages().find(StageKind::source, "file");
+  src.values = ParamValues(src.type->params);
+  src.values.set(file_params::path, file);
+  src.values.set(file_params::columns, std::vector<std::string>{column});
+  if (!time.empty()) src.values.set(file_params::time, time);
+  src.values.set(file_params::scale, scale);
+  if (max_rows > 0) src.values.set(file_params::max_rows, static_cast<double>(max_rows));
+  src.values.set(file_params::bad_rows,
+                 static_cast<double>(choice_index(file_params::bad_rows, "fail")));
+  SourceContext ctx;
+  ctx.n_min = max_rows;
+  ctx.chunk_rows = 65536;
+  const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
+  ColumnValues out;
+  out.period = std::numeric_limits<double>::quiet_NaN();
+  for (Chunk c; source->next(c); c = Chunk{}) {
+    for (const Sample& s : c.lanes[0]) out.values.push_back(s.value);
+    if (std::isfinite(c.period)) out.period = c.period;
+  }
+  return out;
 }
 
 Progress::Progress(std::string label, std::uint64_t total, bool enabled)

@@ -20,6 +20,17 @@ namespace driftflow::cli {
 
 bool is_terminal(std::FILE* f);
 
+// One column of a CSV file read through the file source, so that a bad cell is an error naming
+// file, line and column as in a pipeline: the values divided by `scale`, at most `max_rows` (0 =
+// all), and the sample period from the time column (`time`: a name, "" for t_s when the file has
+// it, "none"); the period is NaN when there is no time column.
+struct ColumnValues {
+  std::vector<double> values;
+  double period = 0;
+};
+ColumnValues read_column(const std::string& file, const std::string& column, double scale,
+                         std::uint64_t max_rows, const std::string& time);
+
 // "label: 42% 1.2 M of 2.9 M samples, 3.1 M samples/s, 1 s left" on stderr, every 0.2 s,
 // when stderr is a terminal and `enabled`; nothing otherwise. The line is cleared at the end.
 class Progress {

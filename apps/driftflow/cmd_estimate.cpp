@@ -106,21 +106,8 @@ int EstimateCommand::run() {
 
   // The first n_min rows of the column, through the file source: a bad cell there is an error
   // naming file, line and column, as in a pipeline.
-  StageConfig src;
-  src.type = builtin_stages().find(StageKind::source, "file");
-  src.values = ParamValues(src.type->params);
-  src.values.set(file_params::path, file_);
-  src.values.set(file_params::columns, std::vector<std::string>{column_});
-  src.values.set(file_params::time, std::string("none"));
-  src.values.set(file_params::max_rows, static_cast<double>(n_min));
-  SourceContext ctx;
-  ctx.n_min = static_cast<std::uint64_t>(n_min);
-  ctx.chunk_rows = 65536;
-  const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
-  std::vector<double> y;
-  for (Chunk c; source->next(c); c = Chunk{}) {
-    for (const Sample& s : c.lanes[0]) y.push_back(s.value);
-  }
+  std::vector<double> y =
+      read_column(file_, column_, 1.0, static_cast<std::uint64_t>(n_min), "none").values;
   if (y.size() < static_cast<std::size_t>(n_min)) {
     throw Error(file_ + ": " + std::to_string(y.size()) + " data rows, fewer than --n-min " +
                 std::to_string(n_min) + "; lower --n-min (at least " +

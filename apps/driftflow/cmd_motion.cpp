@@ -33,55 +33,11 @@ namespace driftflow::cli {
 
 namespace {
 
-// One column of a CSV with a header, and the t_s column when there is one.
-struct Column {
-  std::vector<double> x, t;
-};
-
-Column read_column(const std::string& path, const std::string& name) {
-  std::ifstream f(path);
-  if (!f) throw Error("cannot open " + path);
-  std::string line;
-  if (!std::getline(f, line)) throw Error(path + ": empty file");
-  if (!line.empty() && line.back() == '\r') line.pop_back();
-  std::vector<std::string> head;
-  std::stringstream hs(line);
-  for (std::string c; std::getline(hs, c, ',');) head.push_back(c);
-  const auto at = std::find(head.begin(), head.end(), name);
-  if (at == head.end()) throw Error(path + ":1: no column '" + name + "'");
-  const std::size_t k = static_cast<std::size_t>(at - head.begin());
-  const auto tt = std::find(head.begin(), head.end(), "t_s");
-  const std::size_t kt =
-      tt == head.end() ? head.size() : static_cast<std::size_t>(tt - head.begin());
-  Column out;
-  for (std::size_t row = 2; std::getline(f, line); ++row) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::stringstream ls(line);
-    std::string cell;
-    for (std::size_t c = 0; std::getline(ls, cell, ','); ++c) {
-      if (c != k && c != kt) continue;
-      char* end = nullptr;
-      const double v = std::strtod(cell.c_str(), &end);
-      if (cell.empty() || *end != '\0' || !std::isfinite(v)) {
-        throw Error(path + ":" + std::to_string(row) + ":" + std::to_string(c + 1) + ": '" + cell +
-                    "' is not a finite number");
-      }
-      (c == k ? out.x : out.t).push_back(v);
-    }
-  }
-  return out;
-}
-
-double rate_of(const Column& c, double given) {
+// The sample rate: given, or from the file's time column.
+double rate_of(const ColumnValues& c, double given) {
   if (given > 0) return given;
-  if (c.t.size() < 2) throw Error("no t_s column: give the sample rate with --rate");
-  std::vector<double> dt;
-  for (std::size_t i = 1; i < c.t.size(); ++i) dt.push_back(c.t[i] - c.t[i - 1]);
-  std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-  const double d = dt[dt.size() / 2];
-  if (!(d > 0)) throw Error("the t_s column does not increase: give the sample rate with --rate");
-  return 1 / d;
+  if (!(c.period > 0)) throw Error("no time column (t_s): give the sample rate with --rate");
+  return 1 / c.period;
 }
 
 std::string pct(double v) {
@@ -143,17 +99,17 @@ int MotionCommand::run() {
   if (!(scale_ > 0)) throw Error("--scale must be positive");
   if (!json_.empty()) check_output_path(json_, "--json", file_);
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
-  Column col = read_column(file_, column_);
-  for (double& v : col.x) v /= scale_;
-  const double rate = rate_of(col, flags_.number(tool_params::rate));
+  ColumnValues read = read_column(file_, column_, scale_, 0, "");
+  const double rate = rate_of(read, flags_.number(tool_params::rate));
+  std::vector<double>& x = read.values;  // deg/s
   if (start_ > 0) {
     const std::size_t drop = static_cast<std::size_t>(std::lround(start_ * rate));
-    if (drop >= col.x.size()) throw Error("--start " + fmt(start_) + " s is past the end");
-    col.x.erase(col.x.begin(), col.x.begin() + static_cast<std::ptrdiff_t>(drop));
+    if (drop >= x.size()) throw Error("--start " + fmt(start_) + " s is past the end");
+    x.erase(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(drop));
   }
   const std::size_t n_min = static_cast<std::size_t>(chosen.n_min);
-  if (col.x.size() <= n_min) {
-    throw Error(file_ + " has " + std::to_string(col.x.size()) +
+  if (x.size() <= n_min) {
+    throw Error(file_ + " has " + std::to_string(x.size()) +
                 " rows, not more than the prior window (--n-min " + std::to_string(n_min) + ")");
   }
   // The paper's fixed filter beside the chosen settings: the same options, adaptive none.
@@ -174,9 +130,9 @@ int MotionCommand::run() {
   std::vector<plot::Panel> panels;
 
   if (!moving_) {
-    const auto scenarios = motion::standard_scenarios(rate, col.x.size() - n_min);
+    const auto scenarios = motion::standard_scenarios(rate, x.size() - n_min);
     if (scenarios.empty()) {
-      throw Error(file_ + ": " + std::to_string(col.x.size() - n_min) +
+      throw Error(file_ + ": " + std::to_string(x.size() - n_min) +
                   " samples after the prior window are too few for any scenario (each needs "
                   "about 30 s)");
     }
@@ -184,10 +140,10 @@ int MotionCommand::run() {
              "angle AR(1)", "rest ratio", "rest paper", "resume s", "recovery s", "motion"});
     for (const motion::Scenario& s : scenarios) {
       std::vector<double> out_c, out_p;
-      const motion::Result c = motion::evaluate(s, col.x, chosen, rate, &out_c);
-      const motion::Result p = motion::evaluate(s, col.x, paper, rate, &out_p);
-      const motion::Result pc = motion::evaluate(s, col.x, paper_clip, rate);
-      const motion::Result a1 = motion::evaluate(s, col.x, ar1, rate);
+      const motion::Result c = motion::evaluate(s, x, chosen, rate, &out_c);
+      const motion::Result p = motion::evaluate(s, x, paper, rate, &out_p);
+      const motion::Result pc = motion::evaluate(s, x, paper_clip, rate);
+      const motion::Result a1 = motion::evaluate(s, x, ar1, rate);
       const bool turn = std::any_of(s.motions.begin(), s.motions.end(),
                                     [](const motion::Motion& m) { return m.angle != 0; });
       t.add({s.name, fmt(c.rmse_raw), fmt(c.rmse_comp), fmt(p.rmse_comp),
@@ -215,7 +171,7 @@ int MotionCommand::run() {
         const std::size_t a =
             m.begin > static_cast<std::size_t>(rate) ? m.begin - static_cast<std::size_t>(rate) : 0;
         const std::size_t b = std::min(s.truth.size(), m.end + static_cast<std::size_t>(3 * rate));
-        const double bias = mean(std::span<const double>(col.x).subspan(0, n_min));
+        const double bias = mean(std::span<const double>(x).subspan(0, n_min));
         plot::Panel rp =
             panel("rate around a 90-degree turn at 100 deg/s peak", "time (s)", "deg/s");
         plot::Panel ap = panel("integrated angle (prior mean removed)", "time (s)", "deg");
@@ -234,14 +190,14 @@ int MotionCommand::run() {
         plot::Series ec = series("adaptive motion", "#1f77b4");
         double th_r = 0, th_t = 0, th_c = 0, th_p = 0;
         for (std::size_t k = a; k < b; ++k) {
-          const double x = static_cast<double>(k) / rate;
-          const double rw = col.x[n_min + k] + s.truth[k];
-          for (plot::Series* sr : {&raw, &tru, &oc, &op}) sr->x.push_back(x);
+          const double tk = static_cast<double>(k) / rate;
+          const double rw = x[n_min + k] + s.truth[k];
+          for (plot::Series* sr : {&raw, &tru, &oc, &op}) sr->x.push_back(tk);
           raw.y.push_back(rw - bias);
           tru.y.push_back(s.truth[k]);
           oc.y.push_back(out_c[n_min + k] - bias);
           op.y.push_back(out_p[n_min + k] - bias);
-          for (plot::Series* sr : {&er, &epp, &ec}) sr->x.push_back(x);
+          for (plot::Series* sr : {&er, &epp, &ec}) sr->x.push_back(tk);
           er.y.push_back(rw - bias - s.truth[k]);
           epp.y.push_back(out_p[n_min + k] - bias - s.truth[k]);
           ec.y.push_back(out_c[n_min + k] - bias - s.truth[k]);
@@ -251,7 +207,7 @@ int MotionCommand::run() {
             th_c += (out_c[n_min + k] - bias) / rate;
             th_p += (out_p[n_min + k] - bias) / rate;
           }
-          for (plot::Series* sr : {&ar, &at, &ac, &apa}) sr->x.push_back(x);
+          for (plot::Series* sr : {&ar, &at, &ac, &apa}) sr->x.push_back(tk);
           ar.y.push_back(th_r);
           at.y.push_back(th_t);
           ac.y.push_back(th_c);
@@ -272,36 +228,35 @@ int MotionCommand::run() {
                  "that with the stream clip too (the paper's experiment); 'AR(1)': the "
                  "paper's baseline.\n";
   } else {
-    const double bias = mean(std::span<const double>(col.x).subspan(0, n_min));
-    const double sigma = sample_std(std::span<const double>(col.x).subspan(0, n_min));
+    const double bias = mean(std::span<const double>(x).subspan(0, n_min));
+    const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
     Table t({"settings", "still samples", "still ratio", "moving samples", "peak ratio",
              "rms(out - raw) / rms(raw)", "lag", "judged motion"});
     for (const auto& [name, o] : {std::pair<std::string, CompensatorOptions>{"chosen", chosen},
                                   std::pair<std::string, CompensatorOptions>{"paper", paper}}) {
       Compensator c(o);
-      std::vector<double> out(col.x.size());
-      for (std::size_t k = 0; k < col.x.size(); ++k) out[k] = c.push(col.x[k]);
+      std::vector<double> out(x.size());
+      for (std::size_t k = 0; k < x.size(); ++k) out[k] = c.push(x[k]);
       const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.25 * rate));
       std::vector<double> still_raw, still_out;
       double peak_r = 0, peak_o = 0, se = 0, sr = 0;
       std::size_t moving = 0;
-      for (std::size_t k = n_min; k < col.x.size(); ++k) {
-        const double e = col.x[k] - bias;
+      for (std::size_t k = n_min; k < x.size(); ++k) {
+        const double e = x[k] - bias;
         if (std::abs(e) > 10 * sigma) {
           ++moving;
           peak_r = std::max(peak_r, std::abs(e));
           peak_o = std::max(peak_o, std::abs(out[k] - bias));
-          se += (out[k] - col.x[k]) * (out[k] - col.x[k]);
+          se += (out[k] - x[k]) * (out[k] - x[k]);
           sr += e * e;
           continue;
         }
         const std::size_t lo = k >= n_min + half ? k - half : n_min;
-        const std::size_t hi = std::min(col.x.size(), k + half + 1);
+        const std::size_t hi = std::min(x.size(), k + half + 1);
         bool still = true;
-        for (std::size_t i = lo; i < hi && still; ++i)
-          still = std::abs(col.x[i] - bias) <= 4 * sigma;
+        for (std::size_t i = lo; i < hi && still; ++i) still = std::abs(x[i] - bias) <= 4 * sigma;
         if (still) {
-          still_raw.push_back(col.x[k]);
+          still_raw.push_back(x[k]);
           still_out.push_back(out[k]);
         }
       }
@@ -310,9 +265,8 @@ int MotionCommand::run() {
       double best = -1e300;
       for (int lag = -20; lag <= 20; ++lag) {
         double sum = 0;
-        for (std::size_t k = n_min + 20; k + 20 < col.x.size(); ++k) {
-          sum += (out[static_cast<std::size_t>(static_cast<long>(k) + lag)] - bias) *
-                 (col.x[k] - bias);
+        for (std::size_t k = n_min + 20; k + 20 < x.size(); ++k) {
+          sum += (out[static_cast<std::size_t>(static_cast<long>(k) + lag)] - bias) * (x[k] - bias);
         }
         if (sum > best) {
           best = sum;
@@ -335,22 +289,22 @@ int MotionCommand::run() {
         // The whole recording, a close-up of 1.5 s around its largest rate, and the output's
         // difference from the raw rate there.
         std::size_t top = n_min;
-        for (std::size_t k = n_min; k < col.x.size(); ++k)
-          if (std::abs(col.x[k] - bias) > std::abs(col.x[top] - bias)) top = k;
+        for (std::size_t k = n_min; k < x.size(); ++k)
+          if (std::abs(x[k] - bias) > std::abs(x[top] - bias)) top = k;
         const std::size_t w = static_cast<std::size_t>(0.75 * rate);
         const std::size_t a = top > n_min + w ? top - w : n_min;
-        const std::size_t b = std::min(col.x.size(), top + w);
+        const std::size_t b = std::min(x.size(), top + w);
         if (panels.empty()) {
           panels = {panel(column_ + ": raw and output over the recording", "time (s)", "deg/s"),
                     panel("close-up around the largest rate", "time (s)", "deg/s"),
                     panel("output - raw in the close-up", "time (s)", "deg/s")};
           plot::Series raw = series("raw", "#999999"), near = series("raw", "#999999");
-          for (std::size_t k = 0; k < col.x.size(); ++k) {
+          for (std::size_t k = 0; k < x.size(); ++k) {
             raw.x.push_back(static_cast<double>(k) / rate);
-            raw.y.push_back(col.x[k]);
+            raw.y.push_back(x[k]);
             if (k < a || k >= b) continue;
             near.x.push_back(static_cast<double>(k) / rate);
-            near.y.push_back(col.x[k]);
+            near.y.push_back(x[k]);
           }
           panels[0].series.push_back(raw);
           panels[1].series.push_back(near);
@@ -359,14 +313,14 @@ int MotionCommand::run() {
         const std::string color = name == "chosen" ? "#1f77b4" : "#d62728";
         plot::Series so = series(label, color), sn = series(label, color),
                      sd = series(label, color);
-        for (std::size_t k = 0; k < col.x.size(); ++k) {
+        for (std::size_t k = 0; k < x.size(); ++k) {
           so.x.push_back(static_cast<double>(k) / rate);
           so.y.push_back(out[k]);
           if (k < a || k >= b) continue;
           sn.x.push_back(static_cast<double>(k) / rate);
           sn.y.push_back(out[k]);
           sd.x.push_back(static_cast<double>(k) / rate);
-          sd.y.push_back(out[k] - col.x[k]);
+          sd.y.push_back(out[k] - x[k]);
         }
         panels[0].series.push_back(so);
         panels[1].series.push_back(sn);
