@@ -95,6 +95,7 @@ add_subdirectory(plugins)
 # --- the command-line tool ------------------------------------------------------------------
 add_subdirectory(apps/driftflow)
 add_subdirectory(apps/examples)
+add_subdirectory(apps/bench)
 
 # --- the installed package ----------------------------------------------------------------
 include(cmake/install.cmake)

@@ -1,0 +1,16 @@
+# The benchmarks, when Google Benchmark is installed (libbenchmark-dev). A short run is a ctest
+# test so that they cannot rot; the full run is `build/apps/bench/driftflow_bench`.
+find_package(benchmark QUIET)
+if(NOT benchmark_FOUND)
+  message(STATUS "Google Benchmark not found: no driftflow_bench")
+  return()
+endif()
+add_executable(driftflow_bench bench.cpp)
+target_link_libraries(driftflow_bench PRIVATE driftflow TBB::tbb benchmark::benchmark
+                      driftflow_warnings driftflow_fp)
+target_compile_definitions(driftflow_bench PRIVATE
+  DRIFTFLOW_BENCH_DATA="${PROJECT_SOURCE_DIR}/tests/data/synthetic_ar1.csv")
+if(DRIFTFLOW_BUILD_TESTS)
+  add_test(NAME "bench: the benchmarks run (short mode, not timed)"
+           COMMAND driftflow_bench --short)
+endif()

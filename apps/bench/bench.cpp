@@ -1,0 +1,245 @@
+// driftflow's benchmarks (Google Benchmark): the hot paths against a naive way of computing the
+// same thing, in the same binary. Speed is shown here, never asserted in the tests.
+//
+//   build/apps/bench/driftflow_bench                       the full set
+//   build/apps/bench/driftflow_bench --short               seconds: small sizes (CI runs this)
+//   build/apps/bench/driftflow_bench --benchmark_filter=Cc  any Google Benchmark flag
+//
+// The naive C-C statistics are the formulas of spec section 3 written directly (every pair,
+// every m and radius on its own); before any timing, both implementations are run on the same
+// input and the program stops if their curves differ by more than 1e-12.
+#include <algorithm>
+#include <benchmark/benchmark.h>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <tbb/global_control.h>
+
+#include <driftflow/akf_psr.hpp>
+#include <driftflow/ar1_kalman.hpp>
+#include <driftflow/cc_estimate.hpp>
+
+namespace {
+
+bool g_short = false;
+
+// The golden synthetic series (tests/data/synthetic_ar1.csv), clipped and normalised as the
+// C-C method sees it; repeated to `n` values when n is larger.
+std::vector<double> series(std::size_t n) {
+  static std::vector<double> base = [] {
+    std::ifstream f(DRIFTFLOW_BENCH_DATA);
+    std::string line;
+    std::getline(f, line);
+    std::vector<double> x;
+    while (std::getline(f, line)) x.push_back(std::stod(line.substr(line.find(',') + 1)));
+    if (x.empty()) {
+      std::fprintf(stderr, "cannot read %s\n", DRIFTFLOW_BENCH_DATA);
+      std::exit(1);
+    }
+    const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+    const double a = *lo, b = *hi;
+    for (double& v : x) v = 2 * (v - a) / (b - a) - 1;
+    return x;
+  }();
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = base[i % base.size()];
+  return out;
+}
+
+// Spec section 3 as written: for each lag t, subseries s, dimension m = 1..5 and radius r_j,
+// count the pairs i < j of the subseries' m-dimensional points whose max-norm distance is at
+// most r_j, then S(m, r, t) = (1/t) sum_s [C_s(m, r) - C_s(1, r)^m].
+driftflow::CcCurves naive_statistics(const std::vector<double>& y, int t_max) {
+  const std::size_t N = y.size();
+  double mean = 0;
+  for (double v : y) mean += v;
+  mean /= static_cast<double>(N);
+  double ss = 0;
+  for (double v : y) ss += (v - mean) * (v - mean);
+  const double sigma = std::sqrt(ss / static_cast<double>(N - 1));
+  driftflow::CcCurves c;
+  for (int t = 1; t <= t_max; ++t) {
+    const std::size_t ns = N / static_cast<std::size_t>(t);
+    double S[6][4] = {};
+    for (int s = 0; s < t; ++s) {
+      std::vector<double> sub(ns);
+      for (std::size_t i = 0; i < ns; ++i) sub[i] = y[static_cast<std::size_t>(s) + i * t];
+      double C[6][4] = {};
+      for (int m = 1; m <= 5; ++m) {
+        const std::size_t M = ns - static_cast<std::size_t>(m - 1);
+        for (int j = 0; j < 4; ++j) {
+          const double r = (j + 1) * sigma / 2;
+          std::size_t count = 0;
+          for (std::size_t a = 0; a < M; ++a) {
+            for (std::size_t b = a + 1; b < M; ++b) {
+              double d = 0;
+              for (int k = 0; k < m; ++k) d = std::max(d, std::abs(sub[a + k] - sub[b + k]));
+              count += d <= r;
+            }
+          }
+          C[m][j] = 2.0 * static_cast<double>(count) / (static_cast<double>(M) * (M - 1));
+        }
+      }
+      for (int m = 2; m <= 5; ++m)
+        for (int j = 0; j < 4; ++j) S[m][j] += C[m][j] - std::pow(C[1][j], m);
+    }
+    double s_bar = 0, ds_bar = 0;
+    for (int m = 2; m <= 5; ++m) {
+      double lo = 1e300, hi = -1e300;
+      for (int j = 0; j < 4; ++j) {
+        const double v = S[m][j] / t;
+        s_bar += v;
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+      ds_bar += hi - lo;
+    }
+    s_bar /= 16;
+    ds_bar /= 4;
+    c.s_bar.push_back(s_bar);
+    c.ds_bar.push_back(ds_bar);
+    c.s_cor.push_back(ds_bar + std::abs(s_bar));
+  }
+  return c;
+}
+
+void check_naive_equals_fast() {
+  const std::vector<double> y = series(1000);
+  const driftflow::CcCurves a = naive_statistics(y, 20);
+  const driftflow::CcCurves b = driftflow::CcEstimate::statistics(y, 20);
+  double worst = 0;
+  for (std::size_t i = 0; i < a.s_bar.size(); ++i) {
+    worst = std::max({worst, std::abs(a.s_bar[i] - b.s_bar[i]), std::abs(a.ds_bar[i] - b.ds_bar[i]),
+                      std::abs(a.s_cor[i] - b.s_cor[i])});
+  }
+  if (!(worst <= 1e-12)) {
+    std::fprintf(stderr, "naive and fast C-C statistics differ by %g\n", worst);
+    std::exit(1);
+  }
+}
+
+// Pair distances the statistics visit: for each lag t and subseries, M(M-1)/2 pairs at m = 5's
+// M (the carried distance serves every m and radius of a pair).
+double pairs(std::size_t N, int t_max) {
+  double p = 0;
+  for (int t = 1; t <= t_max; ++t) {
+    const double ns = static_cast<double>(N / static_cast<std::size_t>(t));
+    p += t * ns * (ns - 1) / 2;
+  }
+  return p;
+}
+
+void BM_CcStatistics(benchmark::State& st) {
+  const std::size_t N = static_cast<std::size_t>(st.range(0));
+  const int t_max = static_cast<int>(st.range(1));
+  const int threads = static_cast<int>(st.range(2));
+  const std::vector<double> y = series(N);
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(threads));
+  for (auto _ : st) benchmark::DoNotOptimize(driftflow::CcEstimate::statistics(y, t_max));
+  st.counters["pairs/s"] =
+      benchmark::Counter(pairs(N, t_max), benchmark::Counter::kIsIterationInvariantRate);
+  st.counters["threads"] = threads;
+}
+
+void BM_CcNaive(benchmark::State& st) {
+  const std::size_t N = static_cast<std::size_t>(st.range(0));
+  const int t_max = static_cast<int>(st.range(1));
+  const std::vector<double> y = series(N);
+  for (auto _ : st) benchmark::DoNotOptimize(naive_statistics(y, t_max));
+  st.counters["pairs/s"] =
+      benchmark::Counter(pairs(N, t_max), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+// AKF-PSR per sample: the filter fitted on a prior of n_max values, then fed the series.
+void BM_AkfPsr(benchmark::State& st) {
+  const int m = static_cast<int>(st.range(0));
+  const std::size_t n_max = static_cast<std::size_t>(st.range(1));
+  const bool brute = st.range(2) != 0;
+  const std::vector<double> y = series(n_max + 20000);
+  driftflow::AkfPsrOptions o;
+  o.m = m;
+  o.tau = 2;
+  o.transition = driftflow::Transition::paper;
+  o.adaptive = driftflow::Adaptive::none;
+  o.search = brute ? driftflow::NeighbourSearch::brute_force : driftflow::NeighbourSearch::kdtree;
+  driftflow::AkfPsr f(std::span<const double>(y).subspan(0, n_max), o);
+  std::size_t k = n_max;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(f.update(y[k]));
+    if (++k == y.size()) k = n_max;
+  }
+  st.SetItemsProcessed(st.iterations());
+  st.SetLabel(brute ? "brute force" : "kd-tree");
+}
+
+void BM_Ar1Kalman(benchmark::State& st) {
+  const std::vector<double> y = series(25000);
+  driftflow::Ar1Kalman f =
+      driftflow::Ar1Kalman::from_prior(std::span<const double>(y).subspan(0, 5000));
+  std::size_t k = 5000;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(f.update(y[k]));
+    if (++k == y.size()) k = 5000;
+  }
+  st.SetItemsProcessed(st.iterations());
+}
+
+void register_all() {
+  const int all = static_cast<int>(std::max<std::size_t>(
+      1, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+  const long n = g_short ? 1000 : 5000, t_max = g_short ? 20 : 200;
+  for (int threads : {1, all}) {
+    benchmark::RegisterBenchmark("BM_CcStatistics", BM_CcStatistics)
+        ->Args({n, t_max, threads})
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
+    if (all == 1) break;
+  }
+  benchmark::RegisterBenchmark("BM_CcNaive", BM_CcNaive)
+      ->Args({n, g_short ? 20 : 200})
+      ->Unit(benchmark::kMillisecond)
+      ->Iterations(1);
+  for (int m : {2, 3, 5}) {
+    for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
+      for (int brute : {0, 1}) {
+        benchmark::RegisterBenchmark("BM_AkfPsr", BM_AkfPsr)
+            ->Args({m, n_max, brute})
+            ->Unit(benchmark::kMicrosecond)
+            ->ArgNames({"m", "n_max", "brute"});
+      }
+    }
+  }
+  benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--short") == 0) {
+      g_short = true;
+    } else {
+      args.push_back(argv[i]);
+    }
+  }
+  int n = static_cast<int>(args.size());
+  if (g_short) {
+    static char min_time[] = "--benchmark_min_time=0.01";
+    args.push_back(min_time);
+    ++n;
+  }
+  benchmark::Initialize(&n, args.data());
+  check_naive_equals_fast();
+  register_all();
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
