@@ -7,7 +7,7 @@ set -euo pipefail
 packages=(
   gcc g++ cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev libnanoflann-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
-  doctest-dev libbenchmark-dev
+  doctest-dev libbenchmark-dev time
 )
 
 missing=()

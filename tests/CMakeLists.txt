@@ -115,3 +115,9 @@ set_tests_properties(
   "install: the despike plugin built out of tree, tested, and run from YAML"
   PROPERTIES FIXTURES_REQUIRED driftflow_installed
              ENVIRONMENT "CXX=${CMAKE_CXX_COMPILER};CC=${CMAKE_C_COMPILER}")
+
+# The end-to-end benchmark script, on a small file, so that it cannot rot (not timed).
+add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)
+set_tests_properties("bench: the end-to-end script runs (20,000 rows, not timed)" PROPERTIES
+                     ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")

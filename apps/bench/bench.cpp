@@ -14,9 +14,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <unistd.h>
 #include <vector>
 
 #include <tbb/global_control.h>
@@ -24,6 +26,8 @@
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/cc_estimate.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
 
 namespace {
 
@@ -191,6 +195,53 @@ void BM_Ar1Kalman(benchmark::State& st) {
   st.SetItemsProcessed(st.iterations());
 }
 
+// Lanes in parallel: one `driftflow run` pipeline in-process over a CSV of `lanes` columns (the
+// series shifted per lane), tau and m given (so no C-C estimate), the csv sink writing every
+// row; samples per second over all lanes, file parsing and writing included.
+void BM_Lanes(benchmark::State& st) {
+  const int lanes = static_cast<int>(st.range(0));
+  const int threads = static_cast<int>(st.range(1));
+  const int rows = std::max(2000, (g_short ? 16000 : 256000) / lanes);
+  const std::vector<double> y = series(static_cast<std::size_t>(rows) + 37 * lanes);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("driftflow-bench-" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream f(dir / "lanes.csv");
+    f << "t_s";
+    for (int k = 0; k < lanes; ++k) f << ",l" << k;
+    f << "\n";
+    char buf[32];
+    for (int i = 0; i < rows; ++i) {
+      f << i * 0.01;
+      for (int k = 0; k < lanes; ++k) {
+        std::snprintf(buf, sizeof buf, ",%.6f", y[static_cast<std::size_t>(i + 37 * k)]);
+        f << buf;
+      }
+      f << "\n";
+    }
+  }
+  const std::string yaml =
+      "pipeline: lanes\nprior: 500\nsources: [{type: file, path: lanes.csv}]\n"
+      "stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2}, "
+      "{type: akf, transition: paper}]\nsinks: [{type: csv, path: out.csv}]\n";
+  const driftflow::PipelineSpec spec = driftflow::load_pipeline_text(
+      yaml, (dir / "p.yaml").string(), dir, driftflow::builtin_stages());
+  driftflow::RunOptions o;
+  o.threads = threads;
+  for (auto _ : st) {
+    const driftflow::RunSummary s = driftflow::run_pipeline(spec, o);
+    if (s.status != driftflow::RunSummary::Status::complete) {
+      st.SkipWithError(s.error.c_str());
+      break;
+    }
+  }
+  std::filesystem::remove_all(dir);
+  st.SetItemsProcessed(st.iterations() * static_cast<std::int64_t>(rows) * lanes);
+  st.counters["lanes"] = lanes;
+  st.counters["threads"] = threads;
+}
+
 void register_all() {
   const int all = static_cast<int>(std::max<std::size_t>(
       1, tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
@@ -217,6 +268,17 @@ void register_all() {
     }
   }
   benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
+  for (int lanes : g_short ? std::vector<int>{1, 8} : std::vector<int>{1, 2, 8, 64, 1024}) {
+    for (int threads : {1, all}) {
+      benchmark::RegisterBenchmark("BM_Lanes", BM_Lanes)
+          ->Args({lanes, threads})
+          ->ArgNames({"lanes", "threads"})
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime()
+          ->Iterations(g_short ? 1 : 3);
+      if (all == 1) break;
+    }
+  }
 }
 
 }  // namespace
