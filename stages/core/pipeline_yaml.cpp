@@ -10,15 +10,11 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/plugin.hpp>
 
+#include "core/text.hpp"
+
 namespace driftflow {
 
 namespace {
-
-std::string join(const std::vector<std::string>& v, const char* sep) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
-}
 
 // The top-level keys and their declarations.
 namespace top {

@@ -8,6 +8,8 @@
 #include <driftflow/plugin.hpp>
 #include <driftflow/version.hpp>
 
+#include "core/text.hpp"
+
 // The registrar handed to a plugin: the registry it fills and the origin its types get.
 struct driftflow_registrar {
   driftflow::Registry* registry;
@@ -69,16 +71,6 @@ std::vector<fs::path> plugin_search_path() {
 
 namespace {
 
-std::string join(const std::vector<std::string>& v, const char* sep) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? sep : "") + v[i];
-  return s;
-}
-
-bool ends_with(const std::string& s, const std::string& tail) {
-  return s.size() >= tail.size() && s.compare(s.size() - tail.size(), tail.size(), tail) == 0;
-}
-
 // The file a plugin name stands for; `searched` collects every place looked at.
 fs::path find_plugin(const std::string& name, const fs::path& base_dir,
                      std::vector<std::string>& searched) {
@@ -90,7 +82,7 @@ fs::path find_plugin(const std::string& name, const fs::path& base_dir,
     return fs::is_regular_file(p, ec) ? p : fs::path();
   }
   std::vector<std::string> files = {name};
-  if (!ends_with(name, ".so") && name.find(".so.") == std::string::npos) {
+  if (!name.ends_with(".so") && name.find(".so.") == std::string::npos) {
     files.push_back("lib" + name + ".so");
     files.push_back(name + ".so");
   }
@@ -221,7 +213,7 @@ PluginScan load_plugins_in(Registry& registry, const std::vector<fs::path>& dirs
     std::vector<fs::path> files;
     for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
       const fs::path p = it->path();
-      if (ends_with(p.filename().string(), ".so") && fs::is_regular_file(p, ec)) files.push_back(p);
+      if (p.filename().string().ends_with(".so") && fs::is_regular_file(p, ec)) files.push_back(p);
     }
     std::sort(files.begin(), files.end());
     for (const fs::path& p : files) {

@@ -20,6 +20,9 @@ class Table {
   std::vector<std::vector<std::string>> rows_;
 };
 
+// The items with `sep` between them ("a, b, c").
+std::string join(const std::vector<std::string>& items, const char* sep);
+
 // A number with `digits` significant digits, or "-" when it is not finite.
 std::string fmt(double v, int digits = 4);
 
