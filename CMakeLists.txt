@@ -76,6 +76,9 @@ target_compile_definitions(driftflow PRIVATE
   DRIFTFLOW_PLUGIN_SUBDIR="${DRIFTFLOW_PLUGIN_SUBDIR}")
 # The public headers are C++20 (std::span, designated defaults): users of the target get it.
 target_compile_features(driftflow PUBLIC cxx_std_20)
+# Calls inside the library go straight to its own functions (no PLT, inlining allowed): nobody
+# interposes on them, and the neighbour search calls small functions tens of times per sample.
+target_compile_options(driftflow PRIVATE -fno-semantic-interposition)
 # Internal headers of the stages (CSV reading and writing) for the tool and the tests.
 target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow

@@ -165,22 +165,36 @@ void BM_CcNaive(benchmark::State& st) {
 void BM_AkfPsr(benchmark::State& st) {
   const int m = static_cast<int>(st.range(0));
   const std::size_t n_max = static_cast<std::size_t>(st.range(1));
-  const bool brute = st.range(2) != 0;
+  // search: 0 our KD-tree, 1 nanoflann's, 2 the scan of every point.
+  const auto search = static_cast<driftflow::NeighbourSearch>(st.range(2));
   const std::vector<double> y = series(n_max + 20000);
   driftflow::AkfPsrOptions o;
   o.m = m;
   o.tau = 2;
   o.transition = driftflow::Transition::paper;
   o.adaptive = driftflow::Adaptive::none;
-  o.search = brute ? driftflow::NeighbourSearch::brute_force : driftflow::NeighbourSearch::kdtree;
+  o.search = search;
   driftflow::AkfPsr f(std::span<const double>(y).subspan(0, n_max), o);
+  if (search != driftflow::NeighbourSearch::kdtree) {
+    // Same outputs, bit for bit, as our KD-tree over the first 1,000 samples (then start over).
+    driftflow::AkfPsrOptions ok = o;
+    ok.search = driftflow::NeighbourSearch::kdtree;
+    driftflow::AkfPsr ref(std::span<const double>(y).subspan(0, n_max), ok);
+    for (std::size_t i = n_max; i < n_max + 1000; ++i) {
+      if (f.update(y[i]) != ref.update(y[i])) {
+        st.SkipWithError("outputs differ from the KD-tree's");
+        return;
+      }
+    }
+    f = driftflow::AkfPsr(std::span<const double>(y).subspan(0, n_max), o);
+  }
   std::size_t k = n_max;
   for (auto _ : st) {
     benchmark::DoNotOptimize(f.update(y[k]));
     if (++k == y.size()) k = n_max;
   }
   st.SetItemsProcessed(st.iterations());
-  st.SetLabel(brute ? "brute force" : "kd-tree");
+  st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
 void BM_Ar1Kalman(benchmark::State& st) {
@@ -259,11 +273,11 @@ void register_all() {
       ->Iterations(1);
   for (int m : {2, 3, 5}) {
     for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
-      for (int brute : {0, 1}) {
+      for (int search : {0, 1, 2}) {
         benchmark::RegisterBenchmark("BM_AkfPsr", BM_AkfPsr)
-            ->Args({m, n_max, brute})
+            ->Args({m, n_max, search})
             ->Unit(benchmark::kMicrosecond)
-            ->ArgNames({"m", "n_max", "brute"});
+            ->ArgNames({"m", "n_max", "search"});
       }
     }
   }

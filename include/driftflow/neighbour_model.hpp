@@ -8,13 +8,15 @@
 // distances, exactly: the KD-tree search returns the same list as a scan of every point.
 //
 // The index is updated incrementally (no rebuild per sample): new library points collect in a
-// short tail that is scanned directly; when the tail is full it becomes a small nanoflann tree,
-// and trees of similar size are merged into larger ones (the logarithmic method of Bentley and
-// Saxe), dropping evicted points as they go. A query visits O(log n_max) trees, each insertion
-// costs O(log^2 n_max) amortised, and memory stays proportional to m times the values stored
-// (at most n_max; the store grows as values arrive, not up front). In the steady
-// state nothing calls operator new; the only allocation is the node pool nanoflann takes with
-// malloc for each tree it builds, about one per 30 samples (tests/test_allocations.cpp).
+// short tail that is scanned directly; when the tail is full it becomes a small KD-tree, and
+// trees of similar size are merged into larger ones (the logarithmic method of Bentley and
+// Saxe), dropping evicted points as they go. A query visits O(log n_max) trees, the ones with
+// the most live points first, each insertion costs O(log^2 n_max) amortised, and memory stays
+// proportional to m times the values stored (at most n_max; the store grows as values arrive,
+// not up front). The trees are driftflow's own (leaves of 16 points stored dimension by
+// dimension, stages/neighbours/kd_tree.hpp) or, with search = nanoflann, nanoflann's. In the
+// steady state our trees reuse their buffers and nothing allocates; nanoflann's take a node
+// pool with malloc for each tree they build (tests/test_allocations.cpp).
 //
 // Threading: a NeighbourModel is not thread-safe; one lane owns it and calls it from one thread
 // at a time (different models are independent). Lifetime: the spans returned by nearest() stay
@@ -40,12 +42,14 @@ struct Neighbour {
   double dist2;         // squared Euclidean distance to X_k
 };
 
-// kdtree: the incremental KD-tree index. brute_force: the paper's "subtract all and take the l
-// smallest" scan of every library point; same results, for checks and benchmarks.
-enum class NeighbourSearch { kdtree, brute_force };
+// kdtree: the incremental index over driftflow's own KD-tree (leaves stored dimension by
+// dimension). nanoflann: the same incremental index over nanoflann's KD-tree. brute_force: the
+// paper's "subtract all and take the l smallest" scan of every library point. All three
+// return the same neighbours; the last two are there for checks and benchmarks.
+enum class NeighbourSearch { kdtree, nanoflann, brute_force };
 
 namespace neighbour_params {
-inline constexpr std::string_view search_choices[] = {"kdtree", "brute_force"};
+inline constexpr std::string_view search_choices[] = {"kdtree", "nanoflann", "brute_force"};
 inline constexpr ParamSpec tau{
     "tau", ParamType::integer, "samples", 1, 10000, 0, {}, "phase-space lag", true,
     0,     "from cc_estimate"};
@@ -70,14 +74,15 @@ inline constexpr ParamSpec theiler{"theiler", ParamType::integer,
                                    "samples", 0,
                                    1e6,       0,
                                    {},        "exclude library points P_i with k - i <= theiler"};
-inline constexpr ParamSpec search{"search",
-                                  ParamType::choice,
-                                  "",
-                                  0,
-                                  0,
-                                  0,
-                                  search_choices,
-                                  "neighbour search: incremental KD-tree or a scan of every point"};
+inline constexpr ParamSpec search{
+    "search",
+    ParamType::choice,
+    "",
+    0,
+    0,
+    0,
+    search_choices,
+    "neighbour search: incremental KD-tree (ours or nanoflann's) or a scan of every point"};
 inline constexpr const ParamSpec* all[] = {&tau, &m, &n_max, &l, &theiler, &search};
 }  // namespace neighbour_params
 

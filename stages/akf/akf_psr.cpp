@@ -13,6 +13,8 @@
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
 
+#include "spd_solve.hpp"
+
 namespace driftflow {
 
 struct AkfPsr::Impl {
@@ -95,7 +97,9 @@ class Filter final : public AkfPsr::Impl {
     if (o_.adaptive == Adaptive::sage_husa) adapt_r(nu, P_pred);
     // K = P- (P- + R)^-1 (eq. 24). P- and S are symmetric, so K^T = S^-1 P-.
     const Mat S = P_pred + R_;
-    const Mat K = S.llt().solve(P_pred).transpose();
+    Mat Kt;
+    if (!detail::spd_solve(S, P_pred, Kt)) Kt = S.llt().solve(P_pred);  // NaN in, NaN out
+    const Mat K = Kt.transpose();
     const Vec x_post = x_pred + K * nu;       // eq. 25
     P_ = (Mat::Identity() - K) * P_pred;      // eq. 27
     P_ = 0.5 * (P_ + P_.transpose()).eval();  // keep it symmetric against drift
@@ -227,7 +231,10 @@ class Filter final : public AkfPsr::Impl {
       // C = 0 and A = 0, the forecast X_bar+.
       const double lambda = std::max(o_.ridge * G.trace(), std::numeric_limits<double>::min());
       G.diagonal().array() += lambda;
-      A = G.llt().solve(C.transpose()).transpose();  // A = C (G + lambda I)^-1, G symmetric
+      // A = C (G + lambda I)^-1, G symmetric
+      Mat At;
+      if (!detail::spd_solve(G, Mat(C.transpose()), At)) At = G.llt().solve(C.transpose());
+      A = At.transpose();
       x_pred = mean_next + A * (x - mean);
     }
   }

@@ -10,72 +10,20 @@
 #include <driftflow/error.hpp>
 #include <driftflow/neighbour_model.hpp>
 
+#include "kd_tree.hpp"
+
 namespace driftflow {
 
-namespace {
-
-// Squared Euclidean distance summed in component order. The trees and the scans use this one
-// function, so equal distances are equal bit for bit and ties are broken the same way.
-template <int M>
-inline double distance2(const double* a, const double* b) {
-  double s = 0;
-  for (int d = 0; d < M; ++d) {
-    const double diff = a[d] - b[d];
-    s += diff * diff;
-  }
-  return s;
-}
-
-// The l best (distance, index) pairs seen, in lexicographic order: nearest first, the older
-// (smaller index) first on equal distances. Points outside [lo, hi) are ignored, which is how
-// evicted points, the Theiler window and not-yet-library points are kept out.
-class KnnSet {
- public:
-  KnnSet(Neighbour* out, int capacity, std::uint64_t lo, std::uint64_t hi)
-      : out_(out), capacity_(capacity), lo_(lo), hi_(hi) {}
-
-  int size() const { return count_; }
-  bool full() const { return count_ == capacity_; }
-
-  void offer(double dist2, std::uint64_t index) {
-    if (index < lo_ || index >= hi_) return;
-    if (count_ == capacity_ && !less(dist2, index, out_[count_ - 1])) return;
-    int i = count_ < capacity_ ? count_++ : count_ - 1;
-    while (i > 0 && less(dist2, index, out_[i - 1])) {
-      out_[i] = out_[i - 1];
-      --i;
-    }
-    out_[i] = {index, dist2};
-    if (count_ == capacity_) {
-      // nanoflann only offers points with distance < worstDist() and prunes cells whose lower
-      // bound exceeds it. A bound a little above the l-th distance lets points at exactly
-      // that distance through (they may win on age) and absorbs rounding in nanoflann's
-      // incremental cell bounds. Extra candidates are harmless: offer() decides exactly.
-      // (The smallest subnormal keeps a zero distance's bound above zero.)
-      bound_ = out_[count_ - 1].dist2 * (1.0 + 1e-12) + std::numeric_limits<double>::denorm_min();
-    }
-  }
-
-  double bound() const { return bound_; }
-
- private:
-  static bool less(double d, std::uint64_t i, const Neighbour& n) {
-    return d < n.dist2 || (d == n.dist2 && i < n.index);
-  }
-  Neighbour* out_;
-  int capacity_;
-  int count_ = 0;
-  std::uint64_t lo_, hi_;
-  double bound_ = std::numeric_limits<double>::infinity();
-};
-
-}  // namespace
+using detail::distance2;
+using detail::KnnSet;
 
 template <int M>
 struct NeighbourModel<M>::Index {
-  // A block: the library points with indices [base, base + pts.size()), and a KD-tree over them.
+  // A block: the library points with indices [base, base + count). nanoflann indexes a copy of
+  // them (pts, filled only for search: nanoflann); our tree copies them into its own layout.
   struct Block {
     std::uint64_t base = 0;
+    std::size_t count = 0;
     std::vector<std::array<double, M>> pts;
     int level = 0;
 
@@ -87,7 +35,7 @@ struct NeighbourModel<M>::Index {
       return false;
     }
 
-    std::uint64_t end() const { return base + pts.size(); }
+    std::uint64_t end() const { return base + count; }
   };
 
   struct Metric {
@@ -110,6 +58,7 @@ struct NeighbourModel<M>::Index {
     Tree tree{M, block,
               nanoflann::KDTreeSingleIndexAdaptorParams(
                   8, nanoflann::KDTreeSingleIndexAdaptorFlags::SkipInitialBuildIndex)};
+    detail::KdTree<M> kd;
   };
 
   // Result-set adaptor handed to nanoflann for one tree: translates local to sample indices.
@@ -126,18 +75,28 @@ struct NeighbourModel<M>::Index {
 
   std::deque<std::unique_ptr<Node>> blocks;  // oldest first; contiguous, adjacent index ranges
   std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
-  std::uint64_t tail_begin = 0;              // first library point not yet in a block
+  std::vector<std::pair<std::uint64_t, const Node*>> order;  // nearest(): (live points, block)
+  std::uint64_t tail_begin = 0;  // first library point not yet in a block
   int tail = NeighbourModel<M>::kDefaultTail;
   std::size_t max_block = 0;  // merges stop at this size
 
-  std::unique_ptr<Node> take() {
+  // A recycled node, the one whose buffers fit `size` points most tightly if any does (so the
+  // buffers reach their steady sizes and stop growing), else the largest.
+  std::unique_ptr<Node> take(std::size_t size) {
     if (spare.empty()) return std::make_unique<Node>();
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < spare.size(); ++i) {
+      const std::size_t c = spare[i]->kd.capacity(), b = spare[best]->kd.capacity();
+      if (b < size ? c > b : (c >= size && c < b)) best = i;
+    }
+    std::swap(spare[best], spare.back());
     auto n = std::move(spare.back());
     spare.pop_back();
     return n;
   }
   void give(std::unique_ptr<Node> n) {
     n->block.pts.clear();
+    n->block.count = 0;
     spare.push_back(std::move(n));
   }
 };
@@ -213,35 +172,47 @@ void NeighbourModel<M>::push(double y) {
   // applies): flush the tail into a tree when it is full.
   const std::uint64_t lib_end = i;
   if (lib_end - ix.tail_begin < static_cast<std::uint64_t>(ix.tail)) return;
-  auto node = ix.take();
+  const bool nf = search_ == NeighbourSearch::nanoflann;
+  auto node = ix.take(static_cast<std::size_t>(lib_end - ix.tail_begin));
   node->block.base = ix.tail_begin;
+  node->block.count = static_cast<std::size_t>(lib_end - ix.tail_begin);
   node->block.level = 0;
-  for (std::uint64_t j = ix.tail_begin; j < lib_end; ++j)
-    node->block.pts.push_back(points_[j & mask_]);
+  if (nf) {
+    for (std::uint64_t j = ix.tail_begin; j < lib_end; ++j)
+      node->block.pts.push_back(points_[j & mask_]);
+  }
   ix.tail_begin = lib_end;
   // Merge while the previous block is no larger than the new one, within the size cap.
   while (!ix.blocks.empty()) {
     auto& prev = ix.blocks.back();
     const std::uint64_t prev_live_begin = std::max(prev->block.base, oldest_);
     const std::size_t prev_live = static_cast<std::size_t>(prev->block.end() - prev_live_begin);
-    if (prev_live > node->block.pts.size() || prev_live + node->block.pts.size() > ix.max_block) {
-      break;
-    }
-    auto merged = ix.take();
+    if (prev_live > node->block.count || prev_live + node->block.count > ix.max_block) break;
+    auto merged = ix.take(prev_live + node->block.count);
     merged->block.base = prev_live_begin;
+    merged->block.count = prev_live + node->block.count;
     merged->block.level = std::max(prev->block.level, node->block.level) + 1;
-    const auto& pp = prev->block.pts;
-    merged->block.pts.insert(
-        merged->block.pts.end(),
-        pp.begin() + static_cast<std::ptrdiff_t>(prev_live_begin - prev->block.base), pp.end());
-    merged->block.pts.insert(merged->block.pts.end(), node->block.pts.begin(),
-                             node->block.pts.end());
+    if (nf) {
+      const auto& pp = prev->block.pts;
+      merged->block.pts.insert(
+          merged->block.pts.end(),
+          pp.begin() + static_cast<std::ptrdiff_t>(prev_live_begin - prev->block.base), pp.end());
+      merged->block.pts.insert(merged->block.pts.end(), node->block.pts.begin(),
+                               node->block.pts.end());
+    }
     ix.give(std::move(node));
     ix.give(std::move(prev));
     ix.blocks.pop_back();
     node = std::move(merged);
   }
-  node->tree.buildIndex();
+  if (nf) {
+    node->tree.buildIndex();
+  } else {
+    // Every point of a block is still in the ring (the block holds no evicted point).
+    const std::uint64_t base = node->block.base;
+    node->kd.build(base, node->block.count,
+                   [&](std::size_t j) { return points_[(base + j) & mask_].data(); });
+  }
   ix.blocks.push_back(std::move(node));
 }
 
@@ -281,16 +252,30 @@ std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
   KnnSet set(result_.data(), l, lo, hi);
   const double* q = points_[state_index() & mask_].data();
   Index& ix = *index_;
-  // The tail holds the newest points: scan it first, then the trees from the largest (oldest),
-  // so the bound is tight early and prunes the rest.
-  for (std::uint64_t i = std::max(ix.tail_begin, lo); i < hi; ++i) {
-    set.offer(distance2<M>(q, points_[i & mask_].data()), i);
-  }
+  // The trees with the most live points first, so the bound is tight early and prunes the
+  // rest (the oldest tree is partly evicted: its dead points tighten nothing); then the tail
+  // of the newest points.
   const nanoflann::SearchParams params;
-  for (auto& node : ix.blocks) {
-    if (node->block.end() <= lo || node->block.base >= hi) continue;
-    typename Index::TreeResult res{set, node->block.base};
-    node->tree.findNeighbors(res, q, params);
+  auto& order = ix.order;  // reused: no allocation once it has held every block
+  order.clear();
+  for (const auto& node : ix.blocks) {
+    const std::uint64_t b = std::max(node->block.base, lo), e = std::min(node->block.end(), hi);
+    if (e > b) order.emplace_back(e - b, node.get());
+  }
+  std::sort(order.begin(), order.end(),
+            [](const auto& x, const auto& y) { return x.first > y.first; });
+  for (std::size_t j = 0; j < order.size(); ++j) {
+    const auto& node = *order[j].second;
+    if (search_ == NeighbourSearch::nanoflann) {
+      typename Index::TreeResult res{set, node.block.base};
+      node.tree.findNeighbors(res, q, params);
+    } else {
+      node.kd.search(q, set, lo, hi);
+    }
+  }
+  for (std::uint64_t i = std::max(ix.tail_begin, lo); i < hi; ++i) {
+    const double d2 = distance2<M>(q, points_[i & mask_].data());
+    if (d2 <= set.bound()) set.offer(d2, i);
   }
   return {result_.data(), static_cast<std::size_t>(set.size())};
 }

@@ -1,0 +1,49 @@
+// X = S^-1 B for a small symmetric positive definite S (m x m, m <= 5), by Cholesky S = L L^T
+// and two triangular solves, written out for fixed sizes.
+//
+// Why not Eigen's LLT::solve: for a matrix right-hand side it goes through the general blocked
+// triangular solver (triangular_solve_matrix with packing), which for m = 2 costs about 40% of
+// a whole AKF-PSR step (callgrind, docs/PERFORMANCE.md). The loops below do the same
+// arithmetic in a few dozen instructions. Depends on Eigen only; pure function, thread-safe.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+namespace driftflow::detail {
+
+// S must be symmetric positive definite (only its lower triangle is read). Returns false,
+// leaving X unspecified, when a pivot is not positive (S not positive definite or NaN).
+template <int M, int N>
+bool spd_solve(const Eigen::Matrix<double, M, M>& S, const Eigen::Matrix<double, M, N>& B,
+               Eigen::Matrix<double, M, N>& X) {
+  double L[M][M] = {};
+  for (int j = 0; j < M; ++j) {
+    double d = S(j, j);
+    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
+    if (!(d > 0)) return false;
+    L[j][j] = std::sqrt(d);
+    for (int i = j + 1; i < M; ++i) {
+      double s = S(i, j);
+      for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
+      L[i][j] = s / L[j][j];
+    }
+  }
+  for (int c = 0; c < N; ++c) {
+    double y[M];
+    for (int i = 0; i < M; ++i) {  // L y = b
+      double s = B(i, c);
+      for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
+      y[i] = s / L[i][i];
+    }
+    for (int i = M - 1; i >= 0; --i) {  // L^T x = y
+      double s = y[i];
+      for (int k = i + 1; k < M; ++k) s -= L[k][i] * X(k, c);
+      X(i, c) = s / L[i][i];
+    }
+  }
+  return true;
+}
+
+}  // namespace driftflow::detail
