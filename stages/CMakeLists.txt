@@ -33,3 +33,7 @@ target_sources(driftflow PRIVATE
   report/streaming.cpp
   report/svg_plot.cpp
 )
+# The C-C kernel's loops are plain array passes; -O3 lets GCC vectorise them all (at -O2 it
+# vectorises only the cheapest, docs/PERFORMANCE.md).
+set_source_files_properties(cc_estimate/cc_estimate.cpp PROPERTIES COMPILE_OPTIONS -O3)
+

@@ -2,6 +2,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -10,6 +11,14 @@
 
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
+
+// The pair-counting kernel is built for the machine's vector width where the compiler can
+// choose at load time (GCC's function multi-versioning); elsewhere for the baseline.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define DRIFTFLOW_CC_KERNEL __attribute__((target_clones("avx2", "default")))
+#else
+#define DRIFTFLOW_CC_KERNEL
+#endif
 
 namespace driftflow {
 
@@ -21,7 +30,7 @@ constexpr int kRadii = 4;  // r_j = j sigma / 2, j = 1..4
 // t_max = 200) does not leave the other threads idle.
 constexpr std::int64_t kPairsPerItem = std::int64_t{1} << 20;
 
-// Pair counts of one subseries: c[m-1][j] = #{i < j : max-norm distance in dimension m <= r_j}.
+// Pair counts: c[m-1][j] = #{i < j : max-norm distance in dimension m <= r_j}.
 struct Counts {
   std::array<std::array<std::int64_t, kRadii>, kMaxM> c{};
   Counts& operator+=(const Counts& o) {
@@ -31,52 +40,118 @@ struct Counts {
   }
 };
 
-// One unit of parallel work: diagonals [d_begin, d_end) of subseries s of lag t.
+// One unit of parallel work: diagonals [d_begin, d_end) of every subseries of lag t, or with
+// d_begin = 0 the dimension-1 counts of each subseries of lag t.
 struct Item {
-  int t, s, d_begin, d_end;
+  int t, d_begin, d_end;
 };
 
-// Adds the number of elements <= j, j = 0..3, of b[0..len) to out[j].
-inline void add_histogram(const std::uint8_t* b, int len, std::array<std::int64_t, kRadii>& out) {
-  std::int32_t h0 = 0, h1 = 0, h2 = 0, h3 = 0;
-  for (int i = 0; i < len; ++i) {
-    const std::uint8_t v = b[i];
-    h0 += (v == 0);
-    h1 += (v == 1);
-    h2 += (v == 2);
-    h3 += (v == 3);
+// The radius test of a pair as a thermometer code: bit j is set when the distance is at most
+// r_j. The radii increase, so the code of a maximum of distances is the AND of their codes.
+// and_count stores out[i] = a[i] & b[i] for i < len and adds #{i : bit j of out[i] set} to
+// cnt[j], j = 0..3: byte counters, one per bit and position in a block of kLanes codes, each
+// counting at most 255 blocks before it is emptied (a byte would carry at 256), so the inner
+// loop is byte-wide arithmetic the compiler vectorises. The three arrays must not overlap.
+// Inlined, so that it is built for the same vector width as its caller.
+[[gnu::always_inline]] inline void and_count(const std::uint8_t* __restrict a,
+                                             const std::uint8_t* __restrict b,
+                                             std::uint8_t* __restrict out, int len,
+                                             std::array<std::int64_t, kRadii>& cnt) {
+  constexpr int kLanes = 32;
+  const int blocks = len / kLanes;
+  for (int b0 = 0; b0 < blocks; b0 += 255) {
+    const int b1 = std::min(blocks, b0 + 255);
+    std::uint8_t c0[kLanes] = {}, c1[kLanes] = {}, c2[kLanes] = {}, c3[kLanes] = {};
+    for (int blk = b0; blk < b1; ++blk) {
+      const int p = blk * kLanes;
+      for (int k = 0; k < kLanes; ++k) {
+        const std::uint8_t v = a[p + k] & b[p + k];
+        out[p + k] = v;
+        c0[k] = static_cast<std::uint8_t>(c0[k] + (v & 1));
+        c1[k] = static_cast<std::uint8_t>(c1[k] + ((v >> 1) & 1));
+        c2[k] = static_cast<std::uint8_t>(c2[k] + ((v >> 2) & 1));
+        c3[k] = static_cast<std::uint8_t>(c3[k] + (v >> 3));
+      }
+    }
+    std::int64_t s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+    for (int k = 0; k < kLanes; ++k) {
+      s0 += c0[k];
+      s1 += c1[k];
+      s2 += c2[k];
+      s3 += c3[k];
+    }
+    cnt[0] += s0;
+    cnt[1] += s1;
+    cnt[2] += s2;
+    cnt[3] += s3;
   }
-  out[0] += h0;
-  out[1] += h0 + h1;
-  out[2] += h0 + h1 + h2;
-  out[3] += h0 + h1 + h2 + h3;
+  for (int i = blocks * kLanes; i < len; ++i) {
+    const int v = a[i] & b[i];
+    out[i] = static_cast<std::uint8_t>(v);
+    cnt[0] += v & 1;
+    cnt[1] += (v >> 1) & 1;
+    cnt[2] += (v >> 2) & 1;
+    cnt[3] += v >> 3;
+  }
 }
 
-// Counts pairs on diagonals d in [d_begin, d_end) of the series z[0..n). On diagonal d the pair
-// (i, i+d) in dimension m has max-norm distance max_{q<m} |z[i+q] - z[i+d+q]|, so the distance
-// of dimension m is that of m-1 widened by one term. Instead of distances the pass carries the
-// radius bucket b = #{radii < distance} (0..4): the bucket is monotone in the distance, so the
-// bucket of a maximum is the maximum of the buckets, and all four radii are tested at once.
-void count_diagonals(const double* z, int n, int d_begin, int d_end, const double* r,
-                     std::uint8_t* b, Counts& out) {
+// Counts, for lag t, the pairs of dimensions m = 2..5 on diagonals d in [d_begin, d_end),
+// over all t subseries at once. Subseries s is y[s], y[s+t], ..., n points, so its pair
+// (i, i+d) is the pair (p, p + d t) of the series with p = s + i t, and the pairs of one
+// diagonal of every subseries are the contiguous p < (n - d) t: one long loop however short
+// the subseries (at t = 200 they hold 25 points). The window [i, i+m) of subseries s is
+// p, p+t, ..., p+(m-1)t, so the code of dimension m is that of m-1 ANDed with the code t
+// further on. Counts summed over s are what S needs for m >= 2 (C_s(m) enters linearly);
+// C_s(1) enters as a power and is counted per subseries by count_close_pairs.
+DRIFTFLOW_CC_KERNEL
+// code1, wa and wb: scratch of n t codes each (the codes of dimension 1, and of the windows
+// of m >= 2, which alternate between wa and wb).
+void count_lag(const double* y, int n, int t, int d_begin, int d_end, const double* r,
+               std::uint8_t* code1, std::uint8_t* wa, std::uint8_t* wb, Counts& out) {
   const double r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3];
   for (int d = d_begin; d < d_end; ++d) {
-    const int len = n - d;  // pairs of dimension 1 on this diagonal
-    const double* zd = z + d;
-    for (int i = 0; i < len; ++i) {
-      const double a = std::abs(z[i] - zd[i]);
-      b[i] = static_cast<std::uint8_t>((a > r0) + (a > r1) + (a > r2) + (a > r3));
+    const int len = (n - d) * t;  // pairs of dimension 1 on diagonal d of all subseries
+    const double* yd = y + static_cast<std::ptrdiff_t>(d) * t;
+    for (int p = 0; p < len; ++p) {
+      const double a = std::abs(y[p] - yd[p]);
+      code1[p] = static_cast<std::uint8_t>((a <= r0) | ((a <= r1) << 1) | ((a <= r2) << 2) |
+                                           ((a <= r3) << 3));
     }
-    add_histogram(b, len, out.c[0]);
-    // Dimension m: M = n - m + 1 points, so pairs (i, i+d) with i + d <= n - m, len - m + 1 of
-    // them. After the in-place step b[i] is the bucket of window [i, i+m).
+    // Dimension m: M = n - m + 1 points per subseries, so pairs (i, i+d) with i + d <= n - m:
+    // p < (n - d - m + 1) t. The window code of m is that of m - 1 and the code (m-1) t on.
+    const std::uint8_t* prev = code1;
     for (int m = 2; m <= kMaxM; ++m) {
-      const int lm = len - m + 1;
+      const int lm = (n - d - m + 1) * t;
       if (lm <= 0) break;
-      for (int i = 0; i < lm; ++i) b[i] = std::max(b[i], b[i + 1]);
-      add_histogram(b, lm, out.c[m - 1]);
+      std::uint8_t* next = m % 2 == 0 ? wa : wb;
+      and_count(prev, code1 + static_cast<std::ptrdiff_t>(m - 1) * t, next, lm, out.c[m - 1]);
+      prev = next;
     }
   }
+}
+
+// c[j] = #{a < b : z[b] - z[a] <= r_j} for z[0..n) sorted ascending with z[n] = +inf: the pairs
+// of dimension 1 within each radius (the max norm of one component is |z[a] - z[b]|, the same
+// double as z[b] - z[a]). Rounding is monotone, so the difference grows with b and shrinks
+// with a, and one pointer per radius sweeps once. A pointer moves about one step per a, so
+// each takes three steps without a branch (the sentinel stops it at n) and loops only beyond:
+// a branch per step would be mispredicted at every a, which cost more than the sweep.
+void count_close_pairs(const double* z, int n, const double* r, std::int64_t* c) {
+  int b[kRadii] = {1, 1, 1, 1};
+  std::int64_t sum[kRadii] = {};
+  for (int a = 0; a < n; ++a) {
+    const double za = z[a];
+    for (int j = 0; j < kRadii; ++j) {
+      int bj = std::max(b[j], a + 1);
+      bj += z[bj] - za <= r[j];
+      bj += z[bj] - za <= r[j];
+      bj += z[bj] - za <= r[j];
+      while (z[bj] - za <= r[j]) ++bj;
+      b[j] = bj;
+      sum[j] += bj - a - 1;
+    }
+  }
+  for (int j = 0; j < kRadii; ++j) c[j] = sum[j];
 }
 
 double sample_std(std::span<const double> y) {
@@ -123,33 +198,47 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
   const std::array<double, kRadii> r = {0.5 * sigma, 1.0 * sigma, 1.5 * sigma, 2.0 * sigma};
   const int N = static_cast<int>(y.size());
 
-  // Work items: every (t, s) subseries, its diagonals cut into pieces of about kPairsPerItem.
+  // Work items: the diagonals of every lag, cut into pieces of about kPairsPerItem pairs
+  // (m >= 2, all subseries at once), and one item per lag for the dimension-1 counts of its
+  // subseries (sorting, no pairs).
   std::vector<Item> items;
-  std::vector<std::size_t> first_item_of_subseries;  // index (t, s) -> first item
+  std::vector<std::size_t> first_item_of_lag;  // lag t -> its first item
   for (int t = 1; t <= t_max; ++t) {
     const int n = N / t;
-    for (int s = 0; s < t; ++s) {
-      first_item_of_subseries.push_back(items.size());
-      int d = 1;
-      while (d < n) {
-        std::int64_t pairs = 0;
-        int e = d;
-        while (e < n && pairs < kPairsPerItem) pairs += n - e++;
-        items.push_back({t, s, d, e});
-        d = e;
-      }
-      if (n < 2) items.push_back({t, s, 1, 1});
+    first_item_of_lag.push_back(items.size());
+    int d = 1;
+    while (d < n) {
+      std::int64_t pairs = 0;
+      int e = d;
+      while (e < n && pairs < kPairsPerItem) pairs += static_cast<std::int64_t>(n - e++) * t;
+      items.push_back({t, d, e});
+      d = e;
     }
+    items.push_back({t, 0, 0});  // d_begin = 0: the dimension-1 counts
   }
-  first_item_of_subseries.push_back(items.size());
+  first_item_of_lag.push_back(items.size());
+
+  // c1[first_subseries[t-1] + s][j] = #{pairs of subseries s of lag t within r_j}, m = 1.
+  std::vector<std::size_t> first_subseries(static_cast<std::size_t>(t_max) + 1, 0);
+  for (int t = 1; t <= t_max; ++t) first_subseries[t] = first_subseries[t - 1] + t;
+  std::vector<std::array<std::int64_t, kRadii>> c1(first_subseries.back());
+
+  // The series in ascending order with each value's position.
+  std::vector<std::pair<double, std::uint32_t>> sorted(y.size());
+  for (std::size_t i = 0; i < y.size(); ++i) sorted[i] = {y[i], static_cast<std::uint32_t>(i)};
+  std::sort(sorted.begin(), sorted.end());
 
   struct Scratch {
     std::vector<double> z;
-    std::vector<std::uint8_t> b;
+    std::vector<std::uint8_t> code1, wa, wb;
+    std::vector<std::uint32_t> fill;
   };
   tbb::enumerable_thread_specific<Scratch> scratch([N] {
-    return Scratch{std::vector<double>(static_cast<std::size_t>(N)),
-                   std::vector<std::uint8_t>(static_cast<std::size_t>(N))};
+    const auto n = static_cast<std::size_t>(N);
+    // z: the t subseries of a lag, each followed by a sentinel: n t + t <= 2 N values.
+    return Scratch{std::vector<double>(2 * n), std::vector<std::uint8_t>(n),
+                   std::vector<std::uint8_t>(n), std::vector<std::uint8_t>(n),
+                   std::vector<std::uint32_t>(n)};
   });
   std::vector<Counts> counts(items.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 1),
@@ -159,10 +248,29 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
                         if (cancel && cancel->load(std::memory_order_relaxed)) return;
                         const Item& it = items[k];
                         const int n = N / it.t;
-                        // Subseries s (0-based): y[s], y[s+t], ..., cut to n = floor(N/t).
-                        for (int i = 0; i < n; ++i) sc.z[i] = y[it.s + i * it.t];
-                        count_diagonals(sc.z.data(), n, it.d_begin, it.d_end, r.data(), sc.b.data(),
-                                        counts[k]);
+                        if (it.d_begin > 0) {
+                          count_lag(y.data(), n, it.t, it.d_begin, it.d_end, r.data(),
+                                    sc.code1.data(), sc.wa.data(), sc.wb.data(), counts[k]);
+                          continue;
+                        }
+                        // Subseries s (0-based) is y[s], y[s+t], ..., cut to n = floor(N/t).
+                        // Walking the series in sorted order and dealing each value to its
+                        // subseries sorts them all in one pass (sorting each costs more than all
+                        // the counting, through mispredicted branches). Subseries s goes to z[s
+                        // (n+1) ..], with +inf after it.
+                        const auto t = static_cast<std::uint32_t>(it.t);
+                        const std::uint32_t end = static_cast<std::uint32_t>(n) * t;
+                        const auto stride = static_cast<std::uint32_t>(n) + 1;
+                        for (std::uint32_t s = 0; s < t; ++s) sc.fill[s] = s * stride;
+                        for (const auto& [v, pos] : sorted) {
+                          if (pos < end) sc.z[sc.fill[pos % t]++] = v;
+                        }
+                        for (std::uint32_t s = 0; s < t; ++s) {
+                          double* zs = sc.z.data() + s * stride;
+                          zs[n] = std::numeric_limits<double>::infinity();
+                          count_close_pairs(zs, n, r.data(),
+                                            c1[first_subseries[it.t - 1] + s].data());
+                        }
                       }
                     });
 
@@ -172,25 +280,23 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
   curves.s_bar.resize(t_max);
   curves.ds_bar.resize(t_max);
   curves.s_cor.resize(t_max);
-  std::size_t subseries = 0;
   for (int t = 1; t <= t_max; ++t) {
     const int n = N / t;
+    Counts c;  // summed over the subseries
+    for (std::size_t k = first_item_of_lag[t - 1]; k < first_item_of_lag[t]; ++k) c += counts[k];
     // S[m-2][j] = (1/t) sum_s [C_s(m, r_j) - C_s(1, r_j)^m], m = 2..5
     std::array<std::array<double, kRadii>, kMaxM - 1> S{};
-    for (int s = 0; s < t; ++s, ++subseries) {
-      Counts c;
-      for (std::size_t k = first_item_of_subseries[subseries];
-           k < first_item_of_subseries[subseries + 1]; ++k) {
-        c += counts[k];
+    const double M1 = n;
+    for (int j = 0; j < kRadii; ++j) {
+      for (int m = 2; m <= kMaxM; ++m) {
+        const double M = n - m + 1;
+        // sum_s C_s(m, r_j): every subseries has the same M points.
+        S[m - 2][j] = 2.0 * static_cast<double>(c.c[m - 1][j]) / (M * (M - 1.0));
       }
-      const double M1 = n;
-      for (int j = 0; j < kRadii; ++j) {
-        const double c1 = 2.0 * static_cast<double>(c.c[0][j]) / (M1 * (M1 - 1.0));
-        for (int m = 2; m <= kMaxM; ++m) {
-          const double M = n - m + 1;
-          const double cm = 2.0 * static_cast<double>(c.c[m - 1][j]) / (M * (M - 1.0));
-          S[m - 2][j] += cm - std::pow(c1, m);
-        }
+      for (int s = 0; s < t; ++s) {
+        const double c1s =
+            2.0 * static_cast<double>(c1[first_subseries[t - 1] + s][j]) / (M1 * (M1 - 1.0));
+        for (int m = 2; m <= kMaxM; ++m) S[m - 2][j] -= std::pow(c1s, m);
       }
     }
     double s_sum = 0, ds_sum = 0;
