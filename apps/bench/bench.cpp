@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <malloc.h>
 #include <sstream>
 #include <string>
 #include <unistd.h>
@@ -197,6 +198,32 @@ void BM_AkfPsr(benchmark::State& st) {
   st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
+// Memory per lane: heap bytes in use (glibc's mallinfo2) after 16 filters of dimension m and
+// store n_max have each run 2 n_max samples past their prior, divided by 16. Not a time: the
+// figure is the counter bytes_per_lane.
+void BM_LaneMemory(benchmark::State& st) {
+  const int m = static_cast<int>(st.range(0));
+  const std::size_t n_max = static_cast<std::size_t>(st.range(1));
+  const std::vector<double> y = series(3 * n_max);
+  double bytes = 0;
+  for (auto _ : st) {
+    const std::size_t before = mallinfo2().uordblks;
+    std::vector<driftflow::AkfPsr> lanes;
+    lanes.reserve(16);
+    driftflow::AkfPsrOptions o;
+    o.m = m;
+    o.tau = 2;
+    for (int k = 0; k < 16; ++k) {
+      lanes.emplace_back(std::span<const double>(y).subspan(0, n_max), o);
+      for (std::size_t i = n_max; i < y.size(); ++i)
+        benchmark::DoNotOptimize(lanes.back().update(y[i]));
+    }
+    bytes = static_cast<double>(mallinfo2().uordblks - before) / 16;
+  }
+  st.counters["bytes_per_lane"] = bytes;
+  st.counters["bytes_per_value"] = bytes / static_cast<double>(n_max);
+}
+
 void BM_Ar1Kalman(benchmark::State& st) {
   const std::vector<double> y = series(25000);
   driftflow::Ar1Kalman f =
@@ -282,6 +309,15 @@ void register_all() {
     }
   }
   benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
+  for (int m : {2, 5}) {
+    for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
+      benchmark::RegisterBenchmark("BM_LaneMemory", BM_LaneMemory)
+          ->Args({m, n_max})
+          ->ArgNames({"m", "n_max"})
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(1);
+    }
+  }
   for (int lanes : g_short ? std::vector<int>{1, 8} : std::vector<int>{1, 2, 8, 64, 1024}) {
     for (int threads : {1, all}) {
       benchmark::RegisterBenchmark("BM_Lanes", BM_Lanes)
