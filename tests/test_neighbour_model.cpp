@@ -46,20 +46,6 @@ std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, doubl
 
 template <int M>
 void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, bool quantised,
-               std::uint64_t seed, int samples, int tail);
-
-// Both trees (ours and nanoflann's) against the definitions and the scan.
-template <int M>
-void check_against_reference(int tau, int n_max, int theiler, int l, bool quantised,
-                             std::uint64_t seed, int samples, int tail = 8) {
-  for (NeighbourSearch search : {NeighbourSearch::kdtree, NeighbourSearch::nanoflann}) {
-    CAPTURE(static_cast<int>(search));
-    check_one<M>(search, tau, n_max, theiler, l, quantised, seed, samples, tail);
-  }
-}
-
-template <int M>
-void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, bool quantised,
                std::uint64_t seed, int samples, int tail) {
   test::Noise noise(seed);
   NeighbourModel<M> model(tau, n_max, theiler, search, tail);
@@ -86,6 +72,16 @@ void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, b
     ++checked;
   }
   CHECK(checked > samples / 4);
+}
+
+// Both trees (ours and nanoflann's) against the definitions and the scan.
+template <int M>
+void check_against_reference(int tau, int n_max, int theiler, int l, bool quantised,
+                             std::uint64_t seed, int samples, int tail = 8) {
+  for (NeighbourSearch search : {NeighbourSearch::kdtree, NeighbourSearch::nanoflann}) {
+    CAPTURE(static_cast<int>(search));
+    check_one<M>(search, tau, n_max, theiler, l, quantised, seed, samples, tail);
+  }
 }
 
 }  // namespace

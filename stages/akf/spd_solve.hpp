@@ -2,9 +2,10 @@
 // and two triangular solves, written out for fixed sizes.
 //
 // Why not Eigen's LLT::solve: for a matrix right-hand side it goes through the general blocked
-// triangular solver (triangular_solve_matrix with packing), which for m = 2 costs about 40% of
-// a whole AKF-PSR step (callgrind, docs/PERFORMANCE.md). The loops below do the same
-// arithmetic in a few dozen instructions. Depends on Eigen only; pure function, thread-safe.
+// triangular solver (triangular_solve_matrix with packing): for m = 2 about 7% of the
+// instructions of a whole AKF-PSR step (callgrind), though little of its time
+// (docs/PERFORMANCE.md). The loops below do the same arithmetic in a few dozen instructions.
+// Depends on Eigen only; pure function, thread-safe.
 #pragma once
 
 #include <cmath>

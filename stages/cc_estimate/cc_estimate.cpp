@@ -30,11 +30,12 @@ constexpr int kRadii = 4;  // r_j = j sigma / 2, j = 1..4
 // t_max = 200) does not leave the other threads idle.
 constexpr std::int64_t kPairsPerItem = std::int64_t{1} << 20;
 
-// Pair counts: c[m-1][j] = #{i < j : max-norm distance in dimension m <= r_j}.
+// Pair counts of dimensions m = 2..5 (those of m = 1 are counted per subseries, apart):
+// c[m-2][j] = #{i < j : max-norm distance in dimension m <= r_j}.
 struct Counts {
-  std::array<std::array<std::int64_t, kRadii>, kMaxM> c{};
+  std::array<std::array<std::int64_t, kRadii>, kMaxM - 1> c{};
   Counts& operator+=(const Counts& o) {
-    for (int m = 0; m < kMaxM; ++m)
+    for (int m = 0; m < kMaxM - 1; ++m)
       for (int j = 0; j < kRadii; ++j) c[m][j] += o.c[m][j];
     return *this;
   }
@@ -124,7 +125,7 @@ void count_lag(const double* y, int n, int t, int d_begin, int d_end, const doub
       const int lm = (n - d - m + 1) * t;
       if (lm <= 0) break;
       std::uint8_t* next = m % 2 == 0 ? wa : wb;
-      and_count(prev, code1 + static_cast<std::ptrdiff_t>(m - 1) * t, next, lm, out.c[m - 1]);
+      and_count(prev, code1 + static_cast<std::ptrdiff_t>(m - 1) * t, next, lm, out.c[m - 2]);
       prev = next;
     }
   }
@@ -291,7 +292,7 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
       for (int m = 2; m <= kMaxM; ++m) {
         const double M = n - m + 1;
         // sum_s C_s(m, r_j): every subseries has the same M points.
-        S[m - 2][j] = 2.0 * static_cast<double>(c.c[m - 1][j]) / (M * (M - 1.0));
+        S[m - 2][j] = 2.0 * static_cast<double>(c.c[m - 2][j]) / (M * (M - 1.0));
       }
       for (int s = 0; s < t; ++s) {
         const double c1s =

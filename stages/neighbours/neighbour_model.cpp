@@ -17,6 +17,21 @@ namespace driftflow {
 using detail::distance2;
 using detail::KnnSet;
 
+namespace {
+
+// Offers the ring's phase points i in [from, to) to `set`, each by its distance to q: the scan
+// of the tail, and of the whole library for search = brute_force.
+template <int M>
+void scan(const std::vector<std::array<double, M>>& points, std::uint64_t mask, const double* q,
+          std::uint64_t from, std::uint64_t to, KnnSet& set) {
+  for (std::uint64_t i = from; i < to; ++i) {
+    const double d2 = distance2<M>(q, points[i & mask].data());
+    if (d2 <= set.bound()) set.offer(d2, i);
+  }
+}
+
+}  // namespace
+
 template <int M>
 struct NeighbourModel<M>::Index {
   // A block: the library points with indices [base, base + count). nanoflann indexes a copy of
@@ -236,7 +251,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
   result_.resize(static_cast<std::size_t>(l));
   KnnSet set(result_.data(), l, lo, hi);
   const double* q = points_[state_index() & mask_].data();
-  for (std::uint64_t i = lo; i < hi; ++i) set.offer(distance2<M>(q, points_[i & mask_].data()), i);
+  scan<M>(points_, mask_, q, lo, hi, set);
   return {result_.data(), static_cast<std::size_t>(set.size())};
 }
 
@@ -273,10 +288,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
       node.kd.search(q, set, lo, hi);
     }
   }
-  for (std::uint64_t i = std::max(ix.tail_begin, lo); i < hi; ++i) {
-    const double d2 = distance2<M>(q, points_[i & mask_].data());
-    if (d2 <= set.bound()) set.offer(d2, i);
-  }
+  scan<M>(points_, mask_, q, std::max(ix.tail_begin, lo), hi, set);
   return {result_.data(), static_cast<std::size_t>(set.size())};
 }
 
