@@ -18,6 +18,7 @@
 #include <array>
 #include <bit>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <vector>
@@ -103,7 +104,7 @@ class KdTree {
     perm_.resize(n);
     std::iota(perm_.begin(), perm_.end(), std::uint32_t{0});
     const std::size_t padded = (n + kLeaf - 1) / kLeaf * kLeaf;
-    for (auto& c : coord_) c.assign(padded, std::numeric_limits<double>::quiet_NaN());
+    coord_.assign(padded * M, std::numeric_limits<double>::quiet_NaN());
     index_.assign(padded, 0);
     lo_box_.fill(std::numeric_limits<double>::infinity());
     hi_box_.fill(-std::numeric_limits<double>::infinity());
@@ -118,7 +119,9 @@ class KdTree {
     // Leaves store their points dimension by dimension, in tree order.
     for (std::size_t i = 0; i < n; ++i) {
       const double* p = point(perm_[i]);
-      for (int d = 0; d < M; ++d) coord_[d][i] = p[d];
+      // Leaf l holds its kLeaf points at coord_[l kLeaf M ..]: first every x_0, then x_1, ...
+      const std::size_t leaf = i / kLeaf, slot = i % kLeaf;
+      for (int d = 0; d < M; ++d) coord_[(leaf * M + d) * kLeaf + slot] = p[d];
       index_[i] = perm_[i];
     }
   }
@@ -151,6 +154,9 @@ class KdTree {
   }
 
  private:
+  using V2 = double __attribute__((vector_size(16)));
+  using V2L = long long __attribute__((vector_size(16)));
+
   // Internal: dim >= 0, split value, right child (the left child is the next node).
   // Leaf: dim = -1, points [a, b) of the tree order, local indices from first to last.
   struct Node {
@@ -202,6 +208,8 @@ class KdTree {
   // to the node's cell, a lower bound for its points; off: its parts per dimension.
   void search_node(std::uint32_t root, const double* q, double rd, std::array<double, M> off,
                    KnnSet& set, std::uint32_t lo, std::uint32_t hi) const {
+    std::array<V2, M> qv;
+    for (int d = 0; d < M; ++d) qv[d] = V2{q[d], q[d]};
     struct Pending {
       std::uint32_t node;
       double rd;
@@ -230,18 +238,27 @@ class KdTree {
         continue;
       }
       if (nd.last >= lo && nd.first < hi) {
-        double d2[kLeaf];
-        for (int i = 0; i < kLeaf; ++i) {
-          double s2 = 0;
+        // Two points per vector operation (the baseline's SSE2; written with the compiler's
+        // vector types because at -O2 GCC leaves such loops scalar). The arithmetic and its
+        // order are those of distance2(), so the distances are the same bit for bit.
+        const double* c = coord_.data() + static_cast<std::size_t>(nd.a) * M;
+        const double bound = set.bound();
+        const V2 bv = {bound, bound};
+        alignas(16) double d2[kLeaf];
+        std::uint32_t mask = 0;
+        for (int k = 0; k < kLeaf; k += 2) {
+          V2 s2 = {0.0, 0.0};
           for (int d = 0; d < M; ++d) {
-            const double diff = q[d] - coord_[d][nd.a + i];
+            V2 x;
+            std::memcpy(&x, c + d * kLeaf + k, sizeof x);
+            const V2 diff = qv[d] - x;
             s2 += diff * diff;
           }
-          d2[i] = s2;
+          std::memcpy(d2 + k, &s2, sizeof s2);
+          const V2L le = s2 <= bv;  // -1 where within the bound, NaN padding never
+          mask |= static_cast<std::uint32_t>(le[0] & 1) << k | static_cast<std::uint32_t>(le[1] & 1)
+                                                                   << (k + 1);
         }
-        const double bound = set.bound();
-        std::uint32_t mask = 0;
-        for (int i = 0; i < kLeaf; ++i) mask |= static_cast<std::uint32_t>(d2[i] <= bound) << i;
         while (mask != 0) {  // NaN padding compares false: never in the mask
           const int i = std::countr_zero(mask);
           mask &= mask - 1;
@@ -266,7 +283,7 @@ class KdTree {
   std::size_t n_ = 0;
   std::vector<Node> nodes_;
   std::vector<std::uint32_t> perm_;
-  std::array<std::vector<double>, M> coord_;
+  std::vector<double> coord_;  // by leaf, then dimension, then slot
   std::vector<std::uint32_t> index_;
   std::array<double, M> lo_box_{}, hi_box_{};
 };
