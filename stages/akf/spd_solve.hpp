@@ -19,16 +19,18 @@ namespace driftflow::detail {
 template <int M, int N>
 bool spd_solve(const Eigen::Matrix<double, M, M>& S, const Eigen::Matrix<double, M, N>& B,
                Eigen::Matrix<double, M, N>& X) {
-  double L[M][M] = {};
+  // inv[j] = 1 / L(j, j): a division per column, not one per element (divisions are slow).
+  double L[M][M] = {}, inv[M];
   for (int j = 0; j < M; ++j) {
     double d = S(j, j);
     for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
     if (!(d > 0)) return false;
     L[j][j] = std::sqrt(d);
+    inv[j] = 1.0 / L[j][j];
     for (int i = j + 1; i < M; ++i) {
       double s = S(i, j);
       for (int k = 0; k < j; ++k) s -= L[i][k] * L[j][k];
-      L[i][j] = s / L[j][j];
+      L[i][j] = s * inv[j];
     }
   }
   for (int c = 0; c < N; ++c) {
@@ -36,12 +38,12 @@ bool spd_solve(const Eigen::Matrix<double, M, M>& S, const Eigen::Matrix<double,
     for (int i = 0; i < M; ++i) {  // L y = b
       double s = B(i, c);
       for (int k = 0; k < i; ++k) s -= L[i][k] * y[k];
-      y[i] = s / L[i][i];
+      y[i] = s * inv[i];
     }
     for (int i = M - 1; i >= 0; --i) {  // L^T x = y
       double s = y[i];
       for (int k = i + 1; k < M; ++k) s -= L[k][i] * X(k, c);
-      X(i, c) = s / L[i][i];
+      X(i, c) = s * inv[i];
     }
   }
   return true;
