@@ -26,8 +26,8 @@ namespace {
 
 constexpr int kMaxM = 5;   // dimensions m = 1..5 are counted (m = 1 for C_s(1, r))
 constexpr int kRadii = 4;  // r_j = j sigma / 2, j = 1..4
-// A work item holds at most about this many pairs, so that lag 1 (a sixth of all pairs for
-// t_max = 200) does not leave the other threads idle.
+// A work item holds about this many pair tests, so that the small offsets (the most work:
+// every lag uses them) do not leave the other threads idle at the end.
 constexpr std::int64_t kPairsPerItem = std::int64_t{1} << 20;
 
 // Pair counts of dimensions m = 2..5 (those of m = 1 are counted per subseries, apart):
@@ -41,10 +41,10 @@ struct Counts {
   }
 };
 
-// One unit of parallel work: diagonals [d_begin, d_end) of every subseries of lag t, or with
-// d_begin = 0 the dimension-1 counts of each subseries of lag t.
+// One unit of parallel work: the series offsets [k_begin, k_end) (pairs of m >= 2 for every
+// lag), or, with t > 0, the dimension-1 counts of each subseries of lag t.
 struct Item {
-  int t, d_begin, d_end;
+  int t, k_begin, k_end;
 };
 
 // The radius test of a pair as a thermometer code: bit j is set when the distance is at most
@@ -96,36 +96,46 @@ struct Item {
   }
 }
 
-// Counts, for lag t, the pairs of dimensions m = 2..5 on diagonals d in [d_begin, d_end),
-// over all t subseries at once. Subseries s is y[s], y[s+t], ..., n points, so its pair
-// (i, i+d) is the pair (p, p + d t) of the series with p = s + i t, and the pairs of one
-// diagonal of every subseries are the contiguous p < (n - d) t: one long loop however short
-// the subseries (at t = 200 they hold 25 points). The window [i, i+m) of subseries s is
-// p, p+t, ..., p+(m-1)t, so the code of dimension m is that of m-1 ANDed with the code t
-// further on. Counts summed over s are what S needs for m >= 2 (C_s(m) enters linearly);
-// C_s(1) enters as a power and is counted per subseries by count_close_pairs.
+// Counts the pairs of dimensions m = 2..5 at series offset k for every lag t that uses it,
+// over all t subseries at once. Subseries s of lag t is y[s], y[s+t], ..., n = floor(N/t)
+// points, so its pair (i, i+d) is the pair (p, p + d t) of the series with p = s + i t, and
+// diagonal d of every subseries is the contiguous p < (n - d) t: one long loop however short
+// the subseries (at t = 200 they hold 25 points). The radius test of the pair (p, p + k)
+// depends on k = d t only, so it is made once for all lags with d t = k (their lags[] here).
+// The window [i, i+m) of subseries s is p, p+t, ..., p+(m-1)t, so the code of dimension m is
+// that of m-1 ANDed with the code (m-1) t further on. Counts summed over s are what S needs
+// for m >= 2 (C_s(m) enters linearly); C_s(1) enters as a power and is counted per
+// subseries by count_close_pairs. by_lag[t-1] receives the counts of lag t. code1, wa and wb:
+// scratch of N codes each (dimension 1, and the windows of m >= 2 alternating between wa and
+// wb).
 DRIFTFLOW_CC_KERNEL
-// code1, wa and wb: scratch of n t codes each (the codes of dimension 1, and of the windows
-// of m >= 2, which alternate between wa and wb).
-void count_lag(const double* y, int n, int t, int d_begin, int d_end, const double* r,
-               std::uint8_t* code1, std::uint8_t* wa, std::uint8_t* wb, Counts& out) {
+void count_offset(const double* y, int N, int k, const std::uint32_t* lags, int n_lags,
+                  const double* r, std::uint8_t* code1, std::uint8_t* wa, std::uint8_t* wb,
+                  Counts* by_lag) {
   const double r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3];
-  for (int d = d_begin; d < d_end; ++d) {
-    const int len = (n - d) * t;  // pairs of dimension 1 on diagonal d of all subseries
-    const double* yd = y + static_cast<std::ptrdiff_t>(d) * t;
-    for (int p = 0; p < len; ++p) {
-      const double a = std::abs(y[p] - yd[p]);
-      code1[p] = static_cast<std::uint8_t>((a <= r0) | ((a <= r1) << 1) | ((a <= r2) << 2) |
-                                           ((a <= r3) << 3));
-    }
+  int len = 0;  // the longest diagonal among the lags: (n - d) t pairs of dimension 1
+  for (int i = 0; i < n_lags; ++i) {
+    const int t = static_cast<int>(lags[i]);
+    len = std::max(len, (N / t - k / t) * t);
+  }
+  const double* yk = y + k;
+  for (int p = 0; p < len; ++p) {
+    const double a = std::abs(y[p] - yk[p]);
+    code1[p] = static_cast<std::uint8_t>((a <= r0) | ((a <= r1) << 1) | ((a <= r2) << 2) |
+                                         ((a <= r3) << 3));
+  }
+  for (int i = 0; i < n_lags; ++i) {
+    const int t = static_cast<int>(lags[i]);
+    const int n = N / t, d = k / t;
     // Dimension m: M = n - m + 1 points per subseries, so pairs (i, i+d) with i + d <= n - m:
-    // p < (n - d - m + 1) t. The window code of m is that of m - 1 and the code (m-1) t on.
+    // p < (n - d - m + 1) t.
     const std::uint8_t* prev = code1;
     for (int m = 2; m <= kMaxM; ++m) {
       const int lm = (n - d - m + 1) * t;
       if (lm <= 0) break;
       std::uint8_t* next = m % 2 == 0 ? wa : wb;
-      and_count(prev, code1 + static_cast<std::ptrdiff_t>(m - 1) * t, next, lm, out.c[m - 2]);
+      and_count(prev, code1 + static_cast<std::ptrdiff_t>(m - 1) * t, next, lm,
+                by_lag[t - 1].c[m - 2]);
       prev = next;
     }
   }
@@ -199,25 +209,38 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
   const std::array<double, kRadii> r = {0.5 * sigma, 1.0 * sigma, 1.5 * sigma, 2.0 * sigma};
   const int N = static_cast<int>(y.size());
 
-  // Work items: the diagonals of every lag, cut into pieces of about kPairsPerItem pairs
-  // (m >= 2, all subseries at once), and one item per lag for the dimension-1 counts of its
-  // subseries (sorting, no pairs).
-  std::vector<Item> items;
-  std::vector<std::size_t> first_item_of_lag;  // lag t -> its first item
+  // The lags of each series offset k: k = d t with 1 <= d < floor(N/t), t ascending
+  // (lags[lag_begin[k] .. lag_begin[k+1])), and the pairs each offset costs.
+  std::vector<std::uint32_t> lag_begin(static_cast<std::size_t>(N) + 1, 0), lags;
   for (int t = 1; t <= t_max; ++t) {
-    const int n = N / t;
-    first_item_of_lag.push_back(items.size());
-    int d = 1;
-    while (d < n) {
-      std::int64_t pairs = 0;
-      int e = d;
-      while (e < n && pairs < kPairsPerItem) pairs += static_cast<std::int64_t>(n - e++) * t;
-      items.push_back({t, d, e});
-      d = e;
-    }
-    items.push_back({t, 0, 0});  // d_begin = 0: the dimension-1 counts
+    for (int d = 1; d < N / t; ++d) ++lag_begin[static_cast<std::size_t>(d) * t + 1];
   }
-  first_item_of_lag.push_back(items.size());
+  for (int k = 0; k < N; ++k) lag_begin[k + 1] += lag_begin[k];
+  lags.resize(lag_begin[N]);
+  {
+    std::vector<std::uint32_t> fill(lag_begin.begin(), lag_begin.end() - 1);
+    for (int t = 1; t <= t_max; ++t) {
+      for (int d = 1; d < N / t; ++d) lags[fill[static_cast<std::size_t>(d) * t]++] = t;
+    }
+  }
+  // Work items: offsets cut into pieces of about kPairsPerItem pair tests (the dimension-1
+  // codes plus the window passes of each lag), and one item per lag for the dimension-1
+  // counts of its subseries (sorting, no pairs).
+  std::vector<Item> items;
+  for (int k = 1; k < N;) {
+    std::int64_t work = 0;
+    int e = k;
+    while (e < N && work < kPairsPerItem) {
+      for (std::uint32_t i = lag_begin[e]; i < lag_begin[e + 1]; ++i) {
+        const int t = static_cast<int>(lags[i]);
+        work += static_cast<std::int64_t>(N / t - e / t) * t;
+      }
+      ++e;
+    }
+    items.push_back({0, k, e});
+    k = e;
+  }
+  for (int t = 1; t <= t_max; ++t) items.push_back({t, 0, 0});
 
   // c1[first_subseries[t-1] + s][j] = #{pairs of subseries s of lag t within r_j}, m = 1.
   std::vector<std::size_t> first_subseries(static_cast<std::size_t>(t_max) + 1, 0);
@@ -241,39 +264,46 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
                    std::vector<std::uint8_t>(n), std::vector<std::uint8_t>(n),
                    std::vector<std::uint32_t>(n)};
   });
-  std::vector<Counts> counts(items.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 1),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      Scratch& sc = scratch.local();
-                      for (std::size_t k = range.begin(); k != range.end(); ++k) {
-                        if (cancel && cancel->load(std::memory_order_relaxed)) return;
-                        const Item& it = items[k];
-                        const int n = N / it.t;
-                        if (it.d_begin > 0) {
-                          count_lag(y.data(), n, it.t, it.d_begin, it.d_end, r.data(),
-                                    sc.code1.data(), sc.wa.data(), sc.wb.data(), counts[k]);
-                          continue;
-                        }
-                        // Subseries s (0-based) is y[s], y[s+t], ..., cut to n = floor(N/t).
-                        // Walking the series in sorted order and dealing each value to its
-                        // subseries sorts them all in one pass (sorting each costs more than all
-                        // the counting, through mispredicted branches). Subseries s goes to z[s
-                        // (n+1) ..], with +inf after it.
-                        const auto t = static_cast<std::uint32_t>(it.t);
-                        const std::uint32_t end = static_cast<std::uint32_t>(n) * t;
-                        const auto stride = static_cast<std::uint32_t>(n) + 1;
-                        for (std::uint32_t s = 0; s < t; ++s) sc.fill[s] = s * stride;
-                        for (const auto& [v, pos] : sorted) {
-                          if (pos < end) sc.z[sc.fill[pos % t]++] = v;
-                        }
-                        for (std::uint32_t s = 0; s < t; ++s) {
-                          double* zs = sc.z.data() + s * stride;
-                          zs[n] = std::numeric_limits<double>::infinity();
-                          count_close_pairs(zs, n, r.data(),
-                                            c1[first_subseries[it.t - 1] + s].data());
-                        }
-                      }
-                    });
+  // Counts per lag, per thread (integers: their sum is the same in any order).
+  tbb::enumerable_thread_specific<std::vector<Counts>> counts(
+      [t_max] { return std::vector<Counts>(static_cast<std::size_t>(t_max)); });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, items.size(), 1),
+      [&](const tbb::blocked_range<std::size_t>& range) {
+        Scratch& sc = scratch.local();
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          if (cancel && cancel->load(std::memory_order_relaxed)) return;
+          const Item& it = items[k];
+          if (it.t == 0) {
+            Counts* by_lag = counts.local().data();
+            for (int off = it.k_begin; off < it.k_end; ++off) {
+              const std::uint32_t b = lag_begin[off], e = lag_begin[off + 1];
+              if (b == e) continue;
+              count_offset(y.data(), N, off, lags.data() + b, static_cast<int>(e - b), r.data(),
+                           sc.code1.data(), sc.wa.data(), sc.wb.data(), by_lag);
+            }
+            continue;
+          }
+          const int n = N / it.t;
+          // Subseries s (0-based) is y[s], y[s+t], ..., cut to n = floor(N/t).
+          // Walking the series in sorted order and dealing each value to its
+          // subseries sorts them all in one pass (sorting each costs more than all
+          // the counting, through mispredicted branches). Subseries s goes to z[s
+          // (n+1) ..], with +inf after it.
+          const auto t = static_cast<std::uint32_t>(it.t);
+          const std::uint32_t end = static_cast<std::uint32_t>(n) * t;
+          const auto stride = static_cast<std::uint32_t>(n) + 1;
+          for (std::uint32_t s = 0; s < t; ++s) sc.fill[s] = s * stride;
+          for (const auto& [v, pos] : sorted) {
+            if (pos < end) sc.z[sc.fill[pos % t]++] = v;
+          }
+          for (std::uint32_t s = 0; s < t; ++s) {
+            double* zs = sc.z.data() + s * stride;
+            zs[n] = std::numeric_limits<double>::infinity();
+            count_close_pairs(zs, n, r.data(), c1[first_subseries[it.t - 1] + s].data());
+          }
+        }
+      });
 
   if (cancel && cancel->load()) throw Interrupted();
 
@@ -283,8 +313,8 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
   curves.s_cor.resize(t_max);
   for (int t = 1; t <= t_max; ++t) {
     const int n = N / t;
-    Counts c;  // summed over the subseries
-    for (std::size_t k = first_item_of_lag[t - 1]; k < first_item_of_lag[t]; ++k) c += counts[k];
+    Counts c;  // summed over the subseries (and the threads)
+    for (const auto& by_lag : counts) c += by_lag[t - 1];
     // S[m-2][j] = (1/t) sum_s [C_s(m, r_j) - C_s(1, r_j)^m], m = 2..5
     std::array<std::array<double, kRadii>, kMaxM - 1> S{};
     const double M1 = n;
