@@ -19,6 +19,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "source_file/file_source.hpp"
 #include "support.hpp"
 
 using namespace driftflow;
@@ -504,4 +505,62 @@ sinks: [{type: csv, path: out.csv}]
   INFO(s.error);
   CHECK(s.status == RunSummary::Status::complete);
   CHECK(s.rows_written.at(0) == 100000);
+}
+
+namespace {
+
+// The rows of each chunk a file source of `columns` columns and 300 rows sends under `ctx`.
+std::vector<std::size_t> chunk_rows_of(int columns, const SourceContext& ctx) {
+  const std::string dir = test::temp_dir("pipe-chunk-size");
+  std::string text = "t_s";
+  for (int c = 0; c < columns; ++c) text += ",c" + std::to_string(c);
+  text += "\n";
+  for (int i = 0; i < 300; ++i) {
+    text += std::to_string(i);
+    for (int c = 0; c < columns; ++c) text += ",1.5";
+    text += "\n";
+  }
+  test::write_file(dir + "/d.csv", text);
+  const StageType* type = builtin_stages().find(StageKind::source, "file");
+  REQUIRE(type != nullptr);
+  ParamValues values(type->params);
+  values.set(file_params::path, dir + "/d.csv");
+  const auto source = type->make_source(values, ctx);
+  std::vector<std::size_t> rows;
+  Chunk chunk;
+  while (true) {
+    chunk = Chunk{};
+    if (!source->next(chunk)) break;
+    rows.push_back(chunk.rows());
+  }
+  return rows;
+}
+
+}  // namespace
+
+TEST_CASE("file source: a wide source sends fewer rows per chunk, chunk_samples at most") {
+  SourceContext ctx;
+  ctx.chunk_rows = 200;
+  ctx.chunk_samples = 64 * 80;
+  // 64 columns: 80 rows a chunk.
+  CHECK(chunk_rows_of(64, ctx) == std::vector<std::size_t>{80, 80, 80, 60});
+  // 2 columns: chunk_rows caps it.
+  CHECK(chunk_rows_of(2, ctx) == std::vector<std::size_t>{200, 100});
+  // Never fewer than 64 rows, however wide.
+  ctx.chunk_samples = 64;
+  CHECK(chunk_rows_of(64, ctx) == std::vector<std::size_t>{64, 64, 64, 64, 44});
+}
+
+TEST_CASE("pipeline YAML: chunk_samples is read and checked") {
+  const std::string dir = test::temp_dir("pipe-chunk-samples");
+  test::write_file(dir + "/d.csv", "t_s,x\n0,1\n");
+  const std::string tail =
+      "sources: [{type: file, path: d.csv}]\nsinks: [{type: csv, path: o.csv}]\n";
+  const PipelineSpec spec = load_pipeline_text("pipeline: p\nchunk_samples: 5000\n" + tail,
+                                               "p.yaml", dir, builtin_stages());
+  CHECK(spec.chunk_samples == 5000);
+  // Below its range (16): an error naming the key, with file, line and column.
+  CHECK_THROWS_WITH(
+      load_pipeline_text("pipeline: p\nchunk_samples: 8\n" + tail, "p.yaml", dir, builtin_stages()),
+      doctest::Contains("p.yaml:2:16"));
 }

@@ -35,6 +35,7 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
   SourceContext ctx;
   ctx.n_min = max_rows;
   ctx.chunk_rows = 65536;
+  ctx.chunk_samples = 65536;
   const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
   ColumnValues out;
   out.period = std::numeric_limits<double>::quiet_NaN();

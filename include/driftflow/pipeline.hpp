@@ -16,6 +16,7 @@
 // pointers to the stage types of the Registry it was validated against, which must outlive it.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <filesystem>
@@ -77,7 +78,18 @@ struct SourceContext {
   std::filesystem::path base_dir;  // relative input paths resolve against it
   std::uint64_t n_min = 0;         // bad rows inside the prior window are errors
   std::size_t chunk_rows = 4096;
+  // Samples per chunk at most (rows x the source's columns): a wide source sends fewer rows
+  // per chunk, so that reading, compensating and writing overlap instead of taking turns.
+  std::size_t chunk_samples = 16384;
   const std::atomic<bool>* stop = nullptr;  // set when the run must end (Ctrl-C, a failure)
+  // Rows per chunk for a source of `columns` lanes: chunk_rows, or fewer so that a chunk
+  // holds at most chunk_samples samples, but at least 64 rows (or chunk_rows if smaller): a
+  // chunk costs a message per lane, which 1,024 lanes of 16 rows spend more time on than on
+  // the samples (BM_Lanes, docs/PERFORMANCE.md).
+  std::size_t rows_per_chunk(std::size_t columns) const {
+    const std::size_t by_samples = chunk_samples / (columns > 0 ? columns : 1);
+    return std::min(chunk_rows, std::max<std::size_t>(64, by_samples));
+  }
 };
 struct SinkContext {
   std::string pipeline;
@@ -186,8 +198,9 @@ struct PipelineSpec {
   std::filesystem::path base_dir;  // relative input paths resolve against it
   std::filesystem::path out_dir;   // relative output paths resolve against it
   std::uint64_t n_min = 5000;
-  std::size_t chunk_rows = 4096;  // rows per chunk
-  std::size_t in_flight = 4;      // chunks per source in the graph at a time
+  std::size_t chunk_rows = 4096;      // rows per chunk at most
+  std::size_t chunk_samples = 16384;  // samples per chunk at most (SourceContext)
+  std::size_t in_flight = 4;          // chunks per source in the graph at a time
   std::vector<StageConfig> sources, stages, sinks;
   // The plugins the YAML named, and the registry they were loaded into (the caller's plus
   // theirs), which the StageConfig types point into; null when the YAML names no plugin.

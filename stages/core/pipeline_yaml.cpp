@@ -22,10 +22,20 @@ inline constexpr ParamSpec name{.name = "pipeline",
                                 .type = ParamType::text,
                                 .doc = "the pipeline's name, used in output paths as {pipeline}",
                                 .required = true};
-inline constexpr ParamSpec chunk_rows{"chunk_rows", ParamType::integer,
-                                      "rows",       16,
-                                      1e7,          4096,
-                                      {},           "rows per chunk passed through the graph"};
+inline constexpr ParamSpec chunk_rows{
+    "chunk_rows", ParamType::integer,
+    "rows",       16,
+    1e7,          4096,
+    {},           "rows per chunk passed through the graph at most"};
+inline constexpr ParamSpec chunk_samples{
+    "chunk_samples",
+    ParamType::integer,
+    "samples",
+    16,
+    1e9,
+    16384,
+    {},
+    "samples per chunk (rows x the source's columns) at most; at least 64 rows"};
 inline constexpr ParamSpec in_flight{
     "in_flight", ParamType::integer,
     "chunks",    1,
@@ -221,8 +231,9 @@ class Loader {
               "a pipeline is a map with the keys pipeline, prior, sources, stages, sinks");
       throw PipelineError(problems_);
     }
-    static const std::vector<std::string> keys = {"pipeline", "prior",      "sources",   "stages",
-                                                  "sinks",    "chunk_rows", "in_flight", "plugins"};
+    static const std::vector<std::string> keys = {"pipeline",      "prior",     "sources",
+                                                  "stages",        "sinks",     "chunk_rows",
+                                                  "chunk_samples", "in_flight", "plugins"};
     std::set<std::string> seen;
     for (auto it = root.begin(); it != root.end(); ++it) {
       const std::string key = it->first.Scalar();
@@ -260,6 +271,11 @@ class Loader {
     if (const YAML::Node n = root["chunk_rows"]) {
       if (const auto v = value(top::chunk_rows, n, "chunk_rows", key_of("chunk_rows"))) {
         spec.chunk_rows = static_cast<std::size_t>(std::get<double>(*v));
+      }
+    }
+    if (const YAML::Node n = root["chunk_samples"]) {
+      if (const auto v = value(top::chunk_samples, n, "chunk_samples", key_of("chunk_samples"))) {
+        spec.chunk_samples = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
     if (const YAML::Node n = root["in_flight"]) {

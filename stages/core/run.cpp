@@ -124,6 +124,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   sctx.base_dir = spec.base_dir;
   sctx.n_min = spec.n_min;
   sctx.chunk_rows = spec.chunk_rows;
+  sctx.chunk_samples = spec.chunk_samples;
   sctx.stop = &stop;
   std::vector<std::unique_ptr<Source>> sources;
   for (const StageConfig& c : spec.sources) {

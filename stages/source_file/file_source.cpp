@@ -97,7 +97,8 @@ class FileSource final : public Source {
     }
     chunk.lanes.resize(columns_.size());
     csv::Row row;
-    while (chunk.rows() < ctx_.chunk_rows) {
+    const std::size_t rows = ctx_.rows_per_chunk(columns_.size());
+    while (chunk.rows() < rows) {
       if (ctx_.stop && ctx_.stop->load(std::memory_order_relaxed)) break;
       if (max_rows_ > 0 && rows_ >= max_rows_) {
         if (!checked_rest_) {  // is the file longer than what was read?

@@ -142,9 +142,8 @@ class SerialSource final : public Source {
   bool next(Chunk& chunk) override {
     chunk.lanes.resize(columns_.size());
     const auto begun = Clock::now();
-    auto full = [&] {
-      return (max_samples_ > 0 && rows_ >= max_samples_) || chunk.rows() >= ctx_.chunk_rows;
-    };
+    const std::size_t rows = ctx_.rows_per_chunk(columns_.size());
+    auto full = [&] { return (max_samples_ > 0 && rows_ >= max_samples_) || chunk.rows() >= rows; };
     while (true) {
       // Bytes read before but not yet taken: a chunk or max_samples may have stopped at a line
       // in the middle of a read.
