@@ -9,6 +9,7 @@
 // every m and radius on its own); before any timing, both implementations are run on the same
 // input and the program stops if their curves differ by more than 1e-12.
 #include <algorithm>
+#include <array>
 #include <benchmark/benchmark.h>
 #include <cmath>
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include <nanoflann.hpp>
 #include <tbb/global_control.h>
 
 #include <driftflow/akf_psr.hpp>
@@ -29,6 +31,8 @@
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
+
+#include "neighbours/kd_tree.hpp"
 
 namespace {
 
@@ -198,6 +202,60 @@ void BM_AkfPsr(benchmark::State& st) {
   st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
+// 2-D points for nanoflann's adaptor interface.
+struct Cloud {
+  std::vector<std::array<double, 2>> pts;
+  std::size_t kdtree_get_point_count() const { return pts.size(); }
+  double kdtree_get_pt(std::uint32_t i, std::size_t d) const { return pts[i][d]; }
+  template <class Box>
+  bool kdtree_get_bbox(Box&) const {
+    return false;
+  }
+};
+
+// The floor of an exact neighbour search: 6 nearest neighbours among n fixed 2-D phase
+// points (m 2, tau 2) in ONE static tree, ours (0) or nanoflann's (1), the queries the next
+// phase points of the series. An AKF-PSR step searches several such trees (its library
+// changes every sample) and does the rest of the filter besides.
+void BM_TreeQuery(benchmark::State& st) {
+  const bool nano = st.range(0) != 0;
+  const auto n = static_cast<std::size_t>(st.range(1));
+  const std::vector<double> y = series(n + 20000);
+  Cloud cloud;
+  for (std::size_t i = 0; i + 2 < y.size(); ++i) cloud.pts.push_back({y[i], y[i + 2]});
+  const std::vector<std::array<double, 2>> queries(cloud.pts.begin() + static_cast<long>(n),
+                                                   cloud.pts.end());
+  cloud.pts.resize(n);
+  driftflow::Neighbour out[6];
+  std::size_t q = 0;
+  double sum = 0;
+  if (nano) {
+    using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>,
+                                                     Cloud, 2, std::uint32_t>;
+    Tree tree(2, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(8));
+    std::uint32_t idx[6];
+    double d2[6];
+    for (auto _ : st) {
+      nanoflann::KNNResultSet<double, std::uint32_t> rs(6);
+      rs.init(idx, d2);
+      tree.findNeighbors(rs, queries[q].data(), nanoflann::SearchParams());
+      sum += d2[5];
+      if (++q == queries.size()) q = 0;
+    }
+  } else {
+    driftflow::detail::KdTree<2> tree;
+    tree.build(0, n, [&](std::size_t i) { return cloud.pts[i].data(); });
+    for (auto _ : st) {
+      driftflow::detail::KnnSet set(out, 6, 0, n);
+      tree.search(queries[q].data(), set, 0, n);
+      sum += out[5].dist2;
+      if (++q == queries.size()) q = 0;
+    }
+  }
+  benchmark::DoNotOptimize(sum);
+  st.SetLabel(nano ? "nanoflann" : "kdtree");
+}
+
 // Memory per lane: heap bytes in use (glibc's mallinfo2) after 16 filters of dimension m and
 // store n_max have each run 2 n_max samples past their prior, divided by 16. Not a time: the
 // figure is the counter bytes_per_lane.
@@ -309,6 +367,14 @@ void register_all() {
     }
   }
   benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
+  for (long n : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
+    for (int nano : {0, 1}) {
+      benchmark::RegisterBenchmark("BM_TreeQuery", BM_TreeQuery)
+          ->Args({nano, n})
+          ->ArgNames({"nanoflann", "n"})
+          ->Unit(benchmark::kMicrosecond);
+    }
+  }
   for (int m : {2, 5}) {
     for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
       benchmark::RegisterBenchmark("BM_LaneMemory", BM_LaneMemory)
