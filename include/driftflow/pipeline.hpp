@@ -78,10 +78,11 @@ struct SourceContext {
   std::filesystem::path base_dir;  // relative input paths resolve against it
   std::uint64_t n_min = 0;         // bad rows inside the prior window are errors
   std::size_t chunk_rows = 4096;
+  const std::atomic<bool>* stop = nullptr;  // set when the run must end (Ctrl-C, a failure)
   // Samples per chunk at most (rows x the source's columns): a wide source sends fewer rows
   // per chunk, so that reading, compensating and writing overlap instead of taking turns.
+  // (Last, so that the members before it keep their places for plugins built earlier.)
   std::size_t chunk_samples = 16384;
-  const std::atomic<bool>* stop = nullptr;  // set when the run must end (Ctrl-C, a failure)
   // Rows per chunk for a source of `columns` lanes: chunk_rows, or fewer so that a chunk
   // holds at most chunk_samples samples, but at least 64 rows (or chunk_rows if smaller): a
   // chunk costs a message per lane, which 1,024 lanes of 16 rows spend more time on than on
