@@ -6,6 +6,21 @@ project(driftflow VERSION 0.1.0 DESCRIPTION "Random-drift compensation for MEMS 
 
 option(DRIFTFLOW_BUILD_TESTS "Build the doctest suite" ON)
 option(DRIFTFLOW_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+# address: AddressSanitizer with UndefinedBehaviorSanitizer; thread: ThreadSanitizer. For every
+# target (library, tool, plugins, tests); scripts/sanitize.sh builds and runs the suite so.
+set(DRIFTFLOW_SANITIZE "" CACHE STRING "Sanitizers to build with: address, thread or empty")
+set_property(CACHE DRIFTFLOW_SANITIZE PROPERTY STRINGS "" address thread)
+if(DRIFTFLOW_SANITIZE STREQUAL "address")
+  # Recoverable, so that the suppressions file can name oneTBB's own reports; halt_on_error in
+  # UBSAN_OPTIONS (scripts/sanitize.sh) still stops at any other.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+elseif(DRIFTFLOW_SANITIZE STREQUAL "thread")
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+elseif(NOT DRIFTFLOW_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "DRIFTFLOW_SANITIZE is address, thread or empty, not '${DRIFTFLOW_SANITIZE}'")
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -59,6 +59,9 @@ endif()
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+if(DRIFTFLOW_SANITIZE)
+  target_compile_definitions(driftflow_tests PRIVATE DRIFTFLOW_SANITIZED=1)
+endif()
 
 # Plugins for the loader's tests (tests/test_plugins.cpp), kept out of the plugin folder.
 set(DRIFTFLOW_TEST_PLUGIN_DIR "${PROJECT_BINARY_DIR}/tests/plugins")
@@ -116,6 +119,18 @@ set_tests_properties(
   "install: the despike plugin built out of tree, tested, and run from YAML"
   PROPERTIES FIXTURES_REQUIRED driftflow_installed
              ENVIRONMENT "CXX=${CMAKE_CXX_COMPILER};CC=${CMAKE_C_COMPILER}")
+
+# Under the sanitizers: the allocation test replaces malloc and operator new, which the
+# sanitizers' runtimes own, and the install tests build outside programs without the
+# sanitizer flags against the sanitized library. Both kinds run in the normal build.
+if(DRIFTFLOW_SANITIZE)
+  set_tests_properties(
+    "no allocation per sample in the steady state"
+    "install: an outside C++ app via find_package gives the golden outputs"
+    "install: a C program via pkg-config and the C API gives the golden outputs"
+    "install: the despike plugin built out of tree, tested, and run from YAML"
+    PROPERTIES DISABLED TRUE)
+endif()
 
 # The end-to-end benchmark script, on a small file, so that it cannot rot (not timed).
 add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <signal.h>
 #include <sstream>
 #include <string>
@@ -200,6 +201,12 @@ TEST_CASE("run: the example pipelines run, and the paper's reproduction holds") 
 }
 
 TEST_CASE("run: memory does not grow with the input (a 10x longer file)") {
+#ifdef DRIFTFLOW_SANITIZED
+  // The sanitizers' shadow memory and quarantine are in the resident set and grow with the
+  // allocations made, so the bound says nothing there.
+  std::cout << "SKIPPED: peak memory is not the program's under the sanitizers\n";
+  return;
+#endif
   const std::string dir = test::temp_dir("run-memory");
   auto write = [&](const std::string& name, int rows) {
     std::ofstream f(dir + "/" + name);

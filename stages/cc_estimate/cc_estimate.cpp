@@ -14,7 +14,10 @@
 
 // The pair-counting kernel is built for the machine's vector width where the compiler can
 // choose at load time (GCC's function multi-versioning); elsewhere for the baseline.
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+// Not under ThreadSanitizer: the clone's resolver runs while the library is relocated, before
+// the sanitizer's runtime is up, and its instrumentation crashes the program there.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(__SANITIZE_THREAD__)
 #define DRIFTFLOW_CC_KERNEL __attribute__((target_clones("avx2", "default")))
 #else
 #define DRIFTFLOW_CC_KERNEL

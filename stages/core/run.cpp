@@ -242,7 +242,10 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   if (options.threads > 0) {
     arena.emplace(options.threads);
   } else {
-    arena.emplace(tbb::task_arena::automatic);
+    // The default arena is automatic. Not emplace(task_arena::automatic): emplace binds a
+    // reference to that static member, which oneTBB declares but never defines, so the link
+    // fails whenever the compiler keeps the reference (it did under the sanitizers).
+    arena.emplace();
   }
   arena->execute([&] {
     namespace flow = tbb::flow;
