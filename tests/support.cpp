@@ -72,11 +72,32 @@ std::vector<double> read_column(const std::string& path, const std::string& name
   throw std::runtime_error("no column " + name + " in " + path);
 }
 
+namespace {
+// Every folder temp_dir made goes when the test program ends, so that repeated runs do not fill
+// the disk (one determinism case writes 400 MB). DRIFTFLOW_KEEP_TEST_FILES=1 keeps them to look at.
+struct TempDirs {
+  std::vector<fs::path> made;
+  ~TempDirs() {
+    const char* keep = std::getenv("DRIFTFLOW_KEEP_TEST_FILES");
+    if (keep != nullptr && std::string(keep) == "1") return;
+    for (const auto& p : made) {
+      std::error_code ec;
+      fs::remove_all(p, ec);
+    }
+  }
+};
+TempDirs& temp_dirs() {
+  static TempDirs dirs;
+  return dirs;
+}
+}  // namespace
+
 std::string temp_dir(const std::string& name) {
   const fs::path p =
       fs::temp_directory_path() / ("driftflow-test-" + std::to_string(::getpid()) + "-" + name);
   fs::remove_all(p);
   fs::create_directories(p);
+  temp_dirs().made.push_back(p);
   return p.string();
 }
 

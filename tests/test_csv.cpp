@@ -6,6 +6,7 @@
 
 #include <driftflow/error.hpp>
 
+#include "core/text.hpp"
 #include "source_file/csv.hpp"
 #include "support.hpp"
 
@@ -65,4 +66,65 @@ TEST_CASE("an empty file and a missing file are errors naming the file") {
   test::write_file(dir + "/empty.csv", "");
   CHECK_THROWS_WITH_AS(csv::Reader(dir + "/empty.csv"), doctest::Contains("empty"), Error);
   CHECK_THROWS_WITH_AS(csv::Reader(dir + "/none.csv"), doctest::Contains("cannot open"), Error);
+}
+
+TEST_CASE("a line longer than any row is read past, its start kept, the next line intact") {
+  const std::string dir = test::temp_dir("csv-overlong");
+  // The limit is the larger of max_line_bytes and 16 times the header line (4 bytes here).
+  test::write_file(dir + "/d.csv",
+                   "t,x\n1,2\n" + std::string(1000, '5') + "\n3,4\n" + std::string(999, '6'));
+  csv::ReaderOptions o;
+  o.strict = false;
+  o.max_line_bytes = 100;
+  csv::Reader reader(dir + "/d.csv", o);
+  csv::Row row;
+  REQUIRE(reader.next(row));
+  CHECK(row.overlong == 0);
+  CHECK(row.fields.size() == 2);
+  REQUIRE(reader.next(row));
+  CHECK(row.line == 3);
+  CHECK(row.overlong == 1000);
+  CHECK(row.fields.empty());
+  CHECK(row.text == std::string(256, '5'));  // only the start is kept, for messages
+  REQUIRE(reader.next(row));
+  CHECK(row.overlong == 0);
+  CHECK(row.text == "3,4");
+  REQUIRE(reader.next(row));  // the last line, without a newline
+  CHECK(row.overlong == 999);
+  CHECK_FALSE(reader.next(row));
+  CHECK(reader.bytes_read() == 4 + 4 + 1001 + 4 + 999);
+
+  o.strict = true;
+  csv::Reader strict(dir + "/d.csv", o);
+  REQUIRE(strict.next(row));
+  CHECK_THROWS_WITH_AS(strict.next(row),
+                       (dir + "/d.csv:3: the line is 1000 bytes long, longer than any row can be "
+                              "(100 bytes)")
+                           .c_str(),
+                       Error);
+}
+
+TEST_CASE("a header with control bytes is not text, named with its column") {
+  const std::string dir = test::temp_dir("csv-binary");
+  test::write_file(dir + "/d.bin", std::string("t,x\x01y\n1,2\n"));
+  CHECK_THROWS_WITH_AS(csv::Reader(dir + "/d.bin"),
+                       (dir + "/d.bin:1:4: the header holds the byte 0x01, which text does not: "
+                              "this does not look like a CSV file")
+                           .c_str(),
+                       Error);
+  test::write_file(dir + "/tab.csv", "t\tx\n1\t2\n");  // tabs are text
+  csv::ReaderOptions o;
+  o.delimiter = '\t';
+  CHECK(csv::Reader(dir + "/tab.csv", o).header().size() == 2);
+}
+
+TEST_CASE("excerpt: input text in a message is escaped where not text, and cut short") {
+  CHECK(excerpt("gx_lsb") == "gx_lsb");
+  CHECK(excerpt("a\tb\x01\x7f") == "a\\tb\\x01\\x7f");
+  CHECK(excerpt("\xc2\xb0/s") == "\xc2\xb0/s");         // UTF-8 stays as it is: the degree sign
+  CHECK(excerpt("\xc0\xaf") == "\\xc0\\xaf");           // an overlong form is not UTF-8
+  CHECK(excerpt("\xed\xa0\x80") == "\\xed\\xa0\\x80");  // nor a surrogate
+  CHECK(excerpt("\xe2\x82") == "\\xe2\\x82");           // nor a cut sequence
+  CHECK(excerpt(std::string(100, '7'), 10) == "7777777777... (100 bytes)");
+  CHECK(excerpt(std::string(10, '7'), 10) == "7777777777");
 }

@@ -240,7 +240,7 @@ int FilterCommand::run() {
   if (run.progress_callback) std::fprintf(stderr, "\r\033[K");
 
   if (r.status == RunSummary::Status::failed) {
-    std::cerr << "driftflow: error: " << r.error << "\n";
+    std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";
     return r.input_error ? 2 : 1;
   }
   const std::uint64_t rows = r.rows_written.empty() ? 0 : r.rows_written[0];
@@ -265,7 +265,9 @@ int FilterCommand::run() {
                 << ", adaptive " << choice_name(akf_params::adaptive, options.adaptive) << ", clip "
                 << choice_name(outlier_clip_params::apply, options.clip_apply) << ")";
     }
-    std::cout << "; n_min " << options.n_min << ", " << rows - spec.n_min << " rows evaluated"
+    std::cout << "; n_min " << options.n_min << ", "
+              << (rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
+                                    : "the prior window did not complete")
               << (!r.faults.empty() && r.faults[0].truncated ? " (stopped at --max-rows)" : "")
               << "\n\n";
     for (const std::string& t : r.texts) std::cout << t;
@@ -273,7 +275,8 @@ int FilterCommand::run() {
     for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
   }
   if (r.status == RunSummary::Status::interrupted) {
-    std::cerr << "driftflow: stopped by a signal; what was computed is written\n";
+    std::cerr << "driftflow: stopped by a signal; what was computed is written" << unwritten_rows(r)
+              << "\n";
     return stop_status();
   }
   return 0;

@@ -51,6 +51,15 @@ int stop_status() {
   return 128 + (last_signal.load() ? last_signal.load() : SIGINT);
 }
 
+std::string unwritten_rows(const RunSummary& r) {
+  std::uint64_t read = 0, written = 0;
+  for (std::uint64_t n : r.rows_read) read += n;
+  for (std::uint64_t n : r.rows_written) written += n;
+  if (read <= written) return "";
+  return " (" + std::to_string(read - written) + " of the " + std::to_string(read) +
+         " rows read are not in the output: the run ended before they were written)";
+}
+
 std::function<void(const RunProgress&)> progress_printer(const std::string& label) {
   if (!is_terminal(stderr)) return {};
   return [label](const RunProgress& p) {
@@ -138,10 +147,11 @@ int RunCommand::run() {
     case RunSummary::Status::complete:
       return 0;
     case RunSummary::Status::interrupted:
-      std::cerr << "driftflow: stopped by a signal; what was computed is written\n";
+      std::cerr << "driftflow: stopped by a signal; what was computed is written"
+                << unwritten_rows(r) << "\n";
       return stop_status();
     case RunSummary::Status::failed:
-      std::cerr << "driftflow: error: " << r.error << "\n";
+      std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";
       return r.input_error ? 2 : 1;
   }
   return 1;

@@ -87,6 +87,9 @@ std::atomic<bool>& stop_flag();
 void install_stop_handlers();
 // The exit status for a run that ended by a signal: 128 + its number.
 int stop_status();
+// For a run that stopped or failed before it wrote every row it read: " (N of the M rows read
+// are not in the output: ...)"; "" when every row read was written.
+std::string unwritten_rows(const RunSummary& r);
 
 // Renders a run's progress on stderr when it is a terminal.
 std::function<void(const RunProgress&)> progress_printer(const std::string& label);

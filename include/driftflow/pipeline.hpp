@@ -147,7 +147,10 @@ struct RunSummary {
   std::string error;         // for failed: lane, stage and sample, or the I/O error
   bool input_error = false;  // the failure came from the data (exit 2), not the environment
   std::vector<std::uint64_t> rows_written;  // per source
-  std::vector<SourceFaults> faults;         // per source
+  // Per source, the rows it gave to the stages. More than rows_written only when the run stopped
+  // or failed with rows still in the stages: those were read and not written, and say so.
+  std::vector<std::uint64_t> rows_read;
+  std::vector<SourceFaults> faults;  // per source
   // Per lane, null when its prior window never completed. Their `akf` and `ar1` pointers are
   // valid only inside Sink::finish(); run_pipeline() clears them before it returns.
   std::vector<std::shared_ptr<const LaneModel>> models;

@@ -460,6 +460,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     g.wait_for_all();
     for (std::thread& t : devices) t.join();
     g.wait_for_all();
+    summary.rows_read = rows;
   });
 
   {

@@ -442,6 +442,9 @@ class ReportSink final : public Sink {
       o["input"] = run_.sources[s]->where();
       // Rows that passed every stage and reached the sinks.
       o["rows"] = s < summary.rows_written.size() ? summary.rows_written[s] : 0;
+      // Rows the source gave; more than "rows" only for a run that stopped or failed before it
+      // wrote them all.
+      o["rows_read"] = s < summary.rows_read.size() ? summary.rows_read[s] : 0;
       if (s < summary.faults.size()) o["faults"] = faults_json(summary.faults[s]);
       j["sources"].push_back(o);
     }
@@ -521,6 +524,11 @@ class ReportSink final : public Sink {
       o << "- " << run_.sources[s]->device() << " (" << run_.sources[s]->where()
         << "): " << (s < summary.rows_written.size() ? summary.rows_written[s] : 0)
         << " rows through the stages";
+      if (s < summary.rows_read.size() && s < summary.rows_written.size() &&
+          summary.rows_read[s] > summary.rows_written[s]) {
+        o << " (" << summary.rows_read[s] << " read: the run ended before "
+          << summary.rows_read[s] - summary.rows_written[s] << " of them were written)";
+      }
       std::uint64_t bad = 0;
       for (const LaneFaults& l : f.lanes) bad += l.bad_rows;
       o << "; " << bad << " bad cells";

@@ -147,10 +147,16 @@ Reader::Reader(std::string path, ReaderOptions options)
   regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
   if (regular_) ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
   buf_.resize(1 << 16);
+  max_line_ = options_.max_line_bytes;
   Row row;
   bool found = false;
   while (read_line(row.text)) {
     ++line_;
+    if (overlong_ > 0) {
+      throw Error(where(line_) + ": the header line is " + std::to_string(overlong_) +
+                  " bytes long, more than " + std::to_string(max_line_) +
+                  ": this does not look like a CSV file");
+    }
     if (line_ == 1 && row.text.rfind("\xEF\xBB\xBF", 0) == 0) row.text.erase(0, 3);  // a BOM
     if (!skippable(row.text)) {
       found = true;
@@ -161,6 +167,19 @@ Reader::Reader(std::string path, ReaderOptions options)
     throw Error(path_ + (line_ == 0 ? ": the file is empty (no header line)"
                                     : ": no header line, only blank or comment lines"));
   }
+  // Text has no control bytes but tabs: a header with one is a binary file, whose "column
+  // names" would only garble the messages that list them.
+  for (std::size_t i = 0; i < row.text.size(); ++i) {
+    const auto c = static_cast<unsigned char>(row.text[i]);
+    if ((c < 0x20 && c != '\t') || c == 0x7F) {
+      static const char* hex = "0123456789abcdef";
+      throw Error(where(line_, i + 1) + ": the header holds the byte 0x" + hex[c >> 4] +
+                  hex[c & 15] + ", which text does not: this does not look like a CSV file");
+    }
+  }
+  // A data row may well be longer than its header (numbers are wider than names), but not by
+  // much more than this.
+  max_line_ = std::max(max_line_, 16 * row.text.size());
   std::string error;
   if (!split(row, error, options_.delimiter)) throw Error(where(line_) + ": " + error);
   for (const Field& f : row.fields) header_.emplace_back(f.text);
@@ -172,24 +191,39 @@ Reader::~Reader() {
 }
 
 bool Reader::read_line(std::string& text) {
+  // The start of an overlong line is kept for the message that names it; the rest is let go.
+  constexpr std::size_t kKeep = 256;
+  overlong_ = 0;
+  // Takes the line's `n` bytes at the front of the buffer (`skip` more: its newline).
+  const auto take = [&](std::size_t n, std::size_t skip) {
+    const char* from = buf_.data() + begin_;
+    if (overlong_ == 0 && n <= max_line_) {
+      text.assign(from, n);
+    } else {
+      if (overlong_ == 0) text.assign(from, std::min(n, kKeep));
+      overlong_ += n;
+    }
+    begin_ += n + skip;
+    bytes_.fetch_add(n + skip, std::memory_order_relaxed);
+  };
   while (true) {
     const char* from = buf_.data() + begin_;
     if (const void* nl = std::memchr(from, '\n', end_ - begin_)) {
-      const auto n = static_cast<std::size_t>(static_cast<const char*>(nl) - from);
-      text.assign(from, n);
-      begin_ += n + 1;
-      bytes_.fetch_add(n + 1, std::memory_order_relaxed);
+      take(static_cast<std::size_t>(static_cast<const char*>(nl) - from), 1);
       break;
     }
     if (eof_) {
-      if (begin_ == end_) return false;
-      text.assign(from, end_ - begin_);  // the last line, without its newline
-      bytes_.fetch_add(end_ - begin_, std::memory_order_relaxed);
-      begin_ = end_;
+      if (begin_ == end_ && overlong_ == 0) return false;
+      take(end_ - begin_, 0);  // the last line, without its newline
       break;
     }
-    // Keep the part of a line read so far at the front; grow for a line longer than the buffer.
-    if (begin_ > 0) {
+    if (end_ - begin_ > max_line_) {
+      // Already longer than any row: keep its start and read past the rest, so that a line of
+      // any length costs no more memory than the buffer.
+      take(end_ - begin_, 0);
+      begin_ = end_ = 0;
+    } else if (begin_ > 0) {
+      // Keep the part of a line read so far at the front; grow for a line longer than the buffer.
       std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);
       end_ -= begin_;
       begin_ = 0;
@@ -213,7 +247,7 @@ bool Reader::read_line(std::string& text) {
       throw Error("reading " + path_ + " failed: " + std::strerror(errno));
     }
   }
-  if (!text.empty() && text.back() == '\r') text.pop_back();
+  if (overlong_ == 0 && !text.empty() && text.back() == '\r') text.pop_back();
   return true;
 }
 
@@ -256,6 +290,13 @@ std::string Reader::nearest(std::string_view name) const {
 bool Reader::next(Row& row) {
   while (read_line(row.text)) {
     ++line_;
+    row.overlong = overlong_;
+    if (overlong_ > 0) {
+      row.line = line_;
+      row.fields.clear();
+      if (options_.strict) throw Error(where(line_) + ": " + overlong_message(overlong_));
+      return true;
+    }
     if (skippable(row.text)) continue;
     row.line = line_;
     std::string error;
@@ -267,6 +308,11 @@ bool Reader::next(Row& row) {
     return true;
   }
   return false;
+}
+
+std::string Reader::overlong_message(std::uint64_t bytes) const {
+  return "the line is " + std::to_string(bytes) + " bytes long, longer than any row can be (" +
+         std::to_string(max_line_) + " bytes)";
 }
 
 std::string Reader::where(std::size_t line, std::size_t column) const {

@@ -25,6 +25,10 @@ struct Row {
   std::size_t line = 0;  // 1-based line number in the file (the header is line 1)
   std::vector<Field> fields;
   std::string unquoted;  // storage for quoted fields, referenced by `fields`
+  // The line's length in bytes when it was longer than any row can be (ReaderOptions::
+  // max_line_bytes): then `text` holds only its start, `fields` is empty, and the rest of the
+  // line was read past, never held. 0 for every other row.
+  std::uint64_t overlong = 0;
 };
 
 // Splits `row.text` into `row.fields` at `delimiter`. Returns false and sets `error` for an
@@ -50,6 +54,9 @@ struct ReaderOptions {
   bool strict = true;
   // A reader of a pipe waiting for data returns as at the end when this is set.
   const std::atomic<bool>* stop = nullptr;
+  // No row is longer than this, or than 16 times the header line: a longer line is read past
+  // (Row::overlong), so that memory stays bounded whatever the file holds.
+  std::size_t max_line_bytes = std::size_t{1} << 20;
 };
 
 class Reader {
@@ -74,7 +81,8 @@ class Reader {
   // Reads the next data row into `row`, skipping (and counting) blank and comment lines.
   // Returns false at the end of the file. Throws driftflow::Error naming file and line for an
   // unterminated quote, and in strict mode for a row whose number of fields differs from the
-  // header's.
+  // header's or a line longer than any row can be (without strict, that row comes back with
+  // Row::overlong set).
   bool next(Row& row);
 
   std::uint64_t blank_lines() const { return blank_; }
@@ -83,10 +91,15 @@ class Reader {
   std::uint64_t bytes_read() const { return bytes_.load(std::memory_order_relaxed); }
   char delimiter() const { return options_.delimiter; }
 
+  // Why a row with Row::overlong set is not a row, for messages.
+  std::string overlong_message(std::uint64_t bytes) const;
+
   // "FILE:LINE:COL" for messages.
   std::string where(std::size_t line, std::size_t column = 0) const;
 
  private:
+  // The next line into `text`; sets overlong_ (and keeps only the line's start) for one longer
+  // than max_line_.
   bool read_line(std::string& text);
   bool skippable(const std::string& text);
 
@@ -97,6 +110,8 @@ class Reader {
   std::vector<char> buf_;  // [begin_, end_) read and not yet taken
   std::size_t begin_ = 0, end_ = 0;
   bool eof_ = false;
+  std::size_t max_line_ = 0;
+  std::uint64_t overlong_ = 0;
   std::vector<std::string> header_;
   std::string header_text_;
   std::size_t line_ = 0;

@@ -10,6 +10,7 @@
 #include <driftflow/pipeline.hpp>
 
 #include "core/builtin.hpp"
+#include "core/text.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow {
@@ -151,11 +152,16 @@ class FileSource final : public Source {
 
   Error missing(const std::string& name, const char* what) const {
     std::string list;
-    for (std::size_t i = 0; i < reader_.header().size(); ++i) {
-      list += (i ? ", " : "") + reader_.header()[i];
+    const auto& h = reader_.header();
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      if (i == 20) {  // a header of thousands of columns is not listed whole
+        list += ", ... (" + std::to_string(h.size()) + " columns)";
+        break;
+      }
+      list += (i ? ", " : "") + excerpt(h[i]);
     }
-    return Error(path_.string() + ":1: no " + what + " '" + name + "' (did you mean '" +
-                 reader_.nearest(name) + "'?); the header has: " + list);
+    return Error(path_.string() + ":1: no " + what + " '" + excerpt(name) + "' (did you mean '" +
+                 excerpt(reader_.nearest(name)) + "'?); the header has: " + list);
   }
 
   // One data row into the chunk.
@@ -172,15 +178,17 @@ class FileSource final : public Source {
       const auto idx = static_cast<std::size_t>(index_[k]);
       std::optional<double> v;
       std::string why;
-      if (row.fields.size() != want) {
+      if (row.overlong > 0) {
+        why = reader_.overlong_message(row.overlong);
+      } else if (row.fields.size() != want) {
         why = "the row has " + std::to_string(row.fields.size()) + " fields, the header has " +
               std::to_string(want);
       } else if (!(v = csv::parse_number(row.fields[idx].text))) {
         why = row.fields[idx].text.empty()
                   ? "the cell is empty"
-                  : "'" + std::string(row.fields[idx].text) + "' is not a number";
+                  : "'" + excerpt(row.fields[idx].text) + "' is not a number";
       } else if (!std::isfinite(*v)) {
-        why = std::string(row.fields[idx].text) + " is not a finite number";
+        why = excerpt(row.fields[idx].text) + " is not a finite number";
       }
       Sample& s = samples[k];
       if (why.empty()) {
@@ -221,7 +229,10 @@ class FileSource final : public Source {
       chunk.lanes[k].push_back(s);
     }
     std::string text = row.text;
-    if (row.fields.size() < want) {
+    if (row.overlong > 0) {
+      // Only the line's start was kept: the output row is empty fields, its line is reported.
+      text.assign(want - 1, reader_.delimiter());
+    } else if (row.fields.size() < want) {
       // Keep the output rectangular: a short row gets empty fields up to the header's width.
       text.append(want - row.fields.size(), reader_.delimiter());
     } else if (row.fields.size() > want) {

@@ -21,16 +21,27 @@ inline constexpr driftflow::ParamSpec kind{"kind",
                                            kinds,
                                            "what is thrown: driftflow::Error, std::runtime_error, "
                                            "or an int"};
-inline constexpr const driftflow::ParamSpec* params[] = {&at, &kind};
+inline constexpr driftflow::ParamSpec above{"above",
+                                            driftflow::ParamType::real,
+                                            "",
+                                            -1e300,
+                                            1e300,
+                                            -1e300,
+                                            {},
+                                            "throws only where the sample's raw value is above "
+                                            "this: on one lane of several"};
+inline constexpr const driftflow::ParamSpec* params[] = {&at, &kind, &above};
 
 class Throws final : public driftflow::LaneStage {
  public:
   explicit Throws(const driftflow::ParamValues& v)
-      : at_(static_cast<std::uint64_t>(v.integer(at))), kind_(v.choice(kind)) {}
+      : at_(static_cast<std::uint64_t>(v.integer(at))),
+        kind_(v.choice(kind)),
+        above_(v.number(above)) {}
   void fit(driftflow::LaneModel&) override {}
   void process(std::span<driftflow::Sample> samples, std::uint64_t first) override {
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      if (first + i != at_) continue;
+      if (first + i != at_ || !(samples[i].raw > above_)) continue;
       if (kind_ == 0) throw driftflow::Error("the test stage gives up", first + i);
       if (kind_ == 1) throw std::runtime_error("the test stage ran out of something");
       throw 42;
@@ -40,6 +51,7 @@ class Throws final : public driftflow::LaneStage {
  private:
   std::uint64_t at_;
   int kind_;
+  double above_;
 };
 
 class PassThrough final : public driftflow::LaneStage {
