@@ -22,6 +22,16 @@ elseif(NOT DRIFTFLOW_SANITIZE STREQUAL "")
   message(FATAL_ERROR "DRIFTFLOW_SANITIZE is address, thread or empty, not '${DRIFTFLOW_SANITIZE}'")
 endif()
 
+# libFuzzer's coverage instrumentation for every target, with clang: tests/fuzz builds its
+# targets as fuzzers then (scripts/fuzz.sh), and the library they call is instrumented too.
+option(DRIFTFLOW_FUZZ "Build tests/fuzz as libFuzzer programs (clang)" OFF)
+if(DRIFTFLOW_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DRIFTFLOW_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()

@@ -27,6 +27,7 @@ target_sources(driftflow PRIVATE
   core/builtin.cpp
   core/text.cpp
   source_serial/serial_source.cpp
+  source_serial/serial_lines.cpp
   sink_csv/csv_sink.cpp
   report/motion_eval.cpp
   report/report_sink.cpp

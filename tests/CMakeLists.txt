@@ -138,3 +138,5 @@ add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)
 set_tests_properties("bench: the end-to-end script runs (20,000 rows, not timed)" PROPERTIES
                      ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
+
+add_subdirectory(fuzz)

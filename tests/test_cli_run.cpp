@@ -330,7 +330,10 @@ TEST_CASE("run error: YAML mistakes that are easy to make") {
       setup("run-type-twice", replace(kGood, "{type: normalise}", "{type: normalise, type: akf}")),
       "", "stages[1].type: given twice");
   // two documents
-  check_invalid(setup("run-two-docs", kGood + "---\npipeline: other\n"), "", "2 YAML documents");
+  check_invalid(setup("run-two-docs", kGood + "---\npipeline: other\n"), "",
+                "more than one YAML document");
+  // a file of one comma: yaml-cpp 0.7's LoadAll looped on it for ever (found by fuzzing)
+  check_invalid(setup("run-lone-comma", ","), "", "not valid YAML: no value could be read");
   // one neighbours stage, two akf
   check_invalid(setup("run-akf-twice", replace(kGood, "  - {type: akf, transition: paper}\n",
                                                "  - {type: akf}\n  - {type: akf}\n")),

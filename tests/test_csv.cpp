@@ -128,3 +128,17 @@ TEST_CASE("excerpt: input text in a message is escaped where not text, and cut s
   CHECK(excerpt(std::string(100, '7'), 10) == "7777777777... (100 bytes)");
   CHECK(excerpt(std::string(10, '7'), 10) == "7777777777");
 }
+
+TEST_CASE("quote: a field reads back as itself, tabs at its ends too (found by fuzzing)") {
+  for (const std::string f : {"gx", "g x", " gx", "gx\t", "\tgx", "a,b", "a\"b", "a\nb", ""}) {
+    CAPTURE(f);
+    csv::Row row;
+    row.text = csv::quote(f);
+    std::string error;
+    REQUIRE(csv::split(row, error));
+    REQUIRE(row.fields.size() == 1);
+    CHECK(row.fields[0].text == f);
+  }
+  CHECK(csv::quote("gx\t") == "\"gx\t\"");
+  CHECK(csv::quote("gx") == "gx");
+}

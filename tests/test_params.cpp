@@ -1,8 +1,11 @@
 // Parameter declarations: defaults, ranges and texts come from one place.
+#include <cmath>
+
 #include <doctest/doctest.h>
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/registry.hpp>
 
 using namespace driftflow;
 
@@ -45,4 +48,64 @@ TEST_CASE("choices map to enum values by position") {
   CHECK(choice_index(akf_params::transition, "linear") == -1);
   CHECK(choice_name(outlier_clip_params::apply, ClipApply::stream) == "stream");
   CHECK(range_text(cc_params::tau_rule) == "one of ds_bar_min, s_bar_zero");
+}
+
+TEST_CASE("every built-in declaration passes the check that plugin declarations get") {
+  for (const StageType* t : builtin_stages().all()) {
+    CAPTURE(t->name);
+    for (const ParamSpec* p : t->params) {
+      CAPTURE(p->name);
+      CHECK_NOTHROW(check_declaration(*p));
+    }
+  }
+}
+
+namespace {
+constexpr std::string_view two[] = {"a", "b"};
+constexpr std::string_view twice[] = {"a", "a"};
+constexpr std::string_view blank[] = {"a", ""};
+}  // namespace
+
+TEST_CASE("declaration check: a name that is no YAML key") {
+  CHECK_THROWS_WITH_AS(check_declaration({"", ParamType::text}),
+                       "a parameter named '': a name is letters, digits and '_' (it is a YAML key "
+                       "and a command-line flag)",
+                       Error);
+  CHECK_THROWS_AS(check_declaration({"a-b", ParamType::text}), Error);
+  CHECK_THROWS_AS(check_declaration({"a\nb", ParamType::text}), Error);
+}
+
+TEST_CASE("declaration check: bounds and defaults of numbers") {
+  CHECK_NOTHROW(check_declaration({"k", ParamType::real, "", 0, 1, 0.5}));
+  CHECK_THROWS_WITH_AS(check_declaration({"k", ParamType::real, "", 1, 0, 0.5}),
+                       "parameter k: its bounds [1, 0] are not finite with min <= max", Error);
+  CHECK_THROWS_AS(check_declaration({"k", ParamType::real, "", 0, INFINITY, 1}), Error);
+  CHECK_THROWS_AS(check_declaration({"k", ParamType::real, "", 0, NAN, 1}), Error);
+  CHECK_THROWS_WITH_AS(check_declaration({"k", ParamType::integer, "", 0, 1, 2}),
+                       "parameter k: its default 2 is outside [0, 1]", Error);
+  CHECK_THROWS_AS(check_declaration({"k", ParamType::real, "", 0, 1, NAN}), Error);
+  // A default that is the special value lies outside the range by design.
+  ParamSpec special{"k", ParamType::integer, "", 2, 5, 0};
+  special.has_special = true;
+  CHECK_NOTHROW(check_declaration(special));
+}
+
+TEST_CASE("declaration check: choices") {
+  CHECK_NOTHROW(check_declaration({"c", ParamType::choice, "", 0, 0, 1, two}));
+  CHECK_THROWS_WITH_AS(check_declaration({"c", ParamType::choice}),
+                       "parameter c: a choice with no choices", Error);
+  CHECK_THROWS_WITH_AS(check_declaration({"c", ParamType::choice, "", 0, 0, 2, two}),
+                       "parameter c: its default 2 is not the index of a choice (0 to 1)", Error);
+  CHECK_THROWS_AS(check_declaration({"c", ParamType::choice, "", 0, 0, 0.5, two}), Error);
+  CHECK_THROWS_WITH_AS(check_declaration({"c", ParamType::choice, "", 0, 0, 0, twice}),
+                       "parameter c: the choice 'a' is there twice", Error);
+  CHECK_THROWS_WITH_AS(check_declaration({"c", ParamType::choice, "", 0, 0, 0, blank}),
+                       "parameter c: choice 1 is empty", Error);
+}
+
+TEST_CASE("declaration check: a type that is none of the five") {
+  CHECK_THROWS_WITH_AS(check_declaration({"t", static_cast<ParamType>(9)}),
+                       "parameter t: its type (9) is none of integer, real, choice, text, "
+                       "text_list",
+                       Error);
 }

@@ -70,6 +70,14 @@ std::string range_text(const ParamSpec& p);
 // driftflow::Error naming the parameter when it is out of range or not an integer.
 void check_param(const ParamSpec& p, double value);
 
+// Checks a declaration itself, as a plugin hands it over: a plain name ([A-Za-z0-9_]), a known
+// type, finite bounds with min <= max and the default inside them (unless there is a special
+// value, which is then the default, or the value is required), and for a choice at least one
+// choice, each non-empty and different, with the default one of them. Throws driftflow::Error
+// naming the parameter. Everything that reads declarations (validation, help, docs) relies on this
+// holding.
+void check_declaration(const ParamSpec& p);
+
 // The name of the type as written in messages and docs ("integer", "one of a, b", "list of
 // names").
 std::string type_text(const ParamSpec& p);

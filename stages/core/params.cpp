@@ -1,9 +1,13 @@
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <sstream>
 
 #include <driftflow/error.hpp>
 #include <driftflow/params.hpp>
+
+#include "core/text.hpp"
 
 namespace driftflow {
 
@@ -207,6 +211,60 @@ std::string ParamValues::describe(const ParamSpec& p) const {
   if (p.type == ParamType::choice) return std::string(p.choices[static_cast<std::size_t>(d)]);
   if (p.has_special && d == p.special_value) return "auto";
   return number_text(d);
+}
+
+void check_declaration(const ParamSpec& p) {
+  const bool plain_name = !p.name.empty() && std::all_of(p.name.begin(), p.name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+  });
+  if (!plain_name) {
+    throw Error("a parameter named '" + excerpt(p.name) +
+                "': a name is letters, digits and '_' (it is a YAML key and a command-line flag)");
+  }
+  const std::string what = "parameter " + std::string(p.name);
+  switch (p.type) {
+    case ParamType::integer:
+    case ParamType::real: {
+      if (!std::isfinite(p.min) || !std::isfinite(p.max) || !(p.min <= p.max)) {
+        throw Error(what + ": its bounds [" + number_text(p.min) + ", " + number_text(p.max) +
+                    "] are not finite with min <= max");
+      }
+      if (!std::isfinite(p.default_value) || (p.has_special && !std::isfinite(p.special_value))) {
+        throw Error(what + ": its default is not a finite number");
+      }
+      const bool inside = p.default_value >= p.min && p.default_value <= p.max;
+      // With a special value, that is the default (param_default()).
+      const bool special = p.has_special;
+      if (!inside && !special && !p.required) {
+        throw Error(what + ": its default " + number_text(p.default_value) + " is outside [" +
+                    number_text(p.min) + ", " + number_text(p.max) + "]");
+      }
+      return;
+    }
+    case ParamType::choice: {
+      if (p.choices.empty()) throw Error(what + ": a choice with no choices");
+      for (std::size_t i = 0; i < p.choices.size(); ++i) {
+        if (p.choices[i].empty()) throw Error(what + ": choice " + std::to_string(i) + " is empty");
+        for (std::size_t k = 0; k < i; ++k) {
+          if (p.choices[k] == p.choices[i]) {
+            throw Error(what + ": the choice '" + excerpt(p.choices[i]) + "' is there twice");
+          }
+        }
+      }
+      const double d = p.default_value;
+      if (!(d >= 0 && d < static_cast<double>(p.choices.size()) && d == std::floor(d))) {
+        throw Error(what + ": its default " + number_text(d) +
+                    " is not the index of a choice (0 to " + std::to_string(p.choices.size() - 1) +
+                    ")");
+      }
+      return;
+    }
+    case ParamType::text:
+    case ParamType::text_list:
+      return;
+  }
+  throw Error(what + ": its type (" + std::to_string(static_cast<int>(p.type)) +
+              ") is none of integer, real, choice, text, text_list");
 }
 
 }  // namespace driftflow

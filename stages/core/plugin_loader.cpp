@@ -8,6 +8,7 @@
 #include <driftflow/plugin.hpp>
 #include <driftflow/version.hpp>
 
+#include "core/plugin_manifest.hpp"
 #include "core/text.hpp"
 
 // The registrar handed to a plugin: the registry it fills and the origin its types get.
@@ -31,8 +32,19 @@ void PluginRegistrar::add(StageType type) {
                       : type.kind == StageKind::source ? "make_source"
                                                        : "make_sink";
   if (!factory) throw Error(what + " has no factory for its kind (" + field + " is empty)");
-  for (const ParamSpec* p : type.params) {
+  for (std::size_t i = 0; i < type.params.size(); ++i) {
+    const ParamSpec* p = type.params[i];
     if (!p) throw Error(what + " declares a null parameter");
+    try {
+      check_declaration(*p);
+    } catch (const Error& e) {
+      throw Error(what + ": " + e.what());
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      if (type.params[k]->name == p->name) {
+        throw Error(what + " declares parameter " + std::string(p->name) + " twice");
+      }
+    }
   }
   type.origin = r_->origin;
   r_->registry->add(std::move(type));
@@ -133,17 +145,24 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
     }
     throw PluginError(where + ": cannot be loaded (" + e + ")");
   }
-  // Closes the library again when it is refused before any of its code registered anything.
-  auto refuse = [&](const std::string& why) -> PluginError {
-    dlclose(handle);
-    return PluginError(where + ": " + why);
-  };
   void* sym = dlsym(handle, DRIFTFLOW_PLUGIN_ENTRY_NAME);
   if (!sym) {
-    throw refuse("not a driftflow plugin: it exports no " DRIFTFLOW_PLUGIN_ENTRY_NAME " function");
+    dlclose(handle);
+    throw PluginError(where + ": not a driftflow plugin: it exports no " DRIFTFLOW_PLUGIN_ENTRY_NAME
+                              " function");
   }
   auto entry = reinterpret_cast<driftflow_plugin_entry_fn>(sym);
-  const driftflow_plugin_info* info = entry();
+  return register_plugin(registry, entry(), path, [&] { dlclose(handle); });
+}
+
+PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info,
+                           const fs::path& path, const std::function<void()>& before_refusal) {
+  const std::string where = path.string();
+  // Refused before any of its code registered anything: the library may be closed again.
+  auto refuse = [&](const std::string& why) -> PluginError {
+    if (before_refusal) before_refusal();
+    return PluginError(where + ": " + why);
+  };
   if (!info) throw refuse("not a driftflow plugin: " DRIFTFLOW_PLUGIN_ENTRY_NAME " returned null");
   // The major version first: with another major nothing else in the struct can be trusted.
   if (info->abi_major != DRIFTFLOW_PLUGIN_ABI_MAJOR) {
@@ -169,16 +188,19 @@ PluginInfo load_plugin(Registry& registry, const std::string& name, const fs::pa
     throw refuse(e.what());
   }
   if (out.version.empty() || out.version.find_first_of(", \t\n") != std::string::npos)
-    throw refuse("the plugin's version '" + out.version + "' is empty or holds a space or ','");
+    throw refuse("the plugin's version '" + excerpt(out.version) +
+                 "' is empty or holds a space or ','");
 
   // Registered into a registry of its own first, so a refused plugin adds nothing.
   Registry mine;
   driftflow_registrar r{&mine, out.origin()};
   char error[1024] = "";
   if (info->register_stages(&r, error, sizeof error) != 0) {
+    // The reason is the plugin's text: NUL-terminated within the buffer whatever it wrote.
+    error[sizeof error - 1] = '\0';
     throw PluginError(where + ": plugin " + out.name + " " + out.version +
                       " could not register its stages: " +
-                      (error[0] ? std::string(error) : std::string("no reason given")));
+                      (error[0] ? excerpt(error, 300) : std::string("no reason given")));
   }
   const std::vector<const StageType*> types = mine.all();
   if (types.empty()) throw PluginError(where + ": plugin " + out.name + " registers no stage");

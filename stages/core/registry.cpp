@@ -4,6 +4,8 @@
 #include <driftflow/error.hpp>
 #include <driftflow/registry.hpp>
 
+#include "core/text.hpp"
+
 namespace driftflow {
 
 std::string_view kind_name(StageKind kind) {
@@ -38,7 +40,7 @@ void check_plain_name(std::string_view name, std::string_view what) {
         return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
       });
   if (!plain) {
-    throw Error("'" + std::string(name) + "' cannot be " + std::string(what) +
+    throw Error("'" + excerpt(name) + "' cannot be " + std::string(what) +
                 ": use letters, digits, '-', '_' and '.' (it names files and folders)");
   }
 }

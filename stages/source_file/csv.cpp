@@ -128,8 +128,10 @@ void append_number(std::string& out, double v) {
 }
 
 std::string quote(std::string_view field) {
+  // Spaces and tabs at either end are trimmed from an unquoted field when it is read back.
+  const auto blank = [](char c) { return c == ' ' || c == '\t'; };
   const bool needs = field.find_first_of(",\"\r\n") != std::string_view::npos ||
-                     (!field.empty() && (field.front() == ' ' || field.back() == ' '));
+                     (!field.empty() && (blank(field.front()) || blank(field.back())));
   if (!needs) return std::string(field);
   std::string out = "\"";
   for (char c : field) {

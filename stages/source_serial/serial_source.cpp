@@ -15,6 +15,7 @@
 
 #include "core/builtin.hpp"
 #include "source_file/csv.hpp"
+#include "source_serial/serial_lines.hpp"
 
 namespace driftflow {
 
@@ -116,7 +117,7 @@ class SerialSource final : public Source {
         scale_(v.number(serial_params::scale)),
         max_samples_(static_cast<std::uint64_t>(v.number(serial_params::max_samples))),
         reopen_timeout_(v.number(serial_params::reopen_timeout)),
-        line_max_(static_cast<std::size_t>(v.integer(serial_params::line_max))),
+        lines_(columns_.size(), static_cast<std::size_t>(v.integer(serial_params::line_max))),
         latency_(std::chrono::duration<double, std::milli>(v.number(serial_params::latency))) {
     for (std::size_t i = 0; i < columns_.size(); ++i) {
       if (i) header_ += ',';
@@ -215,8 +216,7 @@ class SerialSource final : public Source {
     // The first line read from a device or a pipe may have begun before we opened it; a
     // regular file starts at its beginning.
     struct stat st {};
-    discarding_ = !(::fstat(fd, &st) == 0 && S_ISREG(st.st_mode));
-    line_.clear();
+    lines_.restart(!(::fstat(fd, &st) == 0 && S_ISREG(st.st_mode)));
     return true;
   }
 
@@ -249,48 +249,24 @@ class SerialSource final : public Source {
   }
 
   void take(char c, Chunk& chunk) {
-    if (c != '\n') {
-      if (line_.size() < line_max_) {
-        line_.push_back(c);
-      } else {
-        overlong_ = true;  // drop the rest of the line; it is garbage
-      }
-      return;
+    switch (lines_.take(c)) {
+      case SerialLines::Got::nothing:
+        return;
+      case SerialLines::Got::garbage:
+        ++faults_.garbage_lines;
+        return;
+      case SerialLines::Got::row:
+        break;
     }
-    if (!line_.empty() && line_.back() == '\r') line_.pop_back();
-    const bool skip = discarding_;
-    discarding_ = false;
-    if (skip) {
-      line_.clear();
-      overlong_ = false;
-      return;
-    }
-    if (overlong_ || !accept(chunk)) ++faults_.garbage_lines;
-    line_.clear();
-    overlong_ = false;
-  }
-
-  bool accept(Chunk& chunk) {
-    if (line_.find_first_not_of(" \t") == std::string::npos) return false;
-    csv::Row row;
-    row.text = line_;
-    std::string error;
-    if (!csv::split(row, error) || row.fields.size() != columns_.size()) return false;
-    std::vector<double> v(columns_.size());
-    for (std::size_t k = 0; k < v.size(); ++k) {
-      const auto x = csv::parse_number(row.fields[k].text);
-      if (!x || !std::isfinite(*x)) return false;
-      v[k] = *x / scale_;
-    }
-    chunk.lines.push_back(line_);
+    chunk.lines.push_back(lines_.line());
     chunk.line_numbers.push_back(0);
+    const std::vector<double>& v = lines_.values();
     for (std::size_t k = 0; k < v.size(); ++k) {
       Sample s;
-      s.raw = s.value = v[k];
+      s.raw = s.value = v[k] / scale_;
       chunk.lanes[k].push_back(s);
     }
     ++rows_;
-    return true;
   }
 
   SourceContext ctx_;
@@ -300,7 +276,7 @@ class SerialSource final : public Source {
   double scale_;
   std::uint64_t max_samples_;
   double reopen_timeout_;
-  std::size_t line_max_;
+  SerialLines lines_;
   std::chrono::duration<double, std::milli> latency_;
   std::string header_;
   double period_ = std::numeric_limits<double>::quiet_NaN();
@@ -309,8 +285,7 @@ class SerialSource final : public Source {
   bool ended_ = false;  // a file or a pipe ended
   std::string in_;      // the last read
   std::size_t in_at_ = 0;
-  bool discarding_ = true, overlong_ = false, gone_ = false;
-  std::string line_;
+  bool gone_ = false;
   std::uint64_t rows_ = 0;
   Clock::time_point lost_at_;
   SourceFaults faults_;

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Builds the fuzz targets with clang as libFuzzer programs (with AddressSanitizer and
+# UndefinedBehaviorSanitizer) and runs each for a bounded time; any crash, sanitizer report or
+# broken invariant fails the run and leaves the input that caused it in build-fuzz/findings/.
+#
+#   bash scripts/fuzz.sh                 # every target, 60 s each
+#   bash scripts/fuzz.sh 300 csv         # one target, 5 minutes
+#
+# Seeds: the committed corpus of each target (tests/fuzz/corpus/TARGET, which also holds every
+# input that once found a bug: add a finding there and it becomes a regression test), and for
+# the CSV reader the first lines of each file in ../shared/data when it is there. The inputs a
+# run discovers stay in build-fuzz/corpus/ for the next run; they are not committed.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds=${1:-60}
+shift || true
+targets=("$@")
+if [ ${#targets[@]} -eq 0 ]; then targets=(csv pipeline_yaml serial_lines plugin_manifest); fi
+here=$(pwd)
+dir=build-fuzz
+werror=OFF
+if [ -n "${CI:-}" ]; then werror=ON; fi
+CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DDRIFTFLOW_FUZZ=ON -DDRIFTFLOW_SANITIZE=address -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" >/dev/null
+cmake --build "$dir" --target $(printf 'driftflow_fuzz_%s ' "${targets[@]}")
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
+mkdir -p "$dir/findings"
+status=0
+for t in "${targets[@]}"; do
+  work="$dir/corpus/$t"
+  mkdir -p "$work"
+  if [ "$t" = csv ] && [ -d ../shared/data ]; then
+    # The first 40 lines of each real recording, behind an options byte of 0 (comma, strict off).
+    find ../shared/data -name '*.csv' | sort | while read -r f; do
+      name=$(echo "$f" | tr '/' '_')
+      { printf '\0'; head -n 40 "$f"; } >"$work/shared-$name"
+    done
+  fi
+  max_len=4096
+  if [ "$t" = csv ]; then max_len=16384; fi
+  echo "fuzz: $t for $seconds s"
+  if ! "$dir/tests/fuzz/driftflow_fuzz_$t" "$work" "tests/fuzz/corpus/$t" \
+      -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+      -artifact_prefix="$dir/findings/$t-" -print_final_stats=1 2>"$dir/fuzz-$t.log"; then
+    echo "fuzz: $t FAILED; the input is in $dir/findings/, the log in $dir/fuzz-$t.log" >&2
+    tail -n 40 "$dir/fuzz-$t.log" >&2
+    status=1
+  else
+    grep -E '^stat::number_of_executed_units|^stat::new_units_added' "$dir/fuzz-$t.log" |
+      sed "s/^/fuzz: $t: /"
+    grep -E '^#[0-9]+ +DONE' "$dir/fuzz-$t.log" | sed "s/^/fuzz: $t: /" || true
+  fi
+done
+exit $status

@@ -1,0 +1,56 @@
+#include "source_serial/serial_lines.hpp"
+
+#include <cmath>
+
+#include "source_file/csv.hpp"
+
+namespace driftflow {
+
+SerialLines::SerialLines(std::size_t fields, std::size_t line_max)
+    : fields_(fields), line_max_(line_max) {
+  values_.reserve(fields);
+}
+
+void SerialLines::restart(bool drop_first) {
+  dropping_ = drop_first;
+  overlong_ = false;
+  line_.clear();
+}
+
+SerialLines::Got SerialLines::take(char c) {
+  if (c != '\n') {
+    if (line_.size() < line_max_) {
+      line_.push_back(c);
+    } else {
+      overlong_ = true;  // the rest of the line is let go: it is garbage whatever follows
+    }
+    return Got::nothing;
+  }
+  if (!line_.empty() && line_.back() == '\r') line_.pop_back();
+  const bool drop = dropping_;
+  dropping_ = false;
+  Got got = Got::nothing;
+  if (!drop) got = !overlong_ && parse() ? Got::row : Got::garbage;
+  line_.clear();
+  overlong_ = false;
+  return got;
+}
+
+bool SerialLines::parse() {
+  if (line_.find_first_not_of(" \t") == std::string::npos) return false;
+  csv::Row row;
+  row.text = line_;
+  std::string error;
+  if (!csv::split(row, error) || row.fields.size() != fields_) return false;
+  std::vector<double> v(fields_);
+  for (std::size_t k = 0; k < fields_; ++k) {
+    const auto x = csv::parse_number(row.fields[k].text);
+    if (!x || !std::isfinite(*x)) return false;
+    v[k] = *x;
+  }
+  values_ = std::move(v);
+  row_ = line_;
+  return true;
+}
+
+}  // namespace driftflow

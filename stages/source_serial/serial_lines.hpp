@@ -1,0 +1,43 @@
+// The line parser of the serial source, apart from its device: bytes in, rows of numbers out.
+// Internal to the library (and its fuzz target); not installed.
+//
+// Threading: a SerialLines belongs to one thread at a time. Lifetime: plain value.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace driftflow {
+
+// Splits a byte stream into lines of `fields` comma-separated finite numbers. Anything else is a
+// garbage line: empty or blank, with the wrong number of fields, a field that is not a finite
+// number, an unterminated quote, or longer than `line_max` bytes (the rest of such a line is
+// read past, never held). A line ends at '\n'; a '\r' before it is dropped.
+class SerialLines {
+ public:
+  enum class Got { nothing, row, garbage };
+
+  SerialLines(std::size_t fields, std::size_t line_max);
+
+  // Starts a new stream, as after the device was (re)opened. With `drop_first`, the first line
+  // is dropped uncounted: on a device or a pipe it may have begun before the stream was opened.
+  void restart(bool drop_first);
+
+  // One byte. `row` when it ended a valid line (line() and values() hold it until the next
+  // row), `garbage` when it ended an invalid one.
+  Got take(char c);
+
+  const std::string& line() const { return row_; }
+  const std::vector<double>& values() const { return values_; }
+
+ private:
+  bool parse();
+
+  std::size_t fields_, line_max_;
+  std::string line_, row_;
+  std::vector<double> values_;
+  bool dropping_ = true, overlong_ = false;
+};
+
+}  // namespace driftflow
