@@ -1,4 +1,5 @@
 // `driftflow run` and `driftflow stages` as a user meets them.
+#include <algorithm>
 #include <chrono>
 #include <fcntl.h>
 #include <filesystem>
@@ -154,6 +155,16 @@ TEST_CASE("run error: YAML that does not parse names the line") {
   check_invalid(dir, "", "p.yaml:7:");
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
   CHECK(r.err.find("not valid YAML") != std::string::npos);
+}
+
+TEST_CASE("run error: a key with a line break in it is shown escaped, on one line") {
+  // Found by fuzzing: a quoted key or yaml-cpp's own message could hold a line break or a
+  // control byte, which split one problem over lines or garbled the terminal.
+  const std::string dir =
+      setup("run-key-newline", replace(kGood, "pipeline: ", "\"a\\nb\\x01\": 1\npipeline: "));
+  check_invalid(dir, "", "unknown key 'a\\nb\\x01'");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
 }
 
 TEST_CASE("run: --set changes values before the check, and its errors name the setting") {

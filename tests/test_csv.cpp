@@ -1,5 +1,7 @@
 // The CSV reader of the file source.
 #include <cmath>
+#include <filesystem>
+#include <iterator>
 #include <string>
 
 #include <doctest/doctest.h>
@@ -141,4 +143,16 @@ TEST_CASE("quote: a field reads back as itself, tabs at its ends too (found by f
   }
   CHECK(csv::quote("gx\t") == "\"gx\t\"");
   CHECK(csv::quote("gx") == "gx");
+}
+
+TEST_CASE("a refused file leaves no descriptor open (found by fuzzing)") {
+  const std::string dir = test::temp_dir("csv-fd");
+  test::write_file(dir + "/empty.csv", "");
+  const auto open_fds = [] {
+    return std::distance(std::filesystem::directory_iterator("/proc/self/fd"),
+                         std::filesystem::directory_iterator{});
+  };
+  const auto before = open_fds();
+  for (int i = 0; i < 100; ++i) CHECK_THROWS_AS(csv::Reader(dir + "/empty.csv"), Error);
+  CHECK(open_fds() == before);
 }

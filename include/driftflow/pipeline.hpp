@@ -213,13 +213,16 @@ struct PipelineSpec {
 };
 
 // A pipeline that failed validation: every problem found, one per line, each as
-// "FILE:LINE:COLUMN: PATH: message".
+// "FILE:LINE:COLUMN: PATH: message" (control bytes in it escaped, at most about 2,000
+// characters).
 class PipelineError : public Error {
  public:
   explicit PipelineError(std::vector<std::string> problems);
   const std::vector<std::string>& problems() const { return problems_; }
 
  private:
+  PipelineError(std::vector<std::string> problems, int);  // made one line each already
+
   std::vector<std::string> problems_;
 };
 

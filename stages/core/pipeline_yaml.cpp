@@ -507,7 +507,19 @@ PipelineSpec load(const std::string& text, const std::string& name,
 
 }  // namespace
 
+namespace {
+// One line each, whatever the YAML held: a key or a message of yaml-cpp with a line break or a
+// control byte in it is shown escaped, and a huge one cut short (found by fuzzing).
+std::vector<std::string> one_line_each(std::vector<std::string> problems) {
+  for (std::string& p : problems) p = excerpt(p, 2000);
+  return problems;
+}
+}  // namespace
+
 PipelineError::PipelineError(std::vector<std::string> problems)
+    : PipelineError(one_line_each(std::move(problems)), 0) {}
+
+PipelineError::PipelineError(std::vector<std::string> problems, int)
     : Error(join(problems, "\n")), problems_(std::move(problems)) {}
 
 PipelineSpec load_pipeline(const std::filesystem::path& file, const Registry& registry,

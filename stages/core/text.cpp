@@ -86,8 +86,8 @@ std::string excerpt(std::string_view text, std::size_t max_chars) {
     } else if (std::size_t n = c >= 0x80 ? utf8_length(text, i) : 0) {
       out.append(text.substr(i, n));
       i += n;
-    } else if (c == '\t') {
-      out += "\\t";
+    } else if (c == '\t' || c == '\n' || c == '\r') {
+      out += c == '\t' ? "\\t" : c == '\n' ? "\\n" : "\\r";
       ++i;
     } else {
       out += "\\x";

@@ -29,7 +29,8 @@ std::string join(const std::vector<std::string>& items, const char* sep);
 std::string fmt(double v, int digits = 4);
 
 // Input text as it may appear in a message: bytes that a terminal would not show as text
-// (control bytes, bytes that are not UTF-8) as \xNN, and at most about `max_chars` characters,
+// (control bytes, bytes that are not UTF-8) as \xNN (tab, line feed and carriage return as \t,
+// \n and \r), and at most about `max_chars` characters,
 // then "... (N bytes)". A binary header or a 100 MB cell must not flood the terminal.
 std::string excerpt(std::string_view text, std::size_t max_chars = 48);
 

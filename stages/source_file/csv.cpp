@@ -150,6 +150,18 @@ Reader::Reader(std::string path, ReaderOptions options)
   if (regular_) ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
   buf_.resize(1 << 16);
   max_line_ = options_.max_line_bytes;
+  // A constructor that throws runs no destructor: the descriptor is closed here, or every
+  // refused file would leak one (found by fuzzing: after about a thousand, nothing opens).
+  try {
+    read_header();
+  } catch (...) {
+    ::close(fd_);
+    fd_ = -1;
+    throw;
+  }
+}
+
+void Reader::read_header() {
   Row row;
   bool found = false;
   while (read_line(row.text)) {

@@ -101,6 +101,7 @@ class Reader {
   // The next line into `text`; sets overlong_ (and keeps only the line's start) for one longer
   // than max_line_.
   bool read_line(std::string& text);
+  void read_header();
   bool skippable(const std::string& text);
 
   std::string path_;
