@@ -163,6 +163,7 @@ TEST_CASE("serial: paced lines, a cut line, garbage bytes and an overlong line")
   const auto j = report_of(dir);
   CHECK(j["status"] == "complete");
   CHECK(j["sources"][0]["faults"]["garbage_lines"] == 4);
+  CHECK(j["sources"][0]["faults"]["dropped_lines"] == 1);  // "3,-12,7", begun before the open
   CHECK(j["lanes"]["imu7.gx"]["n_prior"] == 600);
   CHECK(j["lanes"]["imu7.gx"]["comp_std"].get<double>() <
         j["lanes"]["imu7.gx"]["raw_std"].get<double>());
@@ -192,6 +193,33 @@ TEST_CASE("serial: the device goes away and comes back; the lanes' filters go on
   // The prior window spans the gap: one fit, not a restart after the device came back.
   CHECK(j["lanes"]["imu7.gx"]["n_prior"] == 600);
   CHECK(j["lanes"]["imu7.gx"]["n_evaluated"] == 599);
+}
+
+TEST_CASE("serial: the device goes away mid-line; both halves are dropped, counted") {
+  const std::string dir = test::temp_dir("serial-cut");
+  FakeDevice dev(dir + "/ttyIMU");
+  test::Process p(run_args(dir, dir + "/ttyIMU", "1199"));
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("\n"));
+  dev.feed(mpu_lines(500));
+  REQUIRE(dev.write("-43"));  // the start of a line, and the cable is pulled
+  std::this_thread::sleep_for(200ms);
+  dev.unplug();
+  std::this_thread::sleep_for(500ms);
+  dev.plug();
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("0,17\n"));  // the end of a line, as the device came back
+  dev.feed(mpu_lines(699, 500));
+  REQUIRE(p.wait() == 0);
+  // Neither half is glued to the other or to a good line: every good line is there, in order.
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  const auto want = mpu_lines(1199);
+  REQUIRE(out.size() == want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  const auto j = report_of(dir);
+  CHECK(j["sources"][0]["faults"]["reopens"] == 1);
+  CHECK(j["sources"][0]["faults"]["dropped_lines"] == 2);
+  CHECK(j["sources"][0]["faults"]["garbage_lines"] == 0);
 }
 
 TEST_CASE("serial: Ctrl-C stops cleanly and keeps what was computed") {
@@ -289,6 +317,7 @@ TEST_CASE("serial: a regular file as the port is read once, to its end") {
   const std::string dir = test::temp_dir("serial-file");
   std::string text;
   for (const std::string& l : mpu_lines(900)) text += l + "\n";
+  text.pop_back();  // the end of the file ends the last line
   test::write_file(dir + "/lines.txt", text);
   auto args = run_args(dir, dir + "/lines.txt", "");
   test::Process p(args);

@@ -70,6 +70,10 @@ struct SourceFaults {
   std::uint64_t reopens = 0;                     // a device that went away and came back
   bool truncated = false;                        // max_rows stopped it with rows left
   std::vector<LaneFaults> lanes;
+  // A device's lines dropped whole: cut by opening or losing the device (their start or their
+  // end never came), or read and not yet parsed when the run was stopped. (Last, so that the
+  // members before it keep their places for plugins built earlier.)
+  std::uint64_t dropped_lines = 0;
 };
 
 // Where a source or sink runs: the pipeline's name and folder, the prior window, the stop flag.

@@ -407,6 +407,7 @@ class ReportSink final : public Sink {
     o["time_unreadable"] = f.time_unreadable;
     o["first_time_faults"] = f.first_time_faults;
     o["garbage_lines"] = f.garbage_lines;
+    o["dropped_lines"] = f.dropped_lines;
     o["reopens"] = f.reopens;
     o["truncated"] = f.truncated;
     return o;
@@ -537,6 +538,11 @@ class ReportSink final : public Sink {
       if (f.blank_lines) o << "; " << f.blank_lines << " blank lines";
       if (f.comment_lines) o << "; " << f.comment_lines << " comment lines";
       if (f.garbage_lines) o << "; " << f.garbage_lines << " lines that did not parse";
+      if (f.dropped_lines) {
+        o << "; " << f.dropped_lines
+          << " lines dropped whole (cut by opening or losing the device, "
+          << "or left unread by a stop)";
+      }
       if (f.reopens) o << "; reopened " << f.reopens << " times";
       o << "\n";
     }

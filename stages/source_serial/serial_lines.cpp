@@ -12,6 +12,7 @@ SerialLines::SerialLines(std::size_t fields, std::size_t line_max)
 }
 
 void SerialLines::restart(bool drop_first) {
+  if (!line_.empty() || overlong_) ++cut_;  // the stream ended inside this line
   dropping_ = drop_first;
   overlong_ = false;
   line_.clear();
@@ -30,7 +31,11 @@ SerialLines::Got SerialLines::take(char c) {
   const bool drop = dropping_;
   dropping_ = false;
   Got got = Got::nothing;
-  if (!drop) got = !overlong_ && parse() ? Got::row : Got::garbage;
+  if (!drop) {
+    got = !overlong_ && parse() ? Got::row : Got::garbage;
+  } else if (!line_.empty() || overlong_) {
+    ++cut_;  // the stream began inside this line
+  }
   line_.clear();
   overlong_ = false;
   return got;

@@ -21,7 +21,9 @@ class SerialLines {
   SerialLines(std::size_t fields, std::size_t line_max);
 
   // Starts a new stream, as after the device was (re)opened. With `drop_first`, the first line
-  // is dropped uncounted: on a device or a pipe it may have begun before the stream was opened.
+  // is dropped: on a device or a pipe it may have begun before the stream was opened. A line
+  // left unfinished by the stream before is dropped too. Both count as cut lines when they
+  // held anything.
   void restart(bool drop_first);
 
   // One byte. `row` when it ended a valid line (line() and values() hold it until the next
@@ -30,6 +32,10 @@ class SerialLines {
 
   const std::string& line() const { return row_; }
   const std::vector<double>& values() const { return values_; }
+  // Lines dropped because the stream began or ended inside them (restart()).
+  std::uint64_t cut_lines() const { return cut_; }
+  // A line begun and not ended yet.
+  bool pending() const { return !line_.empty() || overlong_; }
 
  private:
   bool parse();
@@ -38,6 +44,7 @@ class SerialLines {
   std::string line_, row_;
   std::vector<double> values_;
   bool dropping_ = true, overlong_ = false;
+  std::uint64_t cut_ = 0;
 };
 
 }  // namespace driftflow

@@ -1,5 +1,6 @@
 // The serial source: comma-separated lines from a serial port (or anything that reads like
 // one: a pseudo-terminal, a FIFO), one lane per field.
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -138,7 +139,16 @@ class SerialSource final : public Source {
   std::string where() const override { return port_; }
   bool live() const override { return true; }
   double sample_period() const override { return period_; }
-  SourceFaults faults() const override { return faults_; }
+  SourceFaults faults() const override {
+    SourceFaults f = faults_;
+    // Cut lines, and what a stop left: the lines read and not parsed, and one begun.
+    f.dropped_lines = lines_.cut_lines() + (lines_.pending() ? 1 : 0);
+    if (in_at_ < in_.size()) {
+      const auto rest = std::string_view(in_).substr(in_at_);
+      f.dropped_lines += static_cast<std::uint64_t>(std::count(rest.begin(), rest.end(), '\n'));
+    }
+    return f;
+  }
 
   bool next(Chunk& chunk) override {
     chunk.lanes.resize(columns_.size());
@@ -151,7 +161,11 @@ class SerialSource final : public Source {
       while (in_at_ < in_.size() && !full()) take(in_[in_at_++], chunk);
       if (stopped() || full()) break;
       if (chunk.rows() > 0 && Clock::now() - begun >= latency_) break;
-      if (ended_) break;
+      if (ended_) {
+        // The end of a file or a pipe ends its last line too, newline or not.
+        if (lines_.pending()) take('\n', chunk);
+        break;
+      }
       if (fd_ < 0 && !reopen()) {
         gone_ = true;
         break;
