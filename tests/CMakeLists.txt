@@ -60,6 +60,10 @@ endif()
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+# CTest splits a discovered name at ';', and the two halves then select no test case at all
+# (and pass, having run nothing): no test case may have one in its name.
+add_test(NAME "every test case name can be run by ctest (no ';' in it)"
+         COMMAND sh -c "! '$<TARGET_FILE:driftflow_tests>' --list-test-cases | grep ';'")
 if(DRIFTFLOW_SANITIZE)
   target_compile_definitions(driftflow_tests PRIVATE DRIFTFLOW_SANITIZED=1)
 endif()

@@ -203,7 +203,7 @@ TEST_CASE("tau falls back to the other rule, then to 1, with a warning") {
   CHECK(r.warnings[0].find("tau = 1") != std::string::npos);
 }
 
-TEST_CASE("tau_w: the global minimum of S_cor, the first on ties; at t_max it warns") {
+TEST_CASE("tau_w: the global minimum of S_cor, the first on ties, at t_max it warns") {
   CcCurves c = flat_curves(6);
   c.ds_bar = {3, 1, 2, 2, 2, 2};
   c.s_cor = {5, 4, 2, 3, 2, 9};
@@ -217,7 +217,7 @@ TEST_CASE("tau_w: the global minimum of S_cor, the first on ties; at t_max it wa
   CHECK(r.warnings[0].find("t_max") != std::string::npos);
 }
 
-TEST_CASE("m = round(tau_w / tau) + 1 with halves up, or floor; clamped to [2, m_max]") {
+TEST_CASE("m = round(tau_w / tau) + 1 with halves up, or floor, clamped to [2, m_max]") {
   const CcEstimate round_rule;
   CHECK(round_rule.dimension_unclamped(6, 4) == 3);   // 1.5 rounds up to 2
   CHECK(round_rule.dimension_unclamped(5, 4) == 2);   // 1.25 -> 1

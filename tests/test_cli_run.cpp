@@ -278,7 +278,7 @@ TEST_CASE("stages: docs/PIPELINES.md is what `driftflow stages --markdown` print
   CHECK(md.out == test::read_file(test::repo("docs/PIPELINES.md")));
 }
 
-TEST_CASE("run: an output that is a device is written to, never replaced; a link is followed") {
+TEST_CASE("run: an output that is a device is written to, never replaced, a link is followed") {
   const std::string dir =
       setup("run-device-out", replace(kGood, "path: \"out/{device}.csv\"", "path: \"/dev/null\""));
   REQUIRE(test::driftflow("run '" + dir + "/p.yaml' --quiet").status == 0);

@@ -14,7 +14,7 @@
 
 using namespace driftflow;
 
-TEST_CASE("numbers: decimal, exponent, sign, nan and inf; anything else is not a number") {
+TEST_CASE("numbers: decimal, exponent, sign, nan and inf, anything else is not a number") {
   CHECK(*csv::parse_number("-428") == -428.0);
   CHECK(*csv::parse_number(" 1.5e-3 ") == 0.0015);
   CHECK(*csv::parse_number("+2") == 2.0);

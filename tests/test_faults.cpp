@@ -244,7 +244,7 @@ TEST_CASE("fault: a file truncated mid-row keeps every row, the cut one counted"
   CHECK(j["gx_lsb"]["first_bad_rows"] == nlohmann::json::array({lines.size()}));
 }
 
-TEST_CASE("fault: time stamps that go backwards are counted; the rows are kept") {
+TEST_CASE("fault: time stamps that go backwards are counted, the rows are kept") {
   const std::string dir = test::temp_dir("fault-time"),
                     in = test::temp_dir("fault-time-in") + "/in.csv";
   std::vector<std::string> lines = mpu();

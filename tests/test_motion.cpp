@@ -47,7 +47,7 @@ std::vector<double> mpu_gx_dps() {
 
 }  // namespace
 
-TEST_CASE("motion: the default everywhere; the paper's experiment names none") {
+TEST_CASE("motion: the default everywhere, the paper's experiment names none") {
   CHECK(CompensatorOptions{}.adaptive == Adaptive::motion);
   CHECK(AkfPsrOptions{}.adaptive == Adaptive::motion);
   // The reproduction settings keep the paper's fixed filter.

@@ -169,7 +169,7 @@ TEST_CASE("serial: paced lines, a cut line, garbage bytes and an overlong line")
         j["lanes"]["imu7.gx"]["raw_std"].get<double>());
 }
 
-TEST_CASE("serial: the device goes away and comes back; the lanes' filters go on") {
+TEST_CASE("serial: the device goes away and comes back, the lanes' filters go on") {
   const std::string dir = test::temp_dir("serial-reopen");
   FakeDevice dev(dir + "/ttyIMU");
   test::Process p(run_args(dir, dir + "/ttyIMU", "1199"));
@@ -195,7 +195,7 @@ TEST_CASE("serial: the device goes away and comes back; the lanes' filters go on
   CHECK(j["lanes"]["imu7.gx"]["n_evaluated"] == 599);
 }
 
-TEST_CASE("serial: the device goes away mid-line; both halves are dropped, counted") {
+TEST_CASE("serial: the device goes away mid-line, both halves are dropped, counted") {
   const std::string dir = test::temp_dir("serial-cut");
   FakeDevice dev(dir + "/ttyIMU");
   test::Process p(run_args(dir, dir + "/ttyIMU", "1199"));

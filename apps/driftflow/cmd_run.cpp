@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <iostream>
 #include <signal.h>
+#include <thread>
 
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
@@ -17,18 +18,6 @@ namespace {
 
 std::atomic<int> last_signal{0};
 
-extern "C" void on_stop_signal(int sig) {
-  if (stop_flag().exchange(true)) {
-    // A second signal: stop now.
-    struct sigaction sa {};
-    sa.sa_handler = SIG_DFL;
-    ::sigaction(sig, &sa, nullptr);
-    ::raise(sig);
-    return;
-  }
-  last_signal.store(sig);
-}
-
 }  // namespace
 
 std::atomic<bool>& stop_flag() {
@@ -37,14 +26,33 @@ std::atomic<bool>& stop_flag() {
 }
 
 void install_stop_handlers() {
-  // Without SA_RESTART, so that a read waiting on a pipe or a device returns and the source
-  // sees the stop, rather than the read going on as if nothing happened.
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = 0;
-  ::sigaction(SIGINT, &sa, nullptr);
-  ::sigaction(SIGTERM, &sa, nullptr);
+  // The signals are taken by a thread of their own with sigwait(), not by a handler: every
+  // other thread blocks them (threads made later inherit the mask). A handler runs on whichever
+  // thread the kernel picks, which may be a worker blocked inside oneTBB, where the interrupted
+  // wait simply resumes; under ThreadSanitizer it may never run at all. The sources wait in
+  // short steps and look at the stop flag, so they see the stop without being interrupted.
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  ::pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  std::thread([set] {
+    int sig = 0;
+    while (::sigwait(&set, &sig) == 0) {
+      if (!stop_flag().load()) {
+        last_signal.store(sig);
+        stop_flag().store(true);
+        continue;
+      }
+      // A second signal: end now, as killed by it.
+      ::signal(sig, SIG_DFL);
+      sigset_t one;
+      sigemptyset(&one);
+      sigaddset(&one, sig);
+      ::pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
+      ::raise(sig);
+    }
+  }).detach();
 }
 
 int stop_status() {

@@ -12,6 +12,8 @@
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
 
+#include "core/tsan_sync.hpp"
+
 // The pair-counting kernel is built for the machine's vector width where the compiler can
 // choose at load time (GCC's function multi-versioning); elsewhere for the baseline.
 // Not under ThreadSanitizer: the clone's resolver runs while the library is relocated, before
@@ -270,44 +272,52 @@ CcCurves CcEstimate::statistics(std::span<const double> y, int t_max,
   // Counts per lag, per thread (integers: their sum is the same in any order).
   tbb::enumerable_thread_specific<std::vector<Counts>> counts(
       [t_max] { return std::vector<Counts>(static_cast<std::size_t>(t_max)); });
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, items.size(), 1),
-      [&](const tbb::blocked_range<std::size_t>& range) {
-        Scratch& sc = scratch.local();
-        for (std::size_t k = range.begin(); k != range.end(); ++k) {
-          if (cancel && cancel->load(std::memory_order_relaxed)) return;
-          const Item& it = items[k];
-          if (it.t == 0) {
-            Counts* by_lag = counts.local().data();
-            for (int off = it.k_begin; off < it.k_end; ++off) {
-              const std::uint32_t b = lag_begin[off], e = lag_begin[off + 1];
-              if (b == e) continue;
-              count_offset(y.data(), N, off, lags.data() + b, static_cast<int>(e - b), r.data(),
-                           sc.code1.data(), sc.wa.data(), sc.wb.data(), by_lag);
-            }
-            continue;
-          }
-          const int n = N / it.t;
-          // Subseries s (0-based) is y[s], y[s+t], ..., cut to n = floor(N/t).
-          // Walking the series in sorted order and dealing each value to its
-          // subseries sorts them all in one pass (sorting each costs more than all
-          // the counting, through mispredicted branches). Subseries s goes to z[s
-          // (n+1) ..], with +inf after it.
-          const auto t = static_cast<std::uint32_t>(it.t);
-          const std::uint32_t end = static_cast<std::uint32_t>(n) * t;
-          const auto stride = static_cast<std::uint32_t>(n) + 1;
-          for (std::uint32_t s = 0; s < t; ++s) sc.fill[s] = s * stride;
-          for (const auto& [v, pos] : sorted) {
-            if (pos < end) sc.z[sc.fill[pos % t]++] = v;
-          }
-          for (std::uint32_t s = 0; s < t; ++s) {
-            double* zs = sc.z.data() + s * stride;
-            zs[n] = std::numeric_limits<double>::infinity();
-            count_close_pairs(zs, n, r.data(), c1[first_subseries[it.t - 1] + s].data());
-          }
+  // For ThreadSanitizer only: what is set up here comes before each body, the body's copies
+  // reach the threads that run them, and each body's counts come before their sum below
+  // (parallel_for's own hand-offs are inside libtbb).
+  tsan::release(&items);
+  const tsan::Published body([&](const tbb::blocked_range<std::size_t>& range) {
+    tsan::acquire(&items);
+    const struct Done {
+      const void* p;
+      ~Done() { tsan::release(p); }
+    } done{&counts};
+    Scratch& sc = scratch.local();
+    for (std::size_t k = range.begin(); k != range.end(); ++k) {
+      if (cancel && cancel->load(std::memory_order_relaxed)) return;
+      const Item& it = items[k];
+      if (it.t == 0) {
+        Counts* by_lag = counts.local().data();
+        for (int off = it.k_begin; off < it.k_end; ++off) {
+          const std::uint32_t b = lag_begin[off], e = lag_begin[off + 1];
+          if (b == e) continue;
+          count_offset(y.data(), N, off, lags.data() + b, static_cast<int>(e - b), r.data(),
+                       sc.code1.data(), sc.wa.data(), sc.wb.data(), by_lag);
         }
-      });
-
+        continue;
+      }
+      const int n = N / it.t;
+      // Subseries s (0-based) is y[s], y[s+t], ..., cut to n = floor(N/t).
+      // Walking the series in sorted order and dealing each value to its
+      // subseries sorts them all in one pass (sorting each costs more than all
+      // the counting, through mispredicted branches). Subseries s goes to z[s
+      // (n+1) ..], with +inf after it.
+      const auto t = static_cast<std::uint32_t>(it.t);
+      const std::uint32_t end = static_cast<std::uint32_t>(n) * t;
+      const auto stride = static_cast<std::uint32_t>(n) + 1;
+      for (std::uint32_t s = 0; s < t; ++s) sc.fill[s] = s * stride;
+      for (const auto& [v, pos] : sorted) {
+        if (pos < end) sc.z[sc.fill[pos % t]++] = v;
+      }
+      for (std::uint32_t s = 0; s < t; ++s) {
+        double* zs = sc.z.data() + s * stride;
+        zs[n] = std::numeric_limits<double>::infinity();
+        count_close_pairs(zs, n, r.data(), c1[first_subseries[it.t - 1] + s].data());
+      }
+    }
+  });
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, items.size(), 1), body);
+  tsan::acquire(&counts);
   if (cancel && cancel->load()) throw Interrupted();
 
   CcCurves curves;

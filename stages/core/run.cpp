@@ -29,20 +29,25 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
+#include "core/tsan_sync.hpp"
+
 namespace driftflow {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using ChunkPtr = std::shared_ptr<Chunk>;
+// The graph's messages (tsan::Message: their hand-offs inside oneTBB are told to
+// ThreadSanitizer; nothing else changes).
+using ChunkPtr = tsan::Message<std::shared_ptr<Chunk>>;
 
-struct LaneBatch {
+struct LaneBatchData {
   ChunkPtr chunk;
   std::size_t lane = 0;              // global lane index
   std::size_t k = 0;                 // index among its source's lanes
   std::shared_ptr<LaneModel> model;  // on the batch in which the lane's prior completes
   bool failed = false;
 };
+using LaneBatch = tsan::Message<LaneBatchData>;
 
 // The first failure of a run, and the flag that stops the sources.
 class Failure {
@@ -251,6 +256,28 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     namespace flow = tbb::flow;
     flow::graph g;
     const std::size_t n_sources = sources.size();
+    // For ThreadSanitizer only (core/tsan_sync.hpp): every body runs after the graph's setup
+    // and before the end of the run, and runs after its serial node's previous body.
+    const char setup = 0, done = 0;
+    struct Body {
+      Body(const char& setup, const char& done, const void* node) : done_(done), node_(node) {
+        tsan::acquire(&setup);
+        tsan::acquire(node_);
+      }
+      ~Body() {
+        tsan::release(node_);
+        tsan::release(&done_);
+      }
+      const char& done_;
+      const void* node_;
+    };
+    // A lane's samples in a chunk: released by the node that sent them, and released again
+    // for the next when this body ends.
+    struct LaneData {
+      explicit LaneData(const void* p) : p_(p) { tsan::acquire(p_); }
+      ~LaneData() { tsan::release(p_); }
+      const void* p_;
+    };
 
     // The writer: complete chunks to the sinks, in order per source.
     struct Pending {
@@ -279,8 +306,11 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       summary.rows_written[c.source] += c.rows();
       samples_written.fetch_add(c.rows() * ids.size());
     };
+    const char writer_node = 0;
     flow::function_node<LaneBatch, flow::continue_msg> writer(
         g, flow::serial, [&](const LaneBatch& b) {
+          const Body body(setup, done, &writer_node);
+          const LaneData lane_data(&b.chunk->lanes[b.k]);
           const std::size_t s = b.chunk->source;
           if (b.model) lanes[b.lane].model = b.model;
           Pending& p = pending[s][b.chunk->seq];
@@ -321,36 +351,37 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       LaneState& lane = lanes[L];
       for (std::size_t i = 0; i < lane.runners.size(); ++i) {
         lane_order[L].push_back(std::make_unique<LaneOrder>(g, batch_seq));
-        lane_nodes[L].push_back(
-            std::make_unique<StageNode>(g, flow::serial, [&lane, &failure, i](LaneBatch b) {
-              if (b.failed || lane.failed->load()) {
-                b.failed = true;
-                return b;
-              }
-              const auto t0 = Clock::now();
-              try {
-                lane.runners[i].run(b.chunk->lanes[b.k], b.chunk->first_row, b.model.get());
-              } catch (const Interrupted&) {
-                b.failed = true;  // the run was asked to stop: not a failure of the lane
-              } catch (const Error& e) {
-                failure.set(lane_message(lane, *b.chunk, e), true);
-                b.failed = true;
-              } catch (const std::exception& e) {
-                failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
-                                lane.runners[i].name() + ": " + e.what() + in_chunk(*b.chunk),
-                            false);
-                b.failed = true;
-              } catch (...) {
-                failure.set(
-                    lane.where + ": lane " + lane.info.name + ": stage " + lane.runners[i].name() +
-                        ": threw something that is not a std::exception" + in_chunk(*b.chunk),
-                    false);
-                b.failed = true;
-              }
-              if (b.failed) lane.failed->store(true);
-              lane.seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
-              return b;
-            }));
+        lane_nodes[L].push_back(std::make_unique<StageNode>(g, flow::serial, [&, i](LaneBatch b) {
+          const Body body(setup, done, &lane.runners[i]);
+          const LaneData lane_data(&b.chunk->lanes[b.k]);
+          if (b.failed || lane.failed->load()) {
+            b.failed = true;
+            return b;
+          }
+          const auto t0 = Clock::now();
+          try {
+            lane.runners[i].run(b.chunk->lanes[b.k], b.chunk->first_row, b.model.get());
+          } catch (const Interrupted&) {
+            b.failed = true;  // the run was asked to stop: not a failure of the lane
+          } catch (const Error& e) {
+            failure.set(lane_message(lane, *b.chunk, e), true);
+            b.failed = true;
+          } catch (const std::exception& e) {
+            failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
+                            lane.runners[i].name() + ": " + e.what() + in_chunk(*b.chunk),
+                        false);
+            b.failed = true;
+          } catch (...) {
+            failure.set(lane.where + ": lane " + lane.info.name + ": stage " +
+                            lane.runners[i].name() +
+                            ": threw something that is not a std::exception" + in_chunk(*b.chunk),
+                        false);
+            b.failed = true;
+          }
+          if (b.failed) lane.failed->store(true);
+          lane.seconds[i] += std::chrono::duration<double>(Clock::now() - t0).count();
+          return b;
+        }));
         flow::make_edge(*lane_order[L][i], *lane_nodes[L][i]);
         if (i > 0) flow::make_edge(*lane_nodes[L][i - 1], *lane_order[L][i]);
       }
@@ -366,9 +397,11 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       split_order.push_back(
           std::make_unique<ChunkOrder>(g, [](const ChunkPtr& c) -> std::size_t { return c->seq; }));
       splits.push_back(std::make_unique<SplitNode>(g, flow::serial, [&, s](const ChunkPtr& c) {
+        const Body body(setup, done, &info.lanes_of_source[s]);
+        tsan::acquire(c.get());  // from the source that read it
         for (const std::size_t L : info.lanes_of_source[s]) {
           LaneState& lane = lanes[L];
-          LaneBatch b{c, L, lane.info.index, nullptr, false};
+          LaneBatch b(LaneBatchData{c, L, lane.info.index, nullptr, false});
           if (lane.failed->load()) {
             b.failed = true;
           } else {
@@ -381,6 +414,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
               lane.failed->store(true);
             }
           }
+          tsan::release(&c->lanes[b.k]);
           if (lane_nodes[L].empty()) {
             writer.try_put(b);
           } else {
@@ -419,11 +453,13 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       }
       inputs[s] = std::make_unique<flow::input_node<ChunkPtr>>(
           g, [&, s](tbb::flow_control& fc) -> ChunkPtr {
+            const Body body(setup, done, &seqs[s]);
             ChunkPtr c = read_chunk(s, seqs[s], rows[s]);
             if (!c) {
               fc.stop();
               return nullptr;
             }
+            tsan::release(c.get());
             ++seqs[s];
             rows[s] += c->rows();
             return c;
@@ -432,6 +468,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
       flow::make_edge(*inputs[s], *limiters[s]);
       flow::make_edge(*limiters[s], *split_order[s]);
     }
+    tsan::release(&setup);
     for (std::size_t s = 0; s < n_sources; ++s) {
       if (inputs[s]) inputs[s]->activate();
     }
@@ -452,6 +489,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           }
           ++seqs[s];
           rows[s] += c->rows();
+          tsan::release(c.get());
           split_order[s]->try_put(c);
         }
         g.release_wait();
@@ -460,6 +498,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     g.wait_for_all();
     for (std::thread& t : devices) t.join();
     g.wait_for_all();
+    tsan::acquire(&done);
     summary.rows_read = rows;
   });
 

@@ -143,8 +143,11 @@ std::string quote(std::string_view field) {
 
 Reader::Reader(std::string path, ReaderOptions options)
     : path_(std::move(path)), options_(std::move(options)) {
-  fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC);
+  // Without waiting for a writer (a FIFO's open would block until one comes, where no stop is
+  // seen); reads wait in short steps below instead, so the descriptor blocks again after this.
+  fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd_ < 0) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
+  ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) & ~O_NONBLOCK);
   struct stat st {};
   regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
   if (regular_) ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
