@@ -22,7 +22,9 @@ werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi
 CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DDRIFTFLOW_FUZZ=ON -DDRIFTFLOW_SANITIZE=address -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" >/dev/null
-cmake --build "$dir" --target $(printf 'driftflow_fuzz_%s ' "${targets[@]}")
+# Everything, not only the fuzz targets: this is also the build in which clang compiles every
+# source (with CI set, its warnings are errors).
+cmake --build "$dir"
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
 mkdir -p "$dir/findings"

@@ -24,7 +24,7 @@ struct ReferenceOptions {
 
 class ReferenceAkf {
  public:
-  ReferenceAkf(const std::vector<double>& prior, ReferenceOptions o) : o_(o) {
+  ReferenceAkf(const std::vector<double>& prior, const ReferenceOptions& o) : o_(o) {
     if (o_.l == 0) o_.l = 2 * o_.m + 2;
     if (o_.n_max == 0) o_.n_max = static_cast<int>(prior.size());
     const std::size_t keep = std::min<std::size_t>(prior.size(), o_.n_max);

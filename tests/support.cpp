@@ -139,9 +139,14 @@ Run driftflow(const std::string& args, const std::string& env) {
   return r;
 }
 
-Process::Process(const std::vector<std::string>& args) {
+namespace {
+std::string process_dir() {
   static int count = 0;
-  dir_ = temp_dir("process-" + std::to_string(++count));
+  return temp_dir("process-" + std::to_string(++count));
+}
+}  // namespace
+
+Process::Process(const std::vector<std::string>& args) : dir_(process_dir()) {
   const std::string out = dir_ + "/stdout", err = dir_ + "/stderr";
   pid_ = ::fork();
   if (pid_ == 0) {

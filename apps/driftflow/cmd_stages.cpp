@@ -75,7 +75,10 @@ std::string describe(const StageType& t) {
       if (p->has_special && p->type != ParamType::choice)
         doc += "; auto: " + std::string(p->special_doc);
       std::string accepts = range_text(*p);
-      if (p->has_special) accepts = accepts.substr(0, accepts.find(", or auto")) + ", or auto";
+      if (p->has_special) {
+        if (const auto at = accepts.find(", or auto"); at != std::string::npos) accepts.resize(at);
+        accepts += ", or auto";
+      }
       table.add(
           {"  " + std::string(p->name), accepts, default_text(*p), std::string(p->unit), doc});
     }

@@ -139,9 +139,13 @@ class KdTree {
     std::array<double, M> off{};
     double rd = 0;
     for (int d = 0; d < M; ++d) {
-      const double o = q[d] < lo_box_[d]   ? lo_box_[d] - q[d]
-                       : q[d] > hi_box_[d] ? q[d] - hi_box_[d]
-                                           : 0.0;
+      // (Not a chained ?: — cppcheck 2.10 reads "q[d] < lo_box_[d] ... >" as a template.)
+      double o = 0.0;
+      if (q[d] < lo_box_[d]) {
+        o = lo_box_[d] - q[d];
+      } else if (q[d] > hi_box_[d]) {
+        o = q[d] - hi_box_[d];
+      }
       off[d] = o;
       rd += o * o;
     }

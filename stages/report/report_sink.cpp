@@ -103,17 +103,23 @@ struct LaneAccount {
 };
 
 class ReportSink final : public Sink {
- public:
-  ReportSink(const ParamValues& v, const SinkContext& ctx) : ctx_(ctx) {
-    dir_ = replace_all(v.text(report_params::path), "{pipeline}", ctx.pipeline);
-    if (dir_.is_relative() && !ctx.base_dir.empty()) dir_ = ctx.base_dir / dir_;
-    json_ = v.text(report_params::json);
-    markdown_ = v.text(report_params::markdown);
-    svg_ = v.text(report_params::svg);
-    by_column_ = v.choice(report_params::layout) == 1;
-    baseline_ = v.choice(report_params::baseline) == 0;
-    zoom_seconds_ = v.number(report_params::zoom);
+  // The report's folder: {pipeline} replaced, relative to the pipeline's output folder.
+  static std::filesystem::path folder(const ParamValues& v, const SinkContext& ctx) {
+    std::filesystem::path dir =
+        replace_all(v.text(report_params::path), "{pipeline}", ctx.pipeline);
+    return dir.is_relative() && !ctx.base_dir.empty() ? ctx.base_dir / dir : dir;
   }
+
+ public:
+  ReportSink(const ParamValues& v, const SinkContext& ctx)
+      : ctx_(ctx),
+        dir_(folder(v, ctx)),
+        json_(v.text(report_params::json)),
+        markdown_(v.text(report_params::markdown)),
+        svg_(v.text(report_params::svg)),
+        by_column_(v.choice(report_params::layout) == 1),
+        baseline_(v.choice(report_params::baseline) == 0),
+        zoom_seconds_(v.number(report_params::zoom)) {}
 
   std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const override {
     std::vector<std::filesystem::path> out;
