@@ -262,7 +262,7 @@ TEST_CASE("fault: time stamps that go backwards are counted, the rows are kept")
   CHECK(j["gx_lsb"]["faults"]["first_time_faults"] == nlohmann::json::array({6001, 7001}));
 }
 
-TEST_CASE("fault: a file that grows while it is read, through a pipe as `tail -f` gives it") {
+TEST_CASE("fault: a file that grows while it is read, through a pipe as tail -f gives it") {
   const std::string dir = test::temp_dir("fault-growing"), fifo = dir + "-fifo";
   fs::remove(fifo);
   REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
@@ -286,6 +286,21 @@ TEST_CASE("fault: a file that grows while it is read, through a pipe as `tail -f
             .status == 0);
   CHECK(test::read_file(dir + "/o.csv") == test::read_file(whole + "/o.csv"));
   fs::remove(fifo);
+}
+
+TEST_CASE("fault: the input is a pipe named /dev/stdin, as after tail -F log.csv |") {
+  // /dev/stdin leads to "pipe:[N]", which is no path: the check that no output is an input
+  // once threw a filesystem error for it.
+  const std::string dir = test::temp_dir("fault-stdin"),
+                    whole = test::temp_dir("fault-stdin-whole");
+  const test::Run r = test::driftflow("filter /dev/stdin --columns gx_lsb --output '" + dir +
+                                      "/o.csv' --quiet < '" + kMpu + "'");
+  CHECK(r.status == 0);
+  CHECK(r.err.empty());
+  REQUIRE(test::driftflow("filter '" + kMpu + "' --columns gx_lsb --output '" + whole +
+                          "/o.csv' --quiet")
+              .status == 0);
+  CHECK(test::read_file(dir + "/o.csv") == test::read_file(whole + "/o.csv"));
 }
 
 TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says what was not") {

@@ -181,16 +181,22 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   // Every output of every sink, checked before any is opened: none may be an input, none may
   // be named twice.
   std::map<std::filesystem::path, std::string> claimed;
+  // A path that cannot be resolved (an input given as /dev/stdin, a link to "pipe:[N]") stands
+  // for itself, made absolute.
+  const auto identity = [](const std::filesystem::path& p) {
+    std::error_code ec;
+    std::filesystem::path c = std::filesystem::weakly_canonical(p, ec);
+    return ec ? std::filesystem::absolute(p, ec) : c;
+  };
   for (std::size_t s = 0; s < sources.size(); ++s) {
     const std::filesystem::path in = sources[s]->input_path();
-    if (!in.empty())
-      claimed[std::filesystem::weakly_canonical(in)] = "the input of " + sources[s]->device();
+    if (!in.empty()) claimed[identity(in)] = "the input of " + sources[s]->device();
   }
   for (const StageConfig& c : spec.sinks) {
     try {
       sinks.push_back(c.type->make_sink(c.values, kctx));
       for (const std::filesystem::path& p : sinks.back()->outputs_for(info)) {
-        const std::filesystem::path key = std::filesystem::weakly_canonical(p);
+        const std::filesystem::path key = identity(p);
         const auto [it, fresh] = claimed.emplace(key, "an output of " + c.type->name);
         if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
       }
