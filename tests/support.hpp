@@ -27,6 +27,8 @@ std::vector<double> read_column(const std::string& path, const std::string& name
 // A fresh empty folder under the system's temporary folder, for one test.
 std::string temp_dir(const std::string& name);
 void write_file(const std::string& path, const std::string& text);
+// The lines of a text, without their line endings.
+std::vector<std::string> lines_of(const std::string& text);
 std::string read_file(const std::string& path);
 
 // Deterministic noise: xorshift64* uniform in [0, 1) and Box-Muller normals.

@@ -41,14 +41,6 @@ std::string make_csv(const std::string& dir, const std::string& name, int rows, 
   return path;
 }
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line)) out.push_back(line);
-  return out;
-}
-
 // The failure contract: status 2, one line on stderr that contains `what`, nothing on stdout,
 // and no output file.
 void check_fails(const test::Run& r, const std::string& what, const std::string& output = "") {
@@ -71,8 +63,8 @@ TEST_CASE("cli: filter reproduces the golden paper-mode outputs, every row and c
       "' --n-min 2000 --n-max 2000 --tau 5 --m 2 --l 6 --transition paper --adaptive none "
       "--clip-apply stream");
   REQUIRE(r.status == 0);
-  const auto in_lines = lines_of(test::read_file(kSynthetic));
-  const auto out_lines = lines_of(test::read_file(out));
+  const auto in_lines = test::lines_of(test::read_file(kSynthetic));
+  const auto out_lines = test::lines_of(test::read_file(out));
   REQUIRE(out_lines.size() == in_lines.size());
   CHECK(out_lines[0] == in_lines[0] + ",x_comp");
   for (std::size_t i = 1; i < in_lines.size(); ++i) {
@@ -300,7 +292,7 @@ TEST_CASE("cli: --max-rows stops early and the report says so") {
       "filter '" + kSynthetic + "' --columns x --output '" + dir +
       "/o.csv' --n-min 2000 --tau 5 --m 2 --max-rows 3000 --report '" + dir + "/r.json'");
   REQUIRE(r.status == 0);
-  CHECK(lines_of(test::read_file(dir + "/o.csv")).size() == 3001);
+  CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == 3001);
   std::ifstream f(dir + "/r.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   CHECK(j["x"]["n_rows"] == 3000);
@@ -361,7 +353,7 @@ TEST_CASE("cli: bad rows after the prior window are held by default, and counted
   });
   // Row 720 (line 722) loses its value field altogether (a short row).
   std::string text = test::read_file(f);
-  const auto lines = lines_of(text);
+  const auto lines = test::lines_of(text);
   std::string cut;
   for (std::size_t i = 0; i < lines.size(); ++i) {
     cut += (i == 721 ? lines[i].substr(0, lines[i].find(',')) : lines[i]) + "\n";
@@ -371,7 +363,7 @@ TEST_CASE("cli: bad rows after the prior window are held by default, and counted
       test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                       "/o.csv' --n-min 500 --tau 1 --m 2 --report '" + dir + "/r.json'");
   REQUIRE(r.status == 0);
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == 801);  // every row, the bad ones too
   CHECK(out[651].rfind("6.5,NaN,", 0) == 0);
   CHECK(out[651] != "6.5,NaN,");           // a held value was compensated
@@ -399,7 +391,7 @@ TEST_CASE("cli: --bad-rows predict passes a NaN after the prior window through a
                                       "--report '" +
                                       dir + "/r.json'");
   REQUIRE(r.status == 0);
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == 801);
   CHECK(out[651] == "6.5,NaN,nan");
   std::ifstream jf(dir + "/r.json");

@@ -27,14 +27,6 @@ namespace {
 
 const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line)) out.push_back(line);
-  return out;
-}
-
 std::string joined(const std::vector<std::string>& lines) {
   std::string s;
   for (const std::string& l : lines) s += l + "\n";
@@ -43,7 +35,7 @@ std::string joined(const std::vector<std::string>& lines) {
 
 // The shipped MPU-6050 recording: its header and 9,986 rows (t_s, gx_lsb, gy_lsb, gz_lsb).
 const std::vector<std::string>& mpu() {
-  static const std::vector<std::string> lines = lines_of(test::read_file(kMpu));
+  static const std::vector<std::string> lines = test::lines_of(test::read_file(kMpu));
   return lines;
 }
 
@@ -144,7 +136,7 @@ TEST_CASE("fault: a single line of 100 MB is read past, in bounded memory") {
   test::write_file(in, joined(lines));
   const test::Run r = filter(dir, in);
   CHECK(r.status == 0);
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == lines.size());
   CHECK(out[6001].rfind(",,,,", 0) == 0);  // its input fields are empty; its outputs are there
   CHECK(fields_of(out[6001]).size() == 7);
@@ -176,7 +168,7 @@ TEST_CASE("fault: NaN and Inf bursts after the prior window are held, predicted 
                         "/o.csv' --report '" + dir + "/r.json'");
     CHECK(r.status == 0);
     CHECK(r.out.find("120 held at the last good value") != std::string::npos);
-    const auto out = lines_of(test::read_file(dir + "/o.csv"));
+    const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
     REQUIRE(out.size() == lines.size());
     for (std::size_t i = 1; i < out.size(); ++i) {
       REQUIRE(std::isfinite(std::stod(fields_of(out[i])[4])));
@@ -190,7 +182,7 @@ TEST_CASE("fault: NaN and Inf bursts after the prior window are held, predicted 
   SUBCASE("predict: the filter advances on its prediction, the output is nan") {
     const test::Run r = filter(dir, in, "--bad-rows predict");
     CHECK(r.status == 0);
-    const auto out = lines_of(test::read_file(dir + "/o.csv"));
+    const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
     REQUIRE(out.size() == lines.size());
     for (std::size_t i = 1; i < out.size(); ++i) {
       const bool is_bad = std::find(bad.begin(), bad.end(), i) != bad.end();
@@ -201,7 +193,7 @@ TEST_CASE("fault: NaN and Inf bursts after the prior window are held, predicted 
   SUBCASE("skip: the sample is left out of the lane, its output cell empty") {
     const test::Run r = filter(dir, in, "--bad-rows skip");
     CHECK(r.status == 0);
-    const auto out = lines_of(test::read_file(dir + "/o.csv"));
+    const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
     REQUIRE(out.size() == lines.size());
     for (std::size_t i : bad) REQUIRE(fields_of(out[i])[4].empty());
     CHECK(report(dir)["gx_lsb"]["n_skipped"] == 120);
@@ -216,7 +208,7 @@ TEST_CASE("fault: a column vanishing mid-file makes bad rows, each kept and coun
   test::write_file(in, joined(lines));
   const test::Run r = filter(dir, in);
   CHECK(r.status == 0);
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == lines.size());
   CHECK(fields_of(out.back()).size() == 7);  // padded back to the header's width
   const auto j = report(dir);
@@ -236,7 +228,7 @@ TEST_CASE("fault: a file truncated mid-row keeps every row, the cut one counted"
   test::write_file(in, text);
   const test::Run r = filter(dir, in);
   CHECK(r.status == 0);
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
   REQUIRE(out.size() == lines.size());
   CHECK(out.back().rfind(lines.back() + ",,,", 0) == 0);
   const auto j = report(dir);
@@ -255,7 +247,7 @@ TEST_CASE("fault: time stamps that go backwards are counted, the rows are kept")
   test::write_file(in, joined(lines));
   const test::Run r = filter(dir, in);
   CHECK(r.status == 0);
-  CHECK(lines_of(test::read_file(dir + "/o.csv")).size() == lines.size());
+  CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == lines.size());
   const auto j = report(dir);
   CHECK(j["gx_lsb"]["time_backwards"] == 2);
   CHECK(j["gx_lsb"]["time_jumps"] == 0);  // the step back to the sequence is not a jump
@@ -326,7 +318,7 @@ TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says wh
     CHECK(err.find("driftflow: stopped by a signal; what was computed is written") !=
           std::string::npos);
     // Every row read is in the output, or named as not written.
-    const auto out = lines_of(test::read_file(dir + "/o.csv"));
+    const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
     const auto j = report(dir);
     CHECK(j["gx_lsb"]["status"] == "interrupted");
     const std::size_t written = out.size() - 1;
@@ -342,7 +334,7 @@ TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says wh
     REQUIRE(test::driftflow("filter '" + in + "' --columns gx_lsb --output '" + whole +
                             "/o.csv' --quiet")
                 .status == 0);
-    const auto ref = lines_of(test::read_file(whole + "/o.csv"));
+    const auto ref = test::lines_of(test::read_file(whole + "/o.csv"));
     REQUIRE(out.size() <= ref.size());
     CHECK(std::equal(out.begin(), out.end(), ref.begin()));
     fs::remove(fifo);
@@ -397,8 +389,8 @@ TEST_CASE("fault: a stage that throws on one lane stops the run, naming lane, st
         std::string::npos);
   CHECK(r.err.find("the test stage gives up (sample 3000, line 3002)") != std::string::npos);
   // The output is every chunk before the failing one, as the rows were given.
-  const auto out = lines_of(test::read_file(dir + "/o.csv"));
-  const auto in = lines_of(csv);
+  const auto out = test::lines_of(test::read_file(dir + "/o.csv"));
+  const auto in = test::lines_of(csv);
   REQUIRE(out.size() == 3001);
   for (std::size_t i = 1; i < out.size(); ++i) REQUIRE(out[i].rfind(in[i] + ",", 0) == 0);
   const auto j = nlohmann::json::parse(test::read_file(dir + "/rep/report.json"));

@@ -27,14 +27,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::vector<std::string> lines_of(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream ss(text);
-  std::string line;
-  while (std::getline(ss, line)) out.push_back(line);
-  return out;
-}
-
 RunSummary run_text(const std::string& yaml, const std::string& dir, int threads = 0,
                     const Registry& registry = builtin_stages()) {
   const PipelineSpec spec = load_pipeline_text(yaml, dir + "/p.yaml", dir, registry);
@@ -188,8 +180,8 @@ sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: "", markdown:
   CHECK(s.error.find("lane dev.c0: stage fail_at: cannot go on (sample 3000, line 3002)") !=
         std::string::npos);
   // What was written is kept: the rows before the chunk that failed, complete and in order.
-  const auto out = lines_of(test::read_file(dir + "/out.csv"));
-  const auto in = lines_of(test::read_file(dir + "/d.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/out.csv"));
+  const auto in = test::lines_of(test::read_file(dir + "/d.csv"));
   REQUIRE(out.size() == 3001);  // the header and the six chunks before row 3000
   for (std::size_t i = 1; i < out.size(); ++i) REQUIRE(out[i].rfind(in[i] + ",", 0) == 0);
   std::ifstream f(dir + "/report.json");
@@ -243,7 +235,7 @@ sinks: [{type: csv, path: out.csv}, {type: report, path: ".", svg: "", markdown:
   CHECK(s.rows_written[0] == 701);
   CHECK(s.faults[0].comment_lines == 2);
   CHECK(s.faults[0].blank_lines == 1);
-  const auto out = lines_of(test::read_file(dir + "/out.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/out.csv"));
   REQUIRE(out.size() == 702);
   CHECK(out[0] == "t_s;x;x_comp");  // the delimiter of the input, no CR
   CHECK(out.back().rfind("700;0.5;", 0) == 0);
@@ -367,7 +359,7 @@ sinks: [{type: csv, path: out.csv}]
 )",
                                 dir);
   REQUIRE(s.status == RunSummary::Status::complete);
-  const auto out = lines_of(test::read_file(dir + "/out.csv"));
+  const auto out = test::lines_of(test::read_file(dir + "/out.csv"));
   CHECK(out[651] == "650,1.5,1.5");  // held at the last good value, the extra fields cut
   CHECK(s.faults[0].lanes[0].bad_rows == 1);
   CHECK(s.faults[0].lanes[0].first_bad == std::vector<std::uint64_t>{652});
@@ -390,7 +382,7 @@ sinks: [{type: csv, path: out.csv}]
   CHECK(s.status == RunSummary::Status::failed);
   CHECK(s.error.find("d.csv:652:5: column 'x': 'oops' is not a number (bad_rows: fail)") !=
         std::string::npos);
-  CHECK(lines_of(test::read_file(dir + "/out.csv")).size() == 651);  // header and rows 0..649
+  CHECK(test::lines_of(test::read_file(dir + "/out.csv")).size() == 651);  // header and rows 0..649
 }
 
 TEST_CASE("file source: a bad cell in the prior window leaves no output, whatever the chunks") {

@@ -32,6 +32,7 @@ const std::string& scratch() {
         fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
     return (dir / ("driftflow-fuzz-csv-" + std::to_string(::getpid()) + ".csv")).string();
   }();
+  static const fuzz::RemovedAtExit cleanup{path};
   return path;
 }
 

@@ -8,8 +8,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 #include <string_view>
+#include <unistd.h>
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size);
 
@@ -41,6 +43,29 @@ class FuzzInput {
   const std::uint8_t* data_;
   std::size_t size_, at_ = 0;
 };
+
+// A file or folder removed when the program ends.
+struct RemovedAtExit {
+  std::filesystem::path path;
+  ~RemovedAtExit() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+};
+
+// A folder of this process's own under the temporary folder, holding d.csv with `csv` in it,
+// for pipelines that name an input; removed at exit. Call it once (from a static).
+inline std::filesystem::path folder_with_csv(const std::string& name, const char* csv) {
+  namespace fs = std::filesystem;
+  const fs::path d = fs::temp_directory_path() / (name + "-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  static const RemovedAtExit cleanup{d};
+  if (std::FILE* f = std::fopen((d / "d.csv").c_str(), "w")) {
+    std::fputs(csv, f);
+    std::fclose(f);
+  }
+  return d;
+}
 
 // An invariant that the input broke: print it and abort, so that the fuzzer keeps the input.
 [[noreturn]] inline void broken(const std::string& what) {

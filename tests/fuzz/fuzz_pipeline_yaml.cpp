@@ -23,18 +23,8 @@ namespace {
 
 // A folder with one small CSV, d.csv, so that pipelines naming it get past the input check.
 const std::filesystem::path& base_dir() {
-  static const std::filesystem::path dir = [] {
-    namespace fs = std::filesystem;
-    const fs::path d =
-        fs::temp_directory_path() / ("driftflow-fuzz-yaml-" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    std::FILE* f = std::fopen((d / "d.csv").c_str(), "w");
-    if (f) {
-      std::fputs("t_s,x,y\n0,1,2\n0.01,1.5,2.5\n", f);
-      std::fclose(f);
-    }
-    return d;
-  }();
+  static const std::filesystem::path dir =
+      fuzz::folder_with_csv("driftflow-fuzz-yaml", "t_s,x,y\n0,1,2\n0.01,1.5,2.5\n");
   return dir;
 }
 

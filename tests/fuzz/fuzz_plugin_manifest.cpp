@@ -143,17 +143,8 @@ int register_stages(driftflow_registrar* registrar, char* error, std::size_t err
 }
 
 const std::filesystem::path& base_dir() {
-  static const std::filesystem::path dir = [] {
-    namespace fs = std::filesystem;
-    const fs::path d =
-        fs::temp_directory_path() / ("driftflow-fuzz-plugin-" + std::to_string(::getpid()));
-    fs::create_directories(d);
-    if (std::FILE* f = std::fopen((d / "d.csv").c_str(), "w")) {
-      std::fputs("t_s,x\n0,1\n0.01,1.5\n", f);
-      std::fclose(f);
-    }
-    return d;
-  }();
+  static const std::filesystem::path dir =
+      fuzz::folder_with_csv("driftflow-fuzz-plugin", "t_s,x\n0,1\n0.01,1.5\n");
   return dir;
 }
 
