@@ -191,7 +191,10 @@ TEST_CASE("run: the example pipelines run, and the paper's reproduction holds") 
   const nlohmann::json j = nlohmann::json::parse(f);
   CHECK(j["status"] == "complete");
   REQUIRE(j["lanes"].size() == 3);
-  for (const auto& [name, lane] : j["lanes"].items()) {
+  for (const auto& item : j["lanes"].items()) {
+    // Not a structured binding: clang 14 cannot capture one in doctest's lambda.
+    const std::string name = item.key();
+    const auto& lane = item.value();
     CHECK_MESSAGE(lane["ratio"].get<double>() <= 0.65, name);
     CHECK(lane["n_prior"] == 5000);
   }
