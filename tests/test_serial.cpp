@@ -133,6 +133,13 @@ std::vector<std::string> run_args(const std::string& dir, const std::string& lin
   return a;
 }
 
+// The output holds exactly these input lines, in order, each followed by its outputs.
+void require_rows(const std::string& dir, const std::vector<std::string>& want) {
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  REQUIRE(out.size() == want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+}
+
 nlohmann::json report_of(const std::string& dir) {
   std::ifstream f(dir + "/out/serial-example/report.json");
   return nlohmann::json::parse(f);
@@ -184,10 +191,7 @@ TEST_CASE("serial: the device goes away and comes back, the lanes' filters go on
   REQUIRE(dev.write("\n"));
   dev.feed(mpu_lines(699, 500));
   REQUIRE(p.wait() == 0);
-  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
-  const auto want = mpu_lines(1199);
-  REQUIRE(out.size() == want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  require_rows(dir, mpu_lines(1199));
   const auto j = report_of(dir);
   CHECK(j["sources"][0]["faults"]["reopens"] == 1);
   // The prior window spans the gap: one fit, not a restart after the device came back.
@@ -212,10 +216,7 @@ TEST_CASE("serial: the device goes away mid-line, both halves are dropped, count
   dev.feed(mpu_lines(699, 500));
   REQUIRE(p.wait() == 0);
   // Neither half is glued to the other or to a good line: every good line is there, in order.
-  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
-  const auto want = mpu_lines(1199);
-  REQUIRE(out.size() == want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  require_rows(dir, mpu_lines(1199));
   const auto j = report_of(dir);
   CHECK(j["sources"][0]["faults"]["reopens"] == 1);
   CHECK(j["sources"][0]["faults"]["dropped_lines"] == 2);
