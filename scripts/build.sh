@@ -5,5 +5,14 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror"
-cmake --build build "$@"
+# ccache, when installed (scripts/install-deps.sh installs it), makes a rebuild of unchanged
+# sources nearly free, also in another clone of the repository.
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+export CCACHE_BASEDIR=$(pwd)
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" \
+  "${launcher[@]}"
+# As many compilers as cores: more only makes them fight for the two cores and for memory.
+cmake --build build -j "$(nproc)" "$@"

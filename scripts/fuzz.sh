@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets with clang as libFuzzer programs (with AddressSanitizer and
 # UndefinedBehaviorSanitizer) and runs each for a bounded time; any crash, sanitizer report or
-# broken invariant fails the run and leaves the input that caused it in build-fuzz/findings/.
+# broken invariant fails the run and leaves the input that caused it in build-asan/findings/.
 #
 #   bash scripts/fuzz.sh                 # every target, 60 s each
 #   bash scripts/fuzz.sh 300 csv         # one target, 5 minutes
@@ -9,7 +9,7 @@
 # Seeds: the committed corpus of each target (tests/fuzz/corpus/TARGET, which also holds every
 # input that once found a bug: add a finding there and it becomes a regression test), and for
 # the CSV reader the first lines of each file in ../shared/data when it is there. The inputs a
-# run discovers stay in build-fuzz/corpus/ for the next run; they are not committed.
+# run discovers stay in build-asan/corpus/ for the next run; they are not committed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-60}
@@ -17,14 +17,15 @@ shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then targets=(csv pipeline_yaml serial_lines plugin_manifest); fi
 here=$(pwd)
-dir=build-fuzz
-werror=OFF
-if [ -n "${CI:-}" ]; then werror=ON; fi
-CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DDRIFTFLOW_FUZZ=ON -DDRIFTFLOW_SANITIZE=address -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" >/dev/null
-# Everything, not only the fuzz targets: this is also the build in which clang compiles every
-# source (with CI set, its warnings are errors).
-cmake --build "$dir"
+# The clang build of scripts/sanitize.sh address (AddressSanitizer, UndefinedBehaviorSanitizer
+# and libFuzzer's coverage): made by it when missing, else brought up to date (nothing to do
+# right after it, as in CI).
+dir=build-asan
+if [ ! -f "$dir/CMakeCache.txt" ] || ! grep -q '^DRIFTFLOW_FUZZ:BOOL=ON' "$dir/CMakeCache.txt"; then
+  bash scripts/sanitize.sh address -R '^fuzz corpus'
+else
+  cmake --build "$dir" -j "$(nproc)"
+fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
 mkdir -p "$dir/findings"

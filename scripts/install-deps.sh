@@ -8,6 +8,8 @@ packages=(
   gcc g++ cmake ninja-build pkg-config
   libeigen3-dev libtbb-dev libnanoflann-dev libyaml-cpp-dev libcli11-dev nlohmann-json3-dev
   doctest-dev libbenchmark-dev time
+  # rebuilds of unchanged sources from its cache
+  ccache
   # the hardening checks: clang with libFuzzer and its sanitizer runtimes, cppcheck
   clang libclang-rt-14-dev cppcheck
 )

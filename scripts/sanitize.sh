@@ -1,36 +1,60 @@
 #!/usr/bin/env bash
 # Builds driftflow with sanitizers and runs tests under them; any report fails the run.
 #
-#   bash scripts/sanitize.sh address   # AddressSanitizer + UndefinedBehaviorSanitizer, every test
-#   bash scripts/sanitize.sh thread    # ThreadSanitizer: the pipeline, run, file-source and
-#                                      # serial tests, and the signal fault test
+#   bash scripts/sanitize.sh address   # clang: AddressSanitizer + UndefinedBehaviorSanitizer,
+#                                      # every test (also the build scripts/fuzz.sh runs)
+#   bash scripts/sanitize.sh thread    # g++: ThreadSanitizer, the pipeline, run, file-source and
+#                                      # serial tests and the signal fault test
 #
-# Under ThreadSanitizer the other fault tests take minutes each (the C-C fit runs some 30 times
-# slower) and exercise no thread that those do not.
+# address builds in build-asan with clang and libFuzzer's coverage instrumentation, so that one
+# build serves both the suite and the fuzz targets (scripts/fuzz.sh reuses it). thread builds in
+# build-tsan only the test program and what it runs (the tool, the example programs and the
+# plugins): under ThreadSanitizer the other fault tests take minutes each (the C-C fit runs some
+# 30 times slower) and exercise no thread that those do not.
 #
-# Build folders: build-asan, build-tsan (RelWithDebInfo). Extra arguments go to ctest.
+# Both are RelWithDebInfo with line tables only (enough for a report's stack, and much quicker
+# to compile than full debug information). Extra arguments go to ctest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:?usage: sanitize.sh address|thread [ctest arguments]}
 shift
 here=$(pwd)
-case "$kind" in
-  address) dir=build-asan ;;
-  thread) dir=build-tsan ;;
-  *) echo "sanitize.sh: address or thread, not '$kind'" >&2; exit 2 ;;
-esac
+jobs=$(nproc)
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi
-cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDRIFTFLOW_SANITIZE="$kind" \
-  -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" >/dev/null
-cmake --build "$dir"
+launcher=()
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+fi
+export CCACHE_BASEDIR=$here
+case "$kind" in
+  address)
+    dir=build-asan
+    CC=clang CXX=clang++ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
+      "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
+      -DDRIFTFLOW_SANITIZE=address -DDRIFTFLOW_FUZZ=ON -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" \
+      "${launcher[@]}" >/dev/null
+    # Everything: this is also the build in which clang compiles every source (with CI set,
+    # its warnings are errors).
+    cmake --build "$dir" -j "$jobs"
+    ;;
+  thread)
+    dir=build-tsan
+    cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+      "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
+      -DDRIFTFLOW_SANITIZE=thread -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" "${launcher[@]}" >/dev/null
+    cmake --build "$dir" -j "$jobs" --target driftflow_tests
+    ;;
+  *) echo "sanitize.sh: address or thread, not '$kind'" >&2; exit 2 ;;
+esac
 # A report ends the program with an error; oneTBB's own reports are suppressed by name, each
 # with its reason, in tests/sanitizers.
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
 export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$here/tests/sanitizers/tsan.supp
 if [ "$kind" = thread ]; then
-  ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
+  ctest --test-dir "$dir" --output-on-failure -j "$jobs" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
 else
-  ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" "$@"
+  ctest --test-dir "$dir" --output-on-failure -j "$jobs" "$@"
 fi

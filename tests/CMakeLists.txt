@@ -25,6 +25,7 @@ add_executable(driftflow_tests
   test_motion.cpp
   test_spd_solve.cpp
   test_faults.cpp
+  test_faults_outputs.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

@@ -283,7 +283,7 @@ TEST_CASE("cli error: text after a closing quote") {
       make_csv(dir, "q.csv", 700, [](int i) { return i == 3 ? "\"1.5\"junk" : ""; });
   check_fails(test::driftflow("filter '" + f + "' --columns x --output '" + dir +
                               "/o.csv' --n-min 500 --tau 1 --m 2"),
-              "q.csv:5: unexpected text after the closing quote", dir + "/o.csv");
+              "q.csv:5: column 'x': unexpected text after the closing quote", dir + "/o.csv");
 }
 
 TEST_CASE("cli: --max-rows stops early and the report says so") {

@@ -331,8 +331,10 @@ TEST_CASE("run error: no lane completed its prior window") {
   const test::Run r = test::driftflow(
       "run '" + dir + "/p.yaml' --quiet --set stages[2].t_max=200 --set stages[3].n_max=5000");
   CHECK(r.status == 2);
-  CHECK(r.err.find("lane d.x never completed its prior window") != std::string::npos);
   CHECK(r.err.find("no lane completed its prior window of 5000 samples") != std::string::npos);
+  // One line, and nothing committed that would look like a result.
+  CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
+  CHECK_FALSE(fs::exists(dir + "/out"));
 }
 
 TEST_CASE("run error: YAML mistakes that are easy to make") {

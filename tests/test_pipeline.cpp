@@ -257,11 +257,15 @@ sinks: [{type: csv, path: out.csv}]
     y.replace(y.find("FILE"), 4, f);
     return y;
   };
+  // No lane completed its prior window: the run failed, and committed nothing.
   const RunSummary s = run_text(with("header.csv"), dir);
-  CHECK(s.status == RunSummary::Status::complete);
+  CHECK(s.status == RunSummary::Status::failed);
+  CHECK(s.prior_incomplete);
+  CHECK(s.input_error);
   CHECK(s.rows_written[0] == 0);
-  CHECK(s.models[0] == nullptr);  // the prior never completed
-  CHECK(test::read_file(dir + "/out.csv") == "t_s,x,x_comp\n");
+  CHECK(s.models[0] == nullptr);
+  CHECK(s.error.find("no lane completed its prior window of 600 samples") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir + "/out.csv"));
   CHECK_THROWS_WITH_AS(run_text(with("empty.csv"), dir),
                        doctest::Contains("empty.csv: the file is empty"), Error);
 }

@@ -96,6 +96,7 @@ void check_cc_fits(int n_min, int t_max) {
 void check_output_path(const std::string& path, const std::string& flag, const std::string& input) {
   namespace fs = std::filesystem;
   if (path.empty()) throw Error(flag + ": the path is empty");
+  if (path.back() == '/') throw Error(flag + " " + path + " ends in '/': give a file name");
   std::error_code ec;
   if (fs::is_directory(path, ec)) {
     throw Error(flag + " " + path + " is a folder; give a file name");

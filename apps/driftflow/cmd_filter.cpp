@@ -201,7 +201,9 @@ int FilterCommand::run() {
     if (i > 0 && path->empty()) continue;  // --report and --plot are optional
     check_output_path(*path, flag, file_);
     for (std::size_t j = 0; j < i; ++j) {
-      if (*path == *outputs[j].first) {
+      // o.csv, ./o.csv and $PWD/o.csv are one file, also before it exists.
+      if (!outputs[j].first->empty() &&
+          output_identity(*path) == output_identity(*outputs[j].first)) {
         throw Error(std::string(flag) + " and " + outputs[j].second + " name the same file");
       }
     }
@@ -239,40 +241,46 @@ int FilterCommand::run() {
   const RunSummary r = run_pipeline(spec, run);
   if (run.progress_callback) std::fprintf(stderr, "\r\033[K");
 
+  const std::uint64_t rows = r.rows_written.empty() ? 0 : r.rows_written[0];
+  const auto min_prior = static_cast<std::uint64_t>(compensator_params::n_min.min);
+  if (r.status == RunSummary::Status::failed && r.prior_incomplete) {
+    // Nothing was compensated, and the run committed nothing: say why in the flags' terms.
+    const std::uint64_t read = r.rows_read.empty() ? 0 : r.rows_read[0];
+    if (read <= min_prior) {
+      throw Error(file_ + ": " + std::to_string(read) + " data rows; the method needs more than " +
+                  std::to_string(min_prior) + " (a prior window of at least " +
+                  std::to_string(min_prior) + " rows, and rows to compensate)");
+    }
+    throw Error(file_ + ": " + std::to_string(read) + " data rows, not more than --n-min " +
+                std::to_string(options.n_min) +
+                ": nothing would be compensated; lower --n-min below " + std::to_string(read));
+  }
   if (r.status == RunSummary::Status::failed) {
     std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";
     return r.input_error ? 2 : 1;
   }
-  const std::uint64_t rows = r.rows_written.empty() ? 0 : r.rows_written[0];
-  const auto min_prior = static_cast<std::uint64_t>(compensator_params::n_min.min);
-  if (r.status == RunSummary::Status::complete && rows <= spec.n_min) {
-    // Nothing was compensated: leave no output that looks like a result.
-    for (const std::string& o : r.outputs) std::filesystem::remove(o);
-    if (rows <= min_prior) {
-      throw Error(file_ + ": " + std::to_string(rows) + " data rows; the method needs more than " +
-                  std::to_string(min_prior) + " (a prior window of at least " +
-                  std::to_string(min_prior) + " rows, and rows to compensate)");
-    }
-    throw Error(file_ + ": " + std::to_string(rows) + " data rows, not more than --n-min " +
-                std::to_string(options.n_min) +
-                ": nothing would be compensated; lower --n-min below " + std::to_string(rows));
+  // With an output on standard output (-, /dev/stdout), the table goes to stderr.
+  bool on_stdout = false;
+  for (const auto& [path, flag] : outputs) {
+    on_stdout =
+        on_stdout || (!path->empty() && output_identity(*path) == output_identity("/dev/stdout"));
   }
+  std::ostream& out = on_stdout ? std::cerr : std::cout;
   if (!quiet_) {
     const bool akf = options.method == Method::akf_psr;
-    std::cout << file_ << ": " << choice_name(compensator_params::method, options.method);
+    out << file_ << ": " << choice_name(compensator_params::method, options.method);
     if (akf) {
-      std::cout << " (transition " << choice_name(akf_params::transition, options.transition)
-                << ", adaptive " << choice_name(akf_params::adaptive, options.adaptive) << ", clip "
-                << choice_name(outlier_clip_params::apply, options.clip_apply) << ")";
+      out << " (transition " << choice_name(akf_params::transition, options.transition)
+          << ", adaptive " << choice_name(akf_params::adaptive, options.adaptive) << ", clip "
+          << choice_name(outlier_clip_params::apply, options.clip_apply) << ")";
     }
-    std::cout << "; n_min " << options.n_min << ", "
-              << (rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
-                                    : "the prior window did not complete")
-              << (!r.faults.empty() && r.faults[0].truncated ? " (stopped at --max-rows)" : "")
-              << "\n\n";
-    for (const std::string& t : r.texts) std::cout << t;
-    std::cout << "\n";
-    for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
+    out << "; n_min " << options.n_min << ", "
+        << (rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
+                              : "the prior window did not complete")
+        << (!r.faults.empty() && r.faults[0].truncated ? " (stopped at --max-rows)" : "") << "\n\n";
+    for (const std::string& t : r.texts) out << t;
+    out << "\n";
+    for (const std::string& o : r.outputs) out << "wrote " << o << "\n";
   }
   if (r.status == RunSummary::Status::interrupted) {
     std::cerr << "driftflow: stopped by a signal; what was computed is written" << unwritten_rows(r)

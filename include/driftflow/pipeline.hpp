@@ -150,6 +150,8 @@ struct RunSummary {
   Status status = Status::complete;
   std::string error;         // for failed: lane, stage and sample, or the I/O error
   bool input_error = false;  // the failure came from the data (exit 2), not the environment
+  // failed because the input ended before any lane completed its prior window
+  bool prior_incomplete = false;
   std::vector<std::uint64_t> rows_written;  // per source
   // Per source, the rows it gave to the stages. More than rows_written only when the run stopped
   // or failed with rows still in the stages: those were read and not written, and say so.

@@ -15,6 +15,7 @@
 //
 // The graph's queues are unbounded, but nothing enters the graph unless the limiter lets it, so
 // at most in_flight chunks per source exist at a time, whatever the input's length.
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <map>
@@ -29,6 +30,7 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
+#include "core/output_file.hpp"
 #include "core/tsan_sync.hpp"
 
 namespace driftflow {
@@ -181,13 +183,10 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   // Every output of every sink, checked before any is opened: none may be an input, none may
   // be named twice.
   std::map<std::filesystem::path, std::string> claimed;
-  // A path that cannot be resolved (an input given as /dev/stdin, a link to "pipe:[N]") stands
-  // for itself, made absolute.
-  const auto identity = [](const std::filesystem::path& p) {
-    std::error_code ec;
-    std::filesystem::path c = std::filesystem::weakly_canonical(p, ec);
-    return ec ? std::filesystem::absolute(p, ec) : c;
-  };
+  // Two spellings of one file (o.csv, ./o.csv, $PWD/o.csv) are one output, also when nothing
+  // of it exists yet; a path that cannot be resolved (an input given as /dev/stdin, a link to
+  // "pipe:[N]") stands for itself, made absolute.
+  const auto identity = [](const std::filesystem::path& p) { return output_identity(p); };
   for (std::size_t s = 0; s < sources.size(); ++s) {
     const std::filesystem::path in = sources[s]->input_path();
     if (!in.empty()) claimed[identity(in)] = "the input of " + sources[s]->device();
@@ -196,6 +195,9 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     try {
       sinks.push_back(c.type->make_sink(c.values, kctx));
       for (const std::filesystem::path& p : sinks.back()->outputs_for(info)) {
+        if (const std::string t = p.string(); !t.empty() && t.back() == '/') {
+          throw Error("output " + t + " ends in '/': give a file name");
+        }
         const std::filesystem::path key = identity(p);
         const auto [it, fresh] = claimed.emplace(key, "an output of " + c.type->name);
         if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
@@ -207,8 +209,14 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   for (std::size_t k = 0; k < sinks.size(); ++k) {
     try {
       sinks[k]->begin(info);
-    } catch (const Error& e) {
-      throw in_context(spec.sinks[k], e);
+    } catch (const std::exception& e) {
+      // Nothing is left of a run that could not start: the sinks' temporaries go with them,
+      // then the folders made for them.
+      const bool input = dynamic_cast<const Error*>(&e) != nullptr;
+      sinks.clear();
+      remove_created_folders();
+      if (input) throw in_context(spec.sinks[k], e);
+      throw;
     }
   }
 
@@ -413,7 +421,10 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
           } else {
             try {
               b.model = lane.prior->mark(c->lanes[b.k], c->first_row);
-              if (b.model) b.model->stop = &stop;  // a long fit can see a stop
+              // A long fit stops for the user's signal only: a failure elsewhere (a bad row
+              // read after this chunk, another lane) stops the reading, and the rows already
+              // read are still computed and written.
+              if (b.model) b.model->stop = options.stop;
             } catch (const Error& e) {
               failure.set(lane_message(lane, *c, e), true);
               b.failed = true;
@@ -532,6 +543,23 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     summary.lane_seconds.push_back(t);
   }
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  // A run that ended with no lane past its prior window compensated nothing: it failed, so
+  // that no sink commits an output that looks like a result (the csv would be the input
+  // copied, the report would say "complete").
+  const bool fitted = std::any_of(lanes.begin(), lanes.end(),
+                                  [](const LaneState& l) { return l.model != nullptr; });
+  if (summary.status == RunSummary::Status::complete && !lanes.empty() && !fitted) {
+    summary.status = RunSummary::Status::failed;
+    summary.input_error = true;
+    summary.prior_incomplete = true;
+    std::string counts;
+    for (std::size_t s = 0; s < sources.size(); ++s) {
+      counts += (s ? ", " : "") + sources[s]->where() + ": " +
+                std::to_string(summary.rows_read[s]) + " rows";
+    }
+    summary.error = "no lane completed its prior window of " + std::to_string(spec.n_min) +
+                    " samples (" + counts + "): nothing was compensated";
+  }
   for (auto& sink : sinks) {
     try {
       sink->finish(summary);
@@ -542,6 +570,12 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
         summary.input_error = false;
       }
     }
+  }
+  // The folders made for the outputs go again with a run that wrote none (only when empty).
+  if (summary.status == RunSummary::Status::failed) {
+    remove_created_folders();
+  } else {
+    keep_created_folders();
   }
   for (auto& sink : sinks) {
     for (std::string& o : sink->outputs()) summary.outputs.push_back(std::move(o));

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include <driftflow/error.hpp>
+
 namespace driftflow {
 
 std::string Table::str() const {
@@ -99,6 +101,33 @@ std::string excerpt(std::string_view text, std::size_t max_chars) {
   }
   if (i < text.size()) out += "... (" + std::to_string(text.size()) + " bytes)";
   return out;
+}
+
+std::string expand_path_part(std::string pattern, const std::string& key,
+                             const std::string& value) {
+  const std::string braced = "{" + key + "}";
+  if (pattern.find(braced) == std::string::npos) return pattern;
+  std::string why;
+  if (value.empty()) {
+    why = "is empty";
+  } else if (value == "." || value == "..") {
+    why = "is '" + value + "'";
+  } else if (value.find('/') != std::string::npos) {
+    why = "holds a '/'";
+  } else if (std::any_of(value.begin(), value.end(), [](char c) {
+               return static_cast<unsigned char>(c) < 0x20 || c == 0x7F;
+             })) {
+    why = "holds a control character";
+  }
+  if (!why.empty()) {
+    throw Error("path " + excerpt(pattern) + ": the " + key + " name '" + excerpt(value) + "' " +
+                why + ", which cannot stand for one part of a path; give it another name");
+  }
+  for (std::size_t at = pattern.find(braced); at != std::string::npos;
+       at = pattern.find(braced, at + value.size())) {
+    pattern.replace(at, braced.size(), value);
+  }
+  return pattern;
 }
 
 }  // namespace driftflow

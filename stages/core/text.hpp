@@ -34,4 +34,10 @@ std::string fmt(double v, int digits = 4);
 // then "... (N bytes)". A binary header or a 100 MB cell must not flood the terminal.
 std::string excerpt(std::string_view text, std::size_t max_chars = 48);
 
+// `pattern` with every `{key}` replaced by `value`, which must be able to stand for one part of
+// a path: not empty, not "." or "..", no '/' and no control byte (a device named ".." from a file
+// "...csv" would otherwise lead out of the folder given). Throws driftflow::Error naming the
+// pattern and the value.
+std::string expand_path_part(std::string pattern, const std::string& key, const std::string& value);
+
 }  // namespace driftflow

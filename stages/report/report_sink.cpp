@@ -74,11 +74,8 @@ inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-std::string replace_all(std::string s, const std::string& key, const std::string& value) {
-  for (std::size_t at = s.find(key); at != std::string::npos; at = s.find(key, at + value.size())) {
-    s.replace(at, key.size(), value);
-  }
-  return s;
+std::string replace_all(const std::string& s, const std::string& key, const std::string& value) {
+  return expand_path_part(s, key.substr(1, key.size() - 2), value);
 }
 
 nlohmann::json num(double v) {

@@ -1,5 +1,6 @@
 // The csv sink: one output file per source, every input row with its columns unchanged and a
 // <column>_comp column per lane.
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -10,6 +11,7 @@
 
 #include "core/builtin.hpp"
 #include "core/output_file.hpp"
+#include "core/text.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow {
@@ -25,15 +27,8 @@ inline constexpr ParamSpec path{
 inline constexpr const ParamSpec* all[] = {&path};
 }  // namespace csv_params
 
-std::string expand(std::string s, const std::string& pipeline, const std::string& device) {
-  for (const auto& [key, value] :
-       {std::pair<std::string, std::string>{"{pipeline}", pipeline}, {"{device}", device}}) {
-    for (std::size_t at = s.find(key); at != std::string::npos;
-         at = s.find(key, at + value.size())) {
-      s.replace(at, key.size(), value);
-    }
-  }
-  return s;
+std::string expand(const std::string& s, const std::string& pipeline, const std::string& device) {
+  return expand_path_part(expand_path_part(s, "pipeline", pipeline), "device", device);
 }
 
 class CsvSink final : public Sink {

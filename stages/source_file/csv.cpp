@@ -207,6 +207,23 @@ Reader::~Reader() {
   if (fd_ >= 0) ::close(fd_);
 }
 
+void Reader::settle_eol() {
+  // The first CR or LF read: a CR with no LF after it makes CR the line end of the file. A CR
+  // last in the buffer waits for the next byte (or the end of the file).
+  for (std::size_t i = begin_; i < end_; ++i) {
+    if (buf_[i] == '\n') {
+      eol_known_ = true;
+      return;
+    }
+    if (buf_[i] == '\r') {
+      if (i + 1 == end_ && !eof_) return;
+      eol_known_ = true;
+      if (i + 1 == end_ || buf_[i + 1] != '\n') eol_ = '\r';
+      return;
+    }
+  }
+}
+
 bool Reader::read_line(std::string& text) {
   // The start of an overlong line is kept for the message that names it; the rest is let go.
   constexpr std::size_t kKeep = 256;
@@ -225,11 +242,13 @@ bool Reader::read_line(std::string& text) {
   };
   while (true) {
     const char* from = buf_.data() + begin_;
-    if (const void* nl = std::memchr(from, '\n', end_ - begin_)) {
+    if (!eol_known_) settle_eol();
+    if (const void* nl = eol_known_ ? std::memchr(from, eol_, end_ - begin_) : nullptr) {
       take(static_cast<std::size_t>(static_cast<const char*>(nl) - from), 1);
       break;
     }
     if (eof_) {
+      eol_known_ = true;
       if (begin_ == end_ && overlong_ == 0) return false;
       take(end_ - begin_, 0);  // the last line, without its newline
       break;
@@ -317,7 +336,13 @@ bool Reader::next(Row& row) {
     if (skippable(row.text)) continue;
     row.line = line_;
     std::string error;
-    if (!split(row, error, options_.delimiter)) throw Error(where(line_) + ": " + error);
+    row.malformed.clear();
+    if (!split(row, error, options_.delimiter)) {
+      if (options_.strict) throw Error(where(line_) + ": " + error);
+      row.fields.clear();
+      row.malformed = error;
+      return true;
+    }
     if (options_.strict && row.fields.size() != header_.size()) {
       throw Error(where(line_) + ": the row has " + std::to_string(row.fields.size()) +
                   " fields, the header has " + std::to_string(header_.size()));

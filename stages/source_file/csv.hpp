@@ -29,6 +29,9 @@ struct Row {
   // max_line_bytes): then `text` holds only its start, `fields` is empty, and the rest of the
   // line was read past, never held. 0 for every other row.
   std::uint64_t overlong = 0;
+  // Why the line could not be split into fields (without ReaderOptions::strict): then `fields`
+  // is empty. "" for every other row.
+  std::string malformed;
 };
 
 // Splits `row.text` into `row.fields` at `delimiter`. Returns false and sets `error` for an
@@ -79,10 +82,12 @@ class Reader {
   std::string nearest(std::string_view name) const;
 
   // Reads the next data row into `row`, skipping (and counting) blank and comment lines.
-  // Returns false at the end of the file. Throws driftflow::Error naming file and line for an
-  // unterminated quote, and in strict mode for a row whose number of fields differs from the
-  // header's or a line longer than any row can be (without strict, that row comes back with
-  // Row::overlong set).
+  // Returns false at the end of the file. In strict mode, throws driftflow::Error naming file
+  // and line for a row that cannot be split (an unterminated quote, text after a closing
+  // quote), a row whose number of fields differs from the header's or a line longer than any
+  // row can be. Without strict, such a row comes back with Row::malformed or Row::overlong set,
+  // for the caller to handle as a bad row. A quoted field never spans lines: a line is a row.
+  // Lines end in LF, CR LF or CR alone (old Mac files), whichever the header line ends in.
   bool next(Row& row);
 
   std::uint64_t blank_lines() const { return blank_; }
@@ -101,6 +106,7 @@ class Reader {
   // The next line into `text`; sets overlong_ (and keeps only the line's start) for one longer
   // than max_line_.
   bool read_line(std::string& text);
+  void settle_eol();
   void read_header();
   bool skippable(const std::string& text);
 
@@ -111,6 +117,8 @@ class Reader {
   std::vector<char> buf_;  // [begin_, end_) read and not yet taken
   std::size_t begin_ = 0, end_ = 0;
   bool eof_ = false;
+  char eol_ = '\n';         // '\r' for a file whose lines end in CR alone
+  bool eol_known_ = false;  // settled on the first line end seen
   std::size_t max_line_ = 0;
   std::uint64_t overlong_ = 0;
   std::vector<std::string> header_;

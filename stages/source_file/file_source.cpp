@@ -130,6 +130,7 @@ class FileSource final : public Source {
 
  private:
   static std::filesystem::path resolve(const std::string& p, const std::filesystem::path& base) {
+    if (p == "-") return "/dev/stdin";  // the usual spelling of standard input
     const std::filesystem::path path(p);
     return path.is_absolute() || base.empty() ? path : base / path;
   }
@@ -180,6 +181,8 @@ class FileSource final : public Source {
       std::string why;
       if (row.overlong > 0) {
         why = reader_.overlong_message(row.overlong);
+      } else if (!row.malformed.empty()) {
+        why = row.malformed;  // a quote the line cannot be split at
       } else if (row.fields.size() != want) {
         why = "the row has " + std::to_string(row.fields.size()) + " fields, the header has " +
               std::to_string(want);
@@ -229,8 +232,9 @@ class FileSource final : public Source {
       chunk.lanes[k].push_back(s);
     }
     std::string text = row.text;
-    if (row.overlong > 0) {
-      // Only the line's start was kept: the output row is empty fields, its line is reported.
+    if (row.overlong > 0 || !row.malformed.empty()) {
+      // Only the line's start was kept, or the line cannot be split (its quotes would break
+      // the output's too): the output row is empty fields, its line is reported.
       text.assign(want - 1, reader_.delimiter());
     } else if (row.fields.size() < want) {
       // Keep the output rectangular: a short row gets empty fields up to the header's width.
