@@ -26,6 +26,7 @@ add_executable(driftflow_tests
   test_spd_solve.cpp
   test_faults.cpp
   test_faults_outputs.cpp
+  test_faults_input.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

@@ -423,6 +423,7 @@ class ReportSink final : public Sink {
       for (std::size_t L = 0; L < lanes_.size(); ++L) {
         nlohmann::json o = lane_json(L, summary);
         o["status"] = status_text(summary);
+        o["error"] = summary.error.empty() ? nlohmann::json() : nlohmann::json(summary.error);
         if (!summary.faults.empty()) {
           o["faults"] = faults_json(summary.faults[0]);
           o["truncated"] = summary.faults[0].truncated;

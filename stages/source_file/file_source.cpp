@@ -33,6 +33,7 @@ class FileSource final : public Source {
         scale_(v.number(file_params::scale)),
         bad_rows_(v.choice_as<BadRows>(file_params::bad_rows)),
         max_rows_(static_cast<std::uint64_t>(v.number(file_params::max_rows))),
+        guard_(0, v.number(max_excursion_param)),
         ns_(v.choice(file_params::unit) == 1) {
     device_ = v.given(file_params::device) ? v.text(file_params::device) : path_.stem().string();
     const std::string time = v.text(file_params::time);
@@ -67,6 +68,7 @@ class FileSource final : public Source {
     if (columns_.empty()) throw Error(path_.string() + ": there is no column to compensate");
     faults_.lanes.resize(columns_.size());
     last_good_.assign(columns_.size(), 0.0);
+    guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
     std::error_code ec;
     size_ = static_cast<double>(std::filesystem::file_size(path_, ec));
     if (v.number(file_params::rate) > 0) period_ = 1.0 / v.number(file_params::rate);
@@ -192,10 +194,13 @@ class FileSource final : public Source {
                   : "'" + excerpt(row.fields[idx].text) + "' is not a number";
       } else if (!std::isfinite(*v)) {
         why = excerpt(row.fields[idx].text) + " is not a finite number";
+      } else {
+        why = guard_.why_not(k, *v / scale_, std::string(row.fields[idx].text), scale_, !in_prior);
       }
       Sample& s = samples[k];
       if (why.empty()) {
         s.raw = s.value = *v / scale_;
+        if (in_prior) guard_.prior(k, s.raw);
         continue;
       }
       const std::string at =
@@ -337,6 +342,7 @@ class FileSource final : public Source {
   double scale_;
   BadRows bad_rows_;
   std::uint64_t max_rows_;
+  SampleGuard guard_;  // which values the lanes' filters can take
   bool ns_;
   std::string device_;
   int time_index_ = -1;

@@ -5,6 +5,8 @@
 
 #include <driftflow/params.hpp>
 
+#include "core/sample_guard.hpp"
+
 namespace driftflow {
 
 namespace file_params {
@@ -75,7 +77,7 @@ inline constexpr ParamSpec rate{"rate",
                                 "from the time column"};
 inline constexpr const ParamSpec* all[] = {&path,     &device,   &columns,   &time,
                                            &unit,     &scale,    &delimiter, &comment,
-                                           &bad_rows, &max_rows, &rate};
+                                           &bad_rows, &max_rows, &rate,      &max_excursion_param};
 }  // namespace file_params
 
 }  // namespace driftflow

@@ -15,6 +15,7 @@
 #include <driftflow/pipeline.hpp>
 
 #include "core/builtin.hpp"
+#include "core/sample_guard.hpp"
 #include "source_file/csv.hpp"
 #include "source_serial/serial_lines.hpp"
 
@@ -82,9 +83,17 @@ inline constexpr ParamSpec latency{
     "ms",      1,
     60000,     100,
     {},        "a chunk goes on at least this often while data come"};
-inline constexpr const ParamSpec* all[] = {&port,     &device, &baud,        &columns,
-                                           &scale,    &rate,   &max_samples, &reopen_timeout,
-                                           &line_max, &latency};
+inline constexpr const ParamSpec* all[] = {&port,
+                                           &device,
+                                           &baud,
+                                           &columns,
+                                           &scale,
+                                           &rate,
+                                           &max_samples,
+                                           &reopen_timeout,
+                                           &line_max,
+                                           &latency,
+                                           &max_excursion_param};
 }  // namespace serial_params
 
 speed_t speed_of(int baud) {
@@ -126,6 +135,8 @@ class SerialSource final : public Source {
     }
     if (v.number(serial_params::rate) > 0) period_ = 1.0 / v.number(serial_params::rate);
     faults_.lanes.resize(columns_.size());
+    last_good_.assign(columns_.size(), 0.0);
+    guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
     std::string why;
     if (!open_port(why)) throw Error("cannot open " + port_ + ": " + why);
   }
@@ -275,9 +286,28 @@ class SerialSource final : public Source {
     chunk.lines.push_back(lines_.line());
     chunk.line_numbers.push_back(0);
     const std::vector<double>& v = lines_.values();
+    const bool in_prior = rows_ < ctx_.n_min;
     for (std::size_t k = 0; k < v.size(); ++k) {
       Sample s;
       s.raw = s.value = v[k] / scale_;
+      if (guard_.why_not(k, s.raw, fmt(v[k], 17), scale_, !in_prior).empty()) {
+        if (in_prior) guard_.prior(k, s.raw);
+        last_good_[k] = s.raw;
+      } else {
+        // A value no filter can take (a garbled line that still parses): held at the lane's
+        // last good value, as a file source's bad_rows: hold does, and counted. Inside the
+        // prior window there is no last good value yet: the line is garbage.
+        if (in_prior) {
+          chunk.lines.pop_back();
+          chunk.line_numbers.pop_back();
+          for (std::size_t j = 0; j < k; ++j) chunk.lanes[j].pop_back();
+          ++faults_.garbage_lines;
+          return;
+        }
+        s.raw = s.value = last_good_[k];
+        s.flags = Sample::held;
+        ++faults_.lanes[k].bad_rows;
+      }
       chunk.lanes[k].push_back(s);
     }
     ++rows_;
@@ -301,6 +331,8 @@ class SerialSource final : public Source {
   std::size_t in_at_ = 0;
   bool gone_ = false;
   std::uint64_t rows_ = 0;
+  SampleGuard guard_{columns_.size(), max_excursion_param.default_value};
+  std::vector<double> last_good_;
   Clock::time_point lost_at_;
   SourceFaults faults_;
 };

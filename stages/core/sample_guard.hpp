@@ -1,0 +1,75 @@
+// Which values a lane's filter can take, decided where the values are read, so that each
+// source's bad_rows policy handles and counts the ones it cannot. Internal to the sources.
+//
+// Threading: one SampleGuard per source, used by its reading thread only. Lifetime: a plain
+// value.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include <driftflow/params.hpp>
+
+#include "core/text.hpp"
+
+namespace driftflow {
+
+// The limit, a parameter of every built-in source.
+inline constexpr ParamSpec max_excursion_param{
+    .name = "max_excursion",
+    .type = ParamType::real,
+    .unit = "prior half-ranges",
+    .min = 10,
+    .max = 1e12,
+    .default_value = 1e6,
+    .doc =
+        "a value this many half-ranges of the prior window from its middle is a bad row: no "
+        "gyro reads that far from its resting noise"};
+
+// A value is refused when it is not finite after dividing by the source's scale, or, after the
+// prior window, when it lies more than `max_excursion` half-ranges of the lane's prior window
+// from the prior's middle. No gyro reads that far from its resting noise: the full scale of a
+// MEMS gyro is some 1e3 to 1e5 times the half-range of its resting noise, and the default limit
+// is 1e6. A value beyond it (a garbled 1e10 on a serial link) would enter the filter's store of
+// phase points, and the filter's local fits would amplify it until the outputs overflowed
+// (docs/RELIABILITY.md).
+class SampleGuard {
+ public:
+  SampleGuard(std::size_t lanes, double max_excursion)
+      : max_excursion_(max_excursion),
+        lo_(lanes, std::numeric_limits<double>::infinity()),
+        hi_(lanes, -std::numeric_limits<double>::infinity()) {}
+
+  // A value of the prior window: it widens the lane's range.
+  void prior(std::size_t lane, double v) {
+    if (v < lo_[lane]) lo_[lane] = v;
+    if (v > hi_[lane]) hi_[lane] = v;
+  }
+
+  // Why lane `lane` cannot take the scaled value `v` (read as `cell` and divided by `scale`),
+  // or "" when it can. `after_prior`: the prior window is complete.
+  std::string why_not(std::size_t lane, double v, const std::string& cell, double scale,
+                      bool after_prior) const {
+    if (!std::isfinite(v)) {
+      return excerpt(cell) + " divided by the scale " + fmt(scale, 6) + " is not a finite number";
+    }
+    if (!after_prior || !(hi_[lane] > lo_[lane])) return {};
+    const double half = 0.5 * (hi_[lane] - lo_[lane]), mid = 0.5 * (hi_[lane] + lo_[lane]);
+    const double excursion = std::fabs(v - mid) / half;
+    if (!(excursion <= max_excursion_)) {
+      return excerpt(cell) + " is " + fmt(excursion, 3) +
+             " half-ranges of the prior window from its middle, more than max_excursion " +
+             fmt(max_excursion_, 3) + ": no reading of this sensor";
+    }
+    return {};
+  }
+
+ private:
+  double max_excursion_;
+  std::vector<double> lo_, hi_;
+};
+
+}  // namespace driftflow
