@@ -93,6 +93,9 @@ endforeach()
 target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_TEST_PLUGIN_DIR="${DRIFTFLOW_TEST_PLUGIN_DIR}"
   DRIFTFLOW_DESPIKE_PLUGIN="$<TARGET_FILE:despike>")
+# The tests run the shipped pipelines, one of which loads the despike plugin: building the test
+# program alone (as the ThreadSanitizer check does) builds what it runs.
+add_dependencies(driftflow_tests despike)
 
 # The installed package, as a third party meets it: install into a prefix in the build tree,
 # then build outside projects against it. The golden input is ../shared's when it is there,
