@@ -3,9 +3,14 @@
 // in the output or counted, and the counts in the messages are true. docs/RELIABILITY.md lists
 // each case with its test.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <string>
+#include <sys/stat.h>
+#include <thread>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -14,6 +19,7 @@
 #include "support.hpp"
 
 namespace fs = std::filesystem;
+using namespace std::chrono_literals;
 
 namespace {
 
@@ -185,4 +191,41 @@ TEST_CASE("input fault: lines that end in CR alone are read as lines") {
     REQUIRE(r.status == 0);
   }
   CHECK(test::read_file(dir + "/cr-o.csv") == test::read_file(dir + "/lf-o.csv"));
+}
+
+TEST_CASE("input fault: Ctrl-C or SIGTERM while waiting for the header is seen at once") {
+  for (const int sig : {SIGINT, SIGTERM}) {
+    CAPTURE(sig);
+    const std::string dir = test::temp_dir("in-header-wait"), fifo = dir + "-fifo";
+    fs::remove(fifo);
+    REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+    // No writer ever comes: the tool waits for the header when the signal comes.
+    test::Process p({"filter", fifo, "--columns", "gx_lsb", "--output", dir + "/o.csv", "--quiet"});
+    std::this_thread::sleep_for(500ms);
+    p.signal(sig);
+    // A watchdog, so that a tool that ignores the signal fails the test instead of hanging it.
+    std::atomic<bool> ended{false};
+    std::thread watchdog([&] {
+      for (int i = 0; i < 100 && !ended; ++i) std::this_thread::sleep_for(100ms);
+      if (!ended) p.signal(SIGKILL);
+    });
+    const int status = p.wait();
+    ended = true;
+    watchdog.join();
+    CHECK(status == 128 + sig);
+    CHECK(p.err().find("stopped by a signal before any row was read") != std::string::npos);
+    CHECK(fs::is_empty(dir));
+    fs::remove(fifo);
+  }
+}
+
+TEST_CASE("input fault: /dev/zero as the input is refused after a bounded read") {
+  const std::string dir = test::temp_dir("in-zero");
+  // timeout: a tool that read for ever would fail the test, not hang it.
+  const test::Run r = test::driftflow(
+      "filter /dev/zero --columns x --output '" + dir + "/o.csv' --quiet", "timeout 60");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("/dev/zero:1: the header line is") != std::string::npos);
+  CHECK(r.err.find("this does not look like a CSV file") != std::string::npos);
+  CHECK(fs::is_empty(dir));
 }

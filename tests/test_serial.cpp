@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sstream>
 #include <string>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <termios.h>
 #include <thread>
@@ -326,4 +327,35 @@ TEST_CASE("serial: a regular file as the port is read once, to its end") {
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   CHECK(out.size() == 900);  // every line, the first too (a file starts at a line's start)
   CHECK(report_of(dir)["sources"][0]["faults"]["reopens"] == 0);
+}
+
+TEST_CASE("serial: a FIFO as the port ends when its writer closes, its last line parsed") {
+  const std::string dir = test::temp_dir("serial-fifo"), fifo = dir + "/port";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  const std::vector<std::string> lines = mpu_lines(900);
+  test::Process p(run_args(dir, fifo, ""));
+  {
+    const int fd = ::open(fifo.c_str(), O_WRONLY);  // waits for the tool to open its end
+    REQUIRE(fd >= 0);
+    std::string text;
+    for (const std::string& l : lines) text += l + "\n";
+    text.pop_back();  // the last line has no newline: the writer's close ends it
+    REQUIRE(::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()));
+    ::close(fd);
+  }
+  std::atomic<bool> ended{false};
+  std::thread watchdog([&] {
+    for (int i = 0; i < 200 && !ended; ++i) std::this_thread::sleep_for(100ms);
+    if (!ended) p.signal(SIGKILL);
+  });
+  const int status = p.wait();
+  ended = true;
+  watchdog.join();
+  REQUIRE(status == 0);  // ended by itself
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  const auto faults = report_of(dir)["sources"][0]["faults"];
+  // The first line may have begun before the tool opened the port: it is dropped and counted.
+  CHECK(out.size() + faults["dropped_lines"].get<std::size_t>() == 900);
+  REQUIRE(!out.empty());
+  CHECK(out.back().rfind(lines.back() + ",", 0) == 0);  // the last line, without its newline
 }

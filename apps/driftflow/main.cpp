@@ -56,6 +56,11 @@ int main(int argc, char** argv) {
     if (stg->parsed()) return stages.run();
     if (mot->parsed()) return motion.run();
     return filter.run();
+  } catch (const driftflow::Interrupted&) {
+    // Stopped before any row was read (waiting for a FIFO's writer or a header): nothing to
+    // write, nothing lost.
+    std::cerr << "driftflow: stopped by a signal before any row was read; nothing was written\n";
+    return driftflow::cli::stop_status();
   } catch (const driftflow::Error& e) {
     std::cerr << "driftflow: error: " << e.what() << "\n";
     return 2;

@@ -25,7 +25,10 @@ constexpr std::size_t kNameMax = 255;
 // ".NAME.driftflow-tmp." with NAME cut so that the pid, a dot and mkstemp's six letters fit.
 std::string tmp_prefix(const std::string& name) {
   const std::size_t room = kNameMax - 1 - std::strlen(kTmpTag) - 10 - 1 - 6;
-  return "." + name.substr(0, std::min(name.size(), room)) + kTmpTag;
+  std::string p(".");
+  p.append(name, 0, std::min(name.size(), room));
+  p += kTmpTag;
+  return p;
 }
 
 // Removes the temporaries of `final_name` in `dir` whose process no longer runs: what a

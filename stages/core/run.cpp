@@ -120,10 +120,45 @@ std::string in_chunk(const Chunk& c) {
 
 }  // namespace
 
+// Copies the caller's stop flag into the run's while the sources are made, before the monitor
+// below exists: opening a FIFO that waits for its writer, or a header that has not come yet,
+// must see a Ctrl-C at once.
+class StopRelay {
+ public:
+  StopRelay(const std::atomic<bool>* from, std::atomic<bool>& to) {
+    if (!from) return;
+    thread_ = std::thread([this, from, &to] {
+      std::unique_lock<std::mutex> lock(mu_);
+      while (!cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return done_; })) {
+        if (from->load()) to.store(true);
+      }
+    });
+  }
+  ~StopRelay() { end(); }
+  StopRelay(const StopRelay&) = delete;
+  StopRelay& operator=(const StopRelay&) = delete;
+  void end() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
 RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   const auto start = Clock::now();
   std::atomic<bool> stop{options.stop && options.stop->load()};
   Failure failure(stop);
+  StopRelay relay(options.stop, stop);
 
   // Everything is made before the graph exists, so that errors here cost nothing.
   SourceContext sctx;
@@ -137,6 +172,8 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
   for (const StageConfig& c : spec.sources) {
     try {
       sources.push_back(c.type->make_source(c.values, sctx));
+    } catch (const Interrupted&) {
+      throw;  // stopped before a row was read: not a fault of the source
     } catch (const Error& e) {
       throw Error(c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
     }
@@ -220,6 +257,7 @@ RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options) {
     }
   }
 
+  relay.end();  // the monitor takes over
   RunSummary summary;
   summary.rows_written.assign(sources.size(), 0);
   std::atomic<std::uint64_t> samples_written{0};

@@ -167,6 +167,7 @@ Reader::Reader(std::string path, ReaderOptions options)
 void Reader::read_header() {
   Row row;
   bool found = false;
+  in_header_ = true;
   while (read_line(row.text)) {
     ++line_;
     if (overlong_ > 0) {
@@ -180,6 +181,8 @@ void Reader::read_header() {
       break;
     }
   }
+  in_header_ = false;
+  if (!found && options_.stop && options_.stop->load()) throw Interrupted();
   if (!found) {
     throw Error(path_ + (line_ == 0 ? ": the file is empty (no header line)"
                                     : ": no header line, only blank or comment lines"));
@@ -255,9 +258,11 @@ bool Reader::read_line(std::string& text) {
     }
     if (end_ - begin_ > max_line_) {
       // Already longer than any row: keep its start and read past the rest, so that a line of
-      // any length costs no more memory than the buffer.
+      // any length costs no more memory than the buffer. Not for the header: a header that long
+      // is refused at once (/dev/zero, a binary file), so the read is bounded.
       take(end_ - begin_, 0);
       begin_ = end_ = 0;
+      if (in_header_) break;
     } else if (begin_ > 0) {
       // Keep the part of a line read so far at the front; grow for a line longer than the buffer.
       std::memmove(buf_.data(), buf_.data() + begin_, end_ - begin_);

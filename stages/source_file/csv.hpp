@@ -119,6 +119,7 @@ class Reader {
   bool eof_ = false;
   char eol_ = '\n';         // '\r' for a file whose lines end in CR alone
   bool eol_known_ = false;  // settled on the first line end seen
+  bool in_header_ = false;  // an overlong header line is not read past
   std::size_t max_line_ = 0;
   std::uint64_t overlong_ = 0;
   std::vector<std::string> header_;

@@ -212,7 +212,12 @@ class SerialSource final : public Source {
   bool stopped() const { return ctx_.stop && ctx_.stop->load(std::memory_order_relaxed); }
 
   bool open_port(std::string& why) {
-    const int fd = ::open(port_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+    // A FIFO is opened for reading only: holding a write end of our own, we would never see its
+    // writer close, and the run would never end. (Until a writer comes, poll() reports nothing.)
+    struct stat pst {};
+    const bool fifo = ::stat(port_.c_str(), &pst) == 0 && S_ISFIFO(pst.st_mode);
+    const int fd =
+        ::open(port_.c_str(), (fifo ? O_RDONLY : O_RDWR) | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
     if (fd < 0) {
       why = std::strerror(errno);
       return false;
