@@ -27,6 +27,7 @@ add_executable(driftflow_tests
   test_faults.cpp
   test_faults_outputs.cpp
   test_faults_input.cpp
+  test_usability.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

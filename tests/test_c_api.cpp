@@ -1,6 +1,7 @@
 // The C API (driftflow/driftflow.h), one failure mode per test: statuses and messages, never an
 // exception, and the same numbers as the C++ Compensator.
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <string>
 #include <vector>
@@ -152,4 +153,59 @@ TEST_CASE("c api error: the model before the prior window is complete is not rea
   CHECK(std::string(driftflow_last_error()) == "the prior window is not complete yet");
   CHECK(std::string(driftflow_compensator_error(c)) == "the prior window is not complete yet");
   driftflow_compensator_free(c);
+}
+
+TEST_CASE("c api: every option of CompensatorOptions is there, with its default") {
+  driftflow_options o;
+  REQUIRE(driftflow_options_init(&o) == DRIFTFLOW_OK);
+  const driftflow::CompensatorOptions d;
+  CHECK(o.p0 == d.p0);
+  CHECK(o.k_sigma == d.k_sigma);
+  CHECK(o.t_max == d.t_max);
+  CHECK(o.tau_rule == static_cast<int>(d.tau_rule));
+  CHECK(o.m_rule == static_cast<int>(d.m_rule));
+  CHECK(o.m_max == d.m_max);
+  CHECK(o.theiler == d.theiler);
+  CHECK(o.search == static_cast<int>(d.search));
+  CHECK(o.ridge == d.ridge);
+  CHECK(o.b == d.b);
+  CHECK(o.r_bound == d.r_bound);
+  CHECK(o.n_max == d.n_max);
+  CHECK(o.r == d.r);
+  CHECK(o.method == static_cast<int>(d.method));
+}
+
+TEST_CASE("c api error: a configuration that cannot run is refused by new, not by a later push") {
+  driftflow_options o;
+  REQUIRE(driftflow_options_init(&o) == DRIFTFLOW_OK);
+  o.n_min = 1000;
+  o.t_max = 300;  // chosen, and it would leave 3 points per C-C subseries
+  driftflow_compensator* c = nullptr;
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(c == nullptr);
+  CHECK(std::string(driftflow_last_error()).find("t_max = 300 leaves 3 points") !=
+        std::string::npos);
+  o.t_max = 200;  // the default: lowered to what the prior window allows
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  test::Noise n(3);
+  double y = 0;
+  for (int i = 0; i < 1200; ++i)
+    REQUIRE(driftflow_compensator_push(c, n.normal(), &y) == DRIFTFLOW_OK);
+  CHECK(driftflow_compensator_ready(c) == 1);
+  driftflow_compensator_free(c);
+  o.search = 3;
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+}
+
+TEST_CASE("c api: a program built against 0.1.0's smaller options struct still runs, on defaults") {
+  driftflow_options o;
+  REQUIRE(driftflow_options_init(&o) == DRIFTFLOW_OK);
+  o.struct_size = offsetof(driftflow_options, p0);  // 0.1.0's struct ended at rest_hold
+  o.t_max = -1;                                     // not read: past the old struct
+  o.n_min = 2000;
+  driftflow_compensator* c = nullptr;
+  REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+  driftflow_compensator_free(c);
+  o.struct_size = offsetof(driftflow_options, p0) + 4;  // no layout this library knows
+  CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
 }

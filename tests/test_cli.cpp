@@ -206,10 +206,11 @@ TEST_CASE("cli error: a file with no more rows than the prior window") {
 
 TEST_CASE("cli error: a t-max too large for the prior window names both flags") {
   const std::string dir = test::temp_dir("cli-t-max");
+  // Given: refused. (Not given, the default is lowered to what --n-min allows: test_usability.)
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
-                              "/o.csv' --n-min 1000"),
+                              "/o.csv' --n-min 1000 --t-max 200"),
               "--t-max 200 leaves 5 points per subseries for --n-min 1000", dir + "/o.csv");
-  check_fails(test::driftflow("estimate '" + kSynthetic + "' --column x --n-min 1000"),
+  check_fails(test::driftflow("estimate '" + kSynthetic + "' --column x --n-min 1000 --t-max 200"),
               "use --t-max 142 or less, or --n-min 1400 or more");
 }
 

@@ -76,7 +76,10 @@ TEST_CASE("run: a valid pipeline runs, with relative paths against the YAML's fo
   CHECK(r.out.empty());
   CHECK(r.err.empty());  // no progress line: stderr is not a terminal
   const test::Run loud = test::driftflow("run '" + dir + "/p.yaml'");
-  CHECK(loud.err.empty());
+  // No progress line (stderr is not a terminal): only the lanes' warnings, a line each.
+  CHECK(loud.err.find('\r') == std::string::npos);
+  for (const std::string& l : test::lines_of(loud.err))
+    CHECK(l.rfind("driftflow: warning: lane ", 0) == 0);
   CHECK(loud.out.find("lane") != std::string::npos);  // the summary table on stdout
   CHECK(fs::exists(dir + "/out/d.csv"));
   // --out moves the outputs and leaves the inputs where they are.

@@ -39,7 +39,7 @@ std::string joined(const std::vector<std::string>& lines, const char* eol = "\n"
 void set_gx(std::vector<std::string>& lines, std::size_t line, const std::string& cell) {
   std::string& l = lines[line - 1];
   const std::size_t a = l.find(','), b = l.find(',', a + 1);
-  l = l.substr(0, a + 1) + cell + l.substr(b);
+  l.replace(a + 1, b - a - 1, cell);
 }
 
 // `rows` rows of three noisy columns at 100 Hz (t_s, x, y, z), deterministic.

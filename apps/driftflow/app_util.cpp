@@ -46,6 +46,15 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
   return out;
 }
 
+void print_lane_warnings(const RunSummary& r) {
+  for (std::size_t L = 0; L < r.models.size(); ++L) {
+    if (!r.models[L]) continue;
+    for (const std::string& w : r.models[L]->warnings) {
+      std::fprintf(stderr, "driftflow: warning: lane %s: %s\n", r.lanes[L].c_str(), w.c_str());
+    }
+  }
+}
+
 Progress::Progress(std::string label, std::uint64_t total, bool enabled)
     : label_(std::move(label)), total_(total), enabled_(enabled && is_terminal(stderr)) {
   if (enabled_) thread_ = std::thread([this] { run(); });

@@ -14,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <driftflow/pipeline.hpp>
+
 #include "core/text.hpp"
 
 namespace driftflow::cli {
@@ -30,6 +32,10 @@ struct ColumnValues {
 };
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
                          std::uint64_t max_rows, const std::string& time);
+
+// The warnings of each lane's stages (a C-C estimate clamped, a t_max lowered), one line each
+// on stderr: "driftflow: warning: lane mpu0.gx: cc_estimate: ...".
+void print_lane_warnings(const RunSummary& r);
 
 // "label: 42% 1.2 M of 2.9 M samples, 3.1 M samples/s, 1 s left" on stderr, every 0.2 s,
 // when stderr is a terminal and `enabled`; nothing otherwise. The line is cleared at the end.

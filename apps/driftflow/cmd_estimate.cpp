@@ -74,8 +74,9 @@ std::string text_chart(const std::vector<double>& a, const std::vector<double>& 
 void EstimateCommand::setup(CLI::App& app) {
   app.description(
       "Estimate the phase-space lag tau and dimension m of one column with the C-C method, on "
-      "its first n-min rows after the 3-sigma clip and the [-1, 1] normalisation (spec "
-      "sections 1-3).\n\nExample:\n  driftflow estimate pipelines/data/mpu6050_static_test.csv "
+      "its first n-min rows after the 3-sigma clip and the [-1, 1] normalisation (the paper's "
+      "eqs. 3-17; docs/ALGORITHM.md, \"The steps\").\n\nExample:\n  driftflow estimate "
+      "pipelines/data/mpu6050_static_test.csv "
       "--column gx_lsb --json");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
   app.add_option("--column", column_, "the column to estimate, by header name")
@@ -101,7 +102,17 @@ int EstimateCommand::run() {
   cc.m_max = flags_.integer(cc_params::m_max);
   const double k_sigma = flags_.number(outlier_clip_params::k_sigma);
   const int threads_wanted = flags_.integer(tool_params::threads);
-  check_cc_fits(n_min, cc.t_max);
+  if (flags_.given(cc_params::t_max)) {
+    check_cc_fits(n_min, cc.t_max);  // a t_max given that cannot work is refused
+  } else if (n_min / cc.t_max < CcEstimate::kMinSubseriesPoints) {
+    // The default, lowered to what --n-min allows, and said.
+    cc.t_max = std::max(2, n_min / CcEstimate::kMinSubseriesPoints);
+    std::cerr << "driftflow: note: --t-max " << cc.t_max << " from --n-min " << n_min
+              << " (the default " << static_cast<int>(cc_params::t_max.default_value)
+              << " would leave " << n_min / static_cast<int>(cc_params::t_max.default_value)
+              << " points per C-C subseries, " << CcEstimate::kMinSubseriesPoints
+              << " are needed)\n";
+  }
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
 
   // The first n_min rows of the column, through the file source: a bad cell there is an error
@@ -164,7 +175,8 @@ int EstimateCommand::run() {
     j["column"] = column_;
     j["n"] = r.n;
     j["clipped"] = clipped;
-    j["sigma"] = r.sigma;
+    j["sigma"] = r.sigma;  // of the clipped, normalised prior
+    j["sigma_unit"] = "normalised (the prior mapped onto [-1, 1])";
     j["t_max"] = cc.t_max;
     j["tau_rule"] = choice_name(cc_params::tau_rule, cc.tau_rule);
     j["m_rule"] = choice_name(cc_params::m_rule, cc.m_rule);

@@ -99,7 +99,11 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
       if (f.given(*p)) throw Error(f.flag(*p) + " applies to --method akf-psr only");
     }
   }
-  if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0)) check_cc_fits(o.n_min, o.t_max);
+  // A t_max given that cannot work is refused; without one, the default is lowered to what
+  // --n-min allows (the cc_estimate stage does it, and its warning says so).
+  if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) && f.given(cc_params::t_max)) {
+    check_cc_fits(o.n_min, o.t_max);
+  }
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("--n-max " + std::to_string(o.n_max) + " must be at least --n-min " +
                 std::to_string(o.n_min));
@@ -176,6 +180,9 @@ void FilterCommand::setup(CLI::App& app) {
                  "time column in seconds for the sample period (default: t_s when present; "
                  "'none' for no time column)")
       ->type_name("NAME");
+  app.add_option("--delimiter", delimiter_,
+                 std::string(file_params::delimiter.doc) + "; default ','")
+      ->type_name("CHAR");
   flags_.add(app, tool_params::rate);
   flags_.add(app, tool_params::max_rows);
   flags_.add(app, file_params::bad_rows);
@@ -216,6 +223,7 @@ int FilterCommand::run() {
   source.values.set(file_params::path, file_);
   if (!columns.empty()) source.values.set(file_params::columns, columns);
   if (!time_.empty()) source.values.set(file_params::time, time_);
+  if (!delimiter_.empty()) source.values.set(file_params::delimiter, delimiter_);
   source.values.set(file_params::max_rows, max_rows);
   source.values.set(file_params::rate, rate);
   source.values.set(file_params::bad_rows, flags_.choice(file_params::bad_rows));
@@ -258,6 +266,9 @@ int FilterCommand::run() {
   if (r.status == RunSummary::Status::failed) {
     std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";
     return r.input_error ? 2 : 1;
+  }
+  if (!quiet_) {
+    print_lane_warnings(r);
   }
   // With an output on standard output (-, /dev/stdout), the table goes to stderr.
   bool on_stdout = false;

@@ -135,21 +135,15 @@ int RunCommand::run() {
               << " lanes, in " << fmt(r.seconds, 3) << " s\n";
     for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
   }
-  // Lanes that never completed their prior window compensated nothing.
-  std::size_t fitted = 0;
+  if (!quiet_) print_lane_warnings(r);
+  // Lanes that never completed their prior window compensated nothing (a run in which no lane
+  // did is a failure of its own, with its error).
   for (std::size_t L = 0; L < r.models.size(); ++L) {
-    if (r.models[L]) {
-      ++fitted;
-    } else if (r.status == RunSummary::Status::complete) {
+    if (!r.models[L] && r.status == RunSummary::Status::complete) {
       std::cerr << "driftflow: warning: lane " << r.lanes[L]
                 << " never completed its prior window (prior: " << spec.n_min
                 << " samples): it was not compensated\n";
     }
-  }
-  if (r.status == RunSummary::Status::complete && fitted == 0 && !r.models.empty()) {
-    std::cerr << "driftflow: error: no lane completed its prior window of " << spec.n_min
-              << " samples: nothing was compensated\n";
-    return 2;
   }
   switch (r.status) {
     case RunSummary::Status::complete:

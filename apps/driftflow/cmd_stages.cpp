@@ -161,7 +161,7 @@ void StagesCommand::setup(CLI::App& app) {
       "its parameters with what they accept, their defaults, units and meaning, and a YAML "
       "line to start from.\n\nExamples:\n  driftflow stages\n  driftflow stages akf\n"
       "  driftflow stages --markdown > docs/PIPELINES.md\n"
-      "  driftflow stages --plugin ./libacme.so acme.despike\n\n"
+      "  driftflow stages despike.median --plugin libdespike.so\n\n"
       "Besides the built-in types it lists those of every plugin in DRIFTFLOW_PLUGIN_PATH "
       "(folders separated by ':') and in the install's plugin folder, each with its origin.");
   app.add_option("name", name_, "a type to describe")->type_name("NAME");

@@ -41,7 +41,7 @@ class FilterCommand {
 
  private:
   ParamFlags flags_;
-  std::string file_, columns_, output_, report_, plot_, time_;
+  std::string file_, columns_, output_, report_, plot_, time_, delimiter_;
   CLI::Option* columns_option_ = nullptr;
   bool quiet_ = false;
 };

@@ -59,6 +59,22 @@ typedef enum driftflow_clip_apply {
   DRIFTFLOW_CLIP_STREAM = 1
 } driftflow_clip_apply;
 
+typedef enum driftflow_tau_rule {
+  DRIFTFLOW_TAU_DS_BAR_MIN = 0, /* the first local minimum of dS_bar (the paper's) */
+  DRIFTFLOW_TAU_S_BAR_ZERO = 1  /* the first zero of S_bar */
+} driftflow_tau_rule;
+
+typedef enum driftflow_m_rule {
+  DRIFTFLOW_M_ROUND = 0, /* m = round(tau_w / tau) + 1, halves up */
+  DRIFTFLOW_M_FLOOR = 1  /* m = floor(tau_w / tau) + 1 */
+} driftflow_m_rule;
+
+typedef enum driftflow_search {
+  DRIFTFLOW_SEARCH_KDTREE = 0,    /* driftflow's own exact KD-tree (the default) */
+  DRIFTFLOW_SEARCH_NANOFLANN = 1, /* nanoflann's exact KD-tree */
+  DRIFTFLOW_SEARCH_BRUTE_FORCE = 2
+} driftflow_search;
+
 /* The options of driftflow::CompensatorOptions that embedders set; fill with
    driftflow_options_init() first, then change what you need. 0 and negative values mean what
    they mean there: tau, m = 0 estimate; l = 0 is 2m + 2; n_max = 0 is n_min; q, r < 0 the
@@ -78,6 +94,18 @@ typedef struct driftflow_options {
   double r;           /* measurement noise */
   double motion_gate; /* adaptive motion: normalised innovation squared that is motion */
   int rest_hold;      /* adaptive motion: samples within the gate before compensating again */
+  /* Since 0.2.0 (a program built against 0.1.0's smaller struct gets their defaults): */
+  double p0;      /* initial state covariance; < 0: r */
+  double k_sigma; /* the prior's outlier clip, in standard deviations */
+  int t_max;      /* largest lag of the C-C statistics; n_min / t_max >= 7 when estimating */
+  int tau_rule;   /* driftflow_tau_rule */
+  int m_rule;     /* driftflow_m_rule */
+  int m_max;      /* largest dimension the C-C estimate may choose */
+  int theiler;    /* neighbours closer in time than this are left out */
+  int search;     /* driftflow_search */
+  double ridge;   /* local_linear: ridge factor of the transition fit */
+  double b;       /* sage_husa: forgetting factor */
+  double r_bound; /* sage_husa, motion: R stays within [r / r_bound, r * r_bound] */
 } driftflow_options;
 
 /* What the compensator chose on its prior window. */
@@ -97,7 +125,9 @@ const char* driftflow_status_text(driftflow_status status) DRIFTFLOW_NOEXCEPT;
 const char* driftflow_last_error(void) DRIFTFLOW_NOEXCEPT;
 
 driftflow_status driftflow_options_init(driftflow_options* options) DRIFTFLOW_NOEXCEPT;
-/* Checks the options and makes a compensator; *out is NULL on failure. */
+/* Checks the whole configuration (each option's range and the rules between them, such as
+   l > m + 1 and n_min / t_max >= 7 when tau or m is estimated) and makes a compensator; *out
+   is NULL on failure, and nothing that new accepts fails later for its options. */
 driftflow_status driftflow_compensator_new(const driftflow_options* options,
                                            driftflow_compensator** out) DRIFTFLOW_NOEXCEPT;
 void driftflow_compensator_free(driftflow_compensator* c) DRIFTFLOW_NOEXCEPT; /* NULL is allowed */

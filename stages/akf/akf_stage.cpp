@@ -72,7 +72,8 @@ void builtin::register_akf(Registry& r) {
       "matrix (paper: A = X_k X_bar^T / X_bar^T X_bar; local_linear: a ridge least-squares fit), "
       "the Kalman prediction and update with the measured phase vector, and the output stored "
       "as the next a-priori value. Defaults Q = q I, R = r I, P_0 = r I from the prior window "
-      "(spec section 5); sage_husa adapts R from the innovations; motion (the default) tests "
+      "(paper eqs. 23-27, docs/ALGORITHM.md); sage_husa adapts R from the innovations; motion (the "
+      "default) tests "
       "each sample against the rest model and lets what it cannot explain through as motion "
       "(docs/MOTION.md). Needs neighbours before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));

@@ -1,6 +1,7 @@
 // The C API (driftflow/driftflow.h) over driftflow::Compensator: every exception is caught here
 // and turned into a status and a message.
 #include <cmath>
+#include <cstddef>
 #include <new>
 #include <string>
 
@@ -49,11 +50,15 @@ driftflow_status guarded(driftflow_status bad, const driftflow_compensator* c, F
 }
 
 driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOptions& out) {
-  // A struct that driftflow_options_init did not fill, or one of another layout.
-  if (o.struct_size != sizeof(driftflow_options))
+  // A struct that driftflow_options_init did not fill, or one of a layout this library does
+  // not know. 0.1.0's struct ends at rest_hold: a program built against it gets the defaults
+  // of the later fields.
+  constexpr std::size_t v1_size = offsetof(driftflow_options, p0);
+  if (o.struct_size != sizeof(driftflow_options) && o.struct_size != v1_size)
     return fail(DRIFTFLOW_INVALID_ARGUMENT,
-                "options: struct_size is not sizeof(driftflow_options); fill the struct with "
-                "driftflow_options_init first");
+                "options: struct_size is not the size of a driftflow_options this library knows; "
+                "fill the struct with driftflow_options_init first");
+  const bool v2 = o.struct_size >= sizeof(driftflow_options);
   auto in_range = [](int v, int n) { return v >= 0 && v < n; };
   if (!in_range(o.method, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "method: not 0 or 1");
   if (!in_range(o.transition, 2))
@@ -76,6 +81,22 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   out.r = o.r;
   out.motion_gate = o.motion_gate;
   out.rest_hold = o.rest_hold;
+  if (v2) {
+    if (!in_range(o.tau_rule, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "tau_rule: not 0 or 1");
+    if (!in_range(o.m_rule, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "m_rule: not 0 or 1");
+    if (!in_range(o.search, 3)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "search: not 0, 1 or 2");
+    out.p0 = o.p0;
+    out.k_sigma = o.k_sigma;
+    out.t_max = o.t_max;
+    out.tau_rule = static_cast<driftflow::TauRule>(o.tau_rule);
+    out.m_rule = static_cast<driftflow::MRule>(o.m_rule);
+    out.m_max = o.m_max;
+    out.theiler = o.theiler;
+    out.search = static_cast<driftflow::NeighbourSearch>(o.search);
+    out.ridge = o.ridge;
+    out.b = o.b;
+    out.r_bound = o.r_bound;
+  }
   return DRIFTFLOW_OK;
 }
 
@@ -126,6 +147,17 @@ driftflow_status driftflow_options_init(driftflow_options* o) noexcept {
   o->r = d.r;
   o->motion_gate = d.motion_gate;
   o->rest_hold = d.rest_hold;
+  o->p0 = d.p0;
+  o->k_sigma = d.k_sigma;
+  o->t_max = d.t_max;
+  o->tau_rule = static_cast<int>(d.tau_rule);
+  o->m_rule = static_cast<int>(d.m_rule);
+  o->m_max = d.m_max;
+  o->theiler = d.theiler;
+  o->search = static_cast<int>(d.search);
+  o->ridge = d.ridge;
+  o->b = d.b;
+  o->r_bound = d.r_bound;
   return DRIFTFLOW_OK;
 }
 

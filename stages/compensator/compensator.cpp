@@ -46,6 +46,19 @@ void validate(const CompensatorOptions& o) {
   if (o.m != 0 && o.m > o.m_max) {
     throw Error("m = " + std::to_string(o.m) + " is above m_max = " + std::to_string(o.m_max));
   }
+  // The C-C estimate runs when tau or m is to be estimated: each of its subseries needs
+  // kMinSubseriesPoints points at t_max, so a prior too short for a t_max chosen by the caller
+  // fails here, not at the last sample of the prior window. The default t_max is lowered to
+  // what the prior allows instead (the cc_estimate stage, with a warning in the model).
+  if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) &&
+      o.t_max != cc_params::t_max.default_value &&
+      o.n_min / o.t_max < CcEstimate::kMinSubseriesPoints) {
+    throw Error("t_max = " + std::to_string(o.t_max) + " leaves " +
+                std::to_string(o.n_min / o.t_max) +
+                " points per C-C subseries for n_min = " + std::to_string(o.n_min) + "; " +
+                std::to_string(CcEstimate::kMinSubseriesPoints) + " are needed: t_max <= " +
+                std::to_string(o.n_min / CcEstimate::kMinSubseriesPoints) + ", or give tau and m");
+  }
 }
 
 std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
@@ -70,7 +83,9 @@ std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
   add("normalise");
   if (o.tau == 0 || o.m == 0) {
     ParamValues& cc = add("cc_estimate");
-    cc.set(cc_params::t_max, o.t_max);
+    // The default t_max is left to the stage, which lowers it for a short prior window and
+    // says so; any other value is the caller's.
+    if (o.t_max != cc_params::t_max.default_value) cc.set(cc_params::t_max, o.t_max);
     cc.set(cc_params::tau_rule, static_cast<double>(o.tau_rule));
     cc.set(cc_params::m_rule, static_cast<double>(o.m_rule));
     cc.set(cc_params::m_max, o.m_max);

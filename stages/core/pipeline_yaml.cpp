@@ -141,7 +141,14 @@ class Loader {
     }
     const YAML::Node type = n["type"];
     if (!type) {
-      problem(n, path, "no type");
+      // yaml-cpp 0.7 reads a merge key (<<: *anchor) as a plain key named "<<", so the merged
+      // type is not seen: say so rather than "no type".
+      if (n["<<"]) {
+        problem(n["<<"], path + ".<<",
+                "YAML merge keys (<<) are not supported; write the entry's keys out");
+      } else {
+        problem(n, path, "no type");
+      }
       return std::nullopt;
     }
     if (!type.IsScalar()) {
@@ -180,6 +187,12 @@ class Loader {
         continue;
       }
       if (key == "type") continue;
+      if (key == "<<") {
+        problem(it->first, kpath,
+                "YAML merge keys (<<) are not supported; write the entry's keys out");
+        ok = false;
+        continue;
+      }
       const auto spec = std::find_if(t->params.begin(), t->params.end(),
                                      [&](const ParamSpec* p) { return p->name == key; });
       if (spec == t->params.end()) {

@@ -91,6 +91,11 @@ fs::path find_plugin(const std::string& name, const fs::path& base_dir,
     fs::path p = name;
     if (p.is_relative() && !base_dir.empty()) p = base_dir / p;
     searched.push_back(p.string());
+    if (fs::is_directory(p, ec)) {
+      throw PluginError("plugin '" + name + "': " + p.string() +
+                        " is a folder, not a plugin's .so file; name the file in it, or put the "
+                        "folder in DRIFTFLOW_PLUGIN_PATH and give the plugin's name");
+    }
     return fs::is_regular_file(p, ec) ? p : fs::path();
   }
   std::vector<std::string> files = {name};

@@ -370,6 +370,7 @@ class ReportSink final : public Sink {
     o["r"] = figure("r");
     o["tau_w"] = figure("tau_w");
     o["m_unclamped"] = figure("m_unclamped");
+    o["t_max"] = figure("t_max");  // the C-C range used: given, or derived from the prior
     o["clipped_in_prior"] = figure("clipped");
     // Every figure the lane's stages published, plugins' included, under their own names.
     nlohmann::json figs = nlohmann::json::object();

@@ -65,7 +65,7 @@ class CsvSink final : public Sink {
       std::string header = src.header_text();
       for (const std::string& c : src.columns()) {
         header += f.delimiter;
-        header += csv::quote(c + "_comp");
+        header += csv::quote(c + "_comp", f.delimiter);
       }
       f.out->write(header + "\n");
     }

@@ -1,6 +1,7 @@
 #include "source_file/csv.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -127,10 +128,11 @@ void append_number(std::string& out, double v) {
   out.append(buf, end);
 }
 
-std::string quote(std::string_view field) {
+std::string quote(std::string_view field, char delimiter) {
   // Spaces and tabs at either end are trimmed from an unquoted field when it is read back.
   const auto blank = [](char c) { return c == ' ' || c == '\t'; };
-  const bool needs = field.find_first_of(",\"\r\n") != std::string_view::npos ||
+  const bool needs = field.find_first_of("\"\r\n") != std::string_view::npos ||
+                     field.find(delimiter) != std::string_view::npos ||
                      (!field.empty() && (blank(field.front()) || blank(field.back())));
   if (!needs) return std::string(field);
   std::string out = "\"";
@@ -316,10 +318,26 @@ int Reader::column(std::string_view name) const {
 }
 
 std::string Reader::nearest(std::string_view name) const {
+  // A name the column's name starts with, or holds, is what a user most likely meant ("gz" for
+  // "gz_dps"), before any name a few edits away ("t_s"): those rank first, the shortest first.
   std::string best;
   std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  const auto lower = [](std::string_view s) {
+    std::string out(s);
+    for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return out;
+  };
+  const std::string want = lower(name);
   for (const std::string& h : header_) {
-    const std::size_t d = edit_distance(name, h);
+    const std::string lh = lower(h);
+    std::size_t d = edit_distance(name, h);
+    if (!want.empty() && lh.rfind(want, 0) == 0) {
+      d = h.size() - name.size();  // a prefix: first, the closest in length first
+    } else if (!want.empty() && lh.find(want) != std::string::npos) {
+      d = (std::size_t{1} << 30) + h.size();  // held inside: after the prefixes
+    } else {
+      d += std::size_t{1} << 31;  // no match of the text: by edit distance, after every match
+    }
     if (d < best_d) {
       best_d = d;
       best = h;

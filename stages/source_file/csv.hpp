@@ -45,9 +45,9 @@ std::optional<double> parse_number(std::string_view text);
 // Appends the shortest text that reads back as exactly `v` ("nan" for NaN).
 void append_number(std::string& out, double v);
 
-// A field as written to a CSV file: quoted (with "" for ") when it holds a comma, a quote, a
-// line break, or leading or trailing spaces or tabs; as it is otherwise.
-std::string quote(std::string_view field);
+// A field as written to a CSV file: quoted (with "" for ") when it holds the delimiter, a
+// quote, a line break, or leading or trailing spaces or tabs; as it is otherwise.
+std::string quote(std::string_view field, char delimiter = ',');
 
 struct ReaderOptions {
   char delimiter = ',';

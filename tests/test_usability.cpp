@@ -1,0 +1,193 @@
+// What a new user meets first: the examples of --help run as printed, messages that point the
+// right way, warnings on the terminal, options where they are looked for.
+#include <algorithm>
+#include <filesystem>
+#include <regex>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+
+#include "support.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+
+// The example commands of a --help text: the lines after "Example" or "Examples:" that start
+// with "driftflow ", with their continuation lines ("\" at the end) joined.
+std::vector<std::string> help_examples(const std::string& help) {
+  std::vector<std::string> out;
+  const std::vector<std::string> lines = test::lines_of(help);
+  bool in_examples = false;
+  std::string pending;
+  for (const std::string& raw : lines) {
+    std::string l = raw;
+    l.erase(0, l.find_first_not_of(' '));
+    if (l.rfind("Example", 0) == 0) {
+      in_examples = true;
+      continue;
+    }
+    if (!in_examples) continue;
+    if (!pending.empty()) {
+      pending += " " + l;
+    } else if (l.rfind("driftflow ", 0) == 0) {
+      pending = l;
+    } else {
+      if (!l.empty()) in_examples = false;
+      continue;
+    }
+    if (!pending.empty() && pending.back() == '\\') {
+      pending.pop_back();
+      continue;
+    }
+    out.push_back(pending);
+    pending.clear();
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("usability: every example of every --help runs as printed, from the repository") {
+  std::size_t ran = 0;
+  for (const std::string cmd : {"filter", "run", "estimate", "motion", "stages"}) {
+    CAPTURE(cmd);
+    const test::Run help = test::driftflow(cmd + std::string(" --help"));
+    REQUIRE(help.status == 0);
+    for (const std::string& example : help_examples(help.out)) {
+      CAPTURE(example);
+      // From the top of the repository, as the help means; outputs go to a folder of the test.
+      const std::string dir = test::temp_dir("help-example");
+      std::string args = example.substr(std::string("driftflow ").size());
+      // What the help says of an example in parentheses after it is not part of it.
+      args = std::regex_replace(args, std::regex(" {2,}\\(.*\\)$"), "");
+      // Outputs into the test's folder, never into the repository (out/, docs/, --out, pipelines).
+      args = std::regex_replace(args, std::regex("(^| )out/"), "$1" + dir + "/out/");
+      args = std::regex_replace(args, std::regex("> docs/"), "> " + dir + "/");
+      args = std::regex_replace(args, std::regex("--out [^ ]+"), "--out '" + dir + "'");
+      if (args.rfind("run ", 0) == 0 && args.find("--out") == std::string::npos) {
+        args += " --out '" + dir + "'";
+      }
+      const test::Run r = test::driftflow(args, "cd '" + test::repo("") + "' &&");
+      CHECK_MESSAGE(r.status == 0, r.err);
+      ++ran;
+    }
+  }
+  CHECK(ran >= 4);
+}
+
+TEST_CASE("usability: without --t-max, it is derived from --n-min and a note says so") {
+  const std::string ngimu = test::repo("pipelines/data/ngimu_short_walk_gyro.csv");
+  const std::string dir = test::temp_dir("t-max-derived");
+  const test::Run r = test::driftflow(
+      "filter '" + ngimu + "' --columns gx_dps --n-min 1000 --output '" + dir + "/o.csv'");
+  CHECK(r.status == 0);
+  CHECK(r.err.find("warning: lane ngimu_short_walk_gyro.gx_dps: cc_estimate: t_max 142 derived "
+                   "from the prior "
+                   "window of 1000 samples") != std::string::npos);
+  const test::Run est = test::driftflow("estimate '" + ngimu + "' --column gx_dps --n-min 1000");
+  CHECK(est.status == 0);
+  CHECK(est.err.find("note: --t-max 142 from --n-min 1000") != std::string::npos);
+  // Given, a t_max that cannot work is still refused.
+  const test::Run given =
+      test::driftflow("filter '" + ngimu +
+                      "' --columns gx_dps --n-min 1000 --t-max 200 --output '" + dir + "/o2.csv'");
+  CHECK(given.status == 2);
+  CHECK(given.err.find("--t-max 200 leaves 5 points per subseries") != std::string::npos);
+  // In a pipeline without t_max, the stage derives it and the report says so.
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: derived\nprior: 1000\nsources:\n  - {type: file, path: '" + ngimu +
+                       "', columns: [gx_dps]}\nstages:\n  - {type: outlier_clip}\n  - {type: "
+                       "normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n  - "
+                       "{type: akf}\nsinks:\n  - {type: report, path: out}\n");
+  const test::Run run = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(run.status == 0);
+  CHECK(run.err.find("warning: lane ngimu_short_walk_gyro.gx_dps: cc_estimate: t_max 142 derived "
+                     "from the prior "
+                     "window of 1000 samples") != std::string::npos);
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/out/report.json"));
+  CHECK(j["lanes"]["ngimu_short_walk_gyro.gx_dps"]["t_max"] == 142);
+}
+
+TEST_CASE("usability: the C-C warnings reach the terminal once per lane, not with --quiet") {
+  const std::string dir = test::temp_dir("cc-warnings");
+  const test::Run r =
+      test::driftflow("filter '" + kMpu + "' --columns gx_lsb,gy_lsb --output '" + dir + "/o.csv'");
+  REQUIRE(r.status == 0);
+  for (const std::string lane : {"gx_lsb", "gy_lsb"}) {
+    CAPTURE(lane);
+    const std::string start =
+        "driftflow: warning: lane mpu6050_static_test." + lane + ": cc_estimate: ";
+    std::size_t n = 0;
+    for (const std::string& l : test::lines_of(r.err)) n += l.rfind(start, 0) == 0;
+    CHECK(n >= 1);
+  }
+  const test::Run quiet = test::driftflow(
+      "filter '" + kMpu + "' --columns gx_lsb,gy_lsb --quiet --output '" + dir + "/o.csv'");
+  CHECK(quiet.err.empty());
+}
+
+TEST_CASE("usability: a missing column's suggestion prefers a name it starts or is held in") {
+  const std::string ngimu = test::repo("pipelines/data/ngimu_short_walk_gyro.csv");
+  const std::string dir = test::temp_dir("nearest");
+  const test::Run r =
+      test::driftflow("filter '" + ngimu + "' --columns gz --output '" + dir + "/o.csv'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("no column 'gz' (did you mean 'gz_dps'?)") != std::string::npos);
+  const test::Run inside =
+      test::driftflow("filter '" + ngimu + "' --columns dps --output '" + dir + "/o.csv'");
+  CHECK(inside.err.find("(did you mean 'gx_dps'?)") != std::string::npos);
+}
+
+TEST_CASE("usability: filter takes --delimiter, and a column name holding it stays one field") {
+  const std::string dir = test::temp_dir("delimiter");
+  std::string text = "t_s;g;x\n";
+  const std::vector<std::string> lines = test::lines_of(test::read_file(kMpu));
+  for (std::size_t i = 1; i < 1500; ++i) {
+    const std::string& l = lines[i];
+    const std::size_t a = l.find(','), b = l.find(',', a + 1);
+    text += l.substr(0, a) + ";" + l.substr(a + 1, b - a - 1) + "\n";
+  }
+  test::write_file(dir + "/in.csv", text);
+  const test::Run r =
+      test::driftflow("filter '" + dir +
+                      "/in.csv' --delimiter ';' --columns 'g;x' --n-min 1000 --quiet "
+                      "--output '" +
+                      dir + "/o.csv'");
+  // "g;x" is no column of a ';' file (it reads as the two columns g and x): refused, not split.
+  CHECK(r.status == 2);
+  test::write_file(dir + "/q.csv", std::string("t_s;\"g;x\"\n") + text.substr(text.find('\n') + 1));
+  const test::Run q =
+      test::driftflow("filter '" + dir +
+                      "/q.csv' --delimiter ';' --columns 'g;x' --n-min 1000 --quiet "
+                      "--output '" +
+                      dir + "/o.csv'");
+  REQUIRE_MESSAGE(q.status == 0, q.err);
+  const std::vector<std::string> out = test::lines_of(test::read_file(dir + "/o.csv"));
+  CHECK(out[0] == "t_s;\"g;x\";\"g;x_comp\"");
+  const auto fields = [](const std::string& s) { return std::count(s.begin(), s.end(), ';'); };
+  CHECK(fields(out[1]) == 2);
+}
+
+TEST_CASE("usability: a plugin path that is a folder, and a YAML merge key, say what they are") {
+  const std::string dir = test::temp_dir("plugin-folder");
+  fs::create_directories(dir + "/plugins/libx.so");
+  test::write_file(
+      dir + "/p.yaml",
+      "pipeline: p\nprior: 600\nplugins: [plugins/libx.so]\nsources:\n  - {type: file, path: '" +
+          kMpu + "', columns: [gx_lsb]}\nsinks:\n  - {type: csv, path: o.csv}\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("is a folder, not a plugin's .so file") != std::string::npos);
+  test::write_file(dir + "/m.yaml",
+                   "pipeline: m\nprior: 600\ncommon: &c {type: file, path: '" + kMpu +
+                       "', columns: [gx_lsb]}\nsources:\n  - {<<: *c}\nsinks:\n  - {type: csv, "
+                       "path: o.csv}\n");
+  const test::Run m = test::driftflow("run '" + dir + "/m.yaml'");
+  CHECK(m.status == 2);
+  CHECK(m.err.find("YAML merge keys (<<) are not supported") != std::string::npos);
+}
