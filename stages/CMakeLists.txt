@@ -36,5 +36,17 @@ target_sources(driftflow PRIVATE
 )
 # The C-C kernel's loops are plain array passes; -O3 lets GCC vectorise them all (at -O2 it
 # vectorises only the cheapest, docs/PERFORMANCE.md).
-set_source_files_properties(cc_estimate/cc_estimate.cpp PROPERTIES COMPILE_OPTIONS -O3)
+# (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are
+# those of the folder whose target compiles it.)
+set_source_files_properties(cc_estimate/cc_estimate.cpp TARGET_DIRECTORY driftflow
+                            PROPERTIES COMPILE_OPTIONS -O3)
+# The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not
+# instrumented for libFuzzer's coverage: no fuzz target reaches them, and the counters on their
+# inner loops made the C-C fit some 400 times slower than in the release build, most of the
+# sanitizer suite's time. AddressSanitizer and UBSan still check them.
+if(DRIFTFLOW_FUZZ)
+  set_property(SOURCE cc_estimate/cc_estimate.cpp neighbours/neighbour_model.cpp akf/akf_psr.cpp
+               TARGET_DIRECTORY driftflow APPEND PROPERTY COMPILE_OPTIONS
+               -fno-sanitize=fuzzer-no-link)
+endif()
 

@@ -94,7 +94,8 @@ TEST_CASE("fault: binary garbage, whole or after a good header") {
                     in = test::temp_dir("fault-garbage-in") + "/in.csv";
   test::Noise noise(7);
   std::string bytes(1 << 16, '\0');
-  for (char& c : bytes) c = static_cast<char>(noise.uniform() * 256);
+  // Through unsigned char: a double above 127 cast to a signed char is undefined behaviour.
+  for (char& c : bytes) c = static_cast<char>(static_cast<unsigned char>(noise.uniform() * 256));
   test::write_file(in, bytes);
   test::Run r = filter(dir, in);
   check_refused(r, "this does not look like a CSV file", dir);

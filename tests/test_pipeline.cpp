@@ -89,10 +89,17 @@ sinks:
   for (std::size_t i = 0; i < x.size(); ++i) REQUIRE(out[i] == c.push(x[i]));
 }
 
-TEST_CASE("pipeline: 64 lanes x 100,000 samples, the same with 1 thread and with all") {
+TEST_CASE("pipeline: 64 lanes, the same with 1 thread and with all (100,000 samples each)") {
   const std::string dir = test::temp_dir("pipe-determinism");
-  write_noise(dir + "/a.csv", 32, 100000, 1);
-  write_noise(dir + "/b.csv", 32, 100000, 2);
+#ifdef DRIFTFLOW_SANITIZED
+  // The same chunks, threads and code under the sanitizers, on a fifth of the samples: the
+  // full size took 7 minutes there, a quarter of the suite.
+  constexpr int rows = 20000;
+#else
+  constexpr int rows = 100000;
+#endif
+  write_noise(dir + "/a.csv", 32, rows, 1);
+  write_noise(dir + "/b.csv", 32, rows, 2);
   auto yaml = [&](const std::string& out) {
     return R"(
 pipeline: many
@@ -118,11 +125,11 @@ sinks:
   REQUIRE(one.status == RunSummary::Status::complete);
   REQUIRE(all.status == RunSummary::Status::complete);
   CHECK(one.models.size() == 64);
-  CHECK(one.rows_written == std::vector<std::uint64_t>{100000, 100000});
+  CHECK(one.rows_written == std::vector<std::uint64_t>(2, rows));
   for (const char* d : {"a", "b"}) {
     const std::string a = test::read_file(dir + "/one/" + d + ".csv");
     const std::string b = test::read_file(dir + "/all/" + d + ".csv");
-    CHECK(a.size() > 100000 * 32 * 8);
+    CHECK(a.size() > static_cast<std::size_t>(rows) * 32 * 8);
     CHECK(a == b);
   }
   // The reports agree on every figure but the times.
