@@ -1,5 +1,6 @@
 #include "support.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fcntl.h>
@@ -11,6 +12,7 @@
 #include <stdexcept>
 #include <sys/resource.h>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 
 namespace test {
@@ -194,6 +196,24 @@ int Process::wait() {
   int st = 0;
   rusage ru{};
   ::wait4(pid_, &st, 0, &ru);
+  waited_ = true;
+  max_rss_kb_ = ru.ru_maxrss;
+  status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return status_;
+}
+
+int Process::wait_or_kill(double seconds) {
+  if (waited_) return status_;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  int st = 0;
+  rusage ru{};
+  while (::wait4(pid_, &st, WNOHANG, &ru) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid_, SIGKILL);
+      return wait();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
   waited_ = true;
   max_rss_kb_ = ru.ru_maxrss;
   status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);

@@ -58,6 +58,9 @@ class Process {
   void signal(int sig);
   // Waits for the end; returns the exit status (128 + signal when killed by one).
   int wait();
+  // Waits at most `seconds`, then kills the process (SIGKILL: status 137), so that a tool that
+  // would never end fails its test instead of hanging it.
+  int wait_or_kill(double seconds);
   long max_rss_kb() const { return max_rss_kb_; }  // after wait()
   std::string out() const;
   std::string err() const;

@@ -3,7 +3,6 @@
 // in the output or counted, and the counts in the messages are true. docs/RELIABILITY.md lists
 // each case with its test.
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -149,18 +148,20 @@ TEST_CASE("input fault: a malformed quote after the prior window follows bad_row
   // Text after a closing quote; an unterminated quote; a quoted field holding a line break,
   // which makes two bad lines: one with an unterminated quote, one short row.
   for (const Case& c :
-       std::vector<Case>{{"\"a\"b", {50002}}, {"\"1.5", {50002}}, {"\"1.5\n2\"", {50002, 50003}}}) {
+       std::vector<Case>{{"\"a\"b", {10002}}, {"\"1.5", {10002}}, {"\"1.5\n2\"", {10002, 10003}}}) {
     const std::string& bad = c.cell;
     CAPTURE(bad);
-    std::vector<std::string> lines = noise_lines(60000);
-    set_gx(lines, 50002, bad);
+    // Row 10,000 is in the second chunk of 8,192 rows (two lanes): the 1,808 rows before it in
+    // its chunk are what 0.1.0 lost.
+    std::vector<std::string> lines = noise_lines(12000);
+    set_gx(lines, 10002, bad);
     test::write_file(dir + "/in.csv", joined(lines));
     const std::size_t file_lines = test::lines_of(test::read_file(dir + "/in.csv")).size();
     for (const std::string policy : {"hold", "skip"}) {
       CAPTURE(policy);
-      const test::Run r =
-          test::driftflow("filter '" + dir + "/in.csv' --columns x,y --bad-rows " + policy +
-                          " --output '" + dir + "/o.csv' --report '" + dir + "/r.json' --quiet");
+      const test::Run r = test::driftflow(
+          "filter '" + dir + "/in.csv' --columns x,y --n-min 2000 --bad-rows " + policy +
+          " --output '" + dir + "/o.csv' --report '" + dir + "/r.json' --quiet");
       REQUIRE(r.status == 0);
       // Every line is a row of the output (a quoted field never spans lines).
       CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == file_lines);
@@ -169,13 +170,13 @@ TEST_CASE("input fault: a malformed quote after the prior window follows bad_row
         CHECK(lane_report(dir + "/r.json", lane)["first_bad_rows"] == nlohmann::json(c.bad_lines));
       }
     }
-    const test::Run f =
-        test::driftflow("filter '" + dir + "/in.csv' --columns x,y --bad-rows fail --output '" +
-                        dir + "/o.csv' --quiet");
+    const test::Run f = test::driftflow(
+        "filter '" + dir + "/in.csv' --columns x,y --n-min 2000 --bad-rows fail --output '" + dir +
+        "/o.csv' --quiet");
     CHECK(f.status == 2);
-    CHECK(f.err.find("in.csv:50002:") != std::string::npos);
+    CHECK(f.err.find("in.csv:10002:") != std::string::npos);
     CHECK(f.err.find("not in the output") == std::string::npos);
-    CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == 50001);
+    CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == 10001);
   }
 }
 
@@ -185,9 +186,9 @@ TEST_CASE("input fault: lines that end in CR alone are read as lines") {
   test::write_file(dir + "/lf.csv", joined(lines));
   test::write_file(dir + "/cr.csv", joined(lines, "\r"));
   for (const std::string name : {"lf", "cr"}) {
-    const test::Run r =
-        test::driftflow("filter '" + dir + "/" + name + ".csv' --columns gx_lsb --output '" + dir +
-                        "/" + name + "-o.csv' --quiet");
+    const test::Run r = test::driftflow("filter '" + dir + "/" + name +
+                                        ".csv' --columns gx_lsb --method ar1-kf --output '" + dir +
+                                        "/" + name + "-o.csv' --quiet");
     REQUIRE(r.status == 0);
   }
   CHECK(test::read_file(dir + "/cr-o.csv") == test::read_file(dir + "/lf-o.csv"));
@@ -203,16 +204,8 @@ TEST_CASE("input fault: Ctrl-C or SIGTERM while waiting for the header is seen a
     test::Process p({"filter", fifo, "--columns", "gx_lsb", "--output", dir + "/o.csv", "--quiet"});
     std::this_thread::sleep_for(500ms);
     p.signal(sig);
-    // A watchdog, so that a tool that ignores the signal fails the test instead of hanging it.
-    std::atomic<bool> ended{false};
-    std::thread watchdog([&] {
-      for (int i = 0; i < 100 && !ended; ++i) std::this_thread::sleep_for(100ms);
-      if (!ended) p.signal(SIGKILL);
-    });
-    const int status = p.wait();
-    ended = true;
-    watchdog.join();
-    CHECK(status == 128 + sig);
+    // A tool that ignored the signal is killed after 10 s and fails the test.
+    CHECK(p.wait_or_kill(10) == 128 + sig);
     CHECK(p.err().find("stopped by a signal before any row was read") != std::string::npos);
     CHECK(fs::is_empty(dir));
     fs::remove(fifo);

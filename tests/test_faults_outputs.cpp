@@ -127,8 +127,9 @@ TEST_CASE("output fault: two spellings of one new output file are refused before
   for (const std::string& second : std::vector<std::string>{
            "--report ./o.csv", "--plot '" + dir + "/o.csv'", "--report sub/../o.csv"}) {
     CAPTURE(second);
-    const std::string cmd = cd + " filter '" + kMpu + "' --columns gx_lsb --quiet --output o.csv " +
-                            second + " >'" + dir + "/../spell-out' 2>'" + dir + "/../spell-err'";
+    const std::string cmd = cd + " filter '" + kMpu +
+                            "' --columns gx_lsb --method ar1-kf --quiet --output o.csv " + second +
+                            " >'" + dir + "/../spell-out' 2>'" + dir + "/../spell-err'";
     const int rc = std::system(cmd.c_str());
     CHECK(WEXITSTATUS(rc) == 2);
     CHECK(test::read_file(dir + "/../spell-err").find("name the same file") != std::string::npos);
@@ -157,8 +158,8 @@ TEST_CASE("output fault: /dev/stdout into a pipe and - are written as they come"
   for (const std::string& out : std::vector<std::string>{"/dev/stdout", "-"}) {
     CAPTURE(out);
     const std::string cmd = "bash -c \"set -o pipefail; " + cli + " filter '" + kMpu +
-                            "' --columns gx_lsb --output " + out + " 2>'" + dir + "/err' | cat >'" +
-                            dir + "/piped.csv'\"";
+                            "' --columns gx_lsb --method ar1-kf --output " + out + " 2>'" + dir +
+                            "/err' | cat >'" + dir + "/piped.csv'\"";
     const int rc = std::system(cmd.c_str());
     CHECK(WEXITSTATUS(rc) == 0);
     const std::vector<std::string> lines = test::lines_of(test::read_file(dir + "/piped.csv"));
@@ -168,7 +169,7 @@ TEST_CASE("output fault: /dev/stdout into a pipe and - are written as they come"
   }
   // - as the input is standard input.
   const std::string cmd = "cat '" + kMpu + "' | " + cli +
-                          " filter - --columns gx_lsb --quiet --output '" + dir +
+                          " filter - --columns gx_lsb --method ar1-kf --quiet --output '" + dir +
                           "/from-stdin.csv'";
   CHECK(WEXITSTATUS(std::system(cmd.c_str())) == 0);
   CHECK(test::lines_of(test::read_file(dir + "/from-stdin.csv")).size() == 9987);
@@ -178,16 +179,17 @@ TEST_CASE("output fault: /dev/stdout into a pipe and - are written as they come"
 
 TEST_CASE("output fault: new outputs follow the umask, an existing one keeps its mode") {
   const std::string dir = test::temp_dir("out-umask");
-  const test::Run r = test::driftflow("filter '" + kMpu + "' --columns gx_lsb --quiet --output '" +
-                                          dir + "/o.csv' --report '" + dir + "/r.json'",
-                                      "umask 077;");
+  const test::Run r =
+      test::driftflow("filter '" + kMpu + "' --columns gx_lsb --method ar1-kf --quiet --output '" +
+                          dir + "/o.csv' --report '" + dir + "/r.json'",
+                      "umask 077;");
   REQUIRE(r.status == 0);
   CHECK(mode_of(dir + "/o.csv") == 0600);
   CHECK(mode_of(dir + "/r.json") == 0600);
   // An existing 0600 result rewritten under umask 022 stays 0600; a new one is 0644.
   const test::Run again =
-      test::driftflow("filter '" + kMpu + "' --columns gx_lsb --quiet --output '" + dir +
-                          "/o.csv' --report '" + dir + "/r2.json'",
+      test::driftflow("filter '" + kMpu + "' --columns gx_lsb --method ar1-kf --quiet --output '" +
+                          dir + "/o.csv' --report '" + dir + "/r2.json'",
                       "umask 022;");
   REQUIRE(again.status == 0);
   CHECK(mode_of(dir + "/o.csv") == 0600);
@@ -202,8 +204,9 @@ TEST_CASE("output fault: a temporary left by a killed run is removed by the next
   const std::string other = dir + "/.other.csv.driftflow-tmp.4194305.AbCdEf";
   test::write_file(stale, "half a result");
   test::write_file(other, "another output's");
-  const test::Run r = test::driftflow("filter '" + kMpu + "' --columns gx_lsb --quiet --output '" +
-                                      dir + "/o.csv'");
+  const test::Run r =
+      test::driftflow("filter '" + kMpu + "' --columns gx_lsb --method ar1-kf --quiet --output '" +
+                      dir + "/o.csv'");
   REQUIRE(r.status == 0);
   CHECK_FALSE(fs::exists(stale));
   CHECK(fs::exists(other));  // not this path's: left alone
@@ -212,8 +215,9 @@ TEST_CASE("output fault: a temporary left by a killed run is removed by the next
 TEST_CASE("output fault: an output name of 250 characters is written, a name ending in / refused") {
   const std::string dir = test::temp_dir("out-long");
   const std::string name = std::string(246, 'n') + ".csv";
-  const test::Run r = test::driftflow("filter '" + kMpu + "' --columns gx_lsb --quiet --output '" +
-                                      dir + "/" + name + "'");
+  const test::Run r =
+      test::driftflow("filter '" + kMpu + "' --columns gx_lsb --method ar1-kf --quiet --output '" +
+                      dir + "/" + name + "'");
   CHECK(r.status == 0);
   CHECK(names_in(dir) == std::vector<std::string>{name});
   const test::Run slash =

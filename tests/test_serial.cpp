@@ -343,15 +343,7 @@ TEST_CASE("serial: a FIFO as the port ends when its writer closes, its last line
     REQUIRE(::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()));
     ::close(fd);
   }
-  std::atomic<bool> ended{false};
-  std::thread watchdog([&] {
-    for (int i = 0; i < 200 && !ended; ++i) std::this_thread::sleep_for(100ms);
-    if (!ended) p.signal(SIGKILL);
-  });
-  const int status = p.wait();
-  ended = true;
-  watchdog.join();
-  REQUIRE(status == 0);  // ended by itself
+  REQUIRE(p.wait_or_kill(20) == 0);  // ended by itself (a run that never ends is killed)
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   const auto faults = report_of(dir)["sources"][0]["faults"];
   // The first line may have begun before the tool opened the port: it is dropped and counted.

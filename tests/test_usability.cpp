@@ -191,3 +191,65 @@ TEST_CASE("usability: a plugin path that is a folder, and a YAML merge key, say 
   CHECK(m.status == 2);
   CHECK(m.err.find("YAML merge keys (<<) are not supported") != std::string::npos);
 }
+
+TEST_CASE(
+    "usability: with a scale, <column>_comp is in the column's own unit, and the report says so") {
+  const std::string dir = test::temp_dir("scale-units");
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: s\nprior: 5000\nsources:\n  - {type: file, device: d, path: '" +
+                       kMpu +
+                       "', columns: [gx_lsb], scale: 131}\nstages:\n  - {type: outlier_clip}\n"
+                       "  - {type: normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n"
+                       "  - {type: akf}\nsinks:\n  - {type: csv, path: o.csv}\n  - {type: report, "
+                       "path: r}\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  const auto raw = test::read_column(dir + "/o.csv", "gx_lsb");
+  const auto comp = test::read_column(dir + "/o.csv", "gx_lsb_comp");
+  REQUIRE(raw.size() == 9986);
+  // Inside the prior window the raw value, exactly (in counts, as the column), after it the
+  // compensated value in counts too: near the column's level, not 131 times smaller.
+  for (std::size_t i = 0; i < 5000; ++i) REQUIRE(comp[i] == raw[i]);
+  double mean_raw = 0, mean_comp = 0;
+  for (std::size_t i = 5000; i < raw.size(); ++i) {
+    mean_raw += raw[i];
+    mean_comp += comp[i];
+  }
+  CHECK(mean_comp == doctest::Approx(mean_raw).epsilon(0.01));
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/r/report.json"));
+  CHECK(j["lanes"]["d.gx_lsb"]["scale"] == 131);
+  CHECK(j["lanes"]["d.gx_lsb"]["unit"].get<std::string>().find("divided by scale") !=
+        std::string::npos);
+}
+
+TEST_CASE(
+    "usability: a glob in a source's path is one device per file, sorted, and no match is an "
+    "error") {
+  const std::string dir = test::temp_dir("glob");
+  fs::create_directories(dir + "/logs");
+  fs::copy_file(kMpu, dir + "/logs/dot_b.csv");
+  fs::copy_file(kMpu, dir + "/logs/dot_a.csv");
+  fs::copy_file(kMpu, dir + "/logs/other.csv");
+  const std::string yaml =
+      "pipeline: g\nprior: 2000\nsources:\n  - {type: file, path: 'logs/dot_*.csv', columns: "
+      "[gx_lsb]}\nstages: [{type: ar1_kf}]\nsinks:\n  - {type: csv, path: \"out/{device}.csv\"}\n";
+  test::write_file(dir + "/p.yaml", yaml);
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  CHECK(fs::exists(dir + "/out/dot_a.csv"));
+  CHECK(fs::exists(dir + "/out/dot_b.csv"));
+  CHECK_FALSE(fs::exists(dir + "/out/other.csv"));
+  CHECK(r.out.find("2 sources") != std::string::npos);
+  CHECK(r.out.find("out/dot_a.csv") < r.out.find("out/dot_b.csv"));  // sorted
+  test::write_file(dir + "/none.yaml",
+                   std::regex_replace(yaml, std::regex("dot_\\*"), "nothing_*"));
+  const test::Run none = test::driftflow("run '" + dir + "/none.yaml'");
+  CHECK(none.status == 2);
+  CHECK(none.err.find("sources[0].path: no file matches 'logs/nothing_*.csv'") !=
+        std::string::npos);
+  test::write_file(dir + "/dev.yaml", std::regex_replace(yaml, std::regex("\\{type: file,"),
+                                                         "{type: file, device: x,"));
+  const test::Run dev = test::driftflow("run '" + dir + "/dev.yaml'");
+  CHECK(dev.status == 2);
+  CHECK(dev.err.find("leave device out") != std::string::npos);
+}

@@ -121,6 +121,10 @@ class Source {
   virtual double sample_period() const = 0;
   // The field delimiter of its rows, for the csv sink.
   virtual char delimiter() const { return ','; }
+  // Input units per lane unit: the lanes' values are the input divided by it. The csv sink
+  // multiplies the compensated values back, so that <column>_comp stands in the input's unit
+  // beside its column.
+  virtual double scale() const { return 1.0; }
   // The file it reads, so that no output may replace it; empty for none.
   virtual std::filesystem::path input_path() const { return {}; }
   virtual SourceFaults faults() const = 0;

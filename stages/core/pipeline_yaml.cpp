@@ -1,6 +1,7 @@
 // Reading and validating YAML pipelines.
 #include <algorithm>
 #include <fstream>
+#include <glob.h>
 #include <set>
 #include <sstream>
 
@@ -12,6 +13,7 @@
 #include <driftflow/plugin.hpp>
 
 #include "core/text.hpp"
+#include "source_file/file_source.hpp"
 
 namespace driftflow {
 
@@ -320,7 +322,11 @@ class Loader {
           const YAML::Node type = n[i].IsMap() ? n[i]["type"] : YAML::Node();
           check.before.push_back(type && type.IsScalar() ? type.Scalar() : "");
         }
-        if (c) out.push_back(std::move(*c));
+        if (c && kind == StageKind::source && c->type->name == "file") {
+          expand_glob(n[i], path, std::move(*c), out);
+        } else if (c) {
+          out.push_back(std::move(*c));
+        }
       }
     };
     list("sources", StageKind::source, spec.sources, true);
@@ -328,6 +334,39 @@ class Loader {
     list("sinks", StageKind::sink, spec.sinks, true);
     if (!problems_.empty()) throw PipelineError(problems_);
     return spec;
+  }
+
+  // A file source whose path holds a glob (`logs/dot_*.csv`) is one source per matching file,
+  // in sorted order, each a device named by its file's stem. No match is an error.
+  void expand_glob(const YAML::Node& n, const std::string& path, StageConfig c,
+                   std::vector<StageConfig>& out) {
+    const std::string pattern = c.values.text(file_params::path);
+    if (pattern.find_first_of("*?[") == std::string::npos) {
+      out.push_back(std::move(c));
+      return;
+    }
+    const YAML::Node at = n["path"] ? n["path"] : n;
+    if (c.values.given(file_params::device)) {
+      problem(n["device"], path + ".device",
+              "a path with a glob is one device per file, named by its stem: leave device out");
+      return;
+    }
+    std::filesystem::path full = pattern;
+    if (full.is_relative() && !base_dir_.empty()) full = base_dir_ / full;
+    glob_t g{};
+    const int rc = ::glob(full.c_str(), 0, nullptr, &g);
+    std::vector<std::string> files(g.gl_pathv, g.gl_pathv + (rc == 0 ? g.gl_pathc : 0));
+    ::globfree(&g);
+    if (files.empty()) {
+      problem(at, path + ".path", "no file matches '" + excerpt(pattern) + "'");
+      return;
+    }
+    for (const std::string& f : files) {  // glob() sorts them
+      StageConfig one = c;
+      one.values.set(file_params::path, f);
+      one.where = c.where + " (" + f + ")";
+      out.push_back(std::move(one));
+    }
   }
 
   // `plugins: [...]`: each is loaded into the pipeline's own copy of the registry, so its

@@ -326,6 +326,13 @@ class ReportSink final : public Sink {
     o["lane"] = a.info.name;
     o["device"] = a.info.device;
     o["column"] = a.info.column;
+    // The unit of every figure here: the lane's, the column's divided by its source's scale
+    // (the csv sink writes <column>_comp in the column's own unit).
+    const double scale =
+        a.info.source < run_.sources.size() ? run_.sources[a.info.source]->scale() : 1.0;
+    o["scale"] = scale;
+    o["unit"] = scale == 1.0 ? "the column's"
+                             : "the column's divided by scale; the csv's _comp is in the column's";
     o["n_rows"] = a.rows;
     o["n_prior"] = a.prior;
     o["n_evaluated"] = a.evaluated;

@@ -60,6 +60,7 @@ class CsvSink final : public Sink {
       File& f = files_[s];
       f.path = p;
       f.delimiter = src.delimiter();
+      f.scale = src.scale();
       // A device's output is followed while it runs: written under its name as it comes.
       f.out = std::make_unique<AtomicFile>(p.string(), src.live());
       std::string header = src.header_text();
@@ -80,7 +81,16 @@ class CsvSink final : public Sink {
       for (std::size_t k = 0; k < chunk.lanes.size(); ++k) {
         buf += f.delimiter;
         const Sample& s = chunk.lanes[k][i];
-        if (!(s.flags & Sample::skipped)) csv::append_number(buf, output_of(s, models[k]));
+        if (!(s.flags & Sample::skipped)) {
+          // In the input's unit, beside its column. Multiplying back is exact to 15
+          // significant digits (x / 131 * 131 may miss x by an ulp), and so it is written.
+          const double v = output_of(s, models[k]);
+          if (f.scale == 1.0) {
+            csv::append_number(buf, v);
+          } else {
+            csv::append_number(buf, v * f.scale, 15);
+          }
+        }
         if (!(s.flags & (Sample::prior | Sample::skipped))) f.compensated = true;
       }
       buf += '\n';
@@ -129,6 +139,7 @@ class CsvSink final : public Sink {
   struct File {
     std::filesystem::path path;
     char delimiter = ',';
+    double scale = 1;  // the source's: <column>_comp is written in the input's unit
     std::unique_ptr<AtomicFile> out;
     std::string buffer;
     bool broken = false, committed = false;
@@ -162,12 +173,16 @@ void builtin::register_sink_csv(Registry& r) {
   StageType t;
   t.name = "csv";
   t.kind = StageKind::sink;
-  t.summary = "one CSV per source: every input row unchanged, plus <column>_comp per lane";
+  t.summary =
+      "one CSV per source: every input row unchanged, plus <column>_comp per lane in the input's "
+      "unit (the source's scale multiplied back)";
   t.details =
       "The output holds every input row in order with all its columns as read, then one column "
-      "<column>_comp per lane: the raw value inside the prior window, the compensated value "
-      "after it (in the source's units divided by its scale), nan for a missing sample, empty "
-      "for a skipped one. It is written under a temporary name and renamed when the run ends, "
+      "<column>_comp per lane, in the column's own unit (the lane's values multiplied back by the "
+      "source's scale, to 15 significant digits when the scale is not 1): the raw value inside "
+      "the prior window, the compensated value after it, nan for a missing sample, empty for a "
+      "skipped one. The report's figures are in the lanes' unit (the input divided by scale). It "
+      "is written under a temporary name and renamed when the run ends, "
       "with every row written so far also after a failure or Ctrl-C; a device's output is "
       "written under its name as it comes.";
   t.params.assign(std::begin(csv_params::all), std::end(csv_params::all));

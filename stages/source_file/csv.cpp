@@ -128,6 +128,17 @@ void append_number(std::string& out, double v) {
   out.append(buf, end);
 }
 
+void append_number(std::string& out, double v, int digits) {
+  if (std::isnan(v)) {
+    out += "nan";
+    return;
+  }
+  char buf[48];
+  const auto [end, ec] =
+      std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, digits);
+  out.append(buf, end);
+}
+
 std::string quote(std::string_view field, char delimiter) {
   // Spaces and tabs at either end are trimmed from an unquoted field when it is read back.
   const auto blank = [](char c) { return c == ' ' || c == '\t'; };

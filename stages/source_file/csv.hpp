@@ -44,6 +44,8 @@ std::optional<double> parse_number(std::string_view text);
 
 // Appends the shortest text that reads back as exactly `v` ("nan" for NaN).
 void append_number(std::string& out, double v);
+// The same with at most `digits` significant digits (trailing zeros dropped, as printf's %g).
+void append_number(std::string& out, double v, int digits);
 
 // A field as written to a CSV file: quoted (with "" for ") when it holds the delimiter, a
 // quote, a line break, or leading or trailing spaces or tabs; as it is otherwise.

@@ -90,6 +90,7 @@ class FileSource final : public Source {
     return f;
   }
   char delimiter() const override { return reader_.delimiter(); }
+  double scale() const override { return scale_; }
   std::filesystem::path input_path() const override { return path_; }
 
   bool next(Chunk& chunk) override {

@@ -150,6 +150,7 @@ class SerialSource final : public Source {
   std::string where() const override { return port_; }
   bool live() const override { return true; }
   double sample_period() const override { return period_; }
+  double scale() const override { return scale_; }
   SourceFaults faults() const override {
     SourceFaults f = faults_;
     // Cut lines, and what a stop left: the lines read and not parsed, and one begun.
