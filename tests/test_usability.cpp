@@ -253,3 +253,27 @@ TEST_CASE(
   CHECK(dev.status == 2);
   CHECK(dev.err.find("leave device out") != std::string::npos);
 }
+
+TEST_CASE("usability: plots label their axes with the unit and draw the envelopes as bands") {
+  const std::string dir = test::temp_dir("plot-units");
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: s\nprior: 5000\nsources:\n  - {type: file, device: d, path: '" +
+                       kMpu +
+                       "', columns: [gx_lsb], scale: 131}\nstages:\n  - {type: outlier_clip}\n"
+                       "  - {type: normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n"
+                       "  - {type: akf}\nsinks:\n  - {type: report, path: r, baseline: ar1}\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  const std::string svg = test::read_file(dir + "/r/d.svg");
+  CHECK(svg.find(">gx_lsb / 131</text>") != std::string::npos);
+  CHECK(svg.find(">Allan deviation (gx_lsb / 131)</text>") != std::string::npos);
+  // The raw and the compensated envelope: two filled bands, half transparent.
+  std::size_t bands = 0;
+  for (std::size_t at = svg.find("fill-opacity=\"0.35\" stroke="); at != std::string::npos;
+       at = svg.find("fill-opacity=\"0.35\" stroke=", at + 1)) {
+    ++bands;
+  }
+  CHECK(bands == 4);  // two bands and their two legend keys
+  // The dashed baseline is drawn after the compensated curve, so it is not hidden under it.
+  CHECK(svg.find(">compensated</text>") < svg.find(">AR(1) KF</text>"));
+}

@@ -635,20 +635,23 @@ class ReportSink final : public Sink {
       const LaneAccount& a = lanes_[ids[k]];
       const char* color = colors[k % 6];
       const std::string time_label = std::isfinite(a.dt) ? "time (s)" : "row";
+      // The lanes' unit: the column's, or the column's divided by its source's scale.
+      const double scale = run_.sources[a.info.source]->scale();
+      const std::string unit = scale == 1.0 ? a.info.column : a.info.column + " / " + fmt(scale, 6);
       plot::Panel over;
       over.title = a.info.name + ": the whole run after the prior window (min and max)";
       over.x_label = time_label;
-      over.y_label = a.info.column;
+      over.y_label = unit;
+      // Each envelope a band between its minimum and maximum, the compensated one over the raw
+      // one and half transparent, so that neither hides the other.
       auto band = [&](const Envelope& e, const std::string& label, const std::string& c) {
-        plot::Series lo{label, {}, {}, c}, hi{"", {}, {}, c};
-        for (const auto& b : e.buckets()) {
-          lo.x.push_back(b.t);
-          lo.y.push_back(b.lo);
-          hi.x.push_back(b.t);
-          hi.y.push_back(b.hi);
+        plot::Series b{label, {}, {}, c};
+        for (const auto& k : e.buckets()) {
+          b.x.push_back(k.t);
+          b.y.push_back(k.hi);
+          b.y_lo.push_back(k.lo);
         }
-        over.series.push_back(std::move(lo));
-        over.series.push_back(std::move(hi));
+        over.series.push_back(std::move(b));
       };
       band(a.env_raw, "raw", "#aaaaaa");
       band(a.env_comp, "compensated", color);
@@ -658,16 +661,18 @@ class ReportSink final : public Sink {
       zoom.title =
           a.info.name + ": the first " + fmt(zoom_seconds_, 3) + " s after the prior window";
       zoom.x_label = time_label;
-      zoom.y_label = a.info.column;
+      zoom.y_label = unit;
+      // The dashed baseline last, on top: where it follows the compensated curve its dashes
+      // still show it.
       zoom.series.push_back({"raw", a.zt, a.zraw, "#aaaaaa"});
-      if (a.baseline) zoom.series.push_back({"AR(1) KF", a.zt, a.zbase, "#ff7f0e", true});
       zoom.series.push_back({"compensated", a.zt, a.zcomp, color});
+      if (a.baseline) zoom.series.push_back({"AR(1) KF", a.zt, a.zbase, "#ff7f0e", true});
       panels.push_back(std::move(zoom));
 
       plot::Panel al;
       al.title = a.info.name + ": Allan deviation";
       al.x_label = "cluster time (s)";
-      al.y_label = "Allan deviation";
+      al.y_label = "Allan deviation (" + unit + ")";
       al.log_x = al.log_y = true;
       const Figures f = figures(a);
       if (!f.raw.tau.empty()) {

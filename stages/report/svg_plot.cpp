@@ -80,6 +80,10 @@ Axis make_axis(const Panel& p, bool is_x) {
       if (!usable(s.x[i], p.log_x) || !usable(s.y[i], p.log_y)) continue;
       lo = std::min(lo, v[i]);
       hi = std::max(hi, v[i]);
+      if (!is_x && i < s.y_lo.size() && usable(s.y_lo[i], p.log_y)) {
+        lo = std::min(lo, s.y_lo[i]);
+        hi = std::max(hi, s.y_lo[i]);
+      }
     }
   }
   Axis a;
@@ -157,6 +161,29 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
     o << "<svg x=\"" << x0 << "\" y=\"" << y0 << "\" width=\"" << x1 - x0 << "\" height=\""
       << y1 - y0 << "\" overflow=\"hidden\">\n";  // clip the lines to the plot area
     for (const Series& s : p.series) {
+      if (!s.y_lo.empty()) {
+        // A band: along y, back along y_lo, filled half transparent with a thin edge.
+        std::ostringstream band;
+        band.precision(6);
+        const std::size_t n = std::min({s.x.size(), s.y.size(), s.y_lo.size()});
+        bool first = true;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (!usable(s.x[i], p.log_x) || !usable(s.y[i], p.log_y)) continue;
+          band << (first ? 'M' : 'L') << ax.map(s.x[i], x0, x1) - x0 << ' '
+               << ay.map(s.y[i], y1, y0) - y0 << ' ';
+          first = false;
+        }
+        for (std::size_t i = n; i-- > 0;) {
+          if (!usable(s.x[i], p.log_x) || !usable(s.y_lo[i], p.log_y)) continue;
+          band << 'L' << ax.map(s.x[i], x0, x1) - x0 << ' ' << ay.map(s.y_lo[i], y1, y0) - y0
+               << ' ';
+        }
+        if (!first) {
+          o << "<path d=\"" << band.str() << "Z\" fill=\"" << s.color
+            << "\" fill-opacity=\"0.35\" stroke=\"" << s.color << "\" stroke-width=\"0.6\"/>\n";
+        }
+        continue;
+      }
       // Per-pixel-column min and max keep spikes visible in long series.
       const std::size_t n = std::min(s.x.size(), s.y.size());
       const int pixels = static_cast<int>(x1 - x0);
@@ -219,6 +246,14 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
     for (const Series& s : p.series) {  // series without a label are left out of the legend
       if (s.label.empty()) continue;
       const double ly = ly0 + 16 + 16 * static_cast<double>(row_in_legend++);
+      if (!s.y_lo.empty()) {
+        o << "<rect x=\"" << lx + 6 << "\" y=\"" << ly - 9
+          << "\" width=\"24\" height=\"10\" fill=\"" << s.color
+          << "\" fill-opacity=\"0.35\" stroke=\"" << s.color
+          << "\" stroke-width=\"0.6\"/><text x=\"" << lx + 36 << "\" y=\"" << ly << "\">"
+          << esc(s.label) << "</text>\n";
+        continue;
+      }
       o << "<line x1=\"" << lx + 6 << "\" y1=\"" << ly - 4 << "\" x2=\"" << lx + 30 << "\" y2=\""
         << ly - 4 << "\" stroke=\"" << s.color << "\" stroke-width=\"2\""
         << (s.dashed ? " stroke-dasharray=\"6,3\"" : "")

@@ -15,6 +15,10 @@ struct Series {
   std::string color;  // any SVG colour
   bool dashed = false;
   bool dotted = false;  // a reference line (a slope, a floor)
+  // A band: when given, the area between y_lo and y is filled, half transparent, so that a band
+  // under another stays visible (a min/max envelope). Drawn as it is, without the per-pixel
+  // reduction of long lines.
+  std::vector<double> y_lo = {};
 };
 
 struct Panel {

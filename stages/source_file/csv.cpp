@@ -259,9 +259,23 @@ bool Reader::read_line(std::string& text) {
   while (true) {
     const char* from = buf_.data() + begin_;
     if (!eol_known_) settle_eol();
-    if (const void* nl = eol_known_ ? std::memchr(from, eol_, end_ - begin_) : nullptr) {
-      take(static_cast<std::size_t>(static_cast<const char*>(nl) - from), 1);
-      break;
+    if (eol_known_ && eol_ == '\n') {
+      if (const void* nl = std::memchr(from, '\n', end_ - begin_)) {
+        take(static_cast<std::size_t>(static_cast<const char*>(nl) - from), 1);
+        break;
+      }
+    } else if (eol_known_) {
+      // A file whose lines end in CR: a CR, an LF or a CR LF ends a line (found by fuzzing: a
+      // file may mix them, and no line may hold a line break). A CR last in the buffer waits
+      // for the next byte.
+      const char* end = buf_.data() + end_;
+      const char* q = from;
+      while (q < end && *q != '\r' && *q != '\n') ++q;
+      if (q < end && !(*q == '\r' && q + 1 == end && !eof_)) {
+        const std::size_t skip = *q == '\r' && q + 1 < end && q[1] == '\n' ? 2 : 1;
+        take(static_cast<std::size_t>(q - from), skip);
+        break;
+      }
     }
     if (eof_) {
       eol_known_ = true;
