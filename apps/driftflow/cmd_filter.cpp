@@ -1,7 +1,6 @@
 // driftflow filter: a one-file pipeline built from flags. Each named column is one lane,
 // compensated on its own; the lanes run in parallel in the same flow graph as `driftflow run`.
 // The output holds every input row unchanged plus one <name>_comp column per lane.
-#include <filesystem>
 #include <iostream>
 #include <sstream>
 
@@ -267,9 +266,6 @@ int FilterCommand::run() {
     std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";
     return r.input_error ? 2 : 1;
   }
-  if (!quiet_) {
-    print_lane_warnings(r);
-  }
   // With an output on standard output (-, /dev/stdout), the table goes to stderr.
   bool on_stdout = false;
   for (const auto& [path, flag] : outputs) {
@@ -278,6 +274,7 @@ int FilterCommand::run() {
   }
   std::ostream& out = on_stdout ? std::cerr : std::cout;
   if (!quiet_) {
+    print_lane_warnings(r);
     const bool akf = options.method == Method::akf_psr;
     out << file_ << ": " << choice_name(compensator_params::method, options.method);
     if (akf) {

@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <limits>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <driftflow/params.hpp>
@@ -49,22 +50,25 @@ class SampleGuard {
     if (v > hi_[lane]) hi_[lane] = v;
   }
 
+  // Whether lane `lane` can take the scaled value `v`: cheap, for every sample. `after_prior`:
+  // the prior window is complete.
+  bool takes(std::size_t lane, double v, bool after_prior) const {
+    if (!std::isfinite(v)) return false;
+    if (!after_prior || !(hi_[lane] > lo_[lane])) return true;
+    return std::fabs(v - 0.5 * (hi_[lane] + lo_[lane])) <=
+           max_excursion_ * 0.5 * (hi_[lane] - lo_[lane]);
+  }
+
   // Why lane `lane` cannot take the scaled value `v` (read as `cell` and divided by `scale`),
-  // or "" when it can. `after_prior`: the prior window is complete.
-  std::string why_not(std::size_t lane, double v, const std::string& cell, double scale,
-                      bool after_prior) const {
+  // for the message of a value takes() refused.
+  std::string why_not(std::size_t lane, double v, std::string_view cell, double scale) const {
     if (!std::isfinite(v)) {
       return excerpt(cell) + " divided by the scale " + fmt(scale, 6) + " is not a finite number";
     }
-    if (!after_prior || !(hi_[lane] > lo_[lane])) return {};
     const double half = 0.5 * (hi_[lane] - lo_[lane]), mid = 0.5 * (hi_[lane] + lo_[lane]);
-    const double excursion = std::fabs(v - mid) / half;
-    if (!(excursion <= max_excursion_)) {
-      return excerpt(cell) + " is " + fmt(excursion, 3) +
-             " half-ranges of the prior window from its middle, more than max_excursion " +
-             fmt(max_excursion_, 3) + ": no reading of this sensor";
-    }
-    return {};
+    return excerpt(cell) + " is " + fmt(std::fabs(v - mid) / half, 3) +
+           " half-ranges of the prior window from its middle, more than max_excursion " +
+           fmt(max_excursion_, 3) + ": no reading of this sensor";
   }
 
  private:

@@ -195,8 +195,8 @@ class FileSource final : public Source {
                   : "'" + excerpt(row.fields[idx].text) + "' is not a number";
       } else if (!std::isfinite(*v)) {
         why = excerpt(row.fields[idx].text) + " is not a finite number";
-      } else {
-        why = guard_.why_not(k, *v / scale_, std::string(row.fields[idx].text), scale_, !in_prior);
+      } else if (!guard_.takes(k, *v / scale_, !in_prior)) {
+        why = guard_.why_not(k, *v / scale_, row.fields[idx].text, scale_);
       }
       Sample& s = samples[k];
       if (why.empty()) {

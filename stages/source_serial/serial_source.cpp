@@ -296,7 +296,7 @@ class SerialSource final : public Source {
     for (std::size_t k = 0; k < v.size(); ++k) {
       Sample s;
       s.raw = s.value = v[k] / scale_;
-      if (guard_.why_not(k, s.raw, fmt(v[k], 17), scale_, !in_prior).empty()) {
+      if (guard_.takes(k, s.raw, !in_prior)) {
         if (in_prior) guard_.prior(k, s.raw);
         last_good_[k] = s.raw;
       } else {
