@@ -50,6 +50,16 @@ std::vector<std::string> help_examples(const std::string& help) {
   return out;
 }
 
+// The default compensator on the shipped MPU-6050's gx_lsb in deg/s (scale 131), device d,
+// with these sinks (YAML list lines).
+std::string scaled_mpu_pipeline(const std::string& sinks) {
+  return "pipeline: s\nprior: 5000\nsources:\n  - {type: file, device: d, path: '" + kMpu +
+         "', columns: [gx_lsb], scale: 131}\nstages:\n  - {type: outlier_clip}\n"
+         "  - {type: normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n"
+         "  - {type: akf}\nsinks:\n" +
+         sinks;
+}
+
 }  // namespace
 
 TEST_CASE("usability: every example of every --help runs as printed, from the repository") {
@@ -195,13 +205,9 @@ TEST_CASE("usability: a plugin path that is a folder, and a YAML merge key, say 
 TEST_CASE(
     "usability: with a scale, <column>_comp is in the column's own unit, and the report says so") {
   const std::string dir = test::temp_dir("scale-units");
-  test::write_file(dir + "/p.yaml",
-                   "pipeline: s\nprior: 5000\nsources:\n  - {type: file, device: d, path: '" +
-                       kMpu +
-                       "', columns: [gx_lsb], scale: 131}\nstages:\n  - {type: outlier_clip}\n"
-                       "  - {type: normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n"
-                       "  - {type: akf}\nsinks:\n  - {type: csv, path: o.csv}\n  - {type: report, "
-                       "path: r}\n");
+  test::write_file(
+      dir + "/p.yaml",
+      scaled_mpu_pipeline("  - {type: csv, path: o.csv}\n  - {type: report, path: r}\n"));
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
   REQUIRE_MESSAGE(r.status == 0, r.err);
   const auto raw = test::read_column(dir + "/o.csv", "gx_lsb");
@@ -257,11 +263,7 @@ TEST_CASE(
 TEST_CASE("usability: plots label their axes with the unit and draw the envelopes as bands") {
   const std::string dir = test::temp_dir("plot-units");
   test::write_file(dir + "/p.yaml",
-                   "pipeline: s\nprior: 5000\nsources:\n  - {type: file, device: d, path: '" +
-                       kMpu +
-                       "', columns: [gx_lsb], scale: 131}\nstages:\n  - {type: outlier_clip}\n"
-                       "  - {type: normalise}\n  - {type: cc_estimate}\n  - {type: neighbours}\n"
-                       "  - {type: akf}\nsinks:\n  - {type: report, path: r, baseline: ar1}\n");
+                   scaled_mpu_pipeline("  - {type: report, path: r, baseline: ar1}\n"));
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
   REQUIRE_MESSAGE(r.status == 0, r.err);
   const std::string svg = test::read_file(dir + "/r/d.svg");
