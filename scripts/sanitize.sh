@@ -54,7 +54,7 @@ export ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
 export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$here/tests/sanitizers/tsan.supp
 if [ "$kind" = thread ]; then
-  ctest --test-dir "$dir" --output-on-failure -j "$jobs" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
+  ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
 else
-  ctest --test-dir "$dir" --output-on-failure -j "$jobs" "$@"
+  ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" "$@"
 fi

@@ -9,6 +9,7 @@
 #include <signal.h>
 #include <sstream>
 #include <string>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <termios.h>
@@ -28,6 +29,12 @@ namespace {
 
 // A pseudo-terminal standing for a device, reached through a link as /dev/serial/by-id gives
 // one; "unplugging" closes it, "plugging in" opens a new one behind the same link.
+//
+// The test keeps a terminal end of its own open, never read: with it, what is written before
+// the tool opens the port waits for the tool (with no terminal end open, the kernel may drop
+// it), and drain() can see how much the tool has not read yet. Closing the device end throws
+// away what the tool has not read, so a test drains before it unplugs: a fixed pause is not
+// enough on a loaded machine, where the tool may be busy for seconds (a fit, a sanitizer).
 class FakeDevice {
  public:
   explicit FakeDevice(std::string link) : link_(std::move(link)) { plug(); }
@@ -41,7 +48,8 @@ class FakeDevice {
     termios raw{};
     ::cfmakeraw(&raw);
     REQUIRE(::openpty(&master_, &slave, name, &raw, nullptr) == 0);
-    ::close(slave);  // the source opens its own
+    slave_ = slave;  // the tool opens its own; this one only counts what waits
+    ::fcntl(slave_, F_SETFD, FD_CLOEXEC);
     ::fcntl(master_, F_SETFL, ::fcntl(master_, F_GETFL) | O_NONBLOCK);
     ::fcntl(master_, F_SETFD, FD_CLOEXEC);  // a tool started later must not hold it open
     const std::string tmp = link_ + ".new";
@@ -49,16 +57,44 @@ class FakeDevice {
     fs::create_symlink(name, tmp);
     fs::rename(tmp, link_);
   }
+  // As udev does, the link goes with the device: left in place, it would name a terminal number
+  // the kernel hands to the next pseudo-terminal opened, maybe another test's device.
   void unplug() {
+    std::error_code ec;
+    fs::remove(link_, ec);
     if (master_ >= 0) ::close(master_);
-    master_ = -1;
+    if (slave_ >= 0) ::close(slave_);
+    master_ = slave_ = -1;
+  }
+  // Waits until the tool has read everything written (at most 120 s); false if it did not.
+  // What the device end writes reaches the terminal's queue a moment later (the kernel moves
+  // it from a buffer of its own), so an empty queue counts only when it stays empty for 100 ms.
+  bool drain() {
+    const auto deadline = std::chrono::steady_clock::now() + 120s;
+    auto empty_since = std::chrono::steady_clock::now();
+    bool was_empty = false;
+    while (std::chrono::steady_clock::now() < deadline) {
+      int waiting = 0;
+      if (::ioctl(slave_, FIONREAD, &waiting) != 0) return false;
+      const auto now = std::chrono::steady_clock::now();
+      if (waiting > 0) {
+        was_empty = false;
+      } else if (!was_empty) {
+        was_empty = true;
+        empty_since = now;
+      } else if (now - empty_since >= 100ms) {
+        return true;
+      }
+      std::this_thread::sleep_for(5ms);
+    }
+    return false;
   }
   // Writes all of `s`, waiting while the terminal's buffer is full (the reader is slower), for
-  // at most 10 s or until `cancel` is set. Returns false when it gave up. (No doctest assertion
+  // at most 120 s or until `cancel` is set. Returns false when it gave up. (No doctest assertion
   // here: a feeder thread calls it.)
   bool write(const std::string& s, const std::atomic<bool>* cancel = nullptr) {
     std::size_t done = 0;
-    const auto deadline = std::chrono::steady_clock::now() + 10s;
+    const auto deadline = std::chrono::steady_clock::now() + 120s;
     while (done < s.size()) {
       const ssize_t n = ::write(master_, s.data() + done, s.size() - done);
       if (n > 0) {
@@ -87,7 +123,7 @@ class FakeDevice {
 
  private:
   std::string link_;
-  int master_ = -1;
+  int master_ = -1, slave_ = -1;
 };
 
 // The shipped MPU-6050 recording as a device would send it: "gx,gy,gz" in counts.
@@ -138,7 +174,10 @@ std::vector<std::string> run_args(const std::string& dir, const std::string& lin
 void require_rows(const std::string& dir, const std::vector<std::string>& want) {
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   REQUIRE(out.size() == want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    INFO("output row ", i, ": '", out[i], "', input line '", want[i], "'");
+    REQUIRE(out[i].rfind(want[i] + ",", 0) == 0);
+  }
 }
 
 nlohmann::json report_of(const std::string& dir) {
@@ -163,7 +202,7 @@ TEST_CASE("serial: paced lines, a cut line, garbage bytes and an overlong line")
   fed.insert(fed.begin() + 400, "1,2,abc");               // not a number
   REQUIRE(dev.write(",7\n"));                             // ends the partial line above
   dev.feed(fed);
-  REQUIRE(p.wait() == 0);
+  REQUIRE(p.wait_or_kill(300) == 0);  // a run that never ends is killed
   // Every good line is in the output, in order; nothing else is.
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   REQUIRE(out.size() == lines.size());
@@ -184,14 +223,14 @@ TEST_CASE("serial: the device goes away and comes back, the lanes' filters go on
   std::this_thread::sleep_for(300ms);
   REQUIRE(dev.write("\n"));  // a first, empty line to drop
   dev.feed(mpu_lines(500));
-  std::this_thread::sleep_for(200ms);
+  REQUIRE(dev.drain());
   dev.unplug();  // the cable is pulled
   std::this_thread::sleep_for(500ms);
   dev.plug();                          // and put back
   std::this_thread::sleep_for(300ms);  // the source finds it again
   REQUIRE(dev.write("\n"));
   dev.feed(mpu_lines(699, 500));
-  REQUIRE(p.wait() == 0);
+  REQUIRE(p.wait_or_kill(300) == 0);  // a run that never ends is killed
   require_rows(dir, mpu_lines(1199));
   const auto j = report_of(dir);
   CHECK(j["sources"][0]["faults"]["reopens"] == 1);
@@ -208,14 +247,14 @@ TEST_CASE("serial: the device goes away mid-line, both halves are dropped, count
   REQUIRE(dev.write("\n"));
   dev.feed(mpu_lines(500));
   REQUIRE(dev.write("-43"));  // the start of a line, and the cable is pulled
-  std::this_thread::sleep_for(200ms);
+  REQUIRE(dev.drain());
   dev.unplug();
   std::this_thread::sleep_for(500ms);
   dev.plug();
   std::this_thread::sleep_for(300ms);
   REQUIRE(dev.write("0,17\n"));  // the end of a line, as the device came back
   dev.feed(mpu_lines(699, 500));
-  REQUIRE(p.wait() == 0);
+  REQUIRE(p.wait_or_kill(300) == 0);  // a run that never ends is killed
   // Neither half is glued to the other or to a good line: every good line is there, in order.
   require_rows(dir, mpu_lines(1199));
   const auto j = report_of(dir);
@@ -242,9 +281,9 @@ TEST_CASE("serial: Ctrl-C stops cleanly and keeps what was computed") {
   });
   // Wait until the output shows rows after the prior window, then interrupt.
   const std::string csv = dir + "/out/serial-example/imu7.csv";
-  for (int i = 0; i < 200 && data_lines(csv).size() < 1000; ++i) std::this_thread::sleep_for(50ms);
+  for (int i = 0; i < 2400 && data_lines(csv).size() < 1000; ++i) std::this_thread::sleep_for(50ms);
   p.signal(SIGINT);
-  const int status = p.wait();
+  const int status = p.wait_or_kill(300);
   done = true;
   feeder.join();
   CHECK(status == 128 + SIGINT);
@@ -311,7 +350,7 @@ TEST_CASE("serial: max_samples is exact, whatever arrives in one read") {
   std::this_thread::sleep_for(300ms);
   REQUIRE(dev.write("\n"));
   dev.feed(mpu_lines(1000), 500, 1ms);  // bursts far larger than a line
-  REQUIRE(p.wait() == 0);
+  REQUIRE(p.wait_or_kill(300) == 0);    // a run that never ends is killed
   CHECK(data_lines(dir + "/out/serial-example/imu7.csv").size() == 650);
 }
 
@@ -323,7 +362,7 @@ TEST_CASE("serial: a regular file as the port is read once, to its end") {
   test::write_file(dir + "/lines.txt", text);
   auto args = run_args(dir, dir + "/lines.txt", "");
   test::Process p(args);
-  REQUIRE(p.wait() == 0);
+  REQUIRE(p.wait_or_kill(300) == 0);  // a run that never ends is killed
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   CHECK(out.size() == 900);  // every line, the first too (a file starts at a line's start)
   CHECK(report_of(dir)["sources"][0]["faults"]["reopens"] == 0);
