@@ -2,7 +2,8 @@
 # 100 Hz (an Arduino sketch printing the three gyro registers does this). Runs until Ctrl-C,
 # which stops cleanly and writes what was computed; the output file grows as it runs. When the
 # device goes away (a cable pulled), the port is reopened as soon as it is back, and the lanes'
-# filters go on where they were.
+# filters go on where they were. Each output row starts with the time it was received, t_rx_s
+# (seconds since the port opened); a device that sends its own stamp names it with `time:`.
 #
 #   driftflow run pipelines/serial_example.yaml
 #   driftflow run pipelines/serial_example.yaml --set sources[0].port=/dev/ttyACM0

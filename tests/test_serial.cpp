@@ -139,13 +139,31 @@ std::vector<std::string> mpu_lines(std::size_t n, std::size_t from = 0) {
   return out;
 }
 
+// The data rows of an output file, without the receive time a serial source puts first.
 std::vector<std::string> data_lines(const std::string& csv) {
   std::ifstream f(csv);
   std::string line;
   std::getline(f, line);  // the header
+  const bool rx = line.rfind("t_rx_s,", 0) == 0;
   std::vector<std::string> out;
-  while (std::getline(f, line)) out.push_back(line);
+  while (std::getline(f, line)) out.push_back(rx ? line.substr(line.find(',') + 1) : line);
   return out;
+}
+
+// The receive times of an output file, checked as a user would read them: the header names the
+// column, every row has one, and they never go back (a steady clock from the port's opening).
+std::vector<double> receive_times(const std::string& csv) {
+  std::ifstream f(csv);
+  std::string line;
+  std::getline(f, line);
+  REQUIRE(line == "t_rx_s,gx,gy,gz,gx_comp,gy_comp,gz_comp");
+  std::vector<double> t;
+  while (std::getline(f, line)) {
+    t.push_back(std::stod(line.substr(0, line.find(','))));
+    REQUIRE(t.back() >= 0);
+    if (t.size() > 1) REQUIRE(t.back() >= t[t.size() - 2]);
+  }
+  return t;
 }
 
 std::vector<std::string> run_args(const std::string& dir, const std::string& link,
@@ -207,6 +225,9 @@ TEST_CASE("serial: paced lines, a cut line, garbage bytes and an overlong line")
   const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
   REQUIRE(out.size() == lines.size());
   for (std::size_t i = 0; i < lines.size(); ++i) REQUIRE(out[i].rfind(lines[i] + ",", 0) == 0);
+  const auto t = receive_times(dir + "/out/serial-example/imu7.csv");
+  REQUIRE(t.size() == lines.size());
+  CHECK(t.back() > t.front());  // fed over some 50 batches 5 ms apart
   const auto j = report_of(dir);
   CHECK(j["status"] == "complete");
   CHECK(j["sources"][0]["faults"]["garbage_lines"] == 4);
@@ -234,6 +255,10 @@ TEST_CASE("serial: the device goes away and comes back, the lanes' filters go on
   require_rows(dir, mpu_lines(1199));
   const auto j = report_of(dir);
   CHECK(j["sources"][0]["faults"]["reopens"] == 1);
+  // Unplugged for 500 ms: the receive times and the report show the gap in real time.
+  CHECK(j["sources"][0]["faults"]["away_s"].get<double>() >= 0.45);
+  const auto t = receive_times(dir + "/out/serial-example/imu7.csv");
+  CHECK(t[500] - t[499] >= 0.45);
   // The prior window spans the gap: one fit, not a restart after the device came back.
   CHECK(j["lanes"]["imu7.gx"]["n_prior"] == 600);
   CHECK(j["lanes"]["imu7.gx"]["n_evaluated"] == 599);
@@ -389,4 +414,66 @@ TEST_CASE("serial: a FIFO as the port ends when its writer closes, its last line
   CHECK(out.size() + faults["dropped_lines"].get<std::size_t>() == 900);
   REQUIRE(!out.empty());
   CHECK(out.back().rfind(lines.back() + ",", 0) == 0);  // the last line, without its newline
+}
+
+TEST_CASE("serial: the device's own time stamps give the period, their faults are counted") {
+  // "t_ms,gx,gy,gz" as a sketch printing millis() first would send, at 100 Hz: one stamp goes
+  // back (row 700) and one step is 50 ms (row 800).
+  const std::string dir = test::temp_dir("serial-device-time");
+  std::string text;
+  const auto lines = mpu_lines(900);
+  long long t_ms = 123456;  // a counter from the device's power-up, not from zero
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    t_ms += i == 799 ? 50 : 10;
+    text += std::to_string(i == 699 ? t_ms - 20 : t_ms) + "," + lines[i] + "\n";
+  }
+  test::write_file(dir + "/lines.txt", text);
+  auto args = run_args(dir, dir + "/lines.txt", "");
+  for (const char* s : {"sources[0].columns=[t_ms,gx,gy,gz]", "sources[0].time=t_ms",
+                        "sources[0].time_unit=ms", "sources[0].rate=0"}) {
+    args.push_back("--set");
+    args.push_back(s);
+  }
+  test::Process p(args);
+  REQUIRE(p.wait_or_kill(120) == 0);
+  std::ifstream f(dir + "/out/serial-example/imu7.csv");
+  std::string header;
+  std::getline(f, header);
+  CHECK(header == "t_ms,gx,gy,gz,gx_comp,gy_comp,gz_comp");  // the device's time, as sent
+  const auto out = data_lines(dir + "/out/serial-example/imu7.csv");
+  REQUIRE(out.size() == 900);
+  CHECK(out[0].rfind("123466," + lines[0] + ",", 0) == 0);
+  const auto j = report_of(dir);
+  const auto faults = j["sources"][0]["faults"];
+  CHECK(faults["time_backwards"] == 1);
+  CHECK(faults["time_jumps"] == 1);
+  CHECK(faults["first_time_faults"] == nlohmann::json::array({700, 800}));  // rows, 1-based
+  CHECK(j["lanes"]["imu7.gx"]["allan"]["dt_s"].get<double>() == doctest::Approx(0.01));
+}
+
+TEST_CASE("serial: without a time stamp, the rate is the receive times' (no rate given)") {
+  // A regular file is read at once: its receive times say nothing of a rate. A FIFO fed at a
+  // known pace does: 50 lines every 100 ms is 500 lines/s, a period of 2 ms.
+  const std::string dir = test::temp_dir("serial-rx-rate"), fifo = dir + "/port";
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  auto args = run_args(dir, fifo, "");
+  args.push_back("--set");
+  args.push_back("sources[0].rate=0");
+  test::Process p(args);
+  const int fd = ::open(fifo.c_str(), O_WRONLY);
+  REQUIRE(fd >= 0);
+  const auto lines = mpu_lines(1000);
+  for (std::size_t i = 0; i < lines.size(); i += 50) {
+    std::string chunk;
+    for (std::size_t k = i; k < i + 50; ++k) chunk += lines[k] + "\n";
+    REQUIRE(::write(fd, chunk.data(), chunk.size()) == static_cast<ssize_t>(chunk.size()));
+    std::this_thread::sleep_for(100ms);
+  }
+  ::close(fd);
+  REQUIRE(p.wait_or_kill(120) == 0);
+  const auto t = receive_times(dir + "/out/serial-example/imu7.csv");
+  REQUIRE(t.size() >= 999);  // the first line may be dropped: it may have begun before the open
+  CHECK(t.back() - t.front() >= 1.5);  // fed over 1.9 s
+  const double dt = report_of(dir)["lanes"]["imu7.gx"]["allan"]["dt_s"].get<double>();
+  CHECK(dt == doctest::Approx(0.002).epsilon(0.3));
 }

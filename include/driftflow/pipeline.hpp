@@ -74,6 +74,8 @@ struct SourceFaults {
   // end never came), or read and not yet parsed when the run was stopped. (Last, so that the
   // members before it keep their places for plugins built earlier.)
   std::uint64_t dropped_lines = 0;
+  // How long a device was away in all, in seconds: from each loss to its reopening.
+  double away_s = 0;
 };
 
 // Where a source or sink runs: the pipeline's name and folder, the prior window, the stop flag.

@@ -2,6 +2,7 @@
 // baseline beside it, the Allan deviation with angle random walk and bias instability, the
 // angle drift, the faults, and plots; written as report.json, report.md and one SVG per source.
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #include <sstream>
@@ -420,6 +421,7 @@ class ReportSink final : public Sink {
     o["garbage_lines"] = f.garbage_lines;
     o["dropped_lines"] = f.dropped_lines;
     o["reopens"] = f.reopens;
+    o["away_s"] = f.away_s;
     o["truncated"] = f.truncated;
     return o;
   }
@@ -555,7 +557,11 @@ class ReportSink final : public Sink {
           << " lines dropped whole (cut by opening or losing the device, "
           << "or left unread by a stop)";
       }
-      if (f.reopens) o << "; reopened " << f.reopens << " times";
+      if (f.reopens) {
+        char away[32];
+        std::snprintf(away, sizeof away, "%.3g", f.away_s);
+        o << "; reopened " << f.reopens << " times (away " << away << " s in all)";
+      }
       o << "\n";
     }
     std::vector<std::string> warnings;

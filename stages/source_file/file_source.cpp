@@ -11,6 +11,7 @@
 
 #include "core/builtin.hpp"
 #include "core/text.hpp"
+#include "core/time_track.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow {
@@ -71,7 +72,7 @@ class FileSource final : public Source {
     guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
     std::error_code ec;
     size_ = static_cast<double>(std::filesystem::file_size(path_, ec));
-    if (v.number(file_params::rate) > 0) period_ = 1.0 / v.number(file_params::rate);
+    if (v.number(file_params::rate) > 0) time_ = TimeTrack(1.0 / v.number(file_params::rate));
   }
 
   const std::string& device() const override { return device_; }
@@ -81,7 +82,7 @@ class FileSource final : public Source {
   double progress() const override {
     return size_ > 0 ? std::min(1.0, static_cast<double>(reader_.bytes_read()) / size_) : 1.0;
   }
-  double sample_period() const override { return period_; }
+  double sample_period() const override { return time_.period(); }
   SourceFaults faults() const override {
     SourceFaults f = faults_;
     std::sort(f.first_time_faults.begin(), f.first_time_faults.end());
@@ -126,8 +127,8 @@ class FileSource final : public Source {
         break;
       }
     }
-    if (chunk.rows() == 0) finish_time();
-    chunk.period = period_;
+    if (chunk.rows() == 0) time_.finish(faults_);
+    chunk.period = time_.period();
     return chunk.rows() > 0;
   }
 
@@ -280,63 +281,9 @@ class FileSource final : public Source {
       }
     }
     chunk.time.push_back(t);
-    // Each fault is counted once: steps are measured from the last good stamp, a stamp that
-    // does not increase does not become the reference, and the step after an unreadable or a
-    // backward stamp (two sample periods from the last good one) is not a jump.
-    if (!std::isfinite(t)) {
-      ++faults_.time_unreadable;
-      note(faults_.first_time_faults, row.line);
-      after_unreadable_ = true;
-      return;
-    }
-    const bool skip_step = after_unreadable_;
-    after_unreadable_ = false;
-    if (have_time_) {
-      const double dt = t - last_time_;
-      if (!(dt > 0)) {
-        ++faults_.time_backwards;
-        note(faults_.first_time_faults, row.line);
-        after_unreadable_ = true;  // the next step, from the last good stamp, spans two
-        return;                    // the reference stays the last good stamp
-      }
-      if (skip_step) {
-        // not measured
-      } else if (steps_.size() < kNominalSteps) {
-        steps_.push_back(dt);
-        step_lines_.push_back(row.line);
-        if (steps_.size() == kNominalSteps) settle_period();
-      } else if (dt > 1.5 * period_) {
-        ++faults_.time_jumps;
-        note(faults_.first_time_faults, row.line);
-      }
-    }
-    have_time_ = true;
-    last_time_ = t;
+    time_.stamp(t, row.line, faults_);
   }
 
-  // The sample period is the median of the first steps; jumps among those are counted once it
-  // is known.
-  void settle_period() {
-    std::vector<double> s = steps_;
-    std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(s.size() / 2), s.end());
-    const double median = s[s.size() / 2];
-    if (!(period_ > 0)) period_ = median;
-    for (std::size_t i = 0; i < steps_.size(); ++i) {
-      if (steps_[i] > 1.5 * period_) {
-        ++faults_.time_jumps;
-        note(faults_.first_time_faults, step_lines_[i]);
-      }
-    }
-  }
-
-  void finish_time() {
-    if (steps_.size() < kNominalSteps && !steps_.empty() && !settled_) {
-      settled_ = true;
-      settle_period();
-    }
-  }
-
-  static constexpr std::size_t kNominalSteps = 100;
   SourceContext ctx_;
   std::filesystem::path path_;
   csv::Reader reader_;
@@ -354,13 +301,10 @@ class FileSource final : public Source {
   std::optional<Error> pending_;
   std::uint64_t rows_ = 0;
   double size_ = 0;
-  double period_ = std::numeric_limits<double>::quiet_NaN();
   SourceFaults faults_;
-  bool have_time_ = false, settled_ = false, checked_rest_ = false, after_unreadable_ = false;
-  double last_time_ = 0;
+  bool checked_rest_ = false;
   std::optional<long long> first_ns_;
-  std::vector<double> steps_;
-  std::vector<std::uint64_t> step_lines_;
+  TimeTrack time_;
 };
 
 }  // namespace

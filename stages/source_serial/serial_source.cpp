@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <fcntl.h>
+#include <optional>
 #include <poll.h>
 #include <sys/stat.h>
 #include <termios.h>
@@ -16,6 +18,8 @@
 
 #include "core/builtin.hpp"
 #include "core/sample_guard.hpp"
+#include "core/text.hpp"
+#include "core/time_track.hpp"
 #include "source_file/csv.hpp"
 #include "source_serial/serial_lines.hpp"
 
@@ -37,8 +41,23 @@ inline constexpr ParamSpec baud{
 inline constexpr ParamSpec columns{
     .name = "columns",
     .type = ParamType::text_list,
-    .doc = "names of the comma-separated fields of each line, in order",
+    .doc = "names of the comma-separated fields of each line, in order (the time field too)",
     .required = true};
+inline constexpr std::string_view time_unit_choices[] = {"s", "ms", "us", "ns"};
+inline constexpr ParamSpec time{
+    .name = "time",
+    .type = ParamType::text,
+    .doc =
+        "the field holding the device's time stamp, one of columns (not a lane); none: each "
+        "line gets its receive time, a column t_rx_s"};
+inline constexpr ParamSpec time_unit{"time_unit",
+                                     ParamType::choice,
+                                     "",
+                                     0,
+                                     0,
+                                     0,
+                                     time_unit_choices,
+                                     "unit of the time field (ms, us, ns: counted from the first)"};
 inline constexpr ParamSpec scale{"scale",
                                  ParamType::real,
                                  "input units per output unit",
@@ -47,12 +66,17 @@ inline constexpr ParamSpec scale{"scale",
                                  1,
                                  {},
                                  "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
-inline constexpr ParamSpec rate{"rate",   ParamType::real,
-                                "Hz",     1e-6,
-                                1e9,      0,
-                                {},       "the device's sample rate, for the Allan deviation",
-                                true,     0,
-                                "unknown"};
+inline constexpr ParamSpec rate{"rate",
+                                ParamType::real,
+                                "Hz",
+                                1e-6,
+                                1e9,
+                                0,
+                                {},
+                                "the device's sample rate, for the Allan deviation",
+                                true,
+                                0,
+                                "from the time stamps"};
 inline constexpr ParamSpec max_samples{"max_samples",
                                        ParamType::integer,
                                        "samples",
@@ -83,17 +107,9 @@ inline constexpr ParamSpec latency{
     "ms",      1,
     60000,     100,
     {},        "a chunk goes on at least this often while data come"};
-inline constexpr const ParamSpec* all[] = {&port,
-                                           &device,
-                                           &baud,
-                                           &columns,
-                                           &scale,
-                                           &rate,
-                                           &max_samples,
-                                           &reopen_timeout,
-                                           &line_max,
-                                           &latency,
-                                           &max_excursion_param};
+inline constexpr const ParamSpec* all[] = {
+    &port, &device,      &baud,           &columns,  &time,    &time_unit,          &scale,
+    &rate, &max_samples, &reopen_timeout, &line_max, &latency, &max_excursion_param};
 }  // namespace serial_params
 
 speed_t speed_of(int baud) {
@@ -122,18 +138,32 @@ class SerialSource final : public Source {
       : ctx_(ctx),
         port_(v.text(serial_params::port)),
         device_(v.text(serial_params::device)),
-        columns_(v.list(serial_params::columns)),
+        fields_(v.list(serial_params::columns)),
         speed_(speed_of(v.integer(serial_params::baud))),
         scale_(v.number(serial_params::scale)),
         max_samples_(static_cast<std::uint64_t>(v.number(serial_params::max_samples))),
         reopen_timeout_(v.number(serial_params::reopen_timeout)),
-        lines_(columns_.size(), static_cast<std::size_t>(v.integer(serial_params::line_max))),
+        lines_(fields_.size(), static_cast<std::size_t>(v.integer(serial_params::line_max))),
         latency_(std::chrono::duration<double, std::milli>(v.number(serial_params::latency))) {
-    for (std::size_t i = 0; i < columns_.size(); ++i) {
-      if (i) header_ += ',';
-      header_ += csv::quote(columns_[i]);
+    const std::string time = v.text(serial_params::time);
+    for (std::size_t i = 0; i < fields_.size(); ++i) {
+      if (fields_[i] == time) {
+        time_field_ = static_cast<int>(i);
+      } else {
+        columns_.push_back(fields_[i]);
+        lane_field_.push_back(i);
+      }
     }
-    if (v.number(serial_params::rate) > 0) period_ = 1.0 / v.number(serial_params::rate);
+    static constexpr double unit_seconds[] = {1, 1e-3, 1e-6, 1e-9};
+    time_seconds_ = unit_seconds[v.choice(serial_params::time_unit)];
+    // Without a stamp of the device's, each line is written with the time it was received.
+    if (time_field_ < 0) header_ = "t_rx_s";
+    for (const std::string& f : fields_) {
+      if (!header_.empty()) header_ += ',';
+      header_ += csv::quote(f);
+    }
+    if (v.number(serial_params::rate) > 0) rate_period_ = 1.0 / v.number(serial_params::rate);
+    time_ = TimeTrack(rate_period_);
     faults_.lanes.resize(columns_.size());
     last_good_.assign(columns_.size(), 0.0);
     guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
@@ -149,7 +179,7 @@ class SerialSource final : public Source {
   const std::string& header_text() const override { return header_; }
   std::string where() const override { return port_; }
   bool live() const override { return true; }
-  double sample_period() const override { return period_; }
+  double sample_period() const override { return period(); }
   double scale() const override { return scale_; }
   SourceFaults faults() const override {
     SourceFaults f = faults_;
@@ -192,6 +222,8 @@ class SerialSource final : public Source {
       in_.resize(4096);
       const ssize_t n = ::read(fd_, in_.data(), in_.size());
       in_at_ = 0;
+      read_at_ = since_open();
+      ++reads_;
       if (n > 0) {
         in_.resize(static_cast<std::size_t>(n));
         continue;
@@ -204,7 +236,7 @@ class SerialSource final : public Source {
         ended_ = true;  // the end of a file or a pipe is the end of the input
       }
     }
-    chunk.period = period_;
+    chunk.period = period();
     // The loop only ends without rows when the input is over (stopped, gone, or max_samples).
     return chunk.rows() > 0;
   }
@@ -257,6 +289,23 @@ class SerialSource final : public Source {
     lost_at_ = Clock::now();
   }
 
+  // Seconds since the port was first opened (a steady clock: a change of the system's clock
+  // does not move it).
+  double since_open() const {
+    return std::chrono::duration<double>(Clock::now() - opened_at_).count();
+  }
+
+  // The sample period: a given rate's, else the device's stamps', else the mean spacing of the
+  // receive times. That mean leaves out the first read (a backlog the device sent before the
+  // port opened arrives in it at once) and the time the device was away.
+  double period() const {
+    if (time_field_ >= 0 || rate_period_ > 0) return time_.period();
+    if (rx_rows_ < 2) return std::numeric_limits<double>::quiet_NaN();
+    const double span = rx_last_ - rx_first_ - (faults_.away_s - away_at_first_);
+    return span > 0 ? span / static_cast<double>(rx_rows_ - 1)
+                    : std::numeric_limits<double>::quiet_NaN();
+  }
+
   // Tries to open the device again, waiting longer between tries (0.1 s up to 2 s), for
   // reopen_timeout seconds (0: forever). The lanes' filters go on where they were.
   bool reopen() {
@@ -265,6 +314,7 @@ class SerialSource final : public Source {
       std::string why;
       if (open_port(why)) {
         ++faults_.reopens;
+        faults_.away_s += std::chrono::duration<double>(Clock::now() - lost_at_).count();
         return true;
       }
       if (reopen_timeout_ > 0 &&
@@ -289,13 +339,29 @@ class SerialSource final : public Source {
       case SerialLines::Got::row:
         break;
     }
-    chunk.lines.push_back(lines_.line());
-    chunk.line_numbers.push_back(0);
     const std::vector<double>& v = lines_.values();
+    double t = read_at_;
+    if (time_field_ >= 0) {
+      // Seconds as sent; in ms, us or ns counted from the first stamp, as a device's counter
+      // usually starts at its power-up.
+      const double stamp = v[static_cast<std::size_t>(time_field_)];
+      if (time_seconds_ == 1) {
+        t = stamp;
+      } else {
+        if (!first_stamp_) first_stamp_ = stamp;
+        t = (stamp - *first_stamp_) * time_seconds_;
+      }
+      chunk.lines.push_back(lines_.line());
+    } else {
+      char at[32];
+      std::snprintf(at, sizeof at, "%.6f,", t);
+      chunk.lines.push_back(at + lines_.line());
+    }
+    chunk.line_numbers.push_back(0);
     const bool in_prior = rows_ < ctx_.n_min;
-    for (std::size_t k = 0; k < v.size(); ++k) {
+    for (std::size_t k = 0; k < columns_.size(); ++k) {
       Sample s;
-      s.raw = s.value = v[k] / scale_;
+      s.raw = s.value = v[lane_field_[k]] / scale_;
       if (guard_.takes(k, s.raw, !in_prior)) {
         if (in_prior) guard_.prior(k, s.raw);
         last_good_[k] = s.raw;
@@ -316,12 +382,35 @@ class SerialSource final : public Source {
       }
       chunk.lanes[k].push_back(s);
     }
+    chunk.time.push_back(t);
     ++rows_;
+    if (time_field_ >= 0) {
+      time_.stamp(t, rows_, faults_);  // a device's "line" is its row: it has no line numbers
+    } else if (reads_ > 1) {
+      if (rx_rows_ == 0) {
+        rx_first_ = t;
+        away_at_first_ = faults_.away_s;
+      }
+      rx_last_ = t;
+      ++rx_rows_;
+    }
   }
 
   SourceContext ctx_;
   std::string port_, device_;
-  std::vector<std::string> columns_;
+  std::vector<std::string> fields_;   // every field of a line, in order
+  std::vector<std::string> columns_;  // the lanes: the fields but the time
+  std::vector<std::size_t> lane_field_;
+  int time_field_ = -1;  // the device's stamp; -1: the receive time
+  double time_seconds_ = 1;
+  std::optional<double> first_stamp_;
+  double rate_period_ = std::numeric_limits<double>::quiet_NaN();
+  TimeTrack time_;
+  Clock::time_point opened_at_ = Clock::now();
+  double read_at_ = 0;  // the receive time of the bytes in in_
+  std::uint64_t reads_ = 0;
+  double rx_first_ = 0, rx_last_ = 0, away_at_first_ = 0;
+  std::uint64_t rx_rows_ = 0;
   speed_t speed_;
   double scale_;
   std::uint64_t max_samples_;
@@ -329,7 +418,6 @@ class SerialSource final : public Source {
   SerialLines lines_;
   std::chrono::duration<double, std::milli> latency_;
   std::string header_;
-  double period_ = std::numeric_limits<double>::quiet_NaN();
   int fd_ = -1;
   bool tty_ = false;    // a terminal: its end means the device went away, so it is reopened
   bool ended_ = false;  // a file or a pipe ended
@@ -360,6 +448,14 @@ void builtin::register_source_serial(Registry& r) {
   t.params.assign(std::begin(serial_params::all), std::end(serial_params::all));
   t.check = [](const ParamValues& v, const StageCheck&) {
     check_plain_name(v.text(serial_params::device), "a device name");
+    const std::string time = v.text(serial_params::time);
+    const std::vector<std::string> fields = v.list(serial_params::columns);
+    if (!time.empty() && std::find(fields.begin(), fields.end(), time) == fields.end()) {
+      throw Error("time '" + time + "' is not one of the columns (" + join(fields, ", ") + ")");
+    }
+    if (fields.size() - (time.empty() ? 0 : 1) == 0) {
+      throw Error("columns name no field to compensate besides the time");
+    }
   };
   t.make_source = [](const ParamValues& v, const SourceContext& ctx) -> std::unique_ptr<Source> {
     return std::make_unique<SerialSource>(v, ctx);
