@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 lanes=${1:-64}
 rows=${2:-9000}
 runs=${3:-3}
-tool=build/driftflow
+tool=${DRIFTFLOW_TOOL:-build/driftflow}  # the suite runs it with its own build's tool
 [ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -28,6 +28,7 @@ add_executable(driftflow_tests
   test_faults_outputs.cpp
   test_faults_input.cpp
   test_usability.cpp
+  test_docs.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
@@ -143,6 +144,11 @@ if(DRIFTFLOW_SANITIZE)
     PROPERTIES DISABLED TRUE)
 endif()
 
+# The scaling script of docs/PERFORMANCE.md, on 4 lanes of 6,000 rows, run once (not timed).
+add_test(NAME "bench: the scaling script runs (4 lanes, not timed)"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/scaling.sh" 4 6000 1)
+set_tests_properties("bench: the scaling script runs (4 lanes, not timed)" PROPERTIES
+                     ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
 # The end-to-end benchmark script, on a small file, so that it cannot rot (not timed).
 add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)

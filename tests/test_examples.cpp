@@ -127,17 +127,10 @@ TEST_CASE("the README's demo command is the one scripts/demo.sh runs, and it run
   const test::Run r = test::driftflow(args);
   CHECK_MESSAGE(r.status == 0, r.err);
   CHECK(test::read_file(dir + "/report.json").find("\"gx_lsb\"") != std::string::npos);
-  // The README shows what it prints now (scripts/readme-outputs.sh writes that block): the
-  // tables, from the first one's header to the "wrote" lines.
-  const std::string marker =
-      "<!-- printed by scripts/demo.sh's command; scripts/readme-outputs.sh writes it -->\n```\n";
-  const auto m = readme.find(marker);
+  // The README shows what it prints: "docs: every printed output is what its command prints
+  // now" (tests/test_docs.cpp) checks the block after it.
+  // The first marker after the demo's block, with no other command block between.
+  const auto m = readme.find("<!-- output of the command above", a);
   REQUIRE(m != std::string::npos);
-  const std::string shown =
-      readme.substr(m + marker.size(), readme.find("```\n", m + marker.size()) - m - marker.size());
-  const auto from = r.out.find("column  raw std");
-  REQUIRE(from != std::string::npos);
-  std::string printed = r.out.substr(from, r.out.find("\nwrote ", from) - from);
-  while (!printed.empty() && printed.back() == '\n') printed.pop_back();
-  CHECK_MESSAGE(shown == printed + "\n", "README.md is stale: run bash scripts/readme-outputs.sh");
+  CHECK(readme.find("```sh", a + 6) > m);
 }
