@@ -138,11 +138,16 @@ double Noise::normal() {
   return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * M_PI * v);
 }
 
+std::string cli() {
+  const char* other = std::getenv("DRIFTFLOW_TEST_CLI");
+  return other && *other ? other : DRIFTFLOW_CLI;
+}
+
 Run driftflow(const std::string& args, const std::string& env) {
   const std::string dir = temp_dir("run");
   const std::string out = dir + "/stdout", err = dir + "/stderr";
-  const std::string cmd = (env.empty() ? "" : env + " ") + "'" + DRIFTFLOW_CLI + "' " + args +
-                          " >'" + out + "' 2>'" + err + "'";
+  const std::string cmd = (env.empty() ? "" : env + " ") + "'" + cli() + "' " + args + " >'" + out +
+                          "' 2>'" + err + "'";
   const int rc = std::system(cmd.c_str());
   Run r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, read_file(out), read_file(err)};
   fs::remove_all(dir);
@@ -168,7 +173,7 @@ Process::Process(const std::vector<std::string>& args) : dir_(process_dir()) {
     // must close when the test closes it.
     ::close_range(3, ~0U, 0);
     std::vector<char*> argv;
-    std::string exe = DRIFTFLOW_CLI;
+    std::string exe = cli();
     argv.push_back(exe.data());
     std::vector<std::string> copy = args;
     for (std::string& a : copy) argv.push_back(a.data());

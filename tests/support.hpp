@@ -46,6 +46,9 @@ struct Run {
   int status;
   std::string out, err;
 };
+// The tool the tests run: this build's, or the one $DRIFTFLOW_TEST_CLI names (to show that a
+// test fails on an earlier release: DRIFTFLOW_TEST_CLI=/path/to/0.1.0/driftflow ctest -R ...).
+std::string cli();
 // Runs the driftflow tool with `args` (passed to the shell as written), with `env`
 // ("NAME=value ...") set for it.
 Run driftflow(const std::string& args, const std::string& env = "");

@@ -188,7 +188,7 @@ std::string layout() {
   fs::remove_all(dir + "/pipelines/out");
   fs::create_directories(dir + "/build");
   fs::create_directories(dir + "/docs");
-  fs::create_symlink(DRIFTFLOW_CLI, dir + "/build/driftflow");
+  fs::create_symlink(test::cli(), dir + "/build/driftflow");
   return dir;
 }
 

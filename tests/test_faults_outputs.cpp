@@ -123,7 +123,7 @@ TEST_CASE(
 
 TEST_CASE("output fault: two spellings of one new output file are refused before any work") {
   const std::string dir = test::temp_dir("out-spellings");
-  const std::string cd = "cd '" + dir + "' && '" + std::string(DRIFTFLOW_CLI) + "'";
+  const std::string cd = "cd '" + dir + "' && '" + test::cli() + "'";
   for (const std::string& second : std::vector<std::string>{
            "--report ./o.csv", "--plot '" + dir + "/o.csv'", "--report sub/../o.csv"}) {
     CAPTURE(second);
@@ -153,7 +153,7 @@ TEST_CASE("output fault: two spellings of one new output file are refused before
 
 TEST_CASE("output fault: /dev/stdout into a pipe and - are written as they come") {
   const std::string dir = test::temp_dir("out-stdout");
-  const std::string cli = std::string("'") + DRIFTFLOW_CLI + "'";
+  const std::string cli = std::string("'") + test::cli() + "'";
   // /dev/stdout, then -, into a pipe; the table goes to stderr then, not into the CSV.
   for (const std::string& out : std::vector<std::string>{"/dev/stdout", "-"}) {
     CAPTURE(out);

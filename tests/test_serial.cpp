@@ -346,7 +346,8 @@ sinks: [{type: csv, path: "out/{device}.csv"}]
     const int null = ::open("/dev/null", O_WRONLY);
     ::dup2(null, 1);  // stdout away: only stderr is the terminal
     const std::string p = dir + "/p.yaml";
-    ::execl(DRIFTFLOW_CLI, DRIFTFLOW_CLI, "run", p.c_str(), static_cast<char*>(nullptr));
+    const std::string tool = test::cli();
+    ::execl(tool.c_str(), tool.c_str(), "run", p.c_str(), static_cast<char*>(nullptr));
     ::_exit(127);
   }
   std::string seen;
