@@ -222,10 +222,10 @@ class SerialSource final : public Source {
       in_.resize(4096);
       const ssize_t n = ::read(fd_, in_.data(), in_.size());
       in_at_ = 0;
-      read_at_ = since_open();
-      ++reads_;
       if (n > 0) {
         in_.resize(static_cast<std::size_t>(n));
+        read_at_ = since_open();  // the receive time of every line this read completes
+        ++reads_;
         continue;
       }
       in_.clear();
@@ -407,8 +407,8 @@ class SerialSource final : public Source {
   double rate_period_ = std::numeric_limits<double>::quiet_NaN();
   TimeTrack time_;
   Clock::time_point opened_at_ = Clock::now();
-  double read_at_ = 0;  // the receive time of the bytes in in_
-  std::uint64_t reads_ = 0;
+  double read_at_ = 0;       // the receive time of the bytes in in_
+  std::uint64_t reads_ = 0;  // reads that brought bytes
   double rx_first_ = 0, rx_last_ = 0, away_at_first_ = 0;
   std::uint64_t rx_rows_ = 0;
   speed_t speed_;
