@@ -280,3 +280,37 @@ TEST_CASE("motion: the report counts the samples judged as motion per lane") {
   for (std::size_t k = 7000; k < 7300; ++k)
     REQUIRE(out[3][k] == doctest::Approx(out[1][k]).epsilon(1e-12));
 }
+
+TEST_CASE("motion: retention of a slow rate, by its definition, on the shipped MPU-6050") {
+  // Retention = sum(out - out on rest alone) / sum(added) over the segment and 2 s after. A
+  // rate of 20 sigma is passed through by adaptive: motion, so all of it is kept but for the
+  // noise the filter removes from the 2 s after (far below 0.2%); the AR(1) filter is linear, so
+  // the same noise cancels and what is left is its gain at zero frequency, about the std ratio
+  // it reaches at rest on this nearly white noise (0.50, README): the ratio is the gain.
+  const std::vector<double> x = mpu_gx_dps();
+  CompensatorOptions o;
+  o.n_min = 2000;
+  const double sigma = sample_std(std::span<const double>(x).subspan(0, 2000));
+  const auto slow = motion::retention_scenarios(100, sigma, x.size() - 2000);
+  REQUIRE(slow.size() >= 6);  // the constants and the ramp fit in 7,986 samples
+  const motion::Scenario& c20 = slow[4];
+  REQUIRE(c20.name.rfind("constant 20 sigma", 0) == 0);
+  REQUIRE(c20.motions.size() == 1);
+  CHECK(c20.motions[0].end - c20.motions[0].begin == 5000);
+  const auto rest = motion::output_on_rest(x, o, x.size() - 2000);
+  const motion::Result pass = motion::evaluate(c20, x, o, 100, nullptr, rest);
+  CHECK(pass.retention == doctest::Approx(1).epsilon(0.002));
+  CHECK(pass.detect_s == 0);  // 20 sigma is beyond the per-sample gate at once
+
+  CompensatorOptions ar1 = o;
+  ar1.method = Method::ar1_kf;
+  const auto rest_ar1 = motion::output_on_rest(x, ar1, x.size() - 2000);
+  const motion::Result a = motion::evaluate(c20, x, ar1, 100, nullptr, rest_ar1);
+  const motion::Result a1 = motion::evaluate(slow[1], x, ar1, 100, nullptr, rest_ar1);
+  CHECK(a.retention == doctest::Approx(a1.retention).epsilon(0.001));  // linear: any size
+  CHECK(a.retention == doctest::Approx(a.rest_ratio_before).epsilon(0.1));
+  CHECK(a.retention < 0.6);
+  CHECK(std::isnan(a.detect_s));  // the AR(1) filter judges nothing
+  // Without an output on rest there is no retention.
+  CHECK(std::isnan(motion::evaluate(c20, x, o, 100).retention));
+}

@@ -60,6 +60,60 @@ plot::Series series(std::string label, std::string color, bool dashed = false) {
   return s;
 }
 
+// Signal retention: slow rates near the noise (motion::retention_scenarios) for the chosen
+// settings, the paper's filter and the AR(1) baseline (`settings`, in that order).
+void print_retention(const std::vector<motion::Scenario>& slow, std::span<const double> x,
+                     double rate, double sigma, const std::vector<CompensatorOptions>& settings,
+                     bool after_table, nlohmann::json& j) {
+  const std::size_t n_min = static_cast<std::size_t>(settings.front().n_min);
+  std::cout << (after_table ? "\n" : "")
+            << "Signal retention: slow rates added to the resting noise (sigma = " << fmt(sigma)
+            << " deg/s, the prior's std)\n";
+  if (slow.empty()) {
+    std::cout << "none fits: each needs at least " << std::lround(17 * rate) + 5000
+              << " samples after the prior window (a shorter --n-min leaves more)\n";
+    return;
+  }
+  std::vector<std::vector<double>> rest;
+  for (const CompensatorOptions& o : settings) {
+    rest.push_back(motion::output_on_rest(x, o, x.size() - n_min));
+  }
+  const char* keys[] = {"chosen", "paper", "ar1_kf"};
+  Table t({"scenario", "kept", "kept paper", "kept AR(1)", "rmse raw", "rmse", "rmse paper",
+           "rmse AR(1)", "rest before", "rest after", "detect s"});
+  for (const motion::Scenario& s : slow) {
+    std::vector<motion::Result> r;
+    for (std::size_t i = 0; i < settings.size(); ++i) {
+      r.push_back(motion::evaluate(s, x, settings[i], rate, nullptr, rest[i]));
+    }
+    t.add({s.name, pct(100 * r[0].retention), pct(100 * r[1].retention), pct(100 * r[2].retention),
+           fmt(r[0].rmse_raw), fmt(r[0].rmse_comp), fmt(r[1].rmse_comp), fmt(r[2].rmse_comp),
+           fmt(r[0].rest_ratio_before, 3), fmt(r[0].rest_ratio_after, 3),
+           std::isnan(r[0].detect_s) ? "-" : fmt(r[0].detect_s, 3)});
+    nlohmann::json o;
+    o["scenario"] = s.name;
+    for (std::size_t i = 0; i < settings.size(); ++i) {
+      const motion::Result& x_i = r[i];
+      o[keys[i]] = {{"retention", x_i.retention},
+                    {"rmse_raw", x_i.rmse_raw},
+                    {"rmse", x_i.rmse_comp},
+                    {"rest_ratio_before", x_i.rest_ratio_before},
+                    {"rest_ratio_after", x_i.rest_ratio_after},
+                    {"detect_s", std::isnan(x_i.detect_s) ? nlohmann::json(nullptr)
+                                                          : nlohmann::json(x_i.detect_s)},
+                    {"motion_samples", x_i.motion_samples}};
+    }
+    j["retention"].push_back(o);
+  }
+  j["retention_sigma"] = sigma;
+  std::cout << t.str()
+            << "\nkept: the share of the added angle in the output, sum(out - out on rest alone) "
+               "/ sum(added) over the segment and 2 s after (for a sine, the share of its "
+               "amplitude); rmse: against the true rate during the segment (deg/s); rest "
+               "before/after: output/raw std at rest before the segment and from 2 s after it; "
+               "detect: until the first sample judged as motion.\n";
+}
+
 }  // namespace
 
 void MotionCommand::setup(CLI::App& app) {
@@ -69,7 +123,9 @@ void MotionCommand::setup(CLI::App& app) {
       "added to the recording's real resting noise after the prior window, so the truth is "
       "known; each scenario prints the RMSE against the true rate during motion, the error of "
       "each turn's integrated angle, the rest std ratio and the recovery time, for the given "
-      "settings (default: adaptive motion) and for the paper's fixed filter. With --moving "
+      "settings (default: adaptive motion) and for the paper's fixed filter. Slow rates near the "
+      "noise (0.5 to 20 sigma, a ramp, slow sinusoids) then show how much of a real rotation "
+      "each filter keeps (retention), beside the AR(1) baseline. With --moving "
       "the file is a real moving recording: the output is compared with the raw rate on its "
       "still and moving parts. Rates in deg/s after dividing by --scale.\n\nExamples:\n"
       "  driftflow motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131\n"
@@ -87,6 +143,11 @@ void MotionCommand::setup(CLI::App& app) {
                  "(static), or raw and output over the recording (--moving)")
       ->type_name("OUT.svg");
   app.add_flag("--moving", moving_, "the file is a real moving recording, without truth");
+  app.add_option("--scenarios", scenarios_,
+                 "static recordings: motion (turns, steps, sinusoids), retention (slow rates "
+                 "near the noise) or all; default all")
+      ->check(CLI::IsMember({"motion", "retention", "all"}))
+      ->type_name("CHOICE");
   app.add_option("--start", start_,
                  "leave out the rows before this time (s), so the prior window is a still part")
       ->type_name("SECONDS");
@@ -130,9 +191,16 @@ int MotionCommand::run() {
   std::vector<plot::Panel> panels;
 
   if (!moving_) {
-    const auto scenarios = motion::standard_scenarios(rate, x.size() - n_min);
-    if (scenarios.empty()) {
-      throw Error(file_ + ": " + std::to_string(x.size() - n_min) +
+    const std::size_t after_prior = x.size() - n_min;
+    const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
+    const auto scenarios = scenarios_ == "retention"
+                               ? std::vector<motion::Scenario>{}
+                               : motion::standard_scenarios(rate, after_prior);
+    const auto slow = scenarios_ == "motion"
+                          ? std::vector<motion::Scenario>{}
+                          : motion::retention_scenarios(rate, sigma, after_prior);
+    if (scenarios.empty() && slow.empty()) {
+      throw Error(file_ + ": " + std::to_string(after_prior) +
                   " samples after the prior window are too few for any scenario (each needs "
                   "about 30 s)");
     }
@@ -219,14 +287,22 @@ int MotionCommand::run() {
         panels = {rp, ep, ap};
       }
     }
-    std::cout << t.str()
-              << "\nrmse: against the true rate during motion (deg/s); angle err: |integrated - "
-                 "true| / true, per turn, the worst; rest ratio: output/raw std at rest before "
-                 "and 2 s after motion; resume: until the first output that is not the input; "
-                 "recovery: until the 1 s std is at most 10% above rest; motion: "
-                 "samples judged as motion. 'paper': the same filter with adaptive none; 'clip': "
-                 "that with the stream clip too (the paper's experiment); 'AR(1)': the "
-                 "paper's baseline.\n";
+    if (scenarios.empty()) {
+      if (scenarios_ != "retention") {
+        std::cout << "No motion scenario fits: each needs about 30 s after the prior window.\n";
+      }
+    } else {
+      std::cout << t.str()
+                << "\nrmse: against the true rate during motion (deg/s); angle err: |integrated - "
+                   "true| / true, per turn, the worst; rest ratio: output/raw std at rest before "
+                   "and 2 s after motion; resume: until the first output that is not the input; "
+                   "recovery: until the 1 s std is at most 10% above rest; motion: "
+                   "samples judged as motion. 'paper': the same filter with adaptive none; 'clip': "
+                   "that with the stream clip too (the paper's experiment); 'AR(1)': the "
+                   "paper's baseline.\n";
+    }
+    if (scenarios_ != "motion")
+      print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j);
   } else {
     const double bias = mean(std::span<const double>(x).subspan(0, n_min));
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));

@@ -56,6 +56,7 @@ class MotionCommand {
   std::string file_, column_, json_, plot_;
   double scale_ = 1, start_ = 0;
   bool moving_ = false;
+  std::string scenarios_ = "all";  // motion, retention or all
 };
 
 class RunCommand {

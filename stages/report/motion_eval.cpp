@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include <driftflow/error.hpp>
@@ -89,8 +90,73 @@ std::vector<Scenario> standard_scenarios(double rate, std::size_t samples) {
   return out;
 }
 
+std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t samples) {
+  std::vector<Scenario> out;
+  char name[96];
+  for (double c : {0.5, 1.0, 2.0, 4.0, 20.0}) {
+    Scenario s;
+    std::snprintf(name, sizeof name, "constant %g sigma (%.3g deg/s), 5000 samples", c, c * sigma);
+    s.name = name;
+    rest(s, rate, 5);
+    const std::size_t begin = s.truth.size();
+    s.truth.insert(s.truth.end(), 5000, c * sigma);
+    s.motions.push_back({"constant", begin, s.truth.size(), c * sigma * 5000 / rate});
+    rest(s, rate, 12);
+    out.push_back(std::move(s));
+  }
+  {
+    Scenario s;
+    std::snprintf(name, sizeof name, "ramp 0 to 4 sigma (%.3g deg/s) over 20 s", 4 * sigma);
+    s.name = name;
+    rest(s, rate, 5);
+    const std::size_t begin = s.truth.size();
+    const std::size_t n = static_cast<std::size_t>(std::lround(20 * rate));
+    double angle = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      s.truth.push_back(4 * sigma * (static_cast<double>(i) + 0.5) / static_cast<double>(n));
+      angle += s.truth.back() / rate;
+    }
+    s.motions.push_back({"ramp", begin, s.truth.size(), angle});
+    rest(s, rate, 12);
+    out.push_back(std::move(s));
+  }
+  for (double f : {0.01, 0.1, 1.0}) {
+    for (double a : {1.0, 4.0}) {
+      Scenario s;
+      std::snprintf(name, sizeof name, "sine %g sigma (%.3g deg/s) at %g Hz", a, a * sigma, f);
+      s.name = name;
+      rest(s, rate, 5);
+      const std::size_t begin = s.truth.size();
+      const double periods = f < 0.05 ? 1 : (f < 0.5 ? 2 : 10);
+      const std::size_t n = static_cast<std::size_t>(std::lround(periods / f * rate));
+      for (std::size_t i = 0; i < n; ++i) {
+        s.truth.push_back(a * sigma *
+                          std::sin(2 * std::numbers::pi * f * static_cast<double>(i) / rate));
+      }
+      s.motions.push_back({"sine", begin, s.truth.size(), 0.0});
+      rest(s, rate, 12);
+      out.push_back(std::move(s));
+    }
+  }
+  std::erase_if(out, [&](const Scenario& s) { return s.truth.size() > samples; });
+  return out;
+}
+
+std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,
+                                   std::size_t samples) {
+  const std::size_t n_min = static_cast<std::size_t>(o.n_min);
+  Compensator c(o);
+  std::vector<double> out;
+  out.reserve(samples);
+  for (std::size_t k = 0; k < n_min + samples && k < noise.size(); ++k) {
+    const double y = c.push(noise[k]);
+    if (k >= n_min) out.push_back(y);
+  }
+  return out;
+}
+
 Result evaluate(const Scenario& s, std::span<const double> noise, const CompensatorOptions& o,
-                double rate, std::vector<double>* output) {
+                double rate, std::vector<double>* output, std::span<const double> out_rest) {
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
   if (noise.size() < n_min + s.truth.size()) {
     throw Error("the noise recording has " + std::to_string(noise.size()) +
@@ -105,12 +171,16 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
     const double y = c.push(noise[k]);
     if (output) output->push_back(y);
   }
+  Result r;
+  const std::size_t first_motion = s.motions.empty() ? s.truth.size() : s.motions.front().begin;
   for (std::size_t k = 0; k < s.truth.size(); ++k) {
     raw[k] = noise[n_min + k] + s.truth[k];
     out[k] = c.push(raw[k]);
     if (output) output->push_back(out[k]);
+    if (k >= first_motion && std::isnan(r.detect_s) && c.akf() && c.akf()->moving()) {
+      r.detect_s = static_cast<double>(k - first_motion) / rate;
+    }
   }
-  Result r;
   r.scenario = s.name;
   if (c.akf()) r.motion_samples = c.akf()->motion_samples();
   const double dt = 1 / rate;
@@ -161,6 +231,36 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
     rest_out.push_back(out[k]);
   }
   r.rest_ratio = sample_std(rest_out) / sample_std(rest_raw);
+  if (!s.motions.empty()) {
+    const auto span_of = [&](const std::vector<double>& v, std::size_t a, std::size_t b) {
+      return std::span<const double>(v).subspan(a, b - a);
+    };
+    const std::size_t a = s.motions.front().begin;
+    const std::size_t after = std::min(s.truth.size(), s.motions.back().end + settle);
+    if (a > 1)
+      r.rest_ratio_before = sample_std(span_of(out, 0, a)) / sample_std(span_of(raw, 0, a));
+    if (s.truth.size() - after > 1) {
+      r.rest_ratio_after = sample_std(span_of(out, after, s.truth.size())) /
+                           sample_std(span_of(raw, after, s.truth.size()));
+    }
+    if (out_rest.size() >= s.truth.size()) {
+      double kept = 0, added = 0;
+      if (s.motions.front().kind == "sine") {
+        for (const Motion& m : s.motions) {
+          for (std::size_t k = m.begin; k < m.end; ++k) {
+            kept += (out[k] - out_rest[k]) * s.truth[k];
+            added += s.truth[k] * s.truth[k];
+          }
+        }
+      } else {
+        for (std::size_t k = a; k < after; ++k) {
+          kept += out[k] - out_rest[k];
+          added += s.truth[k];
+        }
+      }
+      r.retention = kept / added;
+    }
+  }
 
   // Recovery: the std of e over a 1 s window, against that before the first motion.
   const std::size_t w = static_cast<std::size_t>(rate);

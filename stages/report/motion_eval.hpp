@@ -23,6 +23,7 @@
 // Threading: plain functions over values; safe from any thread.
 #pragma once
 
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -50,6 +51,18 @@ struct Scenario {
 // 5 s of rest and ends with at least 12 s of it. Scenarios longer than `samples` are left out.
 std::vector<Scenario> standard_scenarios(double rate, std::size_t samples);
 
+// Signal retention: slow rates near the noise level, which a per-sample gate cannot see, at
+// `rate` Hz with `sigma` the std of the prior (deg/s). Constant rates of 0.5, 1, 2, 4 and 20
+// sigma for 5,000 samples; a ramp from 0 to 4 sigma over 20 s; sinusoids of 1 and 4 sigma at
+// 0.01 Hz (one period), 0.1 Hz (two) and 1 Hz (ten). Each starts with 5 s of rest and ends with
+// 12 s of it; those longer than `samples` are left out.
+std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t samples);
+
+// The output of a compensator on the noise alone (no motion added), for retention: what the
+// output would have been without the added rate. `samples` after the prior window.
+std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,
+                                   std::size_t samples);
+
 struct Result {
   std::string scenario;
   double rmse_raw = 0, rmse_comp = 0;  // deg/s, over the motion
@@ -59,12 +72,23 @@ struct Result {
   double resume_s = 0;                 // end of a motion to the first sample not passed through
   double peak_ratio = 0;               // max |e| / max |truth| during the motions
   std::uint64_t motion_samples = 0;    // judged as motion by the filter (adaptive: motion)
+  // With an output on rest given (output_on_rest()), over [the first motion's start, the last
+  // one's end + 2 s): sum(out - out_rest) / sum(truth), the share of the added angle kept; for
+  // a sinusoid, whose integral is 0, the share of its amplitude kept, sum((out - out_rest)
+  // truth) / sum(truth^2) over its periods. NaN without an output on rest.
+  double retention = std::numeric_limits<double>::quiet_NaN();
+  // std(output) / std(raw) over the rest before the first motion, and from 2 s after the last.
+  double rest_ratio_before = 0, rest_ratio_after = 0;
+  // From the first motion's start to the first sample the filter judges as motion (s); NaN
+  // when it judges none in the motion (or has no rule that judges).
+  double detect_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Runs one scenario: noise[0, n_min) is the prior, noise[n_min + k] + truth[k] the input.
 // `output`, when given, receives the whole output (prior included). Throws driftflow::Error
 // when the noise is shorter than n_min + the scenario.
 Result evaluate(const Scenario& s, std::span<const double> noise, const CompensatorOptions& o,
-                double rate, std::vector<double>* output = nullptr);
+                double rate, std::vector<double>* output = nullptr,
+                std::span<const double> out_rest = {});
 
 }  // namespace driftflow::motion
