@@ -14,6 +14,7 @@ target_sources(driftflow PRIVATE
   cc_estimate/cc_estimate.cpp
   neighbours/neighbour_model.cpp
   akf/akf_psr.cpp
+  akf/rest_level.cpp
   ar1_kf/ar1_kalman.cpp
   compensator/compensator.cpp
   compensator/c_api.cpp

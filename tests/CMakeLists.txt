@@ -29,6 +29,7 @@ add_executable(driftflow_tests
   test_faults_input.cpp
   test_usability.cpp
   test_docs.cpp
+  test_rest_level.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

@@ -140,6 +140,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/doc-outputs.sh",
        "ctest: docs: every printed output is what its command prints now"},
       {"bash scripts/build.sh", "script: scripts/test.sh"},
+      {"bash scripts/retention.sh",
+       "ctest: docs: every printed output is what its command prints now"},
       // Minutes each: they run in the suite with fewer rows or iterations, the same code.
       {"build/apps/bench/driftflow_bench",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
@@ -181,7 +183,7 @@ const std::map<std::string, Expected>& expected_failures() {
 
 // A folder laid out as the repository's top for the commands: a copy of pipelines/ (so that
 // what a pipeline writes beside itself stays here), the tool as build/driftflow and first on
-// PATH, and empty docs/ and out/.
+// PATH, the repository's scripts/, and an empty docs/.
 std::string layout() {
   const std::string dir = test::temp_dir("docs-layout");
   fs::copy(test::repo("pipelines"), dir + "/pipelines", fs::copy_options::recursive);
@@ -189,6 +191,7 @@ std::string layout() {
   fs::create_directories(dir + "/build");
   fs::create_directories(dir + "/docs");
   fs::create_symlink(test::cli(), dir + "/build/driftflow");
+  fs::create_directory_symlink(test::repo("scripts"), dir + "/scripts");
   return dir;
 }
 
@@ -198,9 +201,11 @@ struct Shell {
 };
 Shell shell(const std::string& dir, const std::string& cmd) {
   const std::string o = dir + "/.stdout", e = dir + "/.stderr";
-  const std::string line = "cd '" + dir + "' && PATH='" + dir + "/build':\"$PATH\" bash -c '" +
-                           std::regex_replace(cmd, std::regex("'"), "'\\''") + "' </dev/null >'" +
-                           o + "' 2>'" + e + "'";
+  const auto shared = test::shared_dir();
+  const std::string env = shared ? "DRIFTFLOW_SHARED='" + *shared + "' " : "";
+  const std::string line =
+      "cd '" + dir + "' && " + env + "PATH='" + dir + "/build':\"$PATH\" bash -c '" +
+      std::regex_replace(cmd, std::regex("'"), "'\\''") + "' </dev/null >'" + o + "' 2>'" + e + "'";
   const int rc = std::system(line.c_str());
   Shell r{WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, test::read_file(o), test::read_file(e)};
   fs::remove(o);
@@ -347,7 +352,9 @@ TEST_CASE("docs: every printed output is what its command prints now") {
       for (std::size_t k = i + 2; k < lines.size() && lines[k] != "```"; ++k) {
         shown += lines[k] + "\n";
       }
-      const auto run = with_shared(cmd);
+      // A script may read the shared data set: without it, its output is not the one shown.
+      const bool script = cmd.rfind("bash scripts/", 0) == 0;
+      const auto run = script && !test::shared_dir() ? std::nullopt : with_shared(cmd);
       if (!run) {
         MESSAGE("not checked, the shared data set is absent: " << cmd);
         continue;

@@ -40,6 +40,7 @@ void add_compensator_flags(ParamFlags& f, CLI::App& app) {
   f.add(app, akf_params::r_bound);
   f.add(app, akf_params::motion_gate);
   f.add(app, akf_params::rest_hold);
+  f.add(app, akf_params::min_rate);
 }
 
 // The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
@@ -64,7 +65,8 @@ constexpr const ParamSpec* kAkfOnly[] = {&neighbour_params::n_max,
                                          &akf_params::b,
                                          &akf_params::r_bound,
                                          &akf_params::motion_gate,
-                                         &akf_params::rest_hold};
+                                         &akf_params::rest_hold,
+                                         &akf_params::min_rate};
 
 CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
@@ -92,6 +94,7 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   o.r_bound = f.number(akf_params::r_bound);
   o.motion_gate = f.number(akf_params::motion_gate);
   o.rest_hold = f.integer(akf_params::rest_hold);
+  o.min_rate = f.number(akf_params::min_rate);
   // The cross-field rules, with the flags' names.
   if (o.method == Method::ar1_kf) {
     for (const ParamSpec* p : kAkfOnly) {

@@ -52,11 +52,14 @@ enum class Transition { paper, local_linear };
 // none: fixed Q and R (reproduction). sage_husa: fading-memory estimate of R from the
 // innovations, kept symmetric positive definite. motion: fixed Q and R at rest, and a sample the
 // rest model cannot explain is motion and passes through (docs/MOTION.md).
-enum class Adaptive { none, sage_husa, motion };
+// rest_level: the rest level at rest and the measurement, drift removed, while a rotation is
+// detected, per sample or by its persistence (include/driftflow/rest_level.hpp).
+enum class Adaptive { none, sage_husa, motion, rest_level };
 
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
-inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa", "motion"};
+inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa", "motion",
+                                                        "rest_level"};
 inline constexpr ParamSpec transition{
     "transition",
     ParamType::choice,
@@ -74,8 +77,8 @@ inline constexpr ParamSpec adaptive{
     0,
     2,
     adaptive_choices,
-    "motion (compensate at rest, let motion through), none (fixed Q, R: the paper), or "
-    "sage_husa (adapt R)"};
+    "motion (compensate at rest, let motion through), none (fixed Q, R: the paper), "
+    "sage_husa (adapt R), or rest_level (the rest level at rest; keeps every rotation it detects)"};
 inline constexpr ParamSpec q{"q",
                              ParamType::real,
                              "normalised^2",
@@ -137,8 +140,20 @@ inline constexpr ParamSpec rest_hold{
     "samples",   1,
     1e6,         10,
     {},          "motion: samples in a row at the rest level before compensation resumes"};
+inline constexpr ParamSpec min_rate{
+    "min_rate",
+    ParamType::real,
+    "lane units",
+    0,
+    1e12,
+    0,
+    {},
+    "rest_level: a persistent rate of at least this is rotation, slower change is bias drift",
+    true,
+    0,
+    "half the prior's std"};
 inline constexpr const ParamSpec* all[] = {
-    &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold};
+    &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold, &min_rate};
 }  // namespace akf_params
 
 struct AkfPsrOptions {
@@ -158,7 +173,10 @@ struct AkfPsrOptions {
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
+  double min_rate = 0;  // rest_level, in normalised units; 0: half the prior's std
 };
+
+class RestLevel;
 
 class AkfPsr {
  public:
@@ -204,6 +222,7 @@ class AkfPsr {
  private:
   AkfPsrOptions options_;
   std::unique_ptr<Impl> impl_;
+  std::unique_ptr<RestLevel> rest_;  // adaptive: rest_level
 };
 
 }  // namespace driftflow

@@ -84,6 +84,7 @@ struct CompensatorOptions {
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
+  double min_rate = param_default<double>(akf_params::min_rate);  // lane units
 };
 
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,

@@ -12,6 +12,7 @@
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/rest_level.hpp>
 
 #include "spd_solve.hpp"
 
@@ -316,6 +317,12 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
   if (o.r < 0) o.r = fit.variance;
   if (o.q < 0) o.q = fit.w;
   if (o.p0 < 0) o.p0 = o.r;
+  if (o.adaptive == Adaptive::rest_level) {
+    if (!(o.min_rate >= 0)) throw Error("min_rate must be 0 (half the prior's std) or positive");
+    rest_ = std::make_unique<RestLevel>(
+        prior,
+        RestLevelOptions{.r = o.r, .phi = fit.phi, .min_rate = o.min_rate, .gate = o.motion_gate});
+  }
   check_param(akf_params::r, o.r);
   check_param(akf_params::q, o.q);
   check_param(akf_params::p0, o.p0);
@@ -356,22 +363,22 @@ AkfPsr::AkfPsr(AkfPsr&&) noexcept = default;
 AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 
 double AkfPsr::update(double z) {
-  return impl_->update(z);
+  return rest_ ? rest_->update(z) : impl_->update(z);
 }
 double AkfPsr::predict_only() {
-  return impl_->predict_only();
+  return rest_ ? rest_->missing() : impl_->predict_only();
 }
 double AkfPsr::r_now() const {
   return impl_->r_now();
 }
 std::uint64_t AkfPsr::motion_samples() const {
-  return impl_->motion_samples;
+  return rest_ ? rest_->motion_samples() : impl_->motion_samples;
 }
 std::uint64_t AkfPsr::motion_episodes() const {
-  return impl_->motion_episodes;
+  return rest_ ? rest_->motion_episodes() : impl_->motion_episodes;
 }
 bool AkfPsr::moving() const {
-  return impl_->moving;
+  return rest_ ? rest_->moving() : impl_->moving;
 }
 Eigen::MatrixXd AkfPsr::measurement_covariance() const {
   return impl_->r_matrix();

@@ -38,10 +38,14 @@ void AkfStage::fit(LaneModel& model) {
   a.r_bound = options_.r_bound;
   a.motion_gate = options_.motion_gate;
   a.rest_hold = options_.rest_hold;
+  // min_rate is given in the lane's units: the filter works on normalised values.
+  a.min_rate = options_.min_rate / (model.normaliser ? model.normaliser->scale() : 1.0);
   // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
-  if (a.adaptive == Adaptive::motion && model.clip && model.clip->apply_to() == ClipApply::stream) {
+  if ((a.adaptive == Adaptive::motion || a.adaptive == Adaptive::rest_level) && model.clip &&
+      model.clip->apply_to() == ClipApply::stream) {
     throw Error(
-        "adaptive: motion lets motion through, but outlier_clip with apply: stream caps every "
+        "adaptive: " + std::string(choice_name(akf_params::adaptive, a.adaptive)) +
+        " lets motion through, but outlier_clip with apply: stream caps every "
         "sample at k_sigma of the resting prior; use apply: prior (or adaptive: none for the "
         "paper's experiment)");
   }
@@ -102,6 +106,7 @@ void builtin::register_akf(Registry& r) {
     o.r_bound = v.number(akf_params::r_bound);
     o.motion_gate = v.number(akf_params::motion_gate);
     o.rest_hold = v.integer(akf_params::rest_hold);
+    o.min_rate = v.number(akf_params::min_rate);
     return std::make_unique<AkfStage>(o);
   };
   r.add(std::move(t));

@@ -28,12 +28,14 @@ void validate(const CompensatorOptions& o) {
   check_param(akf_params::r_bound, o.r_bound);
   check_param(akf_params::motion_gate, o.motion_gate);
   check_param(akf_params::rest_hold, o.rest_hold);
-  if (o.method == Method::akf_psr && o.adaptive == Adaptive::motion &&
+  check_param(akf_params::min_rate, o.min_rate);
+  if (o.method == Method::akf_psr &&
+      (o.adaptive == Adaptive::motion || o.adaptive == Adaptive::rest_level) &&
       o.clip_apply == ClipApply::stream) {
-    throw Error(
-        "adaptive = motion lets motion through, but clip_apply = stream caps every sample at "
-        "k_sigma of the resting prior; use clip_apply = prior (or adaptive = none for the "
-        "paper's experiment)");
+    throw Error("adaptive = " + std::string(choice_name(akf_params::adaptive, o.adaptive)) +
+                " lets motion through, but clip_apply = stream caps every sample at "
+                "k_sigma of the resting prior; use clip_apply = prior (or adaptive = none for the "
+                "paper's experiment)");
   }
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("n_max = " + std::to_string(o.n_max) +
@@ -108,6 +110,7 @@ std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
   akf.set(akf_params::r_bound, o.r_bound);
   akf.set(akf_params::motion_gate, o.motion_gate);
   akf.set(akf_params::rest_hold, o.rest_hold);
+  akf.set(akf_params::min_rate, o.min_rate);
   return stages;
 }
 

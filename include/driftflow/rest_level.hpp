@@ -1,0 +1,76 @@
+// adaptive: rest_level, a rule that keeps every rotation it can detect and outputs the rest
+// level at rest (docs/MOTION.md, "The rest-level rule"). In normalised units, per lane.
+//
+// A gyro at rest measures its bias plus noise; the best estimate of a constant rate there is the
+// bias itself, not a smoothed copy of the noise. So at rest the output is the prior's mean m0
+// (the bias the user knows), while the rule tracks the bias b in-run; while the lane is judged
+// moving the output is the measurement with the in-run drift taken out, z - (b - m0).
+//
+// Motion is judged by two tests on e = z - b, in units of the prior's noise:
+//   a sample beyond the gate (e^2 > gate r): a fast motion, at once;
+//   a two-sided CUSUM on e (Page 1954): S+ = max(0, S+ + e/s - k), S- = max(0, S- - e/s - k),
+//   motion when either exceeds h. It sees a persistent offset that no single sample shows:
+//   k = min_rate / (2 s), half the smallest rate that counts as rotation, and h from k for an
+//   average run length at rest of 20,000 samples per side (Siegmund's approximation). s is the
+//   long-run std of the noise, sqrt(r (1 + phi) / (1 - phi)) with phi the prior's AR(1)
+//   coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a rate.
+// The lane rests again when the last W = ceil((3 / k)^2) inputs are all inside the gate and their
+// mean is within k s of b (the mean's own std is k s / 3). At rest, b follows z with the memory
+// of a quarter of the prior (at least 100 samples): in-run bias drift slower than that is
+// re-estimated in every rest period.
+//
+// From the gyro alone a bias that drifts and a slow rotation look alike: min_rate says which is
+// which. A persistent offset of at least min_rate is rotation (kept); slower changes at rest are
+// followed as bias (removed).
+//
+// Threading: one lane's, from one thread at a time. Lifetime: owns its state; copyable.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace driftflow {
+
+struct RestLevelOptions {
+  double r = 0;         // the measurement noise variance of the normalised prior (> 0)
+  double phi = 0;       // the prior's AR(1) coefficient
+  double min_rate = 0;  // normalised; 0: half the prior's std, 0.5 sqrt(r)
+  double gate = 16;     // the per-sample gate, in variances (16 = 4 sigma)
+  double arl0 = 20000;  // the CUSUM's average run length at rest, per side (samples)
+};
+
+class RestLevel {
+ public:
+  // `prior`: the normalised prior window. Throws driftflow::Error for r <= 0 or an empty prior.
+  RestLevel(std::span<const double> prior, const RestLevelOptions& o);
+
+  double update(double z);
+  // A missing measurement: the rest level at rest, the last output while moving.
+  double missing();
+
+  bool moving() const { return moving_; }
+  std::uint64_t motion_samples() const { return motion_samples_; }
+  std::uint64_t motion_episodes() const { return motion_episodes_; }
+  double bias() const { return bias_; }  // the in-run bias estimate (normalised)
+  double k() const { return k_; }        // the CUSUM's reference, in long-run stds
+  double h() const { return h_; }        // its threshold
+  std::size_t window() const { return window_.size(); }
+
+  // Siegmund's approximation of a one-sided CUSUM's average run length with reference k and
+  // threshold h (both in stds) on unit normal noise with mean `shift`.
+  static double arl(double k, double h, double shift);
+
+ private:
+  double m0_ = 0, bias_ = 0, s_ = 1, sigma_ = 1, k_ = 0.25, h_ = 10, gate_ = 16;
+  double memory_ = 100;
+  double s_pos_ = 0, s_neg_ = 0;
+  bool moving_ = false;
+  double last_out_ = 0;
+  std::vector<double> window_;  // the last W inputs, a ring
+  std::size_t window_n_ = 0, window_next_ = 0, since_motion_ = 0;
+  double window_sum_ = 0;
+  std::uint64_t motion_samples_ = 0, motion_episodes_ = 0;
+};
+
+}  // namespace driftflow

@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# The retention of constant slow rates (0.5, 1, 2, 4 and 20 sigma for 5,000 samples) on every
+# axis of every static recording: the shipped MPU-6050, and from the shared data set beside the
+# checkout (when present) the ADIS16405 imu1 and imu2 (first 40,000 rows) and three Memsense
+# MS-IMU3025 recordings. Extra arguments go to `driftflow motion` (the settings to judge, e.g.
+# --adaptive rest_level); the table gives the chosen settings' "kept" column, then the mean over
+# each recording's axes. docs/MOTION.md shows its output.
+#
+#   bash scripts/retention.sh [driftflow motion options]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tool=${DRIFTFLOW_TOOL:-build/driftflow}
+[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
+shared=${DRIFTFLOW_SHARED:-../shared}/data
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+printf '%-34s %7s %7s %7s %7s %7s\n' "recording, axis" "0.5 sd" "1 sd" "2 sd" "4 sd" "20 sd"
+# One recording: its file, a label, the columns, then options for all its axes.
+recording() {
+  local file=$1 label=$2 columns=$3
+  shift 3
+  local sums="0 0 0 0 0" n=0
+  for c in $columns; do
+    local kept
+    kept=$("$tool" motion "$file" --column "$c" --scenarios retention "$@" 2>/dev/null |
+      awk '/^constant (0.5|1|2|4|20) sigma/ { v = $(NF - 9); sub(/%/, "", v); printf "%s ", v }')
+    [ -n "$kept" ] || { echo "retention: $file $c gave no table" >&2; exit 1; }
+    # shellcheck disable=SC2086
+    printf '%-34s %6s%% %6s%% %6s%% %6s%% %6s%%\n' "$label, $c" $kept
+    sums=$(echo "$sums $kept" | awk '{ for (i = 1; i <= 5; i++) printf "%s ", $i + $(i + 5) }')
+    n=$((n + 1))
+  done
+  # shellcheck disable=SC2086
+  echo "$sums" | awk -v n="$n" -v l="$label, mean" \
+    '{ printf "%-34s %6.1f%% %6.1f%% %6.1f%% %6.1f%% %6.1f%%\n", l, $1/n, $2/n, $3/n, $4/n, $5/n }'
+}
+recording pipelines/data/mpu6050_static_test.csv "MPU-6050 (shipped)" "gx_lsb gy_lsb gz_lsb" \
+  --scale 131 --n-min 2000 "$@"
+for i in 1 2; do
+  adis="$shared/adis16405_smac_imudata/adis16405_imu${i}_static_first320000.csv"
+  [ -f "$adis" ] || continue
+  head -n 40001 "$adis" >"$work/adis$i.csv"
+  recording "$work/adis$i.csv" "ADIS16405 imu$i" "gx_dps gy_dps gz_dps" "$@"
+done
+for r in 00 04 08; do
+  mem="$shared/memsense_ansfl_rapidgyrocal/memsense_test_rec$r.csv"
+  [ -f "$mem" ] || continue
+  recording "$mem" "Memsense MS-IMU3025 rec$r" "ch0_dps ch1_dps ch2_dps" --n-min 2000 "$@"
+done

@@ -1,0 +1,76 @@
+// adaptive: rest_level (include/driftflow/rest_level.hpp): the rest level at rest, a persistent
+// offset found by its CUSUM, the measurement with the drift removed while moving.
+#include <cmath>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <driftflow/error.hpp>
+#include <driftflow/rest_level.hpp>
+
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+std::vector<double> white(std::size_t n, double sd, std::uint64_t seed) {
+  test::Noise noise(seed);
+  std::vector<double> x(n);
+  for (double& v : x) v = sd * noise.normal();
+  return x;
+}
+
+}  // namespace
+
+TEST_CASE("rest_level: the CUSUM threshold gives the run length at rest asked for") {
+  const auto prior = white(2000, 0.1, 3);
+  const RestLevel rl(prior, {.r = 0.01});
+  CHECK(rl.k() == doctest::Approx(0.25));  // min_rate 0.5 sigma: k = half of it
+  // Siegmund's approximation, evaluated at the threshold found, is the run length asked for.
+  CHECK(RestLevel::arl(rl.k(), rl.h(), 0) == doctest::Approx(20000).epsilon(1e-6));
+  // A shift of 1 sigma is found within about 20 samples on average.
+  CHECK(RestLevel::arl(rl.k(), rl.h(), 1) < 25);
+  CHECK(rl.window() == 144);  // (3 / k)^2
+  CHECK_THROWS_AS(RestLevel(prior, {.r = 0}), Error);
+}
+
+TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms are rare") {
+  const auto prior = white(2000, 0.1, 5);
+  double m0 = 0;  // the mean of the prior, as its definition sums it
+  for (double v : prior) m0 += v;
+  m0 /= 2000;
+  RestLevel rl(prior, {.r = 0.01});
+  const auto rest = white(40000, 0.1, 6);
+  std::size_t flat = 0;
+  for (double z : rest) flat += rl.update(z) == m0 ? 1 : 0;
+  // Two one-sided tests of 20,000 samples each: about 4 false alarms in 40,000 samples, each
+  // passing about a window (144 samples) on.
+  CHECK(rl.motion_episodes() <= 10);
+  CHECK(flat >= 40000 - 10 * 400);
+  CHECK(flat + rl.motion_samples() == 40000);
+}
+
+TEST_CASE("rest_level: a persistent offset of one sigma is found and kept, drift removed") {
+  const auto prior = white(2000, 0.1, 7);
+  double m0 = 0;  // the mean of the prior, as its definition sums it
+  for (double v : prior) m0 += v;
+  m0 /= 2000;
+  RestLevel rl(prior, {.r = 0.01});
+  auto z = white(8000, 0.1, 8);
+  for (std::size_t k = 500; k < 5500; ++k) z[k] += 0.1;  // 1 sigma, no single sample shows it
+  std::size_t found = 0, rested = 0;
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    const double out = rl.update(z[k]);
+    if (k >= 500 && k < 5500 && rl.moving()) {
+      if (!found) found = k;
+      CHECK(out == doctest::Approx(z[k] - (rl.bias() - m0)));  // the input, drift removed
+    }
+    if (k >= 5500 && !rested && !rl.moving()) rested = k;
+  }
+  REQUIRE(found > 0);
+  CHECK(found - 500 < 100);
+  REQUIRE(rested > 0);
+  CHECK(rested - 5500 <= rl.window() + 50);  // at rest again a window after the offset ends
+  CHECK(rl.motion_episodes() <= 3);
+}
