@@ -21,6 +21,14 @@ std::vector<double> white(std::size_t n, double sd, std::uint64_t seed) {
   return x;
 }
 
+// The mean of the prior, summed in order as the rule's definition sums it (so that the rest
+// level compares equal).
+double mean_as_summed(const std::vector<double>& x) {
+  double sum = 0;
+  for (double v : x) sum += v;
+  return sum / static_cast<double>(x.size());
+}
+
 }  // namespace
 
 TEST_CASE("rest_level: the CUSUM threshold gives the run length at rest asked for") {
@@ -37,9 +45,7 @@ TEST_CASE("rest_level: the CUSUM threshold gives the run length at rest asked fo
 
 TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms are rare") {
   const auto prior = white(2000, 0.1, 5);
-  double m0 = 0;  // the mean of the prior, as its definition sums it
-  for (double v : prior) m0 += v;
-  m0 /= 2000;
+  const double m0 = mean_as_summed(prior);
   RestLevel rl(prior, {.r = 0.01});
   const auto rest = white(40000, 0.1, 6);
   std::size_t flat = 0;
@@ -53,9 +59,7 @@ TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms 
 
 TEST_CASE("rest_level: a persistent offset of one sigma is found and kept, drift removed") {
   const auto prior = white(2000, 0.1, 7);
-  double m0 = 0;  // the mean of the prior, as its definition sums it
-  for (double v : prior) m0 += v;
-  m0 /= 2000;
+  const double m0 = mean_as_summed(prior);
   RestLevel rl(prior, {.r = 0.01});
   auto z = white(8000, 0.1, 8);
   for (std::size_t k = 500; k < 5500; ++k) z[k] += 0.1;  // 1 sigma, no single sample shows it
