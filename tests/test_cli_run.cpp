@@ -394,7 +394,13 @@ sinks: [{type: csv, path: out.csv}]
   const double waited =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count();
   MESSAGE("stopped " << waited << " s after Ctrl-C (the estimate alone takes about 20 s)");
+#ifdef DRIFTFLOW_SANITIZED
+  // Under the sanitizers the estimate alone takes minutes, and the stop itself is slower too
+  // (5.3 s once under ThreadSanitizer on a loaded machine).
+  CHECK(waited < 20);
+#else
   CHECK(waited < 5);
+#endif
 }
 
 TEST_CASE("run: Ctrl-C while a file source waits on a pipe") {

@@ -474,7 +474,9 @@ TEST_CASE("serial: without a time stamp, the rate is the receive times' (no rate
   REQUIRE(p.wait_or_kill(120) == 0);
   const auto t = receive_times(dir + "/out/serial-example/imu7.csv");
   REQUIRE(t.size() >= 999);  // the first line may be dropped: it may have begun before the open
-  CHECK(t.back() - t.front() >= 1.5);  // fed over 1.9 s
+  // Fed over 1.9 s; a tool slow to start (a sanitizer, a loaded machine) reads the first
+  // lines late, in one read, so only the most of it.
+  CHECK(t.back() - t.front() >= 1.0);
   const double dt = report_of(dir)["lanes"]["imu7.gx"]["allan"]["dt_s"].get<double>();
   CHECK(dt == doctest::Approx(0.002).epsilon(0.3));
 }
