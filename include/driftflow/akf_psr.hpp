@@ -55,6 +55,10 @@ enum class Transition { paper, local_linear };
 // rest_level: the rest level at rest and the measurement, drift removed, while a rotation is
 // detected, per sample or by its persistence (include/driftflow/rest_level.hpp).
 enum class Adaptive { none, sage_husa, motion, rest_level };
+// The rules that let motion through the filter (and so cannot run behind a stream clip).
+constexpr bool lets_motion_through(Adaptive a) {
+  return a == Adaptive::motion || a == Adaptive::rest_level;
+}
 
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};

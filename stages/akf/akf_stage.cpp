@@ -41,7 +41,7 @@ void AkfStage::fit(LaneModel& model) {
   // min_rate is given in the lane's units: the filter works on normalised values.
   a.min_rate = options_.min_rate / (model.normaliser ? model.normaliser->scale() : 1.0);
   // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
-  if ((a.adaptive == Adaptive::motion || a.adaptive == Adaptive::rest_level) && model.clip &&
+  if (lets_motion_through(a.adaptive) && model.clip &&
       model.clip->apply_to() == ClipApply::stream) {
     throw Error(
         "adaptive: " + std::string(choice_name(akf_params::adaptive, a.adaptive)) +

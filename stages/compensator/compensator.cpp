@@ -29,8 +29,7 @@ void validate(const CompensatorOptions& o) {
   check_param(akf_params::motion_gate, o.motion_gate);
   check_param(akf_params::rest_hold, o.rest_hold);
   check_param(akf_params::min_rate, o.min_rate);
-  if (o.method == Method::akf_psr &&
-      (o.adaptive == Adaptive::motion || o.adaptive == Adaptive::rest_level) &&
+  if (o.method == Method::akf_psr && lets_motion_through(o.adaptive) &&
       o.clip_apply == ClipApply::stream) {
     throw Error("adaptive = " + std::string(choice_name(akf_params::adaptive, o.adaptive)) +
                 " lets motion through, but clip_apply = stream caps every sample at "
