@@ -176,6 +176,8 @@ TEST_CASE("run: --set changes values before the check, and its errors name the s
   check_invalid(dir, "", "t_max = 400");
   check_invalid(dir, "--set stages[2].t_max=1", "--set stages[2].t_max: 1 is out of range");
   check_invalid(dir, "--set stages[9].t_max=50", "--set stages[9].t_max: stages has 5 entries");
+  // An index too large for any integer type is refused like any other out-of-range index.
+  check_invalid(dir, "--set stages[99999999999999999999999].t_max=50", "stages has 5 entries");
   check_invalid(dir, "--set prior", "--set prior: expected key.path=value");
   CHECK(test::driftflow("run '" + dir + "/p.yaml' --quiet --set stages[2].t_max=50").status == 0);
 }

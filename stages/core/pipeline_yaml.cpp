@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <fstream>
 #include <glob.h>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -461,7 +462,15 @@ std::string apply_override(YAML::Node root, const std::string& setting) {
       if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) {
         throw PipelineError({"--set " + path + ": '[" + digits + "]' is not an index"});
       }
-      const std::size_t k = std::stoul(digits);
+      // Read by hand, saturating: std::stoul throws out_of_range on 30 digits, and no
+      // sequence has that many entries anyway.
+      std::size_t k = 0;
+      for (const char c : digits) {
+        const std::size_t d = static_cast<std::size_t>(c - '0');
+        k = k > (std::numeric_limits<std::size_t>::max() - d) / 10
+                ? std::numeric_limits<std::size_t>::max()
+                : k * 10 + d;
+      }
       if (!next.IsSequence() || k >= next.size()) {
         throw PipelineError({"--set " + path + ": " + done + " has " +
                              std::to_string(next.IsSequence() ? next.size() : 0) + " entries"});
