@@ -1,6 +1,7 @@
 // adaptive: motion, the default: motion passes through, rest is compensated, the store keeps
 // rest only; and the harness targets on real resting noise with known motion added
 // (stages/report/motion_eval.hpp, docs/MOTION.md).
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <string>
@@ -313,4 +314,160 @@ TEST_CASE("motion: retention of a slow rate, by its definition, on the shipped M
   CHECK(std::isnan(a.detect_s));  // the AR(1) filter judges nothing
   // Without an output on rest there is no retention.
   CHECK(std::isnan(motion::evaluate(c20, x, o, 100).retention));
+}
+
+TEST_CASE("motion: the mixed scenario, by its definition") {
+  const motion::Scenario s = motion::mixed_scenario(100, 0.05);
+  REQUIRE(s.truth.size() == 60000);  // 10 minutes at 100 Hz
+  REQUIRE(s.motions.size() >= 8);
+  // Rest first and last, and between motions 10 to 60 s of it.
+  CHECK(s.motions.front().begin >= 1000);
+  CHECK(s.motions.front().begin <= 6000);
+  CHECK(s.truth.size() - s.motions.back().end >= 1000);
+  for (std::size_t i = 1; i < s.motions.size(); ++i) {
+    const std::size_t gap = s.motions[i].begin - s.motions[i - 1].end;
+    CHECK(gap >= 1000);
+    CHECK(gap <= 6000);
+  }
+  std::size_t turns = 0, slow = 0, sines = 0;
+  for (const motion::Motion& m : s.motions) {
+    double peak = 0, angle = 0;
+    for (std::size_t k = m.begin; k < m.end; ++k) {
+      peak = std::max(peak, std::abs(s.truth[k]));
+      angle += s.truth[k] / 100;
+    }
+    CHECK(m.angle == doctest::Approx(angle));
+    if (m.kind == "turn") {
+      ++turns;
+      CHECK(std::abs(angle) >= 30 - 1e-9);
+      CHECK(std::abs(angle) <= 180 + 1e-9);
+      CHECK(peak <= 200);
+    } else if (m.kind == "constant") {
+      ++slow;
+      CHECK(peak >= 0.05);  // 1 to 4 sigma
+      CHECK(peak <= 0.2);
+    } else {
+      ++sines;
+    }
+  }
+  CHECK(turns >= 2);
+  CHECK(slow >= 2);
+  CHECK(sines >= 4);
+  for (std::size_t k = 0; k < s.truth.size(); ++k) {
+    const bool in = std::any_of(s.motions.begin(), s.motions.end(),
+                                [&](const motion::Motion& m) { return k >= m.begin && k < m.end; });
+    if (!in) REQUIRE(s.truth[k] == 0);
+  }
+  // The same on every call and machine: a fixed seed, no distribution of <random>.
+  CHECK(motion::mixed_scenario(100, 0.05).truth == s.truth);
+}
+
+TEST_CASE("motion: a short recording is extended mirrored, without a jump or a repeat") {
+  const std::vector<double> x = {1, 2, 3, 4};
+  CHECK(motion::extend_by_mirroring(x, 11) == std::vector<double>{1, 2, 3, 4, 3, 2, 1, 2, 3, 4, 3});
+  CHECK(motion::extend_by_mirroring(x, 3) == x);  // long enough already: itself
+}
+
+TEST_CASE("motion: the angle error, by its definition") {
+  motion::Scenario s;
+  s.truth = {0, 1, 2, 0};
+  // The output bias + truth + 0.5: the error grows by 0.5 dt per sample.
+  const std::vector<double> out = {10.5, 11.5, 12.5, 10.5};
+  const motion::AngleError a = motion::angle_error(out, s, 10, 2);
+  CHECK(a.final_deg == doctest::Approx(1.0));
+  CHECK(a.max_deg == doctest::Approx(1.0));
+  CHECK(a.rms_deg == doctest::Approx(std::sqrt((0.0625 + 0.25 + 0.5625 + 1) / 4)));
+}
+
+namespace {
+
+// The mixed scenario on one axis: the RMS angle error of each of the default, rest_level, the
+// paper's filter and the AR(1) baseline, over that of the raw rate minus the prior mean.
+struct AngleRatios {
+  double motion, rest_level, paper, ar1;
+};
+AngleRatios angle_ratios(const std::vector<double>& x, int n_min, double rate) {
+  CompensatorOptions o;
+  o.n_min = n_min;
+  const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
+  const motion::Scenario s = motion::mixed_scenario(rate, sigma);
+  const auto noise =
+      motion::extend_by_mirroring(x, static_cast<std::size_t>(n_min) + s.truth.size());
+  const double bias = mean(std::span<const double>(x).subspan(0, n_min));
+  std::vector<double> raw(s.truth.size());
+  for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
+  const double raw_rms = motion::angle_error(raw, s, bias, rate).rms_deg;
+  const auto ratio = [&](CompensatorOptions c) {
+    std::vector<double> out;
+    motion::evaluate(s, noise, c, rate, &out);
+    const std::span<const double> after(out.data() + n_min, s.truth.size());
+    return motion::angle_error(after, s, bias, rate).rms_deg / raw_rms;
+  };
+  CompensatorOptions rl = o, paper = o, ar1 = o;
+  rl.adaptive = Adaptive::rest_level;
+  paper.adaptive = Adaptive::none;
+  ar1.method = Method::ar1_kf;
+  return {ratio(o), ratio(rl), ratio(paper), ratio(ar1)};
+}
+
+// Item 6's targets for one recording's axes: the mean at most 0.5 of raw's, no axis above 0.7,
+// and each axis below the paper's filter and the AR(1) baseline.
+void check_angle_targets(const std::vector<AngleRatios>& axes) {
+  double sum = 0;
+  for (const AngleRatios& a : axes) {
+    sum += a.rest_level;
+    CHECK(a.rest_level <= 0.7);
+    CHECK(a.rest_level < a.paper);
+    CHECK(a.rest_level < a.ar1);
+  }
+  CHECK(sum / static_cast<double>(axes.size()) <= 0.5);
+}
+
+}  // namespace
+
+TEST_CASE(
+    "motion: the integrated angle of the mixed scenario, rest_level against the others, "
+    "on the shipped MPU-6050") {
+  // docs/MOTION.md, "The angle a user integrates": rest_level meets the targets on every axis;
+  // the default (adaptive: motion) does not (0.70, 1.39, 0.73 of raw's), which is why it will
+  // not stay the default.
+  std::vector<AngleRatios> axes;
+  for (const char* c : {"gx_lsb", "gy_lsb", "gz_lsb"}) {
+    auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), c);
+    for (double& v : x) v /= 131;
+    axes.push_back(angle_ratios(x, 2000, 100));
+    CAPTURE(c);
+    CHECK(axes.back().motion > 0.6);  // the smoothed copy of the noise: not below 0.5 of raw's
+  }
+  check_angle_targets(axes);
+}
+
+TEST_CASE(
+    "motion: the integrated angle of the mixed scenario on the ADIS16405 and Memsense "
+    "recordings") {
+  if (!test::need_shared(
+          "the ADIS16405 and Memsense recordings (their licences forbid shipping them)"))
+    return;
+  const std::string data = *test::shared_dir() + "/data/";
+  for (int i : {1, 2}) {
+    std::vector<AngleRatios> axes;
+    for (const char* c : {"gx_dps", "gy_dps", "gz_dps"}) {
+      const auto x = test::read_column(data + "adis16405_smac_imudata/adis16405_imu" +
+                                           std::to_string(i) + "_static_first320000.csv",
+                                       c, 70000);
+      axes.push_back(angle_ratios(x, 5000, 100));
+    }
+    CAPTURE(i);
+    check_angle_targets(axes);
+  }
+  for (const char* r : {"00", "04", "08"}) {
+    std::vector<AngleRatios> axes;
+    for (const char* c : {"ch0_dps", "ch1_dps", "ch2_dps"}) {
+      const auto x = test::read_column(
+          data + "memsense_ansfl_rapidgyrocal/memsense_test_rec" + std::string(r) + ".csv", c);
+      axes.push_back(angle_ratios(x, 2000, 250));
+    }
+    CAPTURE(r);
+    check_angle_targets(axes);
+  }
 }

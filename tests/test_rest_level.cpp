@@ -78,3 +78,24 @@ TEST_CASE("rest_level: a persistent offset of one sigma is found and kept, drift
   CHECK(rested - 5500 <= rl.window() + 50);  // at rest again a window after the offset ends
   CHECK(rl.motion_episodes() <= 3);
 }
+
+TEST_CASE("rest_level: the motion's onset, before the alarm, is not taken as bias") {
+  // The CUSUM needs some samples to see a half-sigma offset; the bias must not follow the
+  // offset meanwhile. At the alarm it goes back to its value when the sum was last 0, so it
+  // moves far less than a bias that followed every sample before the alarm (memory: the
+  // prior's length).
+  const auto prior = white(2000, 0.1, 9);
+  RestLevel rl(prior, {.r = 0.01});
+  auto z = white(3000, 0.1, 10);
+  for (std::size_t k = 300; k < z.size(); ++k) z[k] += 0.05;
+  double before = 0, followed = 0;
+  std::size_t k = 0;
+  for (; k < z.size() && !rl.moving(); ++k) {
+    if (k == 300) before = followed = rl.bias();
+    if (k >= 300) followed += (z[k] - followed) / 2000;
+    rl.update(z[k]);
+  }
+  REQUIRE(rl.moving());
+  REQUIRE(k > 310);  // not a false alarm before the offset, and not at once
+  CHECK(std::abs(rl.bias() - before) < 0.25 * std::abs(followed - before));
+}

@@ -114,6 +114,82 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
                "detect: until the first sample judged as motion.\n";
 }
 
+// The angle a user integrates, against truth (motion::mixed_scenario): for the chosen
+// settings, the paper's filter and the AR(1) baseline (`settings`, in that order) beside the
+// raw rate minus the prior's mean. With `panels`, adds the angle error over time.
+void print_mixed(std::span<const double> x, double rate, double sigma,
+                 const std::vector<CompensatorOptions>& settings, const std::string& chosen_label,
+                 bool after_table, nlohmann::json& j, std::vector<plot::Panel>* panels) {
+  const std::size_t n_min = static_cast<std::size_t>(settings.front().n_min);
+  const motion::Scenario s = motion::mixed_scenario(rate, sigma);
+  const std::vector<double> noise = motion::extend_by_mirroring(x, n_min + s.truth.size());
+  const bool mirrored = x.size() < noise.size();
+  const double bias = mean(x.subspan(0, n_min));
+  std::size_t turns = 0, slow = 0, sines = 0;
+  for (const motion::Motion& m : s.motions) {
+    (m.kind == "turn" ? turns : m.kind == "constant" ? slow : sines) += 1;
+  }
+  std::cout << (after_table ? "\n" : "") << "The integrated angle against truth: "
+            << fmt(static_cast<double>(s.truth.size()) / rate / 60, 3) << " min of rest with "
+            << turns << " turns, " << slow << " slow rates and " << sines
+            << " sinusoids added (motion::mixed_scenario)"
+            << (mirrored ? "; the recording is shorter, so its noise is reused, mirrored" : "")
+            << "\n";
+  std::vector<double> raw(s.truth.size());
+  for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
+  const motion::AngleError a_raw = motion::angle_error(raw, s, bias, rate);
+  const char* keys[] = {"chosen", "paper", "ar1_kf"};
+  const char* labels[] = {"", "paper (none)", "AR(1) KF"};
+  const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c"};
+  Table t({"output", "angle error at end (deg)", "rms angle error (deg)", "max (deg)",
+           "rms / raw's", "rest ratio"});
+  t.add({"raw - prior mean", fmt(a_raw.final_deg, 4), fmt(a_raw.rms_deg, 4), fmt(a_raw.max_deg, 4),
+         "1", "1"});
+  nlohmann::json o;
+  o["scenario"] = s.name;
+  o["seconds"] = static_cast<double>(s.truth.size()) / rate;
+  o["noise_mirrored"] = mirrored;
+  o["raw"] = {
+      {"final_deg", a_raw.final_deg}, {"rms_deg", a_raw.rms_deg}, {"max_deg", a_raw.max_deg}};
+  plot::Panel p = panel("integrated angle error against truth, mixed scenario", "time (s)", "deg");
+  const std::size_t step = std::max<std::size_t>(1, s.truth.size() / 2000);
+  const auto add_series = [&](const std::string& label, const std::string& color,
+                              std::span<const double> out) {
+    plot::Series sr = series(label, color);
+    double e = 0;
+    for (std::size_t k = 0; k < s.truth.size(); ++k) {
+      e += (out[k] - bias - s.truth[k]) / rate;
+      if (k % step) continue;
+      sr.x.push_back(static_cast<double>(k) / rate);
+      sr.y.push_back(e);
+    }
+    p.series.push_back(std::move(sr));
+  };
+  add_series("raw - prior mean", "#999999", raw);
+  for (std::size_t i = 0; i < settings.size(); ++i) {
+    std::vector<double> out;
+    const motion::Result r = motion::evaluate(s, noise, settings[i], rate, &out);
+    const std::span<const double> after(out.data() + n_min, s.truth.size());
+    const motion::AngleError a = motion::angle_error(after, s, bias, rate);
+    const double rel = a_raw.rms_deg > 0 ? a.rms_deg / a_raw.rms_deg : NAN;
+    const std::string label = i == 0 ? chosen_label : labels[i];
+    t.add({label, fmt(a.final_deg, 4), fmt(a.rms_deg, 4), fmt(a.max_deg, 4), fmt(rel, 3),
+           fmt(r.rest_ratio, 3)});
+    o[keys[i]] = {{"final_deg", a.final_deg},   {"rms_deg", a.rms_deg},
+                  {"max_deg", a.max_deg},       {"rms_over_raw", rel},
+                  {"rest_ratio", r.rest_ratio}, {"motion_samples", r.motion_samples}};
+    add_series(label, colors[i], after);
+  }
+  j["mixed"] = o;
+  if (panels) panels->push_back(std::move(p));
+  std::cout << t.str()
+            << "\nangle error: the sum of (output - prior mean - true rate) dt from the end of the "
+               "prior window; rms over the whole scenario; rms / raw's: against the raw rate "
+               "minus the prior mean, which keeps every rotation and all of the drift; rest "
+               "ratio: output/raw std at rest, which a rule that outputs the rest level drives "
+               "to 0 and which then says nothing of drift.\n";
+}
+
 }  // namespace
 
 void MotionCommand::setup(CLI::App& app) {
@@ -145,8 +221,9 @@ void MotionCommand::setup(CLI::App& app) {
   app.add_flag("--moving", moving_, "the file is a real moving recording, without truth");
   app.add_option("--scenarios", scenarios_,
                  "static recordings: motion (turns, steps, sinusoids), retention (slow rates "
-                 "near the noise) or all; default all")
-      ->check(CLI::IsMember({"motion", "retention", "all"}))
+                 "near the noise), mixed (10 minutes of rest and motion, the integrated angle "
+                 "against truth) or all; default all")
+      ->check(CLI::IsMember({"motion", "retention", "mixed", "all"}))
       ->type_name("CHOICE");
   app.add_option("--start", start_,
                  "leave out the rows before this time (s), so the prior window is a still part")
@@ -193,13 +270,14 @@ int MotionCommand::run() {
   if (!moving_) {
     const std::size_t after_prior = x.size() - n_min;
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
-    const auto scenarios = scenarios_ == "retention"
-                               ? std::vector<motion::Scenario>{}
-                               : motion::standard_scenarios(rate, after_prior);
-    const auto slow = scenarios_ == "motion"
-                          ? std::vector<motion::Scenario>{}
-                          : motion::retention_scenarios(rate, sigma, after_prior);
-    if (scenarios.empty() && slow.empty()) {
+    const bool all = scenarios_ == "all";
+    const auto scenarios = all || scenarios_ == "motion"
+                               ? motion::standard_scenarios(rate, after_prior)
+                               : std::vector<motion::Scenario>{};
+    const auto slow = all || scenarios_ == "retention"
+                          ? motion::retention_scenarios(rate, sigma, after_prior)
+                          : std::vector<motion::Scenario>{};
+    if (scenarios.empty() && slow.empty() && scenarios_ != "mixed") {
       throw Error(file_ + ": " + std::to_string(after_prior) +
                   " samples after the prior window are too few for any scenario (each needs "
                   "about 30 s)");
@@ -288,7 +366,7 @@ int MotionCommand::run() {
       }
     }
     if (scenarios.empty()) {
-      if (scenarios_ != "retention") {
+      if (all || scenarios_ == "motion") {
         std::cout << "No motion scenario fits: each needs about 30 s after the prior window.\n";
       }
     } else {
@@ -301,8 +379,15 @@ int MotionCommand::run() {
                    "that with the stream clip too (the paper's experiment); 'AR(1)': the "
                    "paper's baseline.\n";
     }
-    if (scenarios_ != "motion")
+    if (all || scenarios_ == "retention")
       print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j);
+    if (all || scenarios_ == "mixed") {
+      print_mixed(x, rate, sigma, {chosen, paper, ar1},
+                  std::string("chosen (adaptive ") +
+                      std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]) +
+                      ")",
+                  !scenarios.empty() || !slow.empty(), j, plot_.empty() ? nullptr : &panels);
+    }
   } else {
     const double bias = mean(std::span<const double>(x).subspan(0, n_min));
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));

@@ -16,8 +16,10 @@
 //   coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a rate.
 // The lane rests again when the last W = ceil((3 / k)^2) inputs are all inside the gate and their
 // mean is within k s of b (the mean's own std is k s / 3). At rest, b follows z with the memory
-// of a quarter of the prior (at least 100 samples): in-run bias drift slower than that is
-// re-estimated in every rest period.
+// of the prior window's length (at least 100 samples): in-run bias drift slower than that is
+// re-estimated in every rest period. When the CUSUM raises the alarm, b goes back to its value
+// when that side's sum (for a sample beyond the gate, the side of its sign) was last 0: the
+// samples since are the motion's onset, not bias.
 //
 // From the gyro alone a bias that drifts and a slow rotation look alike: min_rate says which is
 // which. A persistent offset of at least min_rate is rotation (kept); slower changes at rest are
@@ -65,6 +67,7 @@ class RestLevel {
   double m0_ = 0, bias_ = 0, s_ = 1, sigma_ = 1, k_ = 0.25, h_ = 10, gate_ = 16;
   double memory_ = 100;
   double s_pos_ = 0, s_neg_ = 0;
+  double bias_at_pos_zero_ = 0, bias_at_neg_zero_ = 0;
   bool moving_ = false;
   double last_out_ = 0;
   std::vector<double> window_;  // the last W inputs, a ring

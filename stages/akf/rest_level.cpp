@@ -18,7 +18,8 @@ RestLevel::RestLevel(std::span<const double> prior, const RestLevelOptions& o) {
   if (!(o.r > 0)) throw Error("rest_level: the noise variance r must be positive");
   double sum = 0;
   for (double y : prior) sum += y;
-  m0_ = bias_ = last_out_ = sum / static_cast<double>(prior.size());
+  m0_ = bias_ = bias_at_pos_zero_ = bias_at_neg_zero_ = last_out_ =
+      sum / static_cast<double>(prior.size());
   sigma_ = std::sqrt(o.r);
   const double phi = std::clamp(o.phi, 0.0, 0.9);
   s_ = sigma_ * std::sqrt((1 + phi) / (1 - phi));
@@ -52,12 +53,19 @@ double RestLevel::update(double z) {
     s_pos_ = std::max(0.0, s_pos_ + e / s_ - k_);
     s_neg_ = std::max(0.0, s_neg_ - e / s_ - k_);
     if (beyond || s_pos_ > h_ || s_neg_ > h_) {
+      // The samples since the alarming sum last left zero are the motion's onset: the bias
+      // goes back to what it was then, untouched by them.
+      // A sample beyond the gate is judged by its sign, as the sum on its side would be.
+      const bool up = beyond ? e > 0 : s_pos_ > h_;
+      bias_ = up ? bias_at_pos_zero_ : bias_at_neg_zero_;
       moving_ = true;
       ++motion_episodes_;
       since_motion_ = 0;
     } else {
       // At rest: the bias follows the input, and the output is the rest level.
       bias_ += e / memory_;
+      if (s_pos_ == 0) bias_at_pos_zero_ = bias_;
+      if (s_neg_ == 0) bias_at_neg_zero_ = bias_;
       last_out_ = m0_;
       return last_out_;
     }

@@ -63,8 +63,9 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   if (!in_range(o.method, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "method: not 0 or 1");
   if (!in_range(o.transition, 2))
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "transition: not 0 (paper) or 1 (local_linear)");
-  if (!in_range(o.adaptive, 3))
-    return fail(DRIFTFLOW_INVALID_ARGUMENT, "adaptive: not 0 (none), 1 (sage_husa) or 2 (motion)");
+  if (!in_range(o.adaptive, 4))
+    return fail(DRIFTFLOW_INVALID_ARGUMENT,
+                "adaptive: not 0 (none), 1 (sage_husa), 2 (motion) or 3 (rest_level)");
   if (!in_range(o.clip_apply, 2))
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "clip_apply: not 0 (prior) or 1 (stream)");
   out = driftflow::CompensatorOptions{};

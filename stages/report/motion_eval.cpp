@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <numbers>
+#include <random>
 
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
@@ -140,6 +141,89 @@ std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t
   }
   std::erase_if(out, [&](const Scenario& s) { return s.truth.size() > samples; });
   return out;
+}
+
+Scenario mixed_scenario(double rate, double sigma, double seconds) {
+  // The draws: std::mt19937's sequence is fixed by the standard; the distributions of <random>
+  // are not, so each draw maps the raw 32-bit value itself.
+  std::mt19937 gen(2019);
+  const auto u = [&](double a, double b) { return a + (b - a) * (gen() / 4294967296.0); };
+  Scenario s;
+  char name[96];
+  std::snprintf(name, sizeof name, "mixed, %.0f min of rest and motion", seconds / 60);
+  s.name = name;
+  const std::size_t n = static_cast<std::size_t>(std::lround(seconds * rate));
+  double sign = 1;
+  for (int kind = 0;; kind = (kind + 1) % 4, sign = -sign) {
+    rest(s, rate, u(10, 60));
+    // A motion only where it and 10 s of rest after it fit.
+    if (s.truth.size() + static_cast<std::size_t>(std::lround(100 * rate)) > n) break;
+    const std::size_t begin = s.truth.size();
+    if (kind == 0) {
+      turn(s, rate, sign * u(30, 180), u(10, 200));
+    } else if (kind == 1) {
+      const double c = sign * u(1, 4) * sigma;
+      const std::size_t len = static_cast<std::size_t>(std::lround(u(10, 30) * rate));
+      s.truth.insert(s.truth.end(), len, c);
+      s.motions.push_back({"constant", begin, s.truth.size(), c * static_cast<double>(len) / rate});
+    } else {
+      const bool fast = kind == 2;
+      const double a = sign * (fast ? u(5, 30) : u(1, 4) * sigma);
+      const double f = fast ? u(0.2, 2) : u(0.02, 0.1);
+      const double periods = fast ? std::round(u(2, 10)) : 1;
+      const std::size_t len = static_cast<std::size_t>(std::lround(periods / f * rate));
+      for (std::size_t i = 0; i < len; ++i) {
+        s.truth.push_back(a * std::sin(2 * std::numbers::pi * f * static_cast<double>(i) / rate));
+      }
+      double angle = 0;
+      for (std::size_t i = begin; i < s.truth.size(); ++i) angle += s.truth[i] / rate;
+      s.motions.push_back({"sine", begin, s.truth.size(), angle});
+    }
+  }
+  if (s.truth.size() < n) s.truth.resize(n, 0.0);
+  if (s.truth.size() > n) s.truth.resize(n);  // the last rest, shortened
+  return s;
+}
+
+std::vector<double> extend_by_mirroring(std::span<const double> x, std::size_t n) {
+  if (x.size() < 2) throw Error("a recording of fewer than 2 samples cannot be extended");
+  std::vector<double> out(x.begin(), x.end());
+  out.reserve(n);
+  // Walk back and forth over x, never repeating the sample at a turning point.
+  std::size_t i = x.size() - 1;
+  bool back = true;
+  while (out.size() < n) {
+    if (back) {
+      if (i == 0) {
+        back = false;
+        continue;
+      }
+      --i;
+    } else {
+      if (i + 1 == x.size()) {
+        back = true;
+        continue;
+      }
+      ++i;
+    }
+    out.push_back(x[i]);
+  }
+  out.resize(std::max(n, x.size()));
+  return out;
+}
+
+AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate) {
+  AngleError a;
+  const std::size_t n = std::min(out.size(), s.truth.size());
+  double e = 0, se = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    e += (out[k] - bias - s.truth[k]) / rate;
+    se += e * e;
+    a.max_deg = std::max(a.max_deg, std::abs(e));
+  }
+  a.final_deg = e;
+  a.rms_deg = n ? std::sqrt(se / static_cast<double>(n)) : 0;
+  return a;
 }
 
 std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,

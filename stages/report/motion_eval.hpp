@@ -58,6 +58,30 @@ std::vector<Scenario> standard_scenarios(double rate, std::size_t samples);
 // 12 s of it; those longer than `samples` are left out.
 std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t samples);
 
+// The angle a user integrates, against truth: about `seconds` (default 10 minutes) of rest
+// periods of 10 to 60 s alternating with motions, in turn: a turn of 30 to 180 deg at a peak of
+// 10 to 200 deg/s (raised cosine), a slow constant rate of 1 to 4 sigma for 10 to 30 s, a
+// sinusoid of 5 to 30 deg/s at 0.2 to 2 Hz (2 to 10 whole periods), and a slow sinusoid of 1 to
+// 4 sigma at 0.02 to 0.1 Hz (one period); signs alternate. Drawn from a fixed seed by a
+// generator the C++ standard defines (std::mt19937), so the scenario is the same everywhere. It
+// begins and ends with rest.
+Scenario mixed_scenario(double rate, double sigma, double seconds = 600);
+
+// `x` made `n` long for a scenario longer than the recording: the recording, then copies of it
+// alternately reversed and forward (x, reversed x without its last sample, ...), so that the
+// noise has no jump where the copies meet. Its bias wander then comes back instead of growing:
+// on a short recording the mixed scenario's drift is the recording's, not 10 minutes' worth.
+std::vector<double> extend_by_mirroring(std::span<const double> x, std::size_t n);
+
+// The integrated angle's error against truth: E(k) = sum_{j <= k} (out[j] - bias - truth[j]) dt
+// over the scenario (out without its prior window, one value per truth sample).
+struct AngleError {
+  double final_deg = 0;  // E at the end
+  double rms_deg = 0;    // sqrt(mean E(k)^2) over the scenario
+  double max_deg = 0;    // max |E(k)|
+};
+AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate);
+
 // The output of a compensator on the noise alone (no motion added), for retention: what the
 // output would have been without the added rate. `samples` after the prior window.
 std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,

@@ -307,9 +307,10 @@ class ReportSink final : public Sink {
     return "";
   }
 
-  // The samples the filter judged as motion (adaptive: motion), or -1 when it does not judge.
+  // The samples the filter judged as motion (adaptive: motion or rest_level), or -1 when it
+  // does not judge.
   static long long motion_samples(const LaneModel* m) {
-    if (!m || !m->akf || m->akf->options().adaptive != Adaptive::motion) return -1;
+    if (!m || !m->akf || !lets_motion_through(m->akf->options().adaptive)) return -1;
     return static_cast<long long>(m->akf->motion_samples());
   }
   static std::string motion_text(const LaneModel* m) {

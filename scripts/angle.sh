@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# The integrated angle against truth on every axis of every static recording: the mixed
+# scenario of `driftflow motion --scenarios mixed` (10 minutes of rest periods with turns, slow
+# rates and sinusoids added to the recording's real resting noise, reused mirrored when the
+# recording is shorter), on the shipped MPU-6050 and, from the shared data set beside the
+# checkout (when present), the ADIS16405 imu1 and imu2 and three Memsense MS-IMU3025
+# recordings. Each figure is the RMS over time of the angle error, divided by that of the raw
+# rate minus the prior's mean (below 1: better than not compensating). Extra arguments go to
+# `driftflow motion` (the settings to judge, e.g. --adaptive motion). docs/MOTION.md shows its
+# output.
+#
+#   bash scripts/angle.sh [driftflow motion options]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tool=${DRIFTFLOW_TOOL:-build/driftflow}
+[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
+shared=${DRIFTFLOW_SHARED:-../shared}/data
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+printf '%-34s %9s %9s %9s %11s\n' "recording, axis" "chosen" "paper" "AR(1) KF" "raw (deg)"
+# One recording: its file, a label, the columns, then options for all its axes.
+recording() {
+  local file=$1 label=$2 columns=$3
+  shift 3
+  local sums="0 0 0" n=0
+  for c in $columns; do
+    "$tool" motion "$file" --column "$c" --scenarios mixed --json "$work/m.json" "$@" >/dev/null
+    local figures
+    figures=$(python3 -c 'import json, sys
+m = json.load(open(sys.argv[1]))["mixed"]
+print(*(format(m[k]["rms_over_raw"], ".3g") for k in ("chosen", "paper", "ar1_kf")),
+      format(m["raw"]["rms_deg"], ".3g"))' "$work/m.json")
+    # shellcheck disable=SC2086
+    printf '%-34s %9s %9s %9s %11s\n' "$label, $c" $figures
+    sums=$(echo "$sums $figures" | awk '{ for (i = 1; i <= 3; i++) printf "%s ", $i + $(i + 3) }')
+    n=$((n + 1))
+  done
+  # shellcheck disable=SC2086
+  echo "$sums" | awk -v n="$n" -v l="$label, mean" \
+    '{ printf "%-34s %9.3g %9.3g %9.3g\n", l, $1/n, $2/n, $3/n }'
+}
+recording pipelines/data/mpu6050_static_test.csv "MPU-6050 (shipped)" "gx_lsb gy_lsb gz_lsb" \
+  --scale 131 --n-min 2000 "$@"
+for i in 1 2; do
+  adis="$shared/adis16405_smac_imudata/adis16405_imu${i}_static_first320000.csv"
+  [ -f "$adis" ] || continue
+  # 10 minutes after a 5,000-sample prior at 100 Hz, and a little more.
+  head -n 70001 "$adis" >"$work/adis$i.csv"
+  recording "$work/adis$i.csv" "ADIS16405 imu$i" "gx_dps gy_dps gz_dps" "$@"
+done
+for r in 00 04 08; do
+  mem="$shared/memsense_ansfl_rapidgyrocal/memsense_test_rec$r.csv"
+  [ -f "$mem" ] || continue
+  recording "$mem" "Memsense MS-IMU3025 rec$r" "ch0_dps ch1_dps ch2_dps" --n-min 2000 "$@"
+done
