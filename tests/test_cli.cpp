@@ -441,3 +441,26 @@ TEST_CASE("cli error: motion on a recording too short for any scenario says so")
   CHECK(r.status == 2);
   CHECK(r.err.find("are too few for any scenario") != std::string::npos);
 }
+
+TEST_CASE("cli: the report says what the std ratio can show on each lane") {
+  // docs: a ratio on near-white noise is about the filter's gain; under rest_level it says
+  // nothing. The shipped MPU-6050 axes are near white (phi of their AR(1) fit under 0.3); the
+  // synthetic AR(1) lane is not (phi 0.43).
+  const std::string dir = test::temp_dir("cli-ratio-meaning");
+  const auto meaning = [&](const std::string& args, const std::string& lane) {
+    const test::Run r = test::driftflow("filter " + args + " --output '" + dir +
+                                        "/o.csv' --report '" + dir + "/r.json' --n-min 2000");
+    REQUIRE_MESSAGE(r.status == 0, r.err);
+    std::ifstream f(dir + "/r.json");
+    const nlohmann::json j = nlohmann::json::parse(f);
+    return std::pair{j[lane].value("ratio_meaning", std::string()), r.out};
+  };
+  const auto [mpu, mpu_out] = meaning("'" + kMpu + "' --columns gx_lsb", "gx_lsb");
+  CHECK(mpu.rfind("ratio ~ gain; drift not identifiable (phi ", 0) == 0);
+  CHECK(mpu_out.find("ratio, gx_lsb: ratio ~ gain; drift not identifiable\n") != std::string::npos);
+  const auto [rest, rest_out] =
+      meaning("'" + kMpu + "' --columns gx_lsb --adaptive rest_level", "gx_lsb");
+  CHECK(rest == "rest level output at rest: the ratio says nothing of drift");
+  const auto [ar1, ar1_out] = meaning("'" + kSynthetic + "' --columns x", "x");
+  CHECK(ar1 == "correlated noise: read the Allan deviation at long cluster times (phi 0.43)");
+}

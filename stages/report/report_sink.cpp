@@ -318,6 +318,28 @@ class ReportSink final : public Sink {
     return n < 0 ? "-" : std::to_string(n);
   }
 
+  // What the std ratio can say on a lane. A rule that outputs the rest level at rest drives it
+  // towards 0 whatever the drift. On a prior that is near white (|phi| < 0.3 for its AR(1)
+  // coefficient: the one-step prediction explains under 9% of the variance) a Kalman filter
+  // mostly pulls each sample towards its prediction, so the ratio is about its gain and tells
+  // nothing of drift. "" when the lane has no AR(1) fit to read phi from.
+  static std::string ratio_meaning(const LaneAccount& a, const LaneModel* m) {
+    if (m && m->akf && m->akf->options().adaptive == Adaptive::rest_level)
+      return "rest level output at rest: the ratio says nothing of drift";
+    double phi = kNaN;
+    if (a.baseline) {
+      phi = a.baseline->fit().phi;
+    } else if (m) {
+      const auto it = m->figures.find("ar1_phi");
+      if (it != m->figures.end()) phi = it->second;
+    }
+    if (std::isnan(phi)) return "";
+    if (std::abs(phi) < 0.3)
+      return "ratio ~ gain; drift not identifiable (phi " + driftflow::fmt(phi, 2) + ")";
+    return "correlated noise: read the Allan deviation at long cluster times (phi " +
+           driftflow::fmt(phi, 2) + ")";
+  }
+
   nlohmann::json lane_json(std::size_t L, const RunSummary& summary) const {
     const LaneAccount& a = lanes_[L];
     const LaneModel* m = L < summary.models.size() ? summary.models[L].get() : nullptr;
@@ -361,6 +383,8 @@ class ReportSink final : public Sink {
     o["raw_std"] = num(a.raw.std_dev());
     o["comp_std"] = num(a.comp.std_dev());
     o["ratio"] = num(a.comp.std_dev() / a.raw.std_dev());
+    if (const std::string meaning = ratio_meaning(a, m); !meaning.empty())
+      o["ratio_meaning"] = meaning;
     o["ar1_std"] = num(a.baseline ? a.base.std_dev() : kNaN);
     o["ar1_ratio"] = num(a.baseline ? a.base.std_dev() / a.raw.std_dev() : kNaN);
     if (a.baseline) {
@@ -484,8 +508,8 @@ class ReportSink final : public Sink {
     o << "\n\n";
     o << "## Standard deviation after the prior window\n\n"
       << "| lane | samples | raw std | compensated std | ratio | AR(1) KF std | AR(1) ratio | tau "
-         "| m | l | motion |\n"
-      << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+         "| m | l | motion | what the ratio says |\n"
+      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (std::size_t L = 0; L < lanes_.size(); ++L) {
       const LaneAccount& a = lanes_[L];
       const LaneModel* m = L < summary.models.size() ? summary.models[L].get() : nullptr;
@@ -495,15 +519,21 @@ class ReportSink final : public Sink {
         << (a.baseline ? fmt(a.base.std_dev() / a.raw.std_dev(), 3) : "-") << " | "
         << (m && m->tau ? std::to_string(m->tau) : "-") << " | "
         << (m && m->m ? std::to_string(m->m) : "-") << " | "
-        << (m && m->l ? std::to_string(m->l) : "-") << " | " << motion_text(m) << " |\n";
+        << (m && m->l ? std::to_string(m->l) : "-") << " | " << motion_text(m) << " | "
+        << ratio_meaning(a, m) << " |\n";
     }
     o << "\nThe ratio is the paper's figure: the standard deviation (N-1) of the output over that "
          "of the raw input, on the same samples after the prior window. The AR(1) columns run "
          "the paper's baseline, a Kalman filter on an AR(1) model of the raw prior window, on "
          "the same lane for comparison. On noise that is close to white both filters mostly "
          "pull each sample towards its prediction, so a ratio near 0.5 says little about drift; "
-         "the Allan deviation below tells drift from white noise. Motion: the samples the filter "
-         "judged as motion and let through unchanged (adaptive: motion; docs/MOTION.md); they "
+         "the Allan deviation below tells drift from white noise. The last column says so per "
+         "lane: "
+         "'ratio ~ gain' where the prior's AR(1) coefficient phi is under 0.3 in size, and that "
+         "the ratio says nothing under adaptive: rest_level, whose output at rest is the rest "
+         "level (docs/MOTION.md). Motion: the samples the filter "
+         "judged as motion and let through (adaptive: motion, unchanged; rest_level, with the "
+         "tracked drift removed; docs/MOTION.md); they "
          "count in the standard deviations, so on a moving lane the ratio mixes rest and "
          "motion.\n\n";
     bool any_allan = false;
@@ -606,6 +636,19 @@ class ReportSink final : public Sink {
       skipped += a.skipped;
     }
     std::string out = t.str();
+    // What the ratio says, once per kind of lane.
+    std::map<std::string, std::string> meanings;
+    for (std::size_t L = 0; L < lanes_.size(); ++L) {
+      const LaneModel* m = L < summary.models.size() ? summary.models[L].get() : nullptr;
+      const std::string meaning = ratio_meaning(lanes_[L], m);
+      if (meaning.empty()) continue;
+      // Grouped by the text before its figures, so lanes with different phi share a line.
+      const std::string kind = meaning.substr(0, meaning.find(" ("));
+      std::string& names = meanings[kind];
+      names +=
+          (names.empty() ? "" : ", ") + (by_column_ ? lanes_[L].info.column : lanes_[L].info.name);
+    }
+    for (const auto& [kind, names] : meanings) out += "ratio, " + names + ": " + kind + "\n";
     bool any = false;
     Table al({by_column_ ? "column" : "lane", "dt (s)", "ARW raw", "ARW comp", "bias inst. raw",
               "bias inst. comp", "angle raw", "angle comp"});
