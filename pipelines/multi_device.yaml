@@ -3,9 +3,9 @@
 # stamps, deg/s). Each axis is a lane of its own; all run in parallel in one flow graph.
 #
 # Every device rests for its first seconds, which is the prior window here (1000 samples: 10 s,
-# 2.5 s and 10 s), then two of them move. The default adaptive rule (motion) compensates the
-# resting parts and lets the real rotation through unchanged; the report counts, per lane, the
-# samples it judged as motion (docs/MOTION.md).
+# 2.5 s and 10 s), then two of them move. The default adaptive rule (rest_level) outputs the
+# rest level at rest and lets the real rotation through with the tracked drift removed; the
+# report counts, per lane, the samples it judged as motion (docs/MOTION.md).
 #
 #   driftflow run pipelines/multi_device.yaml --threads 2
 pipeline: multi-device

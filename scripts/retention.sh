@@ -3,8 +3,9 @@
 # axis of every static recording: the shipped MPU-6050, and from the shared data set beside the
 # checkout (when present) the ADIS16405 imu1 and imu2 (first 40,000 rows) and three Memsense
 # MS-IMU3025 recordings. Extra arguments go to `driftflow motion` (the settings to judge, e.g.
-# --adaptive rest_level); the table gives the chosen settings' "kept" column, then the mean over
-# each recording's axes. docs/MOTION.md shows its output.
+# --adaptive motion); the table gives the chosen settings' "kept" column, then the mean over
+# each recording's axes, and the false alarms per hour of the chosen settings on the recording's
+# rest alone (episodes judged moving without motion added). docs/MOTION.md shows its output.
 #
 #   bash scripts/retention.sh [driftflow motion options]
 set -euo pipefail
@@ -14,19 +15,25 @@ tool=${DRIFTFLOW_TOOL:-build/driftflow}
 shared=${DRIFTFLOW_SHARED:-../shared}/data
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-printf '%-34s %7s %7s %7s %7s %7s\n' "recording, axis" "0.5 sd" "1 sd" "2 sd" "4 sd" "20 sd"
+printf '%-34s %7s %7s %7s %7s %7s %9s\n' "recording, axis" "0.5 sd" "1 sd" "2 sd" "4 sd" "20 sd" \
+  "alarms/h"
 # One recording: its file, a label, the columns, then options for all its axes.
 recording() {
   local file=$1 label=$2 columns=$3
   shift 3
   local sums="0 0 0 0 0" n=0
   for c in $columns; do
-    local kept
-    kept=$("$tool" motion "$file" --column "$c" --scenarios retention "$@" 2>/dev/null |
-      awk '/^constant (0.5|1|2|4|20) sigma/ { v = $(NF - 9); sub(/%/, "", v); printf "%s ", v }')
+    local kept alarms
+    "$tool" motion "$file" --column "$c" --scenarios retention "$@" >"$work/out" 2>/dev/null
+    kept=$(awk '/^constant (0.5|1|2|4|20) sigma/ { v = $(NF - 9); sub(/%/, "", v); printf "%s ", v }' \
+      "$work/out")
     [ -n "$kept" ] || { echo "retention: $file $c gave no table" >&2; exit 1; }
+    # "false alarms at rest (...): N episodes, M samples judged moving, in T s after the prior"
+    alarms=$(awk '/^false alarms at rest/ { for (i = 1; i <= NF; i++) { if ($i == "episodes,") e = $(i - 1)
+                                                                     if ($i == "in") t = $(i + 1) }
+                                            printf "%.3g", 3600 * e / t }' "$work/out")
     # shellcheck disable=SC2086
-    printf '%-34s %6s%% %6s%% %6s%% %6s%% %6s%%\n' "$label, $c" $kept
+    printf '%-34s %6s%% %6s%% %6s%% %6s%% %6s%% %9s\n' "$label, $c" $kept "${alarms:--}"
     sums=$(echo "$sums $kept" | awk '{ for (i = 1; i <= 5; i++) printf "%s ", $i + $(i + 5) }')
     n=$((n + 1))
   done

@@ -127,6 +127,7 @@ TEST_CASE("local_linear follows a noiseless deterministic signal closely") {
   o.tau = 5;
   o.m = 3;
   o.transition = Transition::local_linear;
+  o.adaptive = Adaptive::none;  // the Kalman step itself: rest_level would output the rest level
   AkfPsr f(prior, o);
   double worst = 0;
   for (std::size_t i = 2000; i < x.size(); ++i)

@@ -39,7 +39,7 @@ TEST_CASE("c api: the defaults are the Compensator's") {
   CHECK(o.q == d.q);
   CHECK(o.transition == static_cast<int>(d.transition));
   CHECK(o.clip_apply == static_cast<int>(d.clip_apply));
-  CHECK(o.adaptive == DRIFTFLOW_ADAPTIVE_MOTION);
+  CHECK(o.adaptive == DRIFTFLOW_ADAPTIVE_REST_LEVEL);
   CHECK(o.motion_gate == d.motion_gate);
   CHECK(o.rest_hold == d.rest_hold);
   CHECK(std::string(driftflow_version()) == DRIFTFLOW_VERSION_STRING);

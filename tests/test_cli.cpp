@@ -425,10 +425,21 @@ TEST_CASE("cli: motion --moving on a real walk: the output follows the raw rate"
       "' --column gz_dps --moving --n-min 1000 --t-max 100 --json '" + dir + "/m.json'");
   REQUIRE_MESSAGE(r.status == 0, r.err);
   const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/m.json"));
-  CHECK(j["chosen"]["peak_ratio"].get<double>() == doctest::Approx(1).epsilon(1e-9));
+  // The default (rest_level) outputs a moving sample with the tracked drift taken out: the raw
+  // rate less a level that changes only at rest, tiny beside the walk's rates.
+  CHECK(j["chosen"]["peak_ratio"].get<double>() == doctest::Approx(1).epsilon(1e-3));
   CHECK(j["chosen"]["lag"] == 0);
-  CHECK(j["chosen"]["rms_out_minus_raw_rel"].get<double>() < 1e-12);
+  CHECK(j["chosen"]["rms_out_minus_raw_rel"].get<double>() < 1e-2);
   CHECK(j["chosen"]["still_ratio"].get<double>() < 0.9);
+  // adaptive: motion passes it unchanged.
+  const test::Run m = test::driftflow(
+      "motion '" + test::repo("pipelines/data/ngimu_short_walk_gyro.csv") +
+      "' --column gz_dps --moving --n-min 1000 --t-max 100 --adaptive motion --json '" + dir +
+      "/m2.json'");
+  REQUIRE_MESSAGE(m.status == 0, m.err);
+  const nlohmann::json k = nlohmann::json::parse(test::read_file(dir + "/m2.json"));
+  CHECK(k["chosen"]["peak_ratio"].get<double>() == doctest::Approx(1).epsilon(1e-9));
+  CHECK(k["chosen"]["rms_out_minus_raw_rel"].get<double>() < 1e-12);
 }
 
 TEST_CASE("cli error: motion on a recording too short for any scenario says so") {
@@ -455,12 +466,12 @@ TEST_CASE("cli: the report says what the std ratio can show on each lane") {
     const nlohmann::json j = nlohmann::json::parse(f);
     return std::pair{j[lane].value("ratio_meaning", std::string()), r.out};
   };
-  const auto [mpu, mpu_out] = meaning("'" + kMpu + "' --columns gx_lsb", "gx_lsb");
+  const auto [mpu, mpu_out] =
+      meaning("'" + kMpu + "' --columns gx_lsb --adaptive motion", "gx_lsb");
   CHECK(mpu.rfind("ratio ~ gain; drift not identifiable (phi ", 0) == 0);
   CHECK(mpu_out.find("ratio, gx_lsb: ratio ~ gain; drift not identifiable\n") != std::string::npos);
-  const auto [rest, rest_out] =
-      meaning("'" + kMpu + "' --columns gx_lsb --adaptive rest_level", "gx_lsb");
+  const auto [rest, rest_out] = meaning("'" + kMpu + "' --columns gx_lsb", "gx_lsb");  // default
   CHECK(rest == "rest level output at rest: the ratio says nothing of drift");
-  const auto [ar1, ar1_out] = meaning("'" + kSynthetic + "' --columns x", "x");
+  const auto [ar1, ar1_out] = meaning("'" + kSynthetic + "' --columns x --adaptive motion", "x");
   CHECK(ar1 == "correlated noise: read the Allan deviation at long cluster times (phi 0.43)");
 }

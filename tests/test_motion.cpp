@@ -49,8 +49,8 @@ std::vector<double> mpu_gx_dps() {
 }  // namespace
 
 TEST_CASE("motion: the default everywhere, the paper's experiment names none") {
-  CHECK(CompensatorOptions{}.adaptive == Adaptive::motion);
-  CHECK(AkfPsrOptions{}.adaptive == Adaptive::motion);
+  CHECK(CompensatorOptions{}.adaptive == Adaptive::rest_level);
+  CHECK(AkfPsrOptions{}.adaptive == Adaptive::rest_level);
   // The reproduction settings keep the paper's fixed filter.
   const PipelineSpec spec =
       load_pipeline(test::repo("pipelines/mpu6050_paper.yaml"), builtin_stages());
@@ -187,6 +187,7 @@ TEST_CASE("motion: a missing sample while moving leaves the store and P alone") 
 
 TEST_CASE("motion error: the stream clip would cap motion, so the pair is refused") {
   CompensatorOptions o;
+  o.adaptive = Adaptive::motion;
   o.clip_apply = ClipApply::stream;
   CHECK_THROWS_WITH_AS(Compensator{o},
                        doctest::Contains("adaptive = motion lets motion through, but clip_apply "
@@ -271,15 +272,20 @@ TEST_CASE("motion: the report counts the samples judged as motion per lane") {
   std::ifstream f(dir + "/r/report.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   const auto gx = j["lanes"]["imu.gx"]["motion_samples"].get<long long>();
+  // The step, then the window of 144 samples the default rule (rest_level) waits at the rest
+  // level before it rests again, and a few samples at most for false alarms.
   CHECK(gx >= 300);
-  CHECK(gx <= 300 + 10 + 20);  // the step, rest_hold after it, and a few false alarms at most
+  CHECK(gx <= 300 + 144 + 20);
   CHECK(j["lanes"]["imu.gy"]["motion_samples"].get<long long>() <= 20);
-  // The step passed through: the outputs are the inputs there.
+  // The step passed through: the outputs are the inputs less one level, the drift tracked at
+  // rest (LSB; the noise std is about 6 LSB).
   std::vector<std::string> names;
   const auto out = test::read_csv(dir + "/o.csv", &names);
   REQUIRE(names[3] == "gx_comp");
+  const double drift = out[1][7000] - out[3][7000];
+  CHECK(std::abs(drift) < 3);
   for (std::size_t k = 7000; k < 7300; ++k)
-    REQUIRE(out[3][k] == doctest::Approx(out[1][k]).epsilon(1e-12));
+    REQUIRE(out[1][k] - out[3][k] == doctest::Approx(drift).epsilon(1e-9));
 }
 
 TEST_CASE("motion: retention of a slow rate, by its definition, on the shipped MPU-6050") {
@@ -381,8 +387,9 @@ TEST_CASE("motion: the angle error, by its definition") {
 
 namespace {
 
-// The mixed scenario on one axis: the RMS angle error of each of the default, rest_level, the
-// paper's filter and the AR(1) baseline, over that of the raw rate minus the prior mean.
+// The mixed scenario on one axis: the RMS angle error of each of adaptive motion, rest_level
+// (the default), the paper's filter and the AR(1) baseline, over that of the raw rate minus the
+// prior mean.
 struct AngleRatios {
   double motion, rest_level, paper, ar1;
 };
@@ -403,11 +410,12 @@ AngleRatios angle_ratios(const std::vector<double>& x, int n_min, double rate) {
     const std::span<const double> after(out.data() + n_min, s.truth.size());
     return motion::angle_error(after, s, bias, rate).rms_deg / raw_rms;
   };
-  CompensatorOptions rl = o, paper = o, ar1 = o;
+  CompensatorOptions mo = o, rl = o, paper = o, ar1 = o;
+  mo.adaptive = Adaptive::motion;
   rl.adaptive = Adaptive::rest_level;
   paper.adaptive = Adaptive::none;
   ar1.method = Method::ar1_kf;
-  return {ratio(o), ratio(rl), ratio(paper), ratio(ar1)};
+  return {ratio(mo), ratio(rl), ratio(paper), ratio(ar1)};
 }
 
 // Item 6's targets for one recording's axes: the mean at most 0.5 of raw's, no axis above 0.7,
@@ -428,9 +436,8 @@ void check_angle_targets(const std::vector<AngleRatios>& axes) {
 TEST_CASE(
     "motion: the integrated angle of the mixed scenario, rest_level against the others, "
     "on the shipped MPU-6050") {
-  // docs/MOTION.md, "The angle a user integrates": rest_level meets the targets on every axis;
-  // the default (adaptive: motion) does not (0.70, 1.39, 0.73 of raw's), which is why it will
-  // not stay the default.
+  // docs/MOTION.md, "The angle a user integrates": rest_level, the default, meets the targets
+  // on every axis; adaptive: motion, the default before it, does not (0.70, 1.39, 0.73 of raw's).
   std::vector<AngleRatios> axes;
   for (const char* c : {"gx_lsb", "gy_lsb", "gz_lsb"}) {
     auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), c);
@@ -469,5 +476,95 @@ TEST_CASE(
     }
     CAPTURE(r);
     check_angle_targets(axes);
+  }
+}
+
+namespace {
+
+// The default's retention of the constant rates (0.5, 1, 2, 4, 20 sigma) on one axis, and the
+// worst rest std ratios before and after the segments.
+struct Kept {
+  std::vector<double> kept;
+  double rest_before = 0, rest_after = 0;
+};
+Kept constant_retention(const std::vector<double>& x, int n_min, double rate) {
+  CompensatorOptions o;  // the defaults
+  o.n_min = n_min;
+  const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
+  const std::size_t after = x.size() - static_cast<std::size_t>(n_min);
+  const auto rest = motion::output_on_rest(x, o, after);
+  Kept k;
+  for (const motion::Scenario& s : motion::retention_scenarios(rate, sigma, after)) {
+    if (s.name.rfind("constant", 0) != 0) continue;
+    const motion::Result r = motion::evaluate(s, x, o, rate, nullptr, rest);
+    k.kept.push_back(r.retention);
+    k.rest_before = std::max(k.rest_before, r.rest_ratio_before);
+    k.rest_after = std::max(k.rest_after, r.rest_ratio_after);
+  }
+  REQUIRE(k.kept.size() == 5);
+  return k;
+}
+
+// Item 2's targets over one recording's axes: of a 1-sigma rate at least `mean_1` kept on
+// average and `each_1` on every axis; of 4 and 20 sigma at least `mean_4` on average; the rest
+// std ratio at most 0.60 before the segment and 0.65 after it.
+void check_retention(const std::vector<Kept>& axes, double mean_1, double each_1, double mean_4) {
+  double m1 = 0, m4 = 0, m20 = 0;
+  for (const Kept& k : axes) {
+    CHECK(k.kept[1] >= each_1);
+    m1 += k.kept[1] / static_cast<double>(axes.size());
+    m4 += k.kept[3] / static_cast<double>(axes.size());
+    m20 += k.kept[4] / static_cast<double>(axes.size());
+    CHECK(k.rest_before <= 0.60);
+    CHECK(k.rest_after <= 0.65);
+  }
+  CHECK(m1 >= mean_1);
+  CHECK(m4 >= mean_4);
+  CHECK(m20 >= mean_4);
+}
+
+}  // namespace
+
+TEST_CASE("motion: the default keeps slow constant rates on the shipped MPU-6050") {
+  std::vector<Kept> axes;
+  for (const char* c : {"gx_lsb", "gy_lsb", "gz_lsb"}) {
+    auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), c);
+    for (double& v : x) v /= 131;
+    axes.push_back(constant_retention(x, 2000, 100));
+  }
+  check_retention(axes, 0.99, 0.95, 0.995);
+}
+
+TEST_CASE("motion: the default keeps slow constant rates on the shared static recordings") {
+  if (!test::need_shared(
+          "the ADIS16405 and Memsense recordings (their licences forbid shipping them)"))
+    return;
+  const std::string data = *test::shared_dir() + "/data/";
+  for (const char* r : {"00", "04", "08"}) {
+    std::vector<Kept> axes;
+    for (const char* c : {"ch0_dps", "ch1_dps", "ch2_dps"}) {
+      axes.push_back(constant_retention(
+          test::read_column(
+              data + "memsense_ansfl_rapidgyrocal/memsense_test_rec" + std::string(r) + ".csv", c),
+          2000, 250));
+    }
+    CAPTURE(r);
+    check_retention(axes, 0.99, 0.95, 0.995);
+  }
+  // The ADIS16405's bias wanders by 0.05 to 0.1 sigma over a scenario's minute (docs/MOTION.md,
+  // "Signal retention"): no causal rule can tell that from a rotation, and the targets are not
+  // met on imu2 (95% of a 1-sigma rate on average, 94% on its worst axis, 99.0% of 4 sigma).
+  // What is held here is what the docs state for it.
+  for (int i : {1, 2}) {
+    std::vector<Kept> axes;
+    for (const char* c : {"gx_dps", "gy_dps", "gz_dps"}) {
+      axes.push_back(
+          constant_retention(test::read_column(data + "adis16405_smac_imudata/adis16405_imu" +
+                                                   std::to_string(i) + "_static_first320000.csv",
+                                               c, 40000),
+                             5000, 100));
+    }
+    CAPTURE(i);
+    check_retention(axes, 0.95, 0.93, 0.985);
   }
 }

@@ -22,7 +22,7 @@ TEST_CASE("option defaults are the declared defaults") {
   CHECK(o.t_max == 200);
   CHECK(o.m_max == 5);
   CHECK(o.clip_apply == ClipApply::prior);  // stream must never be the default (spec section 1)
-  CHECK(o.adaptive == Adaptive::motion);
+  CHECK(o.adaptive == Adaptive::rest_level);
   CHECK(o.method == Method::akf_psr);
 }
 

@@ -36,9 +36,9 @@ TEST_CASE("rest_level: the CUSUM threshold gives the run length at rest asked fo
   const RestLevel rl(prior, {.r = 0.01});
   CHECK(rl.k() == doctest::Approx(0.25));  // min_rate 0.5 sigma: k = half of it
   // Siegmund's approximation, evaluated at the threshold found, is the run length asked for.
-  CHECK(RestLevel::arl(rl.k(), rl.h(), 0) == doctest::Approx(20000).epsilon(1e-6));
-  // A shift of 1 sigma is found within about 20 samples on average.
-  CHECK(RestLevel::arl(rl.k(), rl.h(), 1) < 25);
+  CHECK(RestLevel::arl(rl.k(), rl.h(), 0) == doctest::Approx(1e6).epsilon(1e-6));
+  // A shift of 1 sigma is found within about 30 samples on average.
+  CHECK(RestLevel::arl(rl.k(), rl.h(), 1) < 35);
   CHECK(rl.window() == 144);  // (3 / k)^2
   CHECK_THROWS_AS(RestLevel(prior, {.r = 0}), Error);
 }
@@ -48,13 +48,24 @@ TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms 
   const double m0 = mean_as_summed(prior);
   RestLevel rl(prior, {.r = 0.01});
   const auto rest = white(40000, 0.1, 6);
-  std::size_t flat = 0;
-  for (double z : rest) flat += rl.update(z) == m0 ? 1 : 0;
-  // Two one-sided tests of 20,000 samples each: about 4 false alarms in 40,000 samples, each
-  // passing about a window (144 samples) on.
-  CHECK(rl.motion_episodes() <= 10);
-  CHECK(flat >= 40000 - 10 * 400);
-  CHECK(flat + rl.motion_samples() == 40000);
+  std::size_t flat = 0, passed = 0;
+  for (double z : rest) {
+    const bool was_moving = rl.moving();
+    const double out = rl.update(z);
+    flat += out == m0 ? 1 : 0;
+    // At rest, a sample beyond the pass gate (3 sigma) is output as measured, drift removed.
+    if (out != m0 && !rl.moving() && !was_moving) {
+      ++passed;
+      CHECK(std::abs(z - rl.bias()) > 3 * 0.1 - 1e-12);
+      CHECK(out == doctest::Approx(z - (rl.bias() - m0)));
+    }
+  }
+  // Two one-sided tests of 10^6 samples each on white noise: a false alarm in 40,000 samples
+  // is unlikely; white noise puts 0.27% of its samples beyond 3 sigma.
+  CHECK(rl.motion_episodes() <= 2);
+  CHECK(passed <= 40000 * 0.0027 * 1.5);
+  CHECK(passed >= 40000 * 0.0027 / 1.5);
+  CHECK(flat + passed + rl.motion_samples() == 40000);
 }
 
 TEST_CASE("rest_level: a persistent offset of one sigma is found and kept, drift removed") {

@@ -336,9 +336,12 @@ TEST_CASE("progress: a line on a terminal, cleared at the end") {
   test::write_file(dir + "/p.yaml", R"(pipeline: tty
 prior: 1000
 sources: [{type: file, path: d.csv}]
-stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2}, {type: akf}]
+stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2},
+         {type: akf, adaptive: motion}]
 sinks: [{type: csv, path: "out/{device}.csv"}]
 )");
+  // adaptive: motion runs the Kalman step on every sample, so that the run lasts long enough
+  // for the display to show (the default, rest_level, is many times faster).
   int master = -1;
   const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
   REQUIRE(pid >= 0);

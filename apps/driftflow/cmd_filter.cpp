@@ -159,8 +159,11 @@ void FilterCommand::setup(CLI::App& app) {
       "  driftflow filter pipelines/data/mpu6050_static_test.csv --columns gx_lsb,gy_lsb,gz_lsb "
       "\\\n      --output out/mpu6050_comp.csv --report out/report.json --transition paper "
       "--adaptive none --clip-apply stream\n\n"
-      "The default (--adaptive motion) compensates at rest and lets motion through; "
-      "--adaptive none with --clip-apply stream is the paper's experiment on a static gyro.");
+      "The default (--adaptive rest_level) outputs the rest level at rest, the in-run bias "
+      "tracked, and every rotation it detects with that drift removed (--min-rate: the slowest "
+      "persistent rate that counts as rotation); --adaptive motion runs the paper's filter at "
+      "rest and lets fast motion through; --adaptive none with --clip-apply stream is the "
+      "paper's experiment on a static gyro.");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
   columns_option_ = app.add_option("--columns", columns_,
                                    "comma-separated columns to filter, by header name; default: "

@@ -106,6 +106,17 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
     j["retention"].push_back(o);
   }
   j["retention_sigma"] = sigma;
+  // False alarms: the chosen settings on the recording's rest alone.
+  Compensator c(settings.front());
+  for (double v : x) c.push(v);
+  const double rest_s = static_cast<double>(x.size() - n_min) / rate;
+  if (c.akf()) {
+    const std::uint64_t episodes = c.akf()->motion_episodes(), samples = c.akf()->motion_samples();
+    j["false_alarms"] = {{"episodes", episodes}, {"samples", samples}, {"rest_s", rest_s}};
+    std::cout << "false alarms at rest (the chosen settings on the recording alone): " << episodes
+              << " episodes, " << samples << " samples judged moving, in " << fmt(rest_s, 4)
+              << " s after the prior\n";
+  }
   std::cout << t.str()
             << "\nkept: the share of the added angle in the output, sum(out - out on rest alone) "
                "/ sum(added) over the segment and 2 s after (for a sine, the share of its "
@@ -199,7 +210,8 @@ void MotionCommand::setup(CLI::App& app) {
       "added to the recording's real resting noise after the prior window, so the truth is "
       "known; each scenario prints the RMSE against the true rate during motion, the error of "
       "each turn's integrated angle, the rest std ratio and the recovery time, for the given "
-      "settings (default: adaptive motion) and for the paper's fixed filter. Slow rates near the "
+      "settings (default: adaptive rest_level) and for the paper's fixed filter. Slow rates near "
+      "the "
       "noise (0.5 to 20 sigma, a ramp, slow sinusoids) then show how much of a real rotation "
       "each filter keeps (retention), beside the AR(1) baseline. With --moving "
       "the file is a real moving recording: the output is compared with the raw rate on its "
@@ -259,6 +271,9 @@ int MotionCommand::run() {
   paper_clip.clip_apply = ClipApply::stream;
   CompensatorOptions ar1 = chosen;
   ar1.method = Method::ar1_kf;
+  // The chosen settings in tables and plots: their rule's name.
+  const std::string chosen_label =
+      "adaptive " + std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]);
   nlohmann::json j;
   j["file"] = file_;
   j["column"] = column_;
@@ -323,17 +338,17 @@ int MotionCommand::run() {
         plot::Panel ap = panel("integrated angle (prior mean removed)", "time (s)", "deg");
         plot::Series raw = series("raw", "#999999");
         plot::Series tru = series("truth", "#000000", true);
-        plot::Series oc = series("adaptive motion", "#1f77b4");
+        plot::Series oc = series(chosen_label, "#1f77b4");
         plot::Series op = series("paper (none)", "#d62728");
         plot::Series ar = series("raw", "#999999");
         plot::Series at = series("truth", "#000000", true);
-        plot::Series ac = series("adaptive motion", "#1f77b4");
+        plot::Series ac = series(chosen_label, "#1f77b4");
         plot::Series apa = series("paper (none)", "#d62728");
         plot::Panel ep =
             panel("error against the truth (output - prior mean - true rate)", "time (s)", "deg/s");
         plot::Series er = series("raw", "#999999");
         plot::Series epp = series("paper (none)", "#d62728");
-        plot::Series ec = series("adaptive motion", "#1f77b4");
+        plot::Series ec = series(chosen_label, "#1f77b4");
         double th_r = 0, th_t = 0, th_c = 0, th_p = 0;
         for (std::size_t k = a; k < b; ++k) {
           const double tk = static_cast<double>(k) / rate;
@@ -382,10 +397,7 @@ int MotionCommand::run() {
     if (all || scenarios_ == "retention")
       print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j);
     if (all || scenarios_ == "mixed") {
-      print_mixed(x, rate, sigma, {chosen, paper, ar1},
-                  std::string("chosen (adaptive ") +
-                      std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]) +
-                      ")",
+      print_mixed(x, rate, sigma, {chosen, paper, ar1}, "chosen (" + chosen_label + ")",
                   !scenarios.empty() || !slow.empty(), j, plot_.empty() ? nullptr : &panels);
     }
   } else {
@@ -470,7 +482,7 @@ int MotionCommand::run() {
           panels[0].series.push_back(raw);
           panels[1].series.push_back(near);
         }
-        const std::string label = name == "chosen" ? "adaptive motion" : "paper (none)";
+        const std::string label = name == "chosen" ? chosen_label : "paper (none)";
         const std::string color = name == "chosen" ? "#1f77b4" : "#d62728";
         plot::Series so = series(label, color), sn = series(label, color),
                      sd = series(label, color);

@@ -79,10 +79,11 @@ inline constexpr ParamSpec adaptive{
     "",
     0,
     0,
-    2,
+    3,
     adaptive_choices,
-    "motion (compensate at rest, let motion through), none (fixed Q, R: the paper), "
-    "sage_husa (adapt R), or rest_level (the rest level at rest; keeps every rotation it detects)"};
+    "rest_level (the rest level at rest, the in-run bias tracked; keeps every rotation it "
+    "detects), motion (a smoothed copy of the noise at rest, lets fast motion through), none "
+    "(fixed Q, R: the paper), or sage_husa (adapt R)"};
 inline constexpr ParamSpec q{"q",
                              ParamType::real,
                              "normalised^2",
@@ -155,7 +156,7 @@ inline constexpr ParamSpec min_rate{
     "rest_level: a persistent rate of at least this is rotation, slower change is bias drift",
     true,
     0,
-    "half the prior's std"};
+    "half the prior's long-run std, sigma sqrt((1 + phi) / (1 - phi))"};
 inline constexpr const ParamSpec* all[] = {
     &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold, &min_rate};
 }  // namespace akf_params
@@ -177,7 +178,7 @@ struct AkfPsrOptions {
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
-  double min_rate = 0;  // rest_level, in normalised units; 0: half the prior's std
+  double min_rate = 0;  // rest_level, in normalised units; 0: half the prior's long-run std
 };
 
 class RestLevel;

@@ -11,9 +11,17 @@
 //   a two-sided CUSUM on e (Page 1954): S+ = max(0, S+ + e/s - k), S- = max(0, S- - e/s - k),
 //   motion when either exceeds h. It sees a persistent offset that no single sample shows:
 //   k = min_rate / (2 s), half the smallest rate that counts as rotation, and h from k for an
-//   average run length at rest of 20,000 samples per side (Siegmund's approximation). s is the
+//   average run length at rest of arl0 samples per side (Siegmund's approximation). s is the
 //   long-run std of the noise, sqrt(r (1 + phi) / (1 - phi)) with phi the prior's AR(1)
-//   coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a rate.
+//   coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a rate; the
+//   default min_rate is s / 2, so k = 1/4 and the window W below is 144 samples on any noise.
+//   arl0 is 10^6: that is the run length on noise the AR(1) model describes; real gyro noise
+//   has more power at low frequencies than that model, and its false alarms are more frequent
+//   (docs/MOTION.md gives them as measured).
+// A sample at rest beyond the pass gate (e^2 > pass_gate r, 3 sigma) is output as measured, the
+// drift removed, without judging the lane moving: the first samples of a turn are then not lost
+// at the rest level (the RMSE during a turn stays within 5% of the raw one), at the cost of
+// the 0.27% of resting samples that white noise puts beyond 3 sigma.
 // The lane rests again when the last W = ceil((3 / k)^2) inputs are all inside the gate and their
 // mean is within k s of b (the mean's own std is k s / 3). At rest, b follows z with the memory
 // of the prior window's length (at least 100 samples): in-run bias drift slower than that is
@@ -35,11 +43,12 @@
 namespace driftflow {
 
 struct RestLevelOptions {
-  double r = 0;         // the measurement noise variance of the normalised prior (> 0)
-  double phi = 0;       // the prior's AR(1) coefficient
-  double min_rate = 0;  // normalised; 0: half the prior's std, 0.5 sqrt(r)
-  double gate = 16;     // the per-sample gate, in variances (16 = 4 sigma)
-  double arl0 = 20000;  // the CUSUM's average run length at rest, per side (samples)
+  double r = 0;          // the measurement noise variance of the normalised prior (> 0)
+  double phi = 0;        // the prior's AR(1) coefficient
+  double min_rate = 0;   // normalised; 0: half the long-run std, 0.5 sqrt(r (1 + phi) / (1 - phi))
+  double gate = 16;      // the per-sample gate, in variances (16 = 4 sigma)
+  double pass_gate = 9;  // at rest, a sample beyond this (in variances) is output as measured
+  double arl0 = 1e6;     // the CUSUM's average run length at rest, per side (samples)
 };
 
 class RestLevel {
@@ -64,7 +73,7 @@ class RestLevel {
   static double arl(double k, double h, double shift);
 
  private:
-  double m0_ = 0, bias_ = 0, s_ = 1, sigma_ = 1, k_ = 0.25, h_ = 10, gate_ = 16;
+  double m0_ = 0, bias_ = 0, s_ = 1, sigma_ = 1, k_ = 0.25, h_ = 10, gate_ = 16, pass_gate_ = 9;
   double memory_ = 100;
   double s_pos_ = 0, s_neg_ = 0;
   double bias_at_pos_zero_ = 0, bias_at_neg_zero_ = 0;

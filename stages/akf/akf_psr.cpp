@@ -318,7 +318,8 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
   if (o.q < 0) o.q = fit.w;
   if (o.p0 < 0) o.p0 = o.r;
   if (o.adaptive == Adaptive::rest_level) {
-    if (!(o.min_rate >= 0)) throw Error("min_rate must be 0 (half the prior's std) or positive");
+    if (!(o.min_rate >= 0))
+      throw Error("min_rate must be 0 (half the prior's long-run std) or positive");
     rest_ = std::make_unique<RestLevel>(
         prior,
         RestLevelOptions{.r = o.r, .phi = fit.phi, .min_rate = o.min_rate, .gate = o.motion_gate});

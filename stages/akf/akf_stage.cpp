@@ -76,10 +76,14 @@ void builtin::register_akf(Registry& r) {
       "matrix (paper: A = X_k X_bar^T / X_bar^T X_bar; local_linear: a ridge least-squares fit), "
       "the Kalman prediction and update with the measured phase vector, and the output stored "
       "as the next a-priori value. Defaults Q = q I, R = r I, P_0 = r I from the prior window "
-      "(paper eqs. 23-27, docs/ALGORITHM.md); sage_husa adapts R from the innovations; motion (the "
-      "default) tests "
-      "each sample against the rest model and lets what it cannot explain through as motion "
-      "(docs/MOTION.md). Needs neighbours before it.";
+      "(paper eqs. 23-27, docs/ALGORITHM.md); sage_husa adapts R from the innovations; motion "
+      "tests "
+      "each sample against the rest model and lets what it cannot explain through as motion. "
+      "rest_level (the default) outputs the rest level at rest, the in-run bias tracked, and "
+      "while it detects a rotation (a sample beyond motion_gate, or a persistent offset of at "
+      "least min_rate, found by a two-sided CUSUM) the measurement with that drift removed; "
+      "under it the Kalman step does not make the output (docs/MOTION.md). Needs neighbours "
+      "before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
   t.check = [](const ParamValues&, const StageCheck& c) {
     // Each akf takes the index of a neighbours stage before it; one index serves one filter.

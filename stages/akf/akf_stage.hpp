@@ -16,7 +16,7 @@ struct AkfStageOptions {
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
-  double min_rate = 0;  // lane units; 0: half the prior's std
+  double min_rate = 0;  // lane units; 0: half the prior's long-run std
 };
 
 // fit: takes the neighbour model built by the neighbours stage and sets up the filter (Q, R,

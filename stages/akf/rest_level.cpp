@@ -23,7 +23,7 @@ RestLevel::RestLevel(std::span<const double> prior, const RestLevelOptions& o) {
   sigma_ = std::sqrt(o.r);
   const double phi = std::clamp(o.phi, 0.0, 0.9);
   s_ = sigma_ * std::sqrt((1 + phi) / (1 - phi));
-  const double min_rate = o.min_rate > 0 ? o.min_rate : 0.5 * sigma_;
+  const double min_rate = o.min_rate > 0 ? o.min_rate : 0.5 * s_;
   k_ = min_rate / (2 * s_);
   // h for the run length at rest: the ARL grows with h, so a bisection finds it.
   double lo = 0, hi = 1e4;
@@ -33,6 +33,7 @@ RestLevel::RestLevel(std::span<const double> prior, const RestLevelOptions& o) {
   }
   h_ = hi;
   gate_ = o.gate;
+  pass_gate_ = o.pass_gate;
   memory_ = std::max(100.0, static_cast<double>(prior.size()));
   window_.assign(static_cast<std::size_t>(std::ceil(9 / (k_ * k_))), 0.0);
 }
@@ -66,7 +67,7 @@ double RestLevel::update(double z) {
       bias_ += e / memory_;
       if (s_pos_ == 0) bias_at_pos_zero_ = bias_;
       if (s_neg_ == 0) bias_at_neg_zero_ = bias_;
-      last_out_ = m0_;
+      last_out_ = e * e > pass_gate_ * sigma_ * sigma_ ? z - (bias_ - m0_) : m0_;
       return last_out_;
     }
   }
