@@ -14,9 +14,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tool=${DRIFTFLOW_TOOL:-build/driftflow}
 [ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-shared=${DRIFTFLOW_SHARED:-../shared}/data
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# shellcheck source=scripts/static-recordings.sh
+source scripts/static-recordings.sh
 printf '%-34s %9s %9s %9s %11s\n' "recording, axis" "chosen" "paper" "AR(1) KF" "raw (deg)"
 # One recording: its file, a label, the columns, then options for all its axes.
 recording() {
@@ -39,17 +40,5 @@ print(*(format(m[k]["rms_over_raw"], ".3g") for k in ("chosen", "paper", "ar1_kf
   echo "$sums" | awk -v n="$n" -v l="$label, mean" \
     '{ printf "%-34s %9.3g %9.3g %9.3g\n", l, $1/n, $2/n, $3/n }'
 }
-recording pipelines/data/mpu6050_static_test.csv "MPU-6050 (shipped)" "gx_lsb gy_lsb gz_lsb" \
-  --scale 131 --n-min 2000 "$@"
-for i in 1 2; do
-  adis="$shared/adis16405_smac_imudata/adis16405_imu${i}_static_first320000.csv"
-  [ -f "$adis" ] || continue
-  # 10 minutes after a 5,000-sample prior at 100 Hz, and a little more.
-  head -n 70001 "$adis" >"$work/adis$i.csv"
-  recording "$work/adis$i.csv" "ADIS16405 imu$i" "gx_dps gy_dps gz_dps" "$@"
-done
-for r in 00 04 08; do
-  mem="$shared/memsense_ansfl_rapidgyrocal/memsense_test_rec$r.csv"
-  [ -f "$mem" ] || continue
-  recording "$mem" "Memsense MS-IMU3025 rec$r" "ch0_dps ch1_dps ch2_dps" --n-min 2000 "$@"
-done
+# 10 minutes after the ADIS16405's 5,000-sample prior at 100 Hz, and a little more.
+each_static_recording 70000 "$@"

@@ -12,9 +12,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 tool=${DRIFTFLOW_TOOL:-build/driftflow}
 [ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-shared=${DRIFTFLOW_SHARED:-../shared}/data
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+# shellcheck source=scripts/static-recordings.sh
+source scripts/static-recordings.sh
 printf '%-34s %7s %7s %7s %7s %7s %9s\n' "recording, axis" "0.5 sd" "1 sd" "2 sd" "4 sd" "20 sd" \
   "alarms/h"
 # One recording: its file, a label, the columns, then options for all its axes.
@@ -41,16 +42,4 @@ recording() {
   echo "$sums" | awk -v n="$n" -v l="$label, mean" \
     '{ printf "%-34s %6.1f%% %6.1f%% %6.1f%% %6.1f%% %6.1f%%\n", l, $1/n, $2/n, $3/n, $4/n, $5/n }'
 }
-recording pipelines/data/mpu6050_static_test.csv "MPU-6050 (shipped)" "gx_lsb gy_lsb gz_lsb" \
-  --scale 131 --n-min 2000 "$@"
-for i in 1 2; do
-  adis="$shared/adis16405_smac_imudata/adis16405_imu${i}_static_first320000.csv"
-  [ -f "$adis" ] || continue
-  head -n 40001 "$adis" >"$work/adis$i.csv"
-  recording "$work/adis$i.csv" "ADIS16405 imu$i" "gx_dps gy_dps gz_dps" "$@"
-done
-for r in 00 04 08; do
-  mem="$shared/memsense_ansfl_rapidgyrocal/memsense_test_rec$r.csv"
-  [ -f "$mem" ] || continue
-  recording "$mem" "Memsense MS-IMU3025 rec$r" "ch0_dps ch1_dps ch2_dps" --n-min 2000 "$@"
-done
+each_static_recording 40000 "$@"
