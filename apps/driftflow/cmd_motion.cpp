@@ -75,8 +75,10 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
     return;
   }
   std::vector<std::vector<double>> rest;
+  motion::FalseAlarms alarms;  // the chosen settings' (the first)
   for (const CompensatorOptions& o : settings) {
-    rest.push_back(motion::output_on_rest(x, o, x.size() - n_min));
+    rest.push_back(
+        motion::output_on_rest(x, o, x.size() - n_min, rest.empty() ? &alarms : nullptr));
   }
   const char* keys[] = {"chosen", "paper", "ar1_kf"};
   Table t({"scenario", "kept", "kept paper", "kept AR(1)", "rmse raw", "rmse", "rmse paper",
@@ -107,15 +109,14 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   }
   j["retention_sigma"] = sigma;
   // False alarms: the chosen settings on the recording's rest alone.
-  Compensator c(settings.front());
-  for (double v : x) c.push(v);
-  const double rest_s = static_cast<double>(x.size() - n_min) / rate;
-  if (c.akf()) {
-    const std::uint64_t episodes = c.akf()->motion_episodes(), samples = c.akf()->motion_samples();
-    j["false_alarms"] = {{"episodes", episodes}, {"samples", samples}, {"rest_s", rest_s}};
-    std::cout << "false alarms at rest (the chosen settings on the recording alone): " << episodes
-              << " episodes, " << samples << " samples judged moving, in " << fmt(rest_s, 4)
-              << " s after the prior\n";
+  if (lets_motion_through(settings.front().adaptive) &&
+      settings.front().method == Method::akf_psr) {
+    const double rest_s = static_cast<double>(x.size() - n_min) / rate;
+    j["false_alarms"] = {
+        {"episodes", alarms.episodes}, {"samples", alarms.samples}, {"rest_s", rest_s}};
+    std::cout << "false alarms at rest (the chosen settings on the recording alone): "
+              << alarms.episodes << " episodes, " << alarms.samples << " samples judged moving, in "
+              << fmt(rest_s, 4) << " s after the prior\n";
   }
   std::cout << t.str()
             << "\nkept: the share of the added angle in the output, sum(out - out on rest alone) "
@@ -148,7 +149,8 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
             << "\n";
   std::vector<double> raw(s.truth.size());
   for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
-  const motion::AngleError a_raw = motion::angle_error(raw, s, bias, rate);
+  std::vector<double> raw_running, running;
+  const motion::AngleError a_raw = motion::angle_error(raw, s, bias, rate, &raw_running);
   const char* keys[] = {"chosen", "paper", "ar1_kf"};
   const char* labels[] = {"", "paper (none)", "AR(1) KF"};
   const char* colors[] = {"#1f77b4", "#d62728", "#2ca02c"};
@@ -165,23 +167,20 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
   plot::Panel p = panel("integrated angle error against truth, mixed scenario", "time (s)", "deg");
   const std::size_t step = std::max<std::size_t>(1, s.truth.size() / 2000);
   const auto add_series = [&](const std::string& label, const std::string& color,
-                              std::span<const double> out) {
+                              const std::vector<double>& running) {
     plot::Series sr = series(label, color);
-    double e = 0;
-    for (std::size_t k = 0; k < s.truth.size(); ++k) {
-      e += (out[k] - bias - s.truth[k]) / rate;
-      if (k % step) continue;
+    for (std::size_t k = 0; k < running.size(); k += step) {
       sr.x.push_back(static_cast<double>(k) / rate);
-      sr.y.push_back(e);
+      sr.y.push_back(running[k]);
     }
     p.series.push_back(std::move(sr));
   };
-  add_series("raw - prior mean", "#999999", raw);
+  add_series("raw - prior mean", "#999999", raw_running);
   for (std::size_t i = 0; i < settings.size(); ++i) {
     std::vector<double> out;
     const motion::Result r = motion::evaluate(s, noise, settings[i], rate, &out);
     const std::span<const double> after(out.data() + n_min, s.truth.size());
-    const motion::AngleError a = motion::angle_error(after, s, bias, rate);
+    const motion::AngleError a = motion::angle_error(after, s, bias, rate, &running);
     const double rel = a_raw.rms_deg > 0 ? a.rms_deg / a_raw.rms_deg : NAN;
     const std::string label = i == 0 ? chosen_label : labels[i];
     t.add({label, fmt(a.final_deg, 4), fmt(a.rms_deg, 4), fmt(a.max_deg, 4), fmt(rel, 3),
@@ -189,7 +188,7 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
     o[keys[i]] = {{"final_deg", a.final_deg},   {"rms_deg", a.rms_deg},
                   {"max_deg", a.max_deg},       {"rms_over_raw", rel},
                   {"rest_ratio", r.rest_ratio}, {"motion_samples", r.motion_samples}};
-    add_series(label, colors[i], after);
+    add_series(label, colors[i], running);
   }
   j["mixed"] = o;
   if (panels) panels->push_back(std::move(p));
@@ -210,9 +209,9 @@ void MotionCommand::setup(CLI::App& app) {
       "added to the recording's real resting noise after the prior window, so the truth is "
       "known; each scenario prints the RMSE against the true rate during motion, the error of "
       "each turn's integrated angle, the rest std ratio and the recovery time, for the given "
-      "settings (default: adaptive rest_level) and for the paper's fixed filter. Slow rates near "
-      "the "
-      "noise (0.5 to 20 sigma, a ramp, slow sinusoids) then show how much of a real rotation "
+      "settings (default: adaptive rest_level) and for the paper's fixed filter. Slow rates "
+      "near the noise (0.5 to 20 sigma, a ramp, slow sinusoids) then show how much of a real "
+      "rotation "
       "each filter keeps (retention), beside the AR(1) baseline. With --moving "
       "the file is a real moving recording: the output is compared with the raw rate on its "
       "still and moving parts. Rates in deg/s after dividing by --scale.\n\nExamples:\n"
@@ -273,7 +272,10 @@ int MotionCommand::run() {
   ar1.method = Method::ar1_kf;
   // The chosen settings in tables and plots: their rule's name.
   const std::string chosen_label =
-      "adaptive " + std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]);
+      chosen.method == Method::ar1_kf
+          ? std::string("ar1-kf")
+          : "adaptive " +
+                std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]);
   nlohmann::json j;
   j["file"] = file_;
   j["column"] = column_;

@@ -212,12 +212,15 @@ std::vector<double> extend_by_mirroring(std::span<const double> x, std::size_t n
   return out;
 }
 
-AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate) {
+AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate,
+                       std::vector<double>* running) {
   AngleError a;
   const std::size_t n = std::min(out.size(), s.truth.size());
   double e = 0, se = 0;
+  if (running) running->resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     e += (out[k] - bias - s.truth[k]) / rate;
+    if (running) (*running)[k] = e;
     se += e * e;
     a.max_deg = std::max(a.max_deg, std::abs(e));
   }
@@ -227,7 +230,7 @@ AngleError angle_error(std::span<const double> out, const Scenario& s, double bi
 }
 
 std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,
-                                   std::size_t samples) {
+                                   std::size_t samples, FalseAlarms* alarms) {
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
   Compensator c(o);
   std::vector<double> out;
@@ -236,6 +239,7 @@ std::vector<double> output_on_rest(std::span<const double> noise, const Compensa
     const double y = c.push(noise[k]);
     if (k >= n_min) out.push_back(y);
   }
+  if (alarms && c.akf()) *alarms = {c.akf()->motion_episodes(), c.akf()->motion_samples()};
   return out;
 }
 

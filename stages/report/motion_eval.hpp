@@ -80,12 +80,19 @@ struct AngleError {
   double rms_deg = 0;    // sqrt(mean E(k)^2) over the scenario
   double max_deg = 0;    // max |E(k)|
 };
-AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate);
+// `running`, when given, receives E(k) for every k.
+AngleError angle_error(std::span<const double> out, const Scenario& s, double bias, double rate,
+                       std::vector<double>* running = nullptr);
 
 // The output of a compensator on the noise alone (no motion added), for retention: what the
-// output would have been without the added rate. `samples` after the prior window.
+// output would have been without the added rate. `samples` after the prior window. `alarms`,
+// when given, receives what its rule judged as motion there: false alarms, as nothing moved
+// (zeros for a rule that does not judge).
+struct FalseAlarms {
+  std::uint64_t episodes = 0, samples = 0;
+};
 std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,
-                                   std::size_t samples);
+                                   std::size_t samples, FalseAlarms* alarms = nullptr);
 
 struct Result {
   std::string scenario;
