@@ -18,6 +18,10 @@ shared=${DRIFTFLOW_SHARED:-../shared}
 echo "## Known motion on the MPU-6050's resting noise (gx, shipped)"
 "$tool" motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131 \
   --plot "$out/turn-mpu6050.svg" --json "$json/mpu6050.json"
+echo
+echo "## The trade-off of min_rate on the MPU-6050's resting noise (gx, shipped)"
+"$tool" motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131 --n-min 2000 \
+  --sweep-min-rate 0.25,0.5,1,2 --plot "$out/min-rate-mpu6050.svg" --json "$json/min-rate.json"
 adis="$shared/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv"
 if [ -f "$adis" ]; then
   echo

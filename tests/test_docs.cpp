@@ -143,6 +143,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/retention.sh",
        "ctest: docs: every printed output is what its command prints now"},
       {"bash scripts/angle.sh", "ctest: docs: every printed output is what its command prints now"},
+      {"bash scripts/min-rate.sh",
+       "ctest: docs: every printed output is what its command prints now"},
       // Minutes each: they run in the suite with fewer rows or iterations, the same code.
       {"build/apps/bench/driftflow_bench",
        "ctest: bench: the benchmarks run (short mode, not timed)"},

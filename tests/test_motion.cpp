@@ -568,3 +568,43 @@ TEST_CASE("motion: the default keeps slow constant rates on the shared static re
     check_retention(axes, 0.95, 0.93, 0.985);
   }
 }
+
+TEST_CASE(
+    "motion: the min_rate sweep gives, per factor, what rest_level with that min_rate "
+    "gives") {
+  const std::string dir = test::temp_dir("motion-sweep");
+  const test::Run r =
+      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+                      "' --column gx_lsb --scale 131 --n-min 2000 --sweep-min-rate 0.5,2 --json '" +
+                      dir + "/s.json'");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  CHECK(r.out.find("min_rate trade-off") != std::string::npos);
+  std::ifstream f(dir + "/s.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  REQUIRE(j["min_rate_sweep"].size() == 2);
+  // The same by the library: rest_level with min_rate = 2 sigma on the 1-sigma constant rate.
+  const std::vector<double> x = mpu_gx_dps();
+  const double sigma = sample_std(std::span<const double>(x).subspan(0, 2000));
+  CompensatorOptions o;
+  o.n_min = 2000;
+  o.adaptive = Adaptive::rest_level;
+  o.min_rate = 2 * sigma;
+  const auto rest = motion::output_on_rest(x, o, x.size() - 2000);
+  const motion::Scenario s = motion::retention_scenarios(100, sigma, x.size() - 2000)[1];
+  REQUIRE(s.name.rfind("constant 1 sigma", 0) == 0);
+  const double kept = motion::evaluate(s, x, o, 100, nullptr, rest).retention;
+  const nlohmann::json& two = j["min_rate_sweep"][1];
+  CHECK(two["factor"] == 2);
+  CHECK(two["min_rate"].get<double>() == doctest::Approx(2 * sigma).epsilon(1e-12));
+  CHECK(two["kept"][1].get<double>() == doctest::Approx(kept).epsilon(1e-12));
+  // A min_rate of twice the rate: the CUSUM takes most of it for bias.
+  CHECK(kept < j["min_rate_sweep"][0]["kept"][1].get<double>());
+}
+
+TEST_CASE("motion error: the min_rate sweep needs a static recording") {
+  const test::Run r =
+      test::driftflow("motion '" + test::repo("pipelines/data/ngimu_short_walk_gyro.csv") +
+                      "' --column gx_dps --moving --n-min 1000 --sweep-min-rate 1");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("--sweep-min-rate needs a static recording") != std::string::npos);
+}

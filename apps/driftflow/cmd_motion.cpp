@@ -200,6 +200,92 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
                "to 0 and which then says nothing of drift.\n";
 }
 
+// The trade-off of min_rate (rest_level): for each factor f, min_rate = f sigma, the share kept
+// of constant rates of 0.5, 1 and 2 sigma, the rest std ratio before them, the false alarms on
+// the recording alone and the mixed scenario's angle error against raw's. With `panels`, adds
+// the two plots of it.
+void print_sweep(std::span<const double> x, double rate, double sigma, CompensatorOptions o,
+                 const std::vector<double>& factors, nlohmann::json& j,
+                 std::vector<plot::Panel>* panels) {
+  const std::size_t n_min = static_cast<std::size_t>(o.n_min);
+  o.adaptive = Adaptive::rest_level;
+  const std::size_t after = x.size() - n_min;
+  std::vector<motion::Scenario> slow;
+  for (motion::Scenario& s : motion::retention_scenarios(rate, sigma, after)) {
+    if (s.name.rfind("constant 0.5 ", 0) == 0 || s.name.rfind("constant 1 ", 0) == 0 ||
+        s.name.rfind("constant 2 ", 0) == 0) {
+      slow.push_back(std::move(s));
+    }
+  }
+  if (slow.size() != 3) {
+    throw Error("the min_rate sweep needs " + std::to_string(std::lround(17 * rate) + 5000) +
+                " samples after the prior window; there are " + std::to_string(after));
+  }
+  const motion::Scenario mixed = motion::mixed_scenario(rate, sigma);
+  const std::vector<double> noise = motion::extend_by_mirroring(x, n_min + mixed.truth.size());
+  const double bias = mean(x.subspan(0, n_min));
+  std::vector<double> raw(mixed.truth.size());
+  for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + mixed.truth[k];
+  const double raw_rms = motion::angle_error(raw, mixed, bias, rate).rms_deg;
+  const double rest_s = static_cast<double>(after) / rate;
+  std::cout << "min_rate trade-off (adaptive rest_level; sigma = " << fmt(sigma)
+            << ", the prior's std, in the lane's units)\n";
+  Table t({"min_rate / sigma", "min_rate", "kept 0.5 sd", "kept 1 sd", "kept 2 sd", "rest ratio",
+           "alarms/h", "angle rms / raw's"});
+  plot::Panel kept =
+      panel("share kept of a constant rate of 5,000 samples", "min_rate / sigma", "kept (%)");
+  plot::Panel cost = panel("what it costs and gains at rest", "min_rate / sigma", "ratio");
+  plot::Series k05 = series("0.5 sigma", "#9467bd"), k1 = series("1 sigma", "#1f77b4"),
+               k2 = series("2 sigma", "#2ca02c");
+  plot::Series rr = series("rest std ratio", "#ff7f0e"),
+               ar = series("angle rms / raw's (mixed)", "#d62728");
+  for (const double f : factors) {
+    o.min_rate = f * sigma;
+    motion::FalseAlarms alarms;
+    const std::vector<double> rest = motion::output_on_rest(x, o, after, &alarms);
+    std::vector<double> share;
+    double rest_ratio = 0;
+    for (const motion::Scenario& s : slow) {
+      const motion::Result r = motion::evaluate(s, x, o, rate, nullptr, rest);
+      share.push_back(r.retention);
+      rest_ratio = std::max(rest_ratio, r.rest_ratio_before);
+    }
+    std::vector<double> out;
+    motion::evaluate(mixed, noise, o, rate, &out);
+    const double angle =
+        motion::angle_error(std::span<const double>(out).subspan(n_min), mixed, bias, rate)
+            .rms_deg /
+        raw_rms;
+    const double per_hour = 3600 * static_cast<double>(alarms.episodes) / rest_s;
+    t.add({fmt(f, 3), fmt(o.min_rate), pct(100 * share[0]), pct(100 * share[1]),
+           pct(100 * share[2]), fmt(rest_ratio, 3), fmt(per_hour, 3), fmt(angle, 3)});
+    j["min_rate_sweep"].push_back({{"factor", f},
+                                   {"min_rate", o.min_rate},
+                                   {"kept", share},
+                                   {"rest_ratio", rest_ratio},
+                                   {"false_alarms_per_hour", per_hour},
+                                   {"angle_rms_over_raw", angle}});
+    for (plot::Series* s : {&k05, &k1, &k2, &rr, &ar}) s->x.push_back(f);
+    k05.y.push_back(100 * share[0]);
+    k1.y.push_back(100 * share[1]);
+    k2.y.push_back(100 * share[2]);
+    rr.y.push_back(rest_ratio);
+    ar.y.push_back(angle);
+  }
+  std::cout << t.str()
+            << "\nkept: of constant rates of 0.5, 1 and 2 sigma for 5,000 samples (as in the "
+               "retention table); rest ratio: output/raw std at rest before them, the largest; "
+               "alarms/h: episodes judged moving on the recording alone; angle: the mixed "
+               "scenario's RMS angle error over raw's. A larger min_rate takes more slow change "
+               "for bias: fewer false alarms, less of a slow rotation kept.\n";
+  if (panels) {
+    kept.series = {k05, k1, k2};
+    cost.series = {rr, ar};
+    panels->push_back(std::move(kept));
+    panels->push_back(std::move(cost));
+  }
+}
+
 }  // namespace
 
 void MotionCommand::setup(CLI::App& app) {
@@ -216,6 +302,8 @@ void MotionCommand::setup(CLI::App& app) {
       "the file is a real moving recording: the output is compared with the raw rate on its "
       "still and moving parts. Rates in deg/s after dividing by --scale.\n\nExamples:\n"
       "  driftflow motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131\n"
+      "  driftflow motion pipelines/data/mpu6050_static_test.csv --column gx_lsb --scale 131 "
+      "--n-min 2000 --sweep-min-rate 0.25,0.5,1,2\n"
       "  driftflow motion pipelines/data/ngimu_short_walk_gyro.csv --column gx_dps --moving "
       "--n-min 1000");
   app.add_option("file", file_, "CSV file with a header line")->required()->type_name("FILE.csv");
@@ -236,6 +324,13 @@ void MotionCommand::setup(CLI::App& app) {
                  "against truth) or all; default all")
       ->check(CLI::IsMember({"motion", "retention", "mixed", "all"}))
       ->type_name("CHOICE");
+  app.add_option("--sweep-min-rate", sweep_,
+                 "static recordings: instead of the scenarios, the trade-off of rest_level's "
+                 "min_rate, set to each of these multiples of the prior's std in turn "
+                 "(e.g. 0.25,0.5,1,2): slow rates kept, rest ratio, false alarms, angle error")
+      ->delimiter(',')
+      ->check(CLI::PositiveNumber)
+      ->type_name("F,F,...");
   app.add_option("--start", start_,
                  "leave out the rows before this time (s), so the prior window is a still part")
       ->type_name("SECONDS");
@@ -284,7 +379,14 @@ int MotionCommand::run() {
   j["start_s"] = start_;
   std::vector<plot::Panel> panels;
 
-  if (!moving_) {
+  if (moving_ && !sweep_.empty())
+    throw Error(
+        "--sweep-min-rate needs a static recording, with known slow rates added; it "
+        "cannot go with --moving");
+  if (!moving_ && !sweep_.empty()) {
+    const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
+    print_sweep(x, rate, sigma, chosen, sweep_, j, plot_.empty() ? nullptr : &panels);
+  } else if (!moving_) {
     const std::size_t after_prior = x.size() - n_min;
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
     const bool all = scenarios_ == "all";

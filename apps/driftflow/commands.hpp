@@ -56,7 +56,8 @@ class MotionCommand {
   std::string file_, column_, json_, plot_;
   double scale_ = 1, start_ = 0;
   bool moving_ = false;
-  std::string scenarios_ = "all";  // motion, retention or all
+  std::string scenarios_ = "all";  // motion, retention, mixed or all
+  std::vector<double> sweep_;      // --sweep-min-rate: min_rate as multiples of the prior's std
 };
 
 class RunCommand {

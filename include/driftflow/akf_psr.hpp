@@ -153,7 +153,8 @@ inline constexpr ParamSpec min_rate{
     1e12,
     0,
     {},
-    "rest_level: a persistent rate of at least this is rotation, slower change is bias drift",
+    "rest_level: a persistent rate of at least this is rotation and kept (at the default, "
+    "found in about 90 samples); slower change at rest is bias drift and removed",
     true,
     0,
     "half the prior's long-run std, sigma sqrt((1 + phi) / (1 - phi))"};
