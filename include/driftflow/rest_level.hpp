@@ -1,5 +1,5 @@
 // adaptive: rest_level, a rule that keeps every rotation it can detect and outputs the rest
-// level at rest (docs/MOTION.md, "The rest-level rule"). In normalised units, per lane.
+// level at rest (docs/MOTION.md, "The default: adaptive rest_level"). Normalised units, per lane.
 //
 // A gyro at rest measures its bias plus noise; the best estimate of a constant rate there is the
 // bias itself, not a smoothed copy of the noise. So at rest the output is the prior's mean m0
