@@ -12,10 +12,6 @@
 #   bash scripts/angle.sh [driftflow motion options]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tool=${DRIFTFLOW_TOOL:-build/driftflow}
-[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 # shellcheck source=scripts/static-recordings.sh
 source scripts/static-recordings.sh
 printf '%-34s %9s %9s %9s %11s\n' "recording, axis" "chosen" "paper" "AR(1) KF" "raw (deg)"

@@ -9,10 +9,6 @@
 #   bash scripts/min-rate.sh [driftflow motion options]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tool=${DRIFTFLOW_TOOL:-build/driftflow}
-[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 # shellcheck source=scripts/static-recordings.sh
 source scripts/static-recordings.sh
 factors=0.25,0.5,1,2

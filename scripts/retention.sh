@@ -10,10 +10,6 @@
 #   bash scripts/retention.sh [driftflow motion options]
 set -euo pipefail
 cd "$(dirname "$0")/.."
-tool=${DRIFTFLOW_TOOL:-build/driftflow}
-[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
 # shellcheck source=scripts/static-recordings.sh
 source scripts/static-recordings.sh
 printf '%-34s %7s %7s %7s %7s %7s %9s\n' "recording, axis" "0.5 sd" "1 sd" "2 sd" "4 sd" "20 sd" \

@@ -1,12 +1,18 @@
-# The static recordings that scripts/retention.sh and scripts/angle.sh evaluate, sourced by
-# both: the shipped MPU-6050 (prior 2,000 samples) and, from the shared data set beside the
+# shellcheck shell=bash
+# The static recordings that scripts/retention.sh, angle.sh and min-rate.sh evaluate, sourced by
+# each: the shipped MPU-6050 (prior 2,000 samples) and, from the shared data set beside the
 # checkout when present, the ADIS16405 imu1 and imu2 (their first ROWS rows; prior 5,000) and
 # three Memsense MS-IMU3025 recordings (prior 2,000).
 #
 #   each_static_recording ROWS [driftflow motion options]
 #
-# calls `recording FILE LABEL "COLUMNS" OPTIONS...` for each; the caller defines `recording`,
-# and `$work`, a scratch folder.
+# calls `recording FILE LABEL "COLUMNS" OPTIONS...` for each; the caller defines `recording`.
+# Sourcing it, from the top of the repository, also gives the caller `$tool` (built if it is
+# not there) and `$work`, a scratch folder removed at exit.
+tool=${DRIFTFLOW_TOOL:-build/driftflow}
+[ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
 shared=${DRIFTFLOW_SHARED:-../shared}/data
 each_static_recording() {
   local rows=$1
