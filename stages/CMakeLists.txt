@@ -15,6 +15,7 @@ target_sources(driftflow PRIVATE
   neighbours/neighbour_model.cpp
   akf/akf_psr.cpp
   akf/rest_level.cpp
+  akf/rules.cpp
   ar1_kf/ar1_kalman.cpp
   compensator/compensator.cpp
   compensator/c_api.cpp
@@ -47,6 +48,7 @@ set_source_files_properties(cc_estimate/cc_estimate.cpp TARGET_DIRECTORY driftfl
 # sanitizer suite's time. AddressSanitizer and UBSan still check them.
 if(DRIFTFLOW_FUZZ)
   set_property(SOURCE cc_estimate/cc_estimate.cpp neighbours/neighbour_model.cpp akf/akf_psr.cpp
+               akf/rules.cpp
                TARGET_DIRECTORY driftflow APPEND PROPERTY COMPILE_OPTIONS
                -fno-sanitize=fuzzer-no-link)
 endif()

@@ -23,6 +23,7 @@ add_executable(driftflow_tests
   test_plugins.cpp
   test_c_api.cpp
   test_motion.cpp
+  test_rules.cpp
   test_spd_solve.cpp
   test_faults.cpp
   test_faults_outputs.cpp
@@ -95,10 +96,11 @@ foreach(p IN ITEMS alpha beta no_factory null_factory bad_abi no_entry)
 endforeach()
 target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_TEST_PLUGIN_DIR="${DRIFTFLOW_TEST_PLUGIN_DIR}"
-  DRIFTFLOW_DESPIKE_PLUGIN="$<TARGET_FILE:despike>")
-# The tests run the shipped pipelines, one of which loads the despike plugin: building the test
-# program alone (as the ThreadSanitizer check does) builds what it runs.
-add_dependencies(driftflow_tests despike)
+  DRIFTFLOW_DESPIKE_PLUGIN="$<TARGET_FILE:despike>"
+  DRIFTFLOW_FIXED_GAIN_PLUGIN="$<TARGET_FILE:fixed_gain>")
+# The tests run the shipped pipelines, which load the despike and fixed_gain plugins: building
+# the test program alone (as the ThreadSanitizer check does) builds what it runs.
+add_dependencies(driftflow_tests despike fixed_gain)
 
 # The installed package, as a third party meets it: install into a prefix in the build tree,
 # then build outside projects against it. The golden input is ../shared's when it is there,

@@ -56,7 +56,7 @@ TEST_CASE("motion: the default everywhere, the paper's experiment names none") {
       load_pipeline(test::repo("pipelines/mpu6050_paper.yaml"), builtin_stages());
   const StageConfig& akf = spec.stages.back();
   REQUIRE(akf.type->name == "akf");
-  CHECK(akf.values.choice_as<Adaptive>(akf_params::adaptive) == Adaptive::none);
+  CHECK(akf.values.text(akf_params::adaptive) == "none");
   CHECK(test::read_file(test::repo("scripts/demo.sh")).find("--adaptive none") !=
         std::string::npos);
 }

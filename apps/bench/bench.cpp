@@ -177,7 +177,7 @@ void BM_AkfPsr(benchmark::State& st) {
   o.m = m;
   o.tau = 2;
   o.transition = driftflow::Transition::paper;
-  o.adaptive = driftflow::Adaptive::none;
+  o.adaptive = "none";
   o.search = search;
   driftflow::AkfPsr f(std::span<const double>(y).subspan(0, n_max), o);
   if (search != driftflow::NeighbourSearch::kdtree) {

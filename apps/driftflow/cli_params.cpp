@@ -5,6 +5,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include <driftflow/adaptive_rule.hpp>
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
 
@@ -38,6 +39,7 @@ void ParamFlags::add(CLI::App& app, const ParamSpec& spec, std::string flag) {
   e->flag = "--" + flag;
   const char* type = spec.type == ParamType::integer ? "INT"
                      : spec.type == ParamType::real  ? "NUM"
+                     : spec.type == ParamType::text  ? "NAME"
                                                      : "CHOICE";
   e->option = app.add_option(e->flag, e->value, describe(spec))->type_name(type);
   entries_.push_back(std::move(e));
@@ -81,6 +83,20 @@ int ParamFlags::choice(const ParamSpec& spec) const {
   const int i = choice_index(spec, e.value);
   if (i < 0) throw Error(e.flag + ": '" + e.value + "' is not " + range_text(spec));
   return i;
+}
+
+std::string ParamFlags::text(const ParamSpec& spec) const {
+  return given(spec) ? find(spec).value : std::string(spec.default_string);
+}
+
+std::string ParamFlags::rule(const ParamSpec& spec) const {
+  const std::string name = text(spec);
+  try {
+    rule_type(name);
+  } catch (const Error& err) {
+    throw Error(find(spec).flag + ": " + err.what());
+  }
+  return name;
 }
 
 void check_cc_fits(int n_min, int t_max) {

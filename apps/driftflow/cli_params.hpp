@@ -36,6 +36,10 @@ class ParamFlags {
   Enum choice_as(const ParamSpec& spec) const {
     return static_cast<Enum>(choice(spec));
   }
+  // A text parameter: the given value or the default.
+  std::string text(const ParamSpec& spec) const;
+  // --adaptive: the rule's name, checked against the known rules (Error naming the flag).
+  std::string rule(const ParamSpec& spec) const;
 
  private:
   struct Entry {

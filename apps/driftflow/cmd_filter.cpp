@@ -77,7 +77,7 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   o.m = f.integer(neighbour_params::m);
   o.l = f.integer(neighbour_params::l);
   o.transition = f.choice_as<Transition>(akf_params::transition);
-  o.adaptive = f.choice_as<Adaptive>(akf_params::adaptive);
+  o.adaptive = f.rule(akf_params::adaptive);
   o.clip_apply = f.choice_as<ClipApply>(outlier_clip_params::apply);
   o.k_sigma = f.number(outlier_clip_params::k_sigma);
   o.q = f.number(akf_params::q);
@@ -285,7 +285,7 @@ int FilterCommand::run() {
     out << file_ << ": " << choice_name(compensator_params::method, options.method);
     if (akf) {
       out << " (transition " << choice_name(akf_params::transition, options.transition)
-          << ", adaptive " << choice_name(akf_params::adaptive, options.adaptive) << ", clip "
+          << ", adaptive " << options.adaptive.str() << ", clip "
           << choice_name(outlier_clip_params::apply, options.clip_apply) << ")";
     }
     out << "; n_min " << options.n_min << ", "

@@ -208,7 +208,7 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
                  const std::vector<double>& factors, nlohmann::json& j,
                  std::vector<plot::Panel>* panels) {
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
-  o.adaptive = Adaptive::rest_level;
+  o.adaptive = "rest_level";
   const std::size_t after = x.size() - n_min;
   std::vector<motion::Scenario> slow;
   for (motion::Scenario& s : motion::retention_scenarios(rate, sigma, after)) {
@@ -358,7 +358,7 @@ int MotionCommand::run() {
   }
   // The paper's fixed filter beside the chosen settings: the same options, adaptive none.
   CompensatorOptions paper = chosen;
-  paper.adaptive = Adaptive::none;
+  paper.adaptive = "none";
   // The paper's whole experiment (stream clip too), and its AR(1) baseline: what motion meets
   // without a motion rule.
   CompensatorOptions paper_clip = paper;
@@ -367,10 +367,7 @@ int MotionCommand::run() {
   ar1.method = Method::ar1_kf;
   // The chosen settings in tables and plots: their rule's name.
   const std::string chosen_label =
-      chosen.method == Method::ar1_kf
-          ? std::string("ar1-kf")
-          : "adaptive " +
-                std::string(akf_params::adaptive_choices[static_cast<int>(chosen.adaptive)]);
+      chosen.method == Method::ar1_kf ? std::string("ar1-kf") : "adaptive " + chosen.adaptive.str();
   nlohmann::json j;
   j["file"] = file_;
   j["column"] = column_;

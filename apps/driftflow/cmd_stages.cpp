@@ -1,8 +1,11 @@
 // driftflow stages: the stage types a pipeline can use, generated from their declarations.
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <sstream>
 
+#include <driftflow/adaptive_rule.hpp>
+#include <driftflow/akf_psr.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/plugin.hpp>
 #include <driftflow/registry.hpp>
@@ -45,6 +48,7 @@ std::string wrap(const std::string& text, std::size_t width, const std::string& 
 std::string example(const StageType& t) {
   std::string s = "- {type: " + t.name;
   for (const ParamSpec* p : t.params) {
+    if (rule_declaring(*p)) continue;  // valid only with its rule, which is not the default
     std::string v;
     if (p->required) {
       v = p->type == ParamType::text_list ? "[...]" : "...";
@@ -59,6 +63,23 @@ std::string example(const StageType& t) {
     s += ", " + std::string(p->name) + ": " + v;
   }
   return s + "}";
+}
+
+// The rules a stage with `adaptive` can choose (the akf stage), as "name (origin): summary".
+std::vector<std::string> rules_of(const StageType& t) {
+  std::vector<std::string> out;
+  if (std::find(t.params.begin(), t.params.end(), &akf_params::adaptive) == t.params.end())
+    return out;
+  for (const RuleType* r : rule_types()) {
+    std::string origin = r->origin;
+    if (const auto comma = origin.find(", "); origin != "built-in" && comma != std::string::npos) {
+      // "plugin NAME VERSION, PATH": the file name is what a pipeline names.
+      const std::string file = std::filesystem::path(origin.substr(comma + 2)).filename().string();
+      origin.replace(comma, std::string::npos, ", `" + file + "` under plugins:");
+    }
+    out.push_back(r->name + " (" + origin + "): " + r->summary);
+  }
+  return out;
 }
 
 std::string describe(const StageType& t) {
@@ -83,6 +104,10 @@ std::string describe(const StageType& t) {
           {"  " + std::string(p->name), accepts, default_text(*p), std::string(p->unit), doc});
     }
     o << table.str();
+  }
+  if (const std::vector<std::string> rules = rules_of(t); !rules.empty()) {
+    o << "\n  adaptive rules:\n";
+    for (const std::string& r : rules) o << "    - " << wrap(r, 90, "      ").substr(6);
   }
   if (t.origin != "built-in") {
     // "plugin NAME VERSION, PATH": the file name is what a pipeline names.
@@ -146,6 +171,11 @@ std::string markdown(const Registry& r) {
         o << "| `" << p->name << "` | " << range_text(*p) << " | " << default_text(*p) << " | "
           << p->unit << " | " << doc << " |\n";
       }
+      o << "\n";
+    }
+    if (const std::vector<std::string> rules = rules_of(*t); !rules.empty()) {
+      o << "Adaptive rules:\n\n";
+      for (const std::string& r : rules) o << "- " << r << "\n";
       o << "\n";
     }
     o << "```yaml\n" << example(*t) << "\n```\n";

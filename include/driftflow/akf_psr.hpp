@@ -15,19 +15,10 @@
 //   X+ = X- + K (Z - X-)                              (eq. 25)
 //   P  = (I - K) P-                                   (eq. 27)
 //   output = last component of X+, appended to the store.
-// adaptive: motion (the default; driftflow's own rule, docs/MOTION.md). The model only knows
-// rest, so each new measurement is tested against it before it is used:
-//   nu = z_{k+1} - X-_m,  s = P-_mm + R_mm: motion if nu^2 > motion_gate s   (the innovation)
-//   motion if (z_{k+1} - level)^2 > motion_gate r                        (the rest level)
-// with level the mean of the normalised prior, then followed by the outputs at rest
-// (level += (out - level) / n_max). While moving the output is the measurement itself, nothing
-// enters the store (the library keeps only the dynamics of rest), and P is left as it was; a
-// missing sample changes nothing either. The lane rests again once max(rest_hold, span + 1)
-// measurements in a row are at the rest level, so that no phase vector holds motion; then
-// P = P_0. A window of max(50, n_prior / 10) inputs that is steady (variance <= 2 r) but off the
-// level makes that the new rest level (a bias that moved, or a constant rotation, which a gyro
-// cannot tell from one): the filter then works on z - offset, until z is back at the level of
-// offset 0.
+// The adaptive rule chosen by name (include/driftflow/adaptive_rule.hpp) is called at fixed
+// points of this step: it may let a measurement pass as motion, restart P, adapt R, set the
+// gain, or map the output; `none` does none of these (the paper), and a rule that makes every
+// output itself (rest_level) gets no neighbour model and no Kalman step at all.
 // Defaults (spec section 5): R = r I with r = sample variance of the normalised prior;
 // Q = q I with q = residual variance of an AR(1) least-squares fit of the demeaned normalised
 // prior; P_0 = r I.
@@ -39,7 +30,9 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <string_view>
+#include <utility>
 
 #include <driftflow/neighbour_model.hpp>
 #include <driftflow/params.hpp>
@@ -49,21 +42,27 @@ namespace driftflow {
 // paper: the reproduction reading of eq. 21 (rank one). local_linear: a ridge least-squares
 // affine fit over the neighbours, the reading that the condition l > m + 1 points to.
 enum class Transition { paper, local_linear };
-// none: fixed Q and R (reproduction). sage_husa: fading-memory estimate of R from the
-// innovations, kept symmetric positive definite. motion: fixed Q and R at rest, and a sample the
-// rest model cannot explain is motion and passes through (docs/MOTION.md).
-// rest_level: the rest level at rest and the measurement, drift removed, while a rotation is
-// detected, per sample or by its persistence (include/driftflow/rest_level.hpp).
+// The adaptive rule is chosen by name (include/driftflow/adaptive_rule.hpp): none, sage_husa,
+// motion, rest_level, or one a plugin registered. The built-in ones have an enum too, as in
+// 0.1.0, so `o.adaptive = Adaptive::none` still reads as it did.
 enum class Adaptive { none, sage_husa, motion, rest_level };
-// The rules that let motion through the filter (and so cannot run behind a stream clip).
-constexpr bool lets_motion_through(Adaptive a) {
-  return a == Adaptive::motion || a == Adaptive::rest_level;
-}
+class RuleName {
+ public:
+  RuleName(Adaptive a);  // implicit, like the enum field it replaces
+  RuleName(std::string name) : name_(std::move(name)) {}
+  RuleName(const char* name) : name_(name) {}
+  const std::string& str() const { return name_; }
+  friend bool operator==(const RuleName& a, const RuleName& b) { return a.name_ == b.name_; }
+
+ private:
+  std::string name_;
+};
+// True when the rule lets motion through the filter (and so cannot run behind a stream clip);
+// throws driftflow::Error for an unknown name.
+bool lets_motion_through(const RuleName& rule);
 
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
-inline constexpr std::string_view adaptive_choices[] = {"none", "sage_husa", "motion",
-                                                        "rest_level"};
 inline constexpr ParamSpec transition{
     "transition",
     ParamType::choice,
@@ -74,16 +73,14 @@ inline constexpr ParamSpec transition{
     transition_choices,
     "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
 inline constexpr ParamSpec adaptive{
-    "adaptive",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    3,
-    adaptive_choices,
-    "rest_level (the rest level at rest, the in-run bias tracked; keeps every rotation it "
-    "detects), motion (a smoothed copy of the noise at rest, lets fast motion through), none "
-    "(fixed Q, R: the paper), or sage_husa (adapt R)"};
+    .name = "adaptive",
+    .type = ParamType::text,
+    .doc =
+        "the adaptive rule, by name: rest_level (the rest level at rest, the in-run bias "
+        "tracked; keeps every rotation it detects), motion (a smoothed copy of the noise at "
+        "rest, lets fast motion through), none (fixed Q, R: the paper), sage_husa (adapt R), "
+        "or a rule a plugin registered",
+    .default_string = "rest_level"};
 inline constexpr ParamSpec q{"q",
                              ParamType::real,
                              "normalised^2",
@@ -170,7 +167,7 @@ struct AkfPsrOptions {
   int theiler = param_default<int>(neighbour_params::theiler);
   NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
   Transition transition = choice_default<Transition>(akf_params::transition);
-  Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
+  RuleName adaptive{std::string(akf_params::adaptive.default_string)};
   double q = param_default<double>(akf_params::q);    // negative = default
   double r = param_default<double>(akf_params::r);    // negative = default
   double p0 = param_default<double>(akf_params::p0);  // negative = r
@@ -180,9 +177,12 @@ struct AkfPsrOptions {
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
   double min_rate = 0;  // rest_level, in normalised units; 0: half the prior's long-run std
+  // The akf stage's values, where a plugin's rule finds its own parameters (empty: defaults).
+  ParamValues rule_values = ParamValues();
 };
 
-class RestLevel;
+class AdaptiveRule;
+struct RuleType;
 
 class AkfPsr {
  public:
@@ -222,13 +222,15 @@ class AkfPsr {
   Eigen::MatrixXd measurement_covariance() const;
   Eigen::MatrixXd state_covariance() const;
   const AkfPsrOptions& options() const { return options_; }
+  const RuleType& rule_type() const { return *rule_type_; }
 
   struct Impl;
 
  private:
   AkfPsrOptions options_;
-  std::unique_ptr<Impl> impl_;
-  std::unique_ptr<RestLevel> rest_;  // adaptive: rest_level
+  const RuleType* rule_type_ = nullptr;
+  std::unique_ptr<AdaptiveRule> rule_;
+  std::unique_ptr<Impl> impl_;  // none when the rule makes every output (rest_level)
 };
 
 }  // namespace driftflow

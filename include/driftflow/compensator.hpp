@@ -67,7 +67,7 @@ struct CompensatorOptions {
   int m = param_default<int>(neighbour_params::m);          // 0 = estimate
   int l = param_default<int>(neighbour_params::l);          // 0 = 2m + 2
   Transition transition = choice_default<Transition>(akf_params::transition);
-  Adaptive adaptive = choice_default<Adaptive>(akf_params::adaptive);
+  RuleName adaptive{std::string(akf_params::adaptive.default_string)};
   ClipApply clip_apply = choice_default<ClipApply>(outlier_clip_params::apply);
   double q = param_default<double>(akf_params::q);    // negative = default (spec section 5)
   double r = param_default<double>(akf_params::r);    // negative = default

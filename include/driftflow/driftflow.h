@@ -52,8 +52,9 @@ typedef enum driftflow_transition {
 typedef enum driftflow_adaptive {
   DRIFTFLOW_ADAPTIVE_NONE = 0,      /* fixed Q and R: the paper's experiment */
   DRIFTFLOW_ADAPTIVE_SAGE_HUSA = 1, /* R adapted from the innovations */
-  DRIFTFLOW_ADAPTIVE_MOTION = 2,    /* the default: compensate at rest, let motion through */
-  DRIFTFLOW_ADAPTIVE_REST_LEVEL = 3 /* the rest level at rest, every rotation it detects kept */
+  DRIFTFLOW_ADAPTIVE_MOTION = 2,    /* compensate at rest, let fast motion through */
+  DRIFTFLOW_ADAPTIVE_REST_LEVEL = 3 /* the default: the rest level at rest, every rotation it
+                                       detects kept */
 } driftflow_adaptive;
 typedef enum driftflow_clip_apply {
   DRIFTFLOW_CLIP_PRIOR = 0,

@@ -1,4 +1,4 @@
-// Plugins: stage types in shared libraries, loaded at run time.
+// Plugins: stage types and adaptive rules in shared libraries, loaded at run time.
 //
 // Writing one (see plugins/despike for a complete example):
 //
@@ -12,6 +12,8 @@
 //     r.add(std::move(t));
 //   }
 //   DRIFTFLOW_PLUGIN("acme", "1.0.0", "spike removal for serial glitches", register_stages)
+//
+// An adaptive rule is added the same way, with r.add_rule(RuleType) (see plugins/fixed_gain).
 //
 // and build it as a MODULE library linking driftflow::driftflow (driftflow_add_plugin() in the
 // CMake package does both).
@@ -33,6 +35,7 @@
 #include <utility>
 #include <vector>
 
+#include <driftflow/adaptive_rule.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/plugin.h>
 #include <driftflow/registry.hpp>
@@ -47,6 +50,10 @@ class PluginRegistrar {
   // Throws driftflow::Error when the registry already has a type of that kind and name,
   // naming both origins.
   void add(StageType type);
+  // Adds an adaptive rule (include/driftflow/adaptive_rule.hpp), chosen with the akf stage's
+  // `adaptive:`; its parameters become the akf stage's. Throws driftflow::Error for a rule
+  // without a name or factory, or a bad declaration.
+  void add_rule(RuleType rule);
 
  private:
   driftflow_registrar* r_;
@@ -57,6 +64,7 @@ struct PluginInfo {
   std::string name, version, description;
   std::filesystem::path path;       // the library, absolute
   std::vector<std::string> stages;  // the type names it registered
+  std::vector<std::string> rules;   // the adaptive rules it registered
   std::string origin() const;       // "plugin NAME VERSION, PATH"
 };
 

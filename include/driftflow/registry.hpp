@@ -58,6 +58,11 @@ class Registry {
   // both origins.
   void add(StageType type);
   const StageType* find(StageKind kind, std::string_view name) const;
+  // Adds parameters to a type that is there (a plugin's adaptive rule adds its own to the akf
+  // stage); one already there (the same declaration) is skipped. Throws driftflow::Error when
+  // the type is missing or another parameter has the name.
+  void add_params(StageKind kind, std::string_view name,
+                  const std::vector<const ParamSpec*>& params, const std::string& origin);
   // Every type, sources first, then lane stages, then sinks, each by name.
   std::vector<const StageType*> all() const;
   // Up to `count` names of the kind closest to `name` (edit distance), for "did you mean".

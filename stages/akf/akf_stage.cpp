@@ -5,6 +5,7 @@
 #include <limits>
 #include <variant>
 
+#include <driftflow/adaptive_rule.hpp>
 #include <driftflow/error.hpp>
 
 #include "core/builtin.hpp"
@@ -40,11 +41,12 @@ void AkfStage::fit(LaneModel& model) {
   a.rest_hold = options_.rest_hold;
   // min_rate is given in the lane's units: the filter works on normalised values.
   a.min_rate = options_.min_rate / (model.normaliser ? model.normaliser->scale() : 1.0);
+  a.rule_values = options_.values;
   // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
   if (lets_motion_through(a.adaptive) && model.clip &&
       model.clip->apply_to() == ClipApply::stream) {
     throw Error(
-        "adaptive: " + std::string(choice_name(akf_params::adaptive, a.adaptive)) +
+        "adaptive: " + a.adaptive.str() +
         " lets motion through, but outlier_clip with apply: stream caps every "
         "sample at k_sigma of the resting prior; use apply: prior (or adaptive: none for the "
         "paper's experiment)");
@@ -85,7 +87,21 @@ void builtin::register_akf(Registry& r) {
       "under it the Kalman step does not make the output (docs/MOTION.md). Needs neighbours "
       "before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
-  t.check = [](const ParamValues&, const StageCheck& c) {
+  t.check = [](const ParamValues& v, const StageCheck& c) {
+    // The rule is known (a plugin's once its plugin is loaded), and a rule's own parameter is
+    // given only with that rule.
+    const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
+    for (const RuleType* rule : rule_types()) {
+      if (rule == &chosen) continue;
+      for (const ParamSpec* p : rule->params) {
+        const bool its_own =
+            std::find(chosen.params.begin(), chosen.params.end(), p) != chosen.params.end();
+        if (!its_own && v.has(*p) && v.given(*p)) {
+          throw Error(std::string(p->name) + " is a parameter of adaptive rule " + rule->name +
+                      ", not of " + chosen.name);
+        }
+      }
+    }
     // Each akf takes the index of a neighbours stage before it; one index serves one filter.
     const auto built = std::count(c.before.begin(), c.before.end(), "neighbours");
     const auto taken = std::count(c.before.begin(), c.before.end(), "akf");
@@ -101,7 +117,7 @@ void builtin::register_akf(Registry& r) {
   t.make_lane = [](const ParamValues& v) {
     AkfStageOptions o;
     o.transition = v.choice_as<Transition>(akf_params::transition);
-    o.adaptive = v.choice_as<Adaptive>(akf_params::adaptive);
+    o.adaptive = v.text(akf_params::adaptive);
     o.q = v.number(akf_params::q);
     o.r = v.number(akf_params::r);
     o.p0 = v.number(akf_params::p0);
@@ -111,6 +127,7 @@ void builtin::register_akf(Registry& r) {
     o.motion_gate = v.number(akf_params::motion_gate);
     o.rest_hold = v.integer(akf_params::rest_hold);
     o.min_rate = v.number(akf_params::min_rate);
+    o.values = v;
     return std::make_unique<AkfStage>(o);
   };
   r.add(std::move(t));

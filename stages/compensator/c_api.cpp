@@ -1,5 +1,6 @@
 // The C API (driftflow/driftflow.h) over driftflow::Compensator: every exception is caught here
 // and turned into a status and a message.
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <new>
@@ -18,6 +19,9 @@ struct driftflow_compensator {
 namespace {
 
 thread_local std::string last_error;
+
+// The built-in rules by their driftflow_adaptive value.
+constexpr const char* kRules[] = {"none", "sage_husa", "motion", "rest_level"};
 
 // Keeps the message; never throws (a message that cannot be stored is dropped).
 driftflow_status fail(driftflow_status s, const char* message,
@@ -76,7 +80,7 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   out.m = o.m;
   out.l = o.l;
   out.transition = static_cast<driftflow::Transition>(o.transition);
-  out.adaptive = static_cast<driftflow::Adaptive>(o.adaptive);
+  out.adaptive = kRules[o.adaptive];
   out.clip_apply = static_cast<driftflow::ClipApply>(o.clip_apply);
   out.q = o.q;
   out.r = o.r;
@@ -142,7 +146,8 @@ driftflow_status driftflow_options_init(driftflow_options* o) noexcept {
   o->m = d.m;
   o->l = d.l;
   o->transition = static_cast<int>(d.transition);
-  o->adaptive = static_cast<int>(d.adaptive);
+  o->adaptive = static_cast<int>(std::find(std::begin(kRules), std::end(kRules), d.adaptive.str()) -
+                                 std::begin(kRules));
   o->clip_apply = static_cast<int>(d.clip_apply);
   o->q = d.q;
   o->r = d.r;

@@ -31,7 +31,7 @@ void validate(const CompensatorOptions& o) {
   check_param(akf_params::min_rate, o.min_rate);
   if (o.method == Method::akf_psr && lets_motion_through(o.adaptive) &&
       o.clip_apply == ClipApply::stream) {
-    throw Error("adaptive = " + std::string(choice_name(akf_params::adaptive, o.adaptive)) +
+    throw Error("adaptive = " + o.adaptive.str() +
                 " lets motion through, but clip_apply = stream caps every sample at "
                 "k_sigma of the resting prior; use clip_apply = prior (or adaptive = none for the "
                 "paper's experiment)");
@@ -100,7 +100,7 @@ std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
   nb.set(neighbour_params::search, static_cast<double>(o.search));
   ParamValues& akf = add("akf");
   akf.set(akf_params::transition, static_cast<double>(o.transition));
-  akf.set(akf_params::adaptive, static_cast<double>(o.adaptive));
+  akf.set(akf_params::adaptive, ParamValue(o.adaptive.str()));
   akf.set(akf_params::q, o.q);
   akf.set(akf_params::r, o.r);
   akf.set(akf_params::p0, o.p0);

@@ -5,6 +5,7 @@
 #include <dlfcn.h>
 #include <set>
 
+#include <driftflow/akf_psr.hpp>
 #include <driftflow/plugin.hpp>
 #include <driftflow/version.hpp>
 
@@ -15,6 +16,7 @@
 struct driftflow_registrar {
   driftflow::Registry* registry;
   std::string origin;
+  std::vector<driftflow::RuleType> rules;  // added to the rule table once all is well
 };
 
 namespace driftflow {
@@ -48,6 +50,28 @@ void PluginRegistrar::add(StageType type) {
   }
   type.origin = r_->origin;
   r_->registry->add(std::move(type));
+}
+
+void PluginRegistrar::add_rule(RuleType rule) {
+  check_plain_name(rule.name, "an adaptive rule's name");
+  const std::string what = "adaptive rule '" + rule.name + "'";
+  if (!rule.make) throw Error(what + " has no factory (make is empty)");
+  for (std::size_t i = 0; i < rule.params.size(); ++i) {
+    const ParamSpec* p = rule.params[i];
+    if (!p) throw Error(what + " declares a null parameter");
+    try {
+      check_declaration(*p);
+    } catch (const Error& e) {
+      throw Error(what + ": " + e.what());
+    }
+    for (const ParamSpec* a : akf_params::all) {
+      if (a->name == p->name)
+        throw Error(what + " declares parameter " + std::string(p->name) +
+                    ", which the akf stage has already");
+    }
+  }
+  rule.origin = r_->origin;
+  r_->rules.push_back(std::move(rule));
 }
 
 std::string PluginInfo::origin() const {
@@ -198,7 +222,7 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
 
   // Registered into a registry of its own first, so a refused plugin adds nothing.
   Registry mine;
-  driftflow_registrar r{&mine, out.origin()};
+  driftflow_registrar r{&mine, out.origin(), {}};
   char error[1024] = "";
   if (info->register_stages(&r, error, sizeof error) != 0) {
     // The reason is the plugin's text: NUL-terminated within the buffer whatever it wrote.
@@ -208,23 +232,44 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
                       (error[0] ? excerpt(error, 300) : std::string("no reason given")));
   }
   const std::vector<const StageType*> types = mine.all();
-  if (types.empty()) throw PluginError(where + ": plugin " + out.name + " registers no stage");
-  // The same library loaded again into the same registry: nothing to add.
+  if (types.empty() && r.rules.empty())
+    throw PluginError(where + ": plugin " + out.name + " registers no stage and no rule");
+  // Every refusal first, so a refused plugin adds nothing.
+  for (const RuleType& rule : r.rules) {
+    const RuleType* have = find_rule(rule.name);
+    if (have && have->origin != rule.origin) {
+      throw PluginError(where + ": adaptive rule '" + rule.name + "' of plugin " + out.name + " " +
+                        out.version + " is already registered by " + have->origin);
+    }
+    out.rules.push_back(rule.name);
+  }
+  // The same library loaded again into the same registry: its stages are there.
   bool all_there = true;
   for (const StageType* t : types) {
     const StageType* have = registry.find(t->kind, t->name);
     if (!have || have->origin != t->origin) all_there = false;
     out.stages.push_back(t->name);
   }
-  if (all_there) return out;
-  for (const StageType* t : types) {
-    if (const StageType* have = registry.find(t->kind, t->name)) {
-      throw PluginError(where + ": " + std::string(kind_name(t->kind)) + " type '" + t->name +
-                        "' of plugin " + out.name + " " + out.version +
-                        " is already registered by " + have->origin);
+  if (!all_there) {
+    for (const StageType* t : types) {
+      if (const StageType* have = registry.find(t->kind, t->name)) {
+        throw PluginError(where + ": " + std::string(kind_name(t->kind)) + " type '" + t->name +
+                          "' of plugin " + out.name + " " + out.version +
+                          " is already registered by " + have->origin);
+      }
+    }
+    for (const StageType* t : types) registry.add(*t);
+  }
+  // Its rules: their parameters join this registry's akf stage (again: nothing), the rules the
+  // table of every program's rules (again: nothing).
+  for (const RuleType& rule : r.rules) {
+    try {
+      registry.add_params(StageKind::lane, "akf", rule.params, rule.origin);
+      add_rule(rule);
+    } catch (const Error& e) {
+      throw PluginError(where + ": " + e.what());
     }
   }
-  for (const StageType* t : types) registry.add(*t);
   return out;
 }
 

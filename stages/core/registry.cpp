@@ -53,6 +53,30 @@ void Registry::add(StageType type) {
   types_.push_back(std::move(type));
 }
 
+void Registry::add_params(StageKind kind, std::string_view name,
+                          const std::vector<const ParamSpec*>& params, const std::string& origin) {
+  StageType* type = nullptr;
+  for (StageType& t : types_)
+    if (t.kind == kind && t.name == name) type = &t;
+  if (!type) {
+    throw Error(origin + " adds parameters to " + std::string(kind_name(kind)) + " type '" +
+                std::string(name) + "', which is not registered");
+  }
+  for (const ParamSpec* p : params) {
+    bool there = false;
+    for (const ParamSpec* have : type->params) {
+      if (have == p)
+        there = true;
+      else if (have->name == p->name) {
+        throw Error(origin + " adds parameter " + std::string(p->name) + " to " +
+                    std::string(kind_name(kind)) + " type '" + type->name +
+                    "', which has a parameter of that name");
+      }
+    }
+    if (!there) type->params.push_back(p);
+  }
+}
+
 const StageType* Registry::find(StageKind kind, std::string_view name) const {
   for (const StageType& t : types_) {
     if (t.kind == kind && t.name == name) return &t;

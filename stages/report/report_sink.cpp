@@ -324,7 +324,7 @@ class ReportSink final : public Sink {
   // mostly pulls each sample towards its prediction, so the ratio is about its gain and tells
   // nothing of drift. "" when the lane has no AR(1) fit to read phi from.
   static std::string ratio_meaning(const LaneAccount& a, const LaneModel* m) {
-    if (m && m->akf && m->akf->options().adaptive == Adaptive::rest_level)
+    if (m && m->akf && m->akf->options().adaptive == "rest_level")
       return "rest level output at rest: the ratio says nothing of drift";
     double phi = kNaN;
     if (a.baseline) {

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# The outputs that must not change, compared bit for bit with those of release 0.1.0: the
+# paper's filter (adaptive none, both transitions, the stream clip of the paper's experiment and
+# the prior clip) and the Sage-Husa rule, on the shipped MPU-6050 recording and, when the shared
+# data set is beside the checkout, the ADIS16405 (first 40,000 rows), with tau and m estimated.
+# Builds 0.1.0's tool in a worktree beside this checkout (../driftflow-a2315d3), as
+# scripts/test-against.sh does. Prints one line per case and exits 1 if any output differs.
+#
+#   bash scripts/same-as-0.1.0.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+rev=a2315d3  # release 0.1.0
+tree=../driftflow-$rev
+[ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
+launcher=()
+if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
+cmake -S "$tree" -B "$tree/build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >/dev/null
+cmake --build "$tree/build" -j "$(nproc)" --target driftflow_cli >/dev/null
+old=$tree/build/driftflow
+new=${DRIFTFLOW_TOOL:-build/driftflow}
+[ -x "$new" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+files=("pipelines/data/mpu6050_static_test.csv|gx_lsb,gy_lsb,gz_lsb|2000")
+adis=${DRIFTFLOW_SHARED:-../shared}/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv
+if [ -f "$adis" ]; then
+  head -n 40001 "$adis" >"$work/adis.csv"
+  files+=("$work/adis.csv|gx_dps,gy_dps,gz_dps|5000")
+fi
+differ=0
+for entry in "${files[@]}"; do
+  IFS='|' read -r file columns n_min <<<"$entry"
+  for mode in "none paper stream" "none local_linear stream" "none paper prior" \
+    "sage_husa paper prior" "sage_husa local_linear prior"; do
+    read -r adaptive transition clip <<<"$mode"
+    args=(filter "$file" --columns "$columns" --n-min "$n_min" --adaptive "$adaptive"
+      --transition "$transition" --clip-apply "$clip" --quiet)
+    "$old" "${args[@]}" --output "$work/old.csv"
+    "$new" "${args[@]}" --output "$work/new.csv"
+    if cmp -s "$work/old.csv" "$work/new.csv"; then verdict=identical; else verdict=DIFFERENT; differ=1; fi
+    printf '%-28s %-9s %-12s %-6s %s\n' "$(basename "$file")" "$adaptive" "$transition" "$clip" \
+      "$verdict ($(($(wc -l <"$work/new.csv") - 1)) rows)"
+  done
+done
+exit "$differ"

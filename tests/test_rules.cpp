@@ -1,0 +1,190 @@
+// Adaptive rules as types registered by name (include/driftflow/adaptive_rule.hpp): the
+// built-in ones, and the example rule of plugins/fixed_gain chosen from YAML.
+#include <cmath>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <doctest/doctest.h>
+
+#include <driftflow/adaptive_rule.hpp>
+#include <driftflow/akf_psr.hpp>
+#include <driftflow/error.hpp>
+#include <driftflow/metrics.hpp>
+#include <driftflow/pipeline.hpp>
+#include <driftflow/registry.hpp>
+
+#include "support.hpp"
+
+using namespace driftflow;
+
+namespace {
+
+// pipelines/fixed_gain.yaml run with the given settings into a folder of its own; returns the
+// raw and compensated values of gx after the prior window.
+struct Lane {
+  std::vector<double> raw, comp;
+};
+Lane run_fixed_gain(const std::string& name, const std::vector<std::string>& set) {
+  const std::string dir = test::temp_dir("rules-" + name);
+  const PipelineSpec spec =
+      load_pipeline(test::repo("pipelines/fixed_gain.yaml"), builtin_stages(), set, dir);
+  const RunSummary s = run_pipeline(spec);
+  REQUIRE(s.status == RunSummary::Status::complete);
+  const std::string csv = dir + "/out/fixed-gain/mpu0.csv";
+  Lane lane;
+  lane.raw = test::read_column(csv, "gx_lsb");
+  lane.comp = test::read_column(csv, "gx_lsb_comp");
+  const auto prior = static_cast<std::ptrdiff_t>(spec.n_min);
+  lane.raw.erase(lane.raw.begin(), lane.raw.begin() + prior);
+  lane.comp.erase(lane.comp.begin(), lane.comp.begin() + prior);
+  return lane;
+}
+
+double std_of(const std::vector<double>& x) {
+  double mean = 0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  double ss = 0;
+  for (double v : x) ss += (v - mean) * (v - mean);
+  return std::sqrt(ss / static_cast<double>(x.size() - 1));
+}
+
+std::string problems_of(const std::string& yaml_tail) {
+  const std::string dir = test::temp_dir("rules-check");
+  const std::string yaml = "pipeline: p\nprior: 2000\nplugins: [\"" DRIFTFLOW_FIXED_GAIN_PLUGIN
+                           "\"]\n"
+                           "sources: [{type: file, path: \"" +
+                           test::repo("pipelines/data/mpu6050_static_test.csv") +
+                           "\", columns: [gx_lsb]}]\n"
+                           "stages:\n  - {type: normalise}\n  - {type: neighbours, tau: 1, m: 2}\n"
+                           "  - {type: akf, " +
+                           yaml_tail + "}\nsinks: [{type: csv, path: out.csv}]\n";
+  try {
+    load_pipeline_text(yaml, dir + "/p.yaml", dir, builtin_stages());
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST_CASE("rules: the built-in rules are registered by name, and an unknown one is refused") {
+  for (const char* name : {"none", "sage_husa", "motion", "rest_level"}) {
+    CAPTURE(name);
+    const RuleType* t = find_rule(name);
+    REQUIRE(t != nullptr);
+    CHECK(t->origin == "built-in");
+    CHECK(t->make);
+  }
+  // Only rest_level makes every output itself, and only the motion rules pass motion.
+  CHECK_FALSE(find_rule("rest_level")->uses_model);
+  CHECK(find_rule("none")->uses_model);
+  CHECK(lets_motion_through(Adaptive::motion));
+  CHECK_FALSE(lets_motion_through(Adaptive::sage_husa));
+  // The 0.1.0 enum still names them.
+  CHECK(RuleName(Adaptive::sage_husa) == RuleName("sage_husa"));
+  CHECK_THROWS_WITH_AS(rule_type("sage_huza"),
+                       doctest::Contains("unknown rule 'sage_huza' (did you mean sage_husa?)"),
+                       Error);
+  // The filter refuses it too, as the command line does.
+  AkfPsrOptions o;
+  o.adaptive = "fixed";
+  std::vector<double> prior(600);
+  test::Noise noise(3);
+  for (double& v : prior) v = noise.normal();
+  CHECK_THROWS_WITH_AS(AkfPsr(prior, o), doctest::Contains("adaptive: unknown rule 'fixed'"),
+                       Error);
+  const test::Run run = test::driftflow(
+      "filter " + test::repo("pipelines/data/mpu6050_static_test.csv") +
+      " --columns gx_lsb --output " + test::temp_dir("rules-cli") + "/o.csv --adaptive motoin");
+  CHECK(run.status != 0);
+  CHECK(run.err.find("--adaptive: adaptive: unknown rule 'motoin' (did you mean motion?)") !=
+        std::string::npos);
+}
+
+TEST_CASE("rules: rest_level builds no neighbour model and runs no Kalman step") {
+  std::vector<double> prior(2000);
+  test::Noise noise(11);
+  for (double& v : prior) v = noise.normal();
+  AkfPsrOptions o;
+  o.tau = 1;
+  o.m = 3;
+  AkfPsr rest(prior, o);
+  CHECK(rest.options().adaptive == Adaptive::rest_level);
+  CHECK_FALSE(rest.rule_type().uses_model);
+  o.adaptive = Adaptive::none;
+  AkfPsr paper(prior, o);
+  for (int i = 0; i < 100; ++i) {
+    const double z = noise.normal();
+    rest.update(z);
+    paper.update(z);
+  }
+  // After 100 updates the paper's filter has moved P; rest_level's is the P_0 it never used.
+  const Eigen::MatrixXd p0 = rest.p0() * Eigen::MatrixXd::Identity(3, 3);
+  CHECK(rest.state_covariance().isApprox(p0));
+  CHECK_FALSE(paper.state_covariance().isApprox(p0));
+}
+
+TEST_CASE("rules: a plugin's rule from YAML, fixed_gain.constant, uses its gain") {
+  // K = gain I. At gain 1 the update is X+ = Z: the output is the measurement itself.
+  const Lane one = run_fixed_gain("one", {"stages[4].gain=1"});
+  REQUIRE(one.raw.size() > 4000);
+  double worst = 0;
+  for (std::size_t i = 0; i < one.raw.size(); ++i)
+    worst =
+        std::max(worst, std::abs(one.comp[i] - one.raw[i]) / std::max(1.0, std::abs(one.raw[i])));
+  CHECK(worst < 1e-9);
+  // A smaller gain trusts the local model more: the output varies less, in order of the gain.
+  const Lane low = run_fixed_gain("low", {"stages[4].gain=0.2"});
+  const Lane high = run_fixed_gain("high", {"stages[4].gain=0.8"});
+  const double raw = std_of(low.raw);
+  const double r_low = std_of(low.comp) / raw, r_high = std_of(high.comp) / raw;
+  CAPTURE(r_low);
+  CAPTURE(r_high);
+  CHECK(r_low < r_high);
+  CHECK(r_high < 1.0);
+  CHECK(r_low > 0.05);
+}
+
+TEST_CASE("rules: a plugin rule's parameter is checked, and refused with another rule") {
+  CHECK(problems_of("adaptive: fixed_gain.constant, gain: 0.4") == "");
+  CHECK(problems_of("adaptive: fixed_gain.constant, gain: 2").find("gain") != std::string::npos);
+  CHECK(problems_of("adaptive: rest_level, gain: 0.4")
+            .find("gain is a parameter of adaptive rule fixed_gain.constant, not of rest_level") !=
+        std::string::npos);
+  CHECK(problems_of("adaptive: fixed_gain.constnt")
+            .find("unknown rule 'fixed_gain.constnt' (did you mean fixed_gain.constant?)") !=
+        std::string::npos);
+}
+
+TEST_CASE("rules: none and sage_husa give 0.1.0's outputs, bit for bit") {
+  // tests/data/outputs-0.1.0.sha256 holds the sha256 of release 0.1.0's outputs, made with its
+  // own tool (the file says how); scripts/same-as-0.1.0.sh compares the outputs themselves, on
+  // the ADIS16405 too. The bits are those of GCC's release build, the one CI tests the tool in.
+#if defined(DRIFTFLOW_SANITIZED) || defined(__clang__) || !defined(NDEBUG)
+  std::cout << "SKIPPED: 0.1.0's outputs are compared bit for bit in GCC's release build\n";
+#else
+  const std::string dir = test::temp_dir("rules-0.1.0");
+  int cases = 0;
+  for (const std::string& line :
+       test::lines_of(test::read_file(test::repo("tests/data/outputs-0.1.0.sha256")))) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream in(line);
+    std::string adaptive, transition, clip, sha;
+    in >> adaptive >> transition >> clip >> sha;
+    CAPTURE(line);
+    const test::Run run =
+        test::driftflow("filter " + test::repo("pipelines/data/mpu6050_static_test.csv") +
+                        " --columns gx_lsb,gy_lsb,gz_lsb --n-min 2000 --quiet --output " + dir +
+                        "/o.csv" + " --adaptive " + adaptive + " --transition " + transition +
+                        " --clip-apply " + clip + " && sha256sum < " + dir + "/o.csv");
+    REQUIRE(run.status == 0);
+    CHECK(run.out.substr(0, 64) == sha);
+    ++cases;
+  }
+  CHECK(cases == 5);
+#endif
+}
