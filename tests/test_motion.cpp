@@ -320,6 +320,22 @@ TEST_CASE("motion: retention of a slow rate, by its definition, on the shipped M
   CHECK(std::isnan(a.detect_s));  // the AR(1) filter judges nothing
   // Without an output on rest there is no retention.
   CHECK(std::isnan(motion::evaluate(c20, x, o, 100).retention));
+
+  // The ideal rule's: 1 + sum(noise - prior mean) / sum(added) over the same samples, whatever
+  // the filter; the noise's share shrinks as the rate grows.
+  const motion::Scenario& c1 = slow[1];
+  const std::size_t a0 = c1.motions[0].begin, after = c1.motions[0].end + 200;
+  double m0 = 0, noise = 0, added = 0;
+  for (std::size_t k = 0; k < 2000; ++k) m0 += x[k] / 2000;
+  for (std::size_t k = a0; k < after; ++k) {
+    noise += x[2000 + k] - m0;
+    added += c1.truth[k];
+  }
+  const double ideal1 = motion::evaluate(c1, x, o, 100).retention_ideal;
+  CHECK(ideal1 == doctest::Approx(1 + noise / added).epsilon(1e-9));
+  CHECK(a1.retention_ideal == doctest::Approx(ideal1).epsilon(1e-12));
+  CHECK(std::abs(a.retention_ideal - 1) ==
+        doctest::Approx(std::abs(ideal1 - 1) / 20).epsilon(1e-6));
 }
 
 TEST_CASE("motion: the mixed scenario, by its definition") {

@@ -81,19 +81,21 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
         motion::output_on_rest(x, o, x.size() - n_min, rest.empty() ? &alarms : nullptr));
   }
   const char* keys[] = {"chosen", "paper", "ar1_kf"};
-  Table t({"scenario", "kept", "kept paper", "kept AR(1)", "rmse raw", "rmse", "rmse paper",
-           "rmse AR(1)", "rest before", "rest after", "detect s"});
+  Table t({"scenario", "kept", "kept ideal", "kept paper", "kept AR(1)", "rmse raw", "rmse",
+           "rmse paper", "rmse AR(1)", "rest before", "rest after", "detect s"});
   for (const motion::Scenario& s : slow) {
     std::vector<motion::Result> r;
     for (std::size_t i = 0; i < settings.size(); ++i) {
       r.push_back(motion::evaluate(s, x, settings[i], rate, nullptr, rest[i]));
     }
-    t.add({s.name, pct(100 * r[0].retention), pct(100 * r[1].retention), pct(100 * r[2].retention),
-           fmt(r[0].rmse_raw), fmt(r[0].rmse_comp), fmt(r[1].rmse_comp), fmt(r[2].rmse_comp),
+    t.add({s.name, pct(100 * r[0].retention), pct(100 * r[0].retention_ideal),
+           pct(100 * r[1].retention), pct(100 * r[2].retention), fmt(r[0].rmse_raw),
+           fmt(r[0].rmse_comp), fmt(r[1].rmse_comp), fmt(r[2].rmse_comp),
            fmt(r[0].rest_ratio_before, 3), fmt(r[0].rest_ratio_after, 3),
            std::isnan(r[0].detect_s) ? "-" : fmt(r[0].detect_s, 3)});
     nlohmann::json o;
     o["scenario"] = s.name;
+    o["retention_ideal"] = r[0].retention_ideal;
     for (std::size_t i = 0; i < settings.size(); ++i) {
       const motion::Result& x_i = r[i];
       o[keys[i]] = {{"retention", x_i.retention},

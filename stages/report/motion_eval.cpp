@@ -331,6 +331,23 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
       r.rest_ratio_after = sample_std(span_of(out, after, s.truth.size())) /
                            sample_std(span_of(raw, after, s.truth.size()));
     }
+    {
+      double kept = 0, added = 0;
+      if (s.motions.front().kind == "sine") {
+        for (const Motion& m : s.motions) {
+          for (std::size_t k = m.begin; k < m.end; ++k) {
+            kept += (raw[k] - bias) * s.truth[k];
+            added += s.truth[k] * s.truth[k];
+          }
+        }
+      } else {
+        for (std::size_t k = a; k < after; ++k) {
+          kept += raw[k] - bias;
+          added += s.truth[k];
+        }
+      }
+      r.retention_ideal = kept / added;
+    }
     if (out_rest.size() >= s.truth.size()) {
       double kept = 0, added = 0;
       if (s.motions.front().kind == "sine") {
