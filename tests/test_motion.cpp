@@ -3,6 +3,7 @@
 // (stages/report/motion_eval.hpp, docs/MOTION.md).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -623,4 +624,28 @@ TEST_CASE("motion error: the min_rate sweep needs a static recording") {
                       "' --column gx_dps --moving --n-min 1000 --sweep-min-rate 1");
   CHECK(r.status == 2);
   CHECK(r.err.find("--sweep-min-rate needs a static recording") != std::string::npos);
+}
+
+TEST_CASE("motion: --markdown is a report of the same tables, retention beside the std ratio") {
+  const std::string dir = test::temp_dir("motion-markdown");
+  const test::Run r =
+      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+                      "' --column gx_lsb --scale 131 --n-min 2000 --scenarios retention --json '" +
+                      dir + "/r.json' --markdown '" + dir + "/report.md'");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  const std::string md = test::read_file(dir + "/report.md");
+  CHECK(md.rfind("# driftflow motion: ", 0) == 0);
+  CHECK(md.find("says nothing of drift") != std::string::npos);
+  CHECK(md.find("| scenario | kept | kept ideal | kept paper | kept AR(1) |") != std::string::npos);
+  CHECK(md.find("| rest before | rest after |") != std::string::npos);
+  // The 1-sigma row holds the JSON's figures, as the terminal prints them.
+  std::ifstream f(dir + "/r.json");
+  const nlohmann::json j = nlohmann::json::parse(f);
+  const nlohmann::json& one = j["retention"][1];
+  REQUIRE(one["scenario"].get<std::string>().rfind("constant 1 sigma", 0) == 0);
+  char kept[32];
+  std::snprintf(kept, sizeof kept, "| %.3g%% |", 100 * one["chosen"]["retention"].get<double>());
+  const std::size_t row = md.find("| " + one["scenario"].get<std::string>() + " |");
+  REQUIRE(row != std::string::npos);
+  CHECK(md.substr(row, md.find('\n', row) - row).find(kept) != std::string::npos);
 }

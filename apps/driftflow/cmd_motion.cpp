@@ -33,6 +33,18 @@ namespace driftflow::cli {
 
 namespace {
 
+// What the command prints, kept for --markdown as a report: a heading, then per table its title,
+// notes, the table and its legend.
+struct MarkdownReport {
+  std::string text;
+  void section(const std::string& title, const std::vector<std::string>& notes, const Table& t,
+               const std::string& legend) {
+    text += "\n## " + title + "\n\n";
+    for (const std::string& n : notes) text += n + "\n\n";
+    text += t.markdown() + "\n" + legend + "\n";
+  }
+};
+
 // The sample rate: given, or from the file's time column.
 double rate_of(const ColumnValues& c, double given) {
   if (given > 0) return given;
@@ -64,11 +76,13 @@ plot::Series series(std::string label, std::string color, bool dashed = false) {
 // settings, the paper's filter and the AR(1) baseline (`settings`, in that order).
 void print_retention(const std::vector<motion::Scenario>& slow, std::span<const double> x,
                      double rate, double sigma, const std::vector<CompensatorOptions>& settings,
-                     bool after_table, nlohmann::json& j) {
+                     bool after_table, nlohmann::json& j, MarkdownReport& md) {
   const std::size_t n_min = static_cast<std::size_t>(settings.front().n_min);
-  std::cout << (after_table ? "\n" : "")
-            << "Signal retention: slow rates added to the resting noise (sigma = " << fmt(sigma)
-            << " deg/s, the prior's std)\n";
+  const std::string title =
+      "Signal retention: slow rates added to the resting noise (sigma = " + fmt(sigma) +
+      " deg/s, the prior's std)";
+  std::cout << (after_table ? "\n" : "") << title << "\n";
+  std::string alarm_note;
   if (slow.empty()) {
     std::cout << "none fits: each needs at least " << std::lround(17 * rate) + 5000
               << " samples after the prior window (a shorter --n-min leaves more)\n";
@@ -116,16 +130,22 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
     const double rest_s = static_cast<double>(x.size() - n_min) / rate;
     j["false_alarms"] = {
         {"episodes", alarms.episodes}, {"samples", alarms.samples}, {"rest_s", rest_s}};
-    std::cout << "false alarms at rest (the chosen settings on the recording alone): "
-              << alarms.episodes << " episodes, " << alarms.samples << " samples judged moving, in "
-              << fmt(rest_s, 4) << " s after the prior\n";
+    alarm_note = "false alarms at rest (the chosen settings on the recording alone): " +
+                 std::to_string(alarms.episodes) + " episodes, " + std::to_string(alarms.samples) +
+                 " samples judged moving, in " + fmt(rest_s, 4) + " s after the prior";
+    std::cout << alarm_note << "\n";
   }
-  std::cout << t.str()
-            << "\nkept: the share of the added angle in the output, sum(out - out on rest alone) "
-               "/ sum(added) over the segment and 2 s after (for a sine, the share of its "
-               "amplitude); rmse: against the true rate during the segment (deg/s); rest "
-               "before/after: output/raw std at rest before the segment and from 2 s after it; "
-               "detect: until the first sample judged as motion.\n";
+  const std::string legend =
+      "kept: the share of the added angle in the output, sum(out - out on rest alone) / "
+      "sum(added) over the segment and 2 s after (for a sine, the share of its amplitude); kept "
+      "ideal: the same for an ideal rule (detects at once, removes the prior's mean), what the "
+      "noise itself leaves to show; rmse: against the true rate during the segment (deg/s); "
+      "rest before/after: output/raw std at rest before the segment and from 2 s after it; "
+      "detect: until the first sample judged as motion.";
+  std::cout << t.str() << "\n" << legend << "\n";
+  md.section(title,
+             alarm_note.empty() ? std::vector<std::string>{} : std::vector<std::string>{alarm_note},
+             t, legend);
 }
 
 // The angle a user integrates, against truth (motion::mixed_scenario): for the chosen
@@ -133,7 +153,8 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
 // raw rate minus the prior's mean. With `panels`, adds the angle error over time.
 void print_mixed(std::span<const double> x, double rate, double sigma,
                  const std::vector<CompensatorOptions>& settings, const std::string& chosen_label,
-                 bool after_table, nlohmann::json& j, std::vector<plot::Panel>* panels) {
+                 bool after_table, nlohmann::json& j, std::vector<plot::Panel>* panels,
+                 MarkdownReport& md) {
   const std::size_t n_min = static_cast<std::size_t>(settings.front().n_min);
   const motion::Scenario s = motion::mixed_scenario(rate, sigma);
   const std::vector<double> noise = motion::extend_by_mirroring(x, n_min + s.truth.size());
@@ -143,12 +164,13 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
   for (const motion::Motion& m : s.motions) {
     (m.kind == "turn" ? turns : m.kind == "constant" ? slow : sines) += 1;
   }
-  std::cout << (after_table ? "\n" : "") << "The integrated angle against truth: "
-            << fmt(static_cast<double>(s.truth.size()) / rate / 60, 3) << " min of rest with "
-            << turns << " turns, " << slow << " slow rates and " << sines
-            << " sinusoids added (motion::mixed_scenario)"
-            << (mirrored ? "; the recording is shorter, so its noise is reused, mirrored" : "")
-            << "\n";
+  const std::string title =
+      "The integrated angle against truth: " +
+      fmt(static_cast<double>(s.truth.size()) / rate / 60, 3) + " min of rest with " +
+      std::to_string(turns) + " turns, " + std::to_string(slow) + " slow rates and " +
+      std::to_string(sines) + " sinusoids added (motion::mixed_scenario)" +
+      (mirrored ? "; the recording is shorter, so its noise is reused, mirrored" : "");
+  std::cout << (after_table ? "\n" : "") << title << "\n";
   std::vector<double> raw(s.truth.size());
   for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
   std::vector<double> raw_running, running;
@@ -194,12 +216,14 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
   }
   j["mixed"] = o;
   if (panels) panels->push_back(std::move(p));
-  std::cout << t.str()
-            << "\nangle error: the sum of (output - prior mean - true rate) dt from the end of the "
-               "prior window; rms over the whole scenario; rms / raw's: against the raw rate "
-               "minus the prior mean, which keeps every rotation and all of the drift; rest "
-               "ratio: output/raw std at rest, which a rule that outputs the rest level drives "
-               "to 0 and which then says nothing of drift.\n";
+  const std::string legend =
+      "angle error: the sum of (output - prior mean - true rate) dt from the end of the prior "
+      "window; rms over the whole scenario; rms / raw's: against the raw rate minus the prior "
+      "mean, which keeps every rotation and all of the drift; rest ratio: output/raw std at "
+      "rest, which a rule that outputs the rest level drives to 0 and which then says nothing "
+      "of drift.";
+  std::cout << t.str() << "\n" << legend << "\n";
+  md.section(title, {}, t, legend);
 }
 
 // The trade-off of min_rate (rest_level): for each factor f, min_rate = f sigma, the share kept
@@ -208,7 +232,7 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
 // the two plots of it.
 void print_sweep(std::span<const double> x, double rate, double sigma, CompensatorOptions o,
                  const std::vector<double>& factors, nlohmann::json& j,
-                 std::vector<plot::Panel>* panels) {
+                 std::vector<plot::Panel>* panels, MarkdownReport& md) {
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
   o.adaptive = "rest_level";
   const std::size_t after = x.size() - n_min;
@@ -230,8 +254,9 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
   for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + mixed.truth[k];
   const double raw_rms = motion::angle_error(raw, mixed, bias, rate).rms_deg;
   const double rest_s = static_cast<double>(after) / rate;
-  std::cout << "min_rate trade-off (adaptive rest_level; sigma = " << fmt(sigma)
-            << ", the prior's std, in the lane's units)\n";
+  const std::string title = "min_rate trade-off (adaptive rest_level; sigma = " + fmt(sigma) +
+                            ", the prior's std, in the lane's units)";
+  std::cout << title << "\n";
   Table t({"min_rate / sigma", "min_rate", "kept 0.5 sd", "kept 1 sd", "kept 2 sd", "rest ratio",
            "alarms/h", "angle rms / raw's"});
   plot::Panel kept =
@@ -274,12 +299,14 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
     rr.y.push_back(rest_ratio);
     ar.y.push_back(angle);
   }
-  std::cout << t.str()
-            << "\nkept: of constant rates of 0.5, 1 and 2 sigma for 5,000 samples (as in the "
-               "retention table); rest ratio: output/raw std at rest before them, the largest; "
-               "alarms/h: episodes judged moving on the recording alone; angle: the mixed "
-               "scenario's RMS angle error over raw's. A larger min_rate takes more slow change "
-               "for bias: fewer false alarms, less of a slow rotation kept.\n";
+  const std::string legend =
+      "kept: of constant rates of 0.5, 1 and 2 sigma for 5,000 samples (as in the retention "
+      "table); rest ratio: output/raw std at rest before them, the largest; alarms/h: episodes "
+      "judged moving on the recording alone; angle: the mixed scenario's RMS angle error over "
+      "raw's. A larger min_rate takes more slow change for bias: fewer false alarms, less of a "
+      "slow rotation kept.";
+  std::cout << t.str() << "\n" << legend << "\n";
+  md.section(title, {}, t, legend);
   if (panels) {
     kept.series = {k05, k1, k2};
     cost.series = {rr, ar};
@@ -315,6 +342,9 @@ void MotionCommand::setup(CLI::App& app) {
   app.add_option("--scale", scale_, "input units per deg/s (131 for MPU-6050 counts); default 1")
       ->type_name("X");
   app.add_option("--json", json_, "write every figure as JSON")->type_name("OUT.json");
+  app.add_option("--markdown", markdown_,
+                 "write the tables as a Markdown report (report.md), with their legends")
+      ->type_name("OUT.md");
   app.add_option("--plot", plot_,
                  "SVG: raw, truth and output around a 100 deg/s turn and their integrated angle "
                  "(static), or raw and output over the recording (--moving)")
@@ -345,6 +375,7 @@ int MotionCommand::run() {
   if (!(scale_ > 0)) throw Error("--scale must be positive");
   if (!json_.empty()) check_output_path(json_, "--json", file_);
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
+  if (!markdown_.empty()) check_output_path(markdown_, "--markdown", file_);
   ColumnValues read = read_column(file_, column_, scale_, 0, "");
   const double rate = rate_of(read, flags_.number(tool_params::rate));
   std::vector<double>& x = read.values;  // deg/s
@@ -377,6 +408,7 @@ int MotionCommand::run() {
   j["n_min"] = n_min;
   j["start_s"] = start_;
   std::vector<plot::Panel> panels;
+  MarkdownReport md;
 
   if (moving_ && !sweep_.empty())
     throw Error(
@@ -384,7 +416,7 @@ int MotionCommand::run() {
         "cannot go with --moving");
   if (!moving_ && !sweep_.empty()) {
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
-    print_sweep(x, rate, sigma, chosen, sweep_, j, plot_.empty() ? nullptr : &panels);
+    print_sweep(x, rate, sigma, chosen, sweep_, j, plot_.empty() ? nullptr : &panels, md);
   } else if (!moving_) {
     const std::size_t after_prior = x.size() - n_min;
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
@@ -488,20 +520,21 @@ int MotionCommand::run() {
         std::cout << "No motion scenario fits: each needs about 30 s after the prior window.\n";
       }
     } else {
-      std::cout << t.str()
-                << "\nrmse: against the true rate during motion (deg/s); angle err: |integrated - "
-                   "true| / true, per turn, the worst; rest ratio: output/raw std at rest before "
-                   "and 2 s after motion; resume: until the first output that is not the input; "
-                   "recovery: until the 1 s std is at most 10% above rest; motion: "
-                   "samples judged as motion. 'paper': the same filter with adaptive none; 'clip': "
-                   "that with the stream clip too (the paper's experiment); 'AR(1)': the "
-                   "paper's baseline.\n";
+      const std::string legend =
+          "rmse: against the true rate during motion (deg/s); angle err: |integrated - true| / "
+          "true, per turn, the worst; rest ratio: output/raw std at rest before and 2 s after "
+          "motion; resume: until the first output that is not the input; recovery: until the "
+          "1 s std is at most 10% above rest; motion: samples judged as motion. 'paper': the "
+          "same filter with adaptive none; 'clip': that with the stream clip too (the paper's "
+          "experiment); 'AR(1)': the paper's baseline.";
+      std::cout << t.str() << "\n" << legend << "\n";
+      md.section("Known motion on the resting noise", {}, t, legend);
     }
     if (all || scenarios_ == "retention")
-      print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j);
+      print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j, md);
     if (all || scenarios_ == "mixed") {
       print_mixed(x, rate, sigma, {chosen, paper, ar1}, "chosen (" + chosen_label + ")",
-                  !scenarios.empty() || !slow.empty(), j, plot_.empty() ? nullptr : &panels);
+                  !scenarios.empty() || !slow.empty(), j, plot_.empty() ? nullptr : &panels, md);
     }
   } else {
     const double bias = mean(std::span<const double>(x).subspan(0, n_min));
@@ -603,16 +636,28 @@ int MotionCommand::run() {
         panels[2].series.push_back(sd);
       }
     }
-    std::cout << t.str()
-              << "\nstill: the raw rate stays within 4 prior sigmas for 0.25 s either side; "
-                 "moving: more than 10 sigmas from the prior mean. peak ratio and rms: output "
-                 "against raw on the moving samples; lag: samples by which the output trails "
-                 "(correlation peak).\n";
+    const std::string legend =
+        "still: the raw rate stays within 4 prior sigmas for 0.25 s either side; moving: more "
+        "than 10 sigmas from the prior mean. peak ratio and rms: output against raw on the "
+        "moving samples; lag: samples by which the output trails (correlation peak).";
+    std::cout << t.str() << "\n" << legend << "\n";
+    md.section("A real moving recording: the output against the raw rate", {}, t, legend);
   }
   if (!json_.empty()) {
     make_parent_dirs(json_);
     AtomicFile f(json_);
     f.write(j.dump(1) + "\n");
+    f.commit();
+  }
+  if (!markdown_.empty()) {
+    make_parent_dirs(markdown_);
+    AtomicFile f(markdown_);
+    f.write("# driftflow motion: " + file_ + ", " + column_ + "\n\nSettings: " + chosen_label +
+            ", n_min " + std::to_string(n_min) + ", " + fmt(rate) + " Hz." +
+            " The std ratio at rest is beside what the output keeps of known motion and slow "
+            "rates: on near-white noise a ratio below 1 can be the gain of the filter, not drift "
+            "removed, and under adaptive rest_level it says nothing of drift.\n" +
+            md.text);
     f.commit();
   }
   if (!plot_.empty() && !panels.empty()) {

@@ -53,7 +53,7 @@ class MotionCommand {
 
  private:
   ParamFlags flags_;
-  std::string file_, column_, json_, plot_;
+  std::string file_, column_, json_, plot_, markdown_;
   double scale_ = 1, start_ = 0;
   bool moving_ = false;
   std::string scenarios_ = "all";  // motion, retention, mixed or all

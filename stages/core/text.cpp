@@ -31,6 +31,24 @@ std::string Table::str() const {
   return out;
 }
 
+std::string Table::markdown() const {
+  auto line = [&](const std::vector<std::string>& r) {
+    std::string s = "|";
+    for (std::size_t i = 0; i < header_.size(); ++i) {
+      std::string c = i < r.size() ? r[i] : std::string();
+      for (std::size_t at = c.find('|'); at != std::string::npos; at = c.find('|', at + 2))
+        c.replace(at, 1, "\\|");
+      s += " " + c + " |";
+    }
+    return s + "\n";
+  };
+  std::string out = line(header_) + "|";
+  for (std::size_t i = 0; i < header_.size(); ++i) out += i == 0 ? "---|" : "---:|";
+  out += "\n";
+  for (const auto& r : rows_) out += line(r);
+  return out;
+}
+
 std::string fmt(double v, int digits) {
   if (!std::isfinite(v)) return "-";
   char b[48];

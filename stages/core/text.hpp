@@ -16,6 +16,9 @@ class Table {
   explicit Table(std::vector<std::string> header) : header_(std::move(header)) {}
   void add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
   std::string str() const;
+  // The same as a Markdown table (the first column left-aligned, the rest right-aligned; '|'
+  // in a cell escaped).
+  std::string markdown() const;
 
  private:
   std::vector<std::string> header_;
