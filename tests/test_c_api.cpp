@@ -2,6 +2,7 @@
 // exception, and the same numbers as the C++ Compensator.
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -76,7 +77,8 @@ TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
 
 TEST_CASE("c api error: NULL arguments are invalid arguments with a message") {
   driftflow_options o = golden_options();
-  CHECK(driftflow_options_init(nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(driftflow_options_init_size(nullptr, sizeof(driftflow_options)) ==
+        DRIFTFLOW_INVALID_ARGUMENT);
   CHECK(driftflow_compensator_new(&o, nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
   driftflow_compensator* c = reinterpret_cast<driftflow_compensator*>(1);
   CHECK(driftflow_compensator_new(nullptr, &c) == DRIFTFLOW_INVALID_ARGUMENT);
@@ -208,4 +210,66 @@ TEST_CASE("c api: a program built against 0.1.0's smaller options struct still r
   driftflow_compensator_free(c);
   o.struct_size = offsetof(driftflow_options, p0) + 4;  // no layout this library knows
   CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
+}
+
+TEST_CASE("c api: a program built against 0.1.0's smaller struct gets only its fields written") {
+  // 0.1.0's struct ends at rest_hold; its programs call the unsized driftflow_options_init,
+  // which must not write past it (the bytes after belong to the caller).
+  constexpr std::size_t v1 = offsetof(driftflow_options, p0);
+  unsigned char buf[sizeof(driftflow_options) + 16];
+  std::memset(buf, 0xA5, sizeof buf);
+  auto* o = reinterpret_cast<driftflow_options*>(buf);
+  REQUIRE((driftflow_options_init)(o) == DRIFTFLOW_OK);
+  CHECK(o->struct_size == v1);
+  CHECK(o->n_min == 5000);
+  for (std::size_t i = v1; i < sizeof buf; ++i) REQUIRE(buf[i] == 0xA5);
+  // The same through the sized entry point, with 0.1.0's size; a size it does not know fails.
+  std::memset(buf, 0xA5, sizeof buf);
+  REQUIRE(driftflow_options_init_size(o, v1) == DRIFTFLOW_OK);
+  for (std::size_t i = v1; i < sizeof buf; ++i) REQUIRE(buf[i] == 0xA5);
+  CHECK(driftflow_options_init_size(o, v1 + 8) == DRIFTFLOW_INVALID_ARGUMENT);
+  // Such a struct makes a compensator with the defaults of the later fields.
+  driftflow_compensator* c = nullptr;
+  REQUIRE((driftflow_options_init)(o) == DRIFTFLOW_OK);
+  o->n_min = 2000;
+  CHECK(driftflow_compensator_new(o, &c) == DRIFTFLOW_OK);
+  driftflow_compensator_free(c);
+}
+
+TEST_CASE("c api: min_rate reaches rest_level, in the input's units") {
+  // A slow rate of 0.8 sigma: found with the default min_rate (0.5 long-run std), not with a
+  // min_rate of 10 sigma, where it is followed as bias.
+  test::Noise noise(21);
+  std::vector<double> x(8000);
+  for (std::size_t k = 0; k < x.size(); ++k)
+    x[k] = 3 + 0.1 * noise.normal() + (k >= 3000 ? 0.08 : 0);
+  auto run = [&](double min_rate) {
+    driftflow_options o;
+    REQUIRE(driftflow_options_init(&o) == DRIFTFLOW_OK);
+    CHECK(o.min_rate == 0);
+    o.n_min = 2000;
+    o.tau = 1;
+    o.m = 2;
+    o.min_rate = min_rate;
+    driftflow_compensator* c = nullptr;
+    REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
+    std::vector<double> y(x.size());
+    std::size_t done = 0;
+    REQUIRE(driftflow_compensator_push_many(c, x.data(), y.data(), x.size(), &done) ==
+            DRIFTFLOW_OK);
+    driftflow_compensator_free(c);
+    // The C++ Compensator with the same min_rate, bit for bit.
+    driftflow::CompensatorOptions co;
+    co.n_min = 2000;
+    co.tau = 1;
+    co.m = 2;
+    co.min_rate = min_rate;
+    driftflow::Compensator cpp(co);
+    for (std::size_t k = 0; k < x.size(); ++k) REQUIRE(y[k] == cpp.push(x[k]));
+    double kept = 0;
+    for (std::size_t k = 3000; k < x.size(); ++k) kept += y[k] - 3;
+    return kept / (0.08 * static_cast<double>(x.size() - 3000));
+  };
+  CHECK(run(0) > 0.9);
+  CHECK(run(1.0) < 0.2);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <new>
 #include <string>
 
@@ -19,6 +20,9 @@ struct driftflow_compensator {
 namespace {
 
 thread_local std::string last_error;
+
+// 0.1.0's struct ends at rest_hold.
+constexpr std::size_t kV1Size = offsetof(driftflow_options, p0);
 
 // The built-in rules by their driftflow_adaptive value.
 constexpr const char* kRules[] = {"none", "sage_husa", "motion", "rest_level"};
@@ -57,8 +61,7 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   // A struct that driftflow_options_init did not fill, or one of a layout this library does
   // not know. 0.1.0's struct ends at rest_hold: a program built against it gets the defaults
   // of the later fields.
-  constexpr std::size_t v1_size = offsetof(driftflow_options, p0);
-  if (o.struct_size != sizeof(driftflow_options) && o.struct_size != v1_size)
+  if (o.struct_size != sizeof(driftflow_options) && o.struct_size != kV1Size)
     return fail(DRIFTFLOW_INVALID_ARGUMENT,
                 "options: struct_size is not the size of a driftflow_options this library knows; "
                 "fill the struct with driftflow_options_init first");
@@ -101,6 +104,7 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
     out.ridge = o.ridge;
     out.b = o.b;
     out.r_bound = o.r_bound;
+    out.min_rate = o.min_rate;
   }
   return DRIFTFLOW_OK;
 }
@@ -135,36 +139,48 @@ const char* driftflow_last_error(void) noexcept {
   return last_error.c_str();
 }
 
-driftflow_status driftflow_options_init(driftflow_options* o) noexcept {
+driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) noexcept {
   if (!o) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_options_init: options is NULL");
+  if (size != sizeof(driftflow_options) && size != kV1Size)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT,
+                "driftflow_options_init: the struct's size is not that of a driftflow_options "
+                "this library knows");
+  // Only the fields the caller's struct has are written.
+  driftflow_options full;
   const driftflow::CompensatorOptions d;
-  o->struct_size = sizeof(driftflow_options);
-  o->method = static_cast<int>(d.method);
-  o->n_min = d.n_min;
-  o->n_max = d.n_max;
-  o->tau = d.tau;
-  o->m = d.m;
-  o->l = d.l;
-  o->transition = static_cast<int>(d.transition);
-  o->adaptive = static_cast<int>(std::find(std::begin(kRules), std::end(kRules), d.adaptive.str()) -
-                                 std::begin(kRules));
-  o->clip_apply = static_cast<int>(d.clip_apply);
-  o->q = d.q;
-  o->r = d.r;
-  o->motion_gate = d.motion_gate;
-  o->rest_hold = d.rest_hold;
-  o->p0 = d.p0;
-  o->k_sigma = d.k_sigma;
-  o->t_max = d.t_max;
-  o->tau_rule = static_cast<int>(d.tau_rule);
-  o->m_rule = static_cast<int>(d.m_rule);
-  o->m_max = d.m_max;
-  o->theiler = d.theiler;
-  o->search = static_cast<int>(d.search);
-  o->ridge = d.ridge;
-  o->b = d.b;
-  o->r_bound = d.r_bound;
+  full.struct_size = size;
+  full.method = static_cast<int>(d.method);
+  full.n_min = d.n_min;
+  full.n_max = d.n_max;
+  full.tau = d.tau;
+  full.m = d.m;
+  full.l = d.l;
+  full.transition = static_cast<int>(d.transition);
+  full.adaptive = static_cast<int>(
+      std::find(std::begin(kRules), std::end(kRules), d.adaptive.str()) - std::begin(kRules));
+  full.clip_apply = static_cast<int>(d.clip_apply);
+  full.q = d.q;
+  full.r = d.r;
+  full.motion_gate = d.motion_gate;
+  full.rest_hold = d.rest_hold;
+  full.p0 = d.p0;
+  full.k_sigma = d.k_sigma;
+  full.t_max = d.t_max;
+  full.tau_rule = static_cast<int>(d.tau_rule);
+  full.m_rule = static_cast<int>(d.m_rule);
+  full.m_max = d.m_max;
+  full.theiler = d.theiler;
+  full.search = static_cast<int>(d.search);
+  full.ridge = d.ridge;
+  full.b = d.b;
+  full.r_bound = d.r_bound;
+  full.min_rate = d.min_rate;
+  std::memcpy(static_cast<void*>(o), &full, size);
   return DRIFTFLOW_OK;
+}
+
+driftflow_status(driftflow_options_init)(driftflow_options* o) noexcept {
+  return driftflow_options_init_size(o, kV1Size);
 }
 
 driftflow_status driftflow_compensator_new(const driftflow_options* options,
