@@ -146,6 +146,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       // Builds release 0.1.0 (minutes): the suite compares with the sha256 of its outputs.
       {"bash scripts/same-as-0.1.0.sh",
        "ctest: rules: none and sage_husa give 0.1.0's outputs, bit for bit"},
+      {"bash scripts/min-rate.sh --plot docs/motion/min-rate-all.svg",
+       "ctest: docs: every printed output is what its command prints now"},
       {"bash scripts/min-rate.sh",
        "ctest: docs: every printed output is what its command prints now"},
       // Minutes each: they run in the suite with fewer rows or iterations, the same code.
