@@ -3,20 +3,16 @@
 # paper's filter (adaptive none, both transitions, the stream clip of the paper's experiment and
 # the prior clip) and the Sage-Husa rule, on the shipped MPU-6050 recording and, when the shared
 # data set is beside the checkout, the ADIS16405 (first 40,000 rows), with tau and m estimated.
-# Builds 0.1.0's tool in a worktree beside this checkout (../driftflow-a2315d3), as
-# scripts/test-against.sh does. Prints one line per case and exits 1 if any output differs.
+# Builds 0.1.0's tool in a worktree beside this checkout (../driftflow-a2315d3, by
+# scripts/tool-at.sh). Prints one line per case and exits 1 if any output differs.
 #
 #   bash scripts/same-as-0.1.0.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
-rev=a2315d3  # release 0.1.0
-tree=../driftflow-$rev
-[ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S "$tree" -B "$tree/build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >/dev/null
-cmake --build "$tree/build" -j "$(nproc)" --target driftflow_cli >/dev/null
-old=$tree/build/driftflow
+# shellcheck source=scripts/tool-at.sh
+source scripts/tool-at.sh
+tool_at a2315d3  # release 0.1.0
+old=$old_tool
 new=${DRIFTFLOW_TOOL:-build/driftflow}
 [ -x "$new" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
 work=$(mktemp -d)

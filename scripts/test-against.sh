@@ -13,12 +13,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 rev=${1:?usage: test-against.sh REV [REGEX]}
 regex=${2:-.}
-tree=../driftflow-$rev
-[ -d "$tree" ] || git worktree add --detach "$tree" "$rev" >/dev/null
-launcher=()
-if command -v ccache >/dev/null; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache); fi
-cmake -S "$tree" -B "$tree/build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${launcher[@]}" >/dev/null
-cmake --build "$tree/build" -j "$(nproc)" --target driftflow_cli >/dev/null
+# shellcheck source=scripts/tool-at.sh
+source scripts/tool-at.sh
+tool_at "$rev"
 [ -x build/tests/driftflow_tests ] || bash scripts/build.sh
-tool=$(cd "$tree/build" && pwd -P)/driftflow
-DRIFTFLOW_TEST_CLI=$tool ctest --test-dir build -R "$regex" -j "$(nproc)" --timeout 120 || true
+DRIFTFLOW_TEST_CLI=$old_tool ctest --test-dir build -R "$regex" -j "$(nproc)" --timeout 120 || true

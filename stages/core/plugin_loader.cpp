@@ -23,6 +23,29 @@ namespace driftflow {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+// A plugin's parameter declarations, as the program relies on them later: none null, each
+// well formed, no name twice. `what` names their owner in the message.
+void check_declarations(const std::string& what, const std::vector<const ParamSpec*>& params) {
+  for (std::size_t i = 0; i < params.size(); ++i) {
+    const ParamSpec* p = params[i];
+    if (!p) throw Error(what + " declares a null parameter");
+    try {
+      check_declaration(*p);
+    } catch (const Error& e) {
+      throw Error(what + ": " + e.what());
+    }
+    for (std::size_t k = 0; k < i; ++k) {
+      if (params[k]->name == p->name) {
+        throw Error(what + " declares parameter " + std::string(p->name) + " twice");
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void PluginRegistrar::add(StageType type) {
   // What the program will rely on later is checked now, with the stage named.
   check_plain_name(type.name, "a stage type's name");
@@ -34,20 +57,7 @@ void PluginRegistrar::add(StageType type) {
                       : type.kind == StageKind::source ? "make_source"
                                                        : "make_sink";
   if (!factory) throw Error(what + " has no factory for its kind (" + field + " is empty)");
-  for (std::size_t i = 0; i < type.params.size(); ++i) {
-    const ParamSpec* p = type.params[i];
-    if (!p) throw Error(what + " declares a null parameter");
-    try {
-      check_declaration(*p);
-    } catch (const Error& e) {
-      throw Error(what + ": " + e.what());
-    }
-    for (std::size_t k = 0; k < i; ++k) {
-      if (type.params[k]->name == p->name) {
-        throw Error(what + " declares parameter " + std::string(p->name) + " twice");
-      }
-    }
-  }
+  check_declarations(what, type.params);
   type.origin = r_->origin;
   r_->registry->add(std::move(type));
 }
@@ -56,14 +66,8 @@ void PluginRegistrar::add_rule(RuleType rule) {
   check_plain_name(rule.name, "an adaptive rule's name");
   const std::string what = "adaptive rule '" + rule.name + "'";
   if (!rule.make) throw Error(what + " has no factory (make is empty)");
-  for (std::size_t i = 0; i < rule.params.size(); ++i) {
-    const ParamSpec* p = rule.params[i];
-    if (!p) throw Error(what + " declares a null parameter");
-    try {
-      check_declaration(*p);
-    } catch (const Error& e) {
-      throw Error(what + ": " + e.what());
-    }
+  check_declarations(what, rule.params);
+  for (const ParamSpec* p : rule.params) {
     for (const ParamSpec* a : akf_params::all) {
       if (a->name == p->name)
         throw Error(what + " declares parameter " + std::string(p->name) +
