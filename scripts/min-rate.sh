@@ -10,14 +10,14 @@
 #
 #   bash scripts/min-rate.sh [--plot FILE.svg] [driftflow motion options]
 set -euo pipefail
+plot=""
+if [ "${1:-}" = --plot ]; then
+  plot=$(realpath -m "${2:?--plot needs a file}")  # before the cd below: as the caller meant it
+  shift 2
+fi
 cd "$(dirname "$0")/.."
 # shellcheck source=scripts/static-recordings.sh
 source scripts/static-recordings.sh
-plot=""
-if [ "${1:-}" = --plot ]; then
-  plot=${2:?--plot needs a file}
-  shift 2
-fi
 factors=0.25,0.5,1,2
 printf '%-28s %8s %8s %8s %8s %7s %9s %8s\n' "recording (mean of axes)" "min_rate" "0.5 sd" \
   "1 sd" "2 sd" "rest" "alarms/h" "angle"
@@ -55,13 +55,15 @@ rows = [l.rstrip("\n").split("\t") for l in open(sys.argv[1])]
 labels = list(dict.fromkeys(r[0] for r in rows))
 colors = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#17becf"]
 W, H, L, R, T, B = 900, 330, 70, 230, 40, 50  # size and margins of each panel
+f_lo = min(float(r[1]) for r in rows)
+f_hi = max(float(r[1]) for r in rows)
 def panel(y0, title, col, lo, hi, unit):
     out = ['<text x="%d" y="%d" font-size="14">%s</text>' % (L, y0 + 22, title)]
-    x_of = lambda f: L + (W - L - R) * (f - 0.25) / (2 - 0.25)
+    x_of = lambda f: L + (W - L - R) * (f - f_lo) / (f_hi - f_lo)
     y_of = lambda v: y0 + H - B - (H - T - B) * (v - lo) / (hi - lo)
     out.append('<rect x="%d" y="%d" width="%d" height="%d" fill="none" stroke="#888"/>' % (
         L, y0 + T, W - L - R, H - T - B))
-    for f in (0.25, 0.5, 1, 1.5, 2):
+    for f in sorted(set(float(r[1]) for r in rows)):
         out.append('<text x="%.1f" y="%d" font-size="11" text-anchor="middle">%g</text>' % (
             x_of(f), y0 + H - B + 16, f))
     for i in range(5):
@@ -78,7 +80,7 @@ def panel(y0, title, col, lo, hi, unit):
         out.append('<polyline fill="none" stroke="%s" stroke-width="2" points="%s"/>' % (
             c, " ".join("%.1f,%.1f" % (x_of(f), y_of(min(max(v, lo), hi))) for f, v in pts)))
         out.append('<text x="%d" y="%d" font-size="11" fill="%s">%s</text>' % (
-            W - R + 10, y0 + T + 14 + 16 * i, c, lab))
+            W - R + 10, y0 + T + 14 + 16 * i, c, lab.replace("&", "&amp;").replace("<", "&lt;")))
     return out
 kept = [float(r[2]) for r in rows]
 rest = [float(r[3]) for r in rows]

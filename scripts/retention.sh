@@ -4,9 +4,9 @@
 # checkout (when present) the ADIS16405 imu1 and imu2 (first 40,000 rows) and three Memsense
 # MS-IMU3025 recordings. Extra arguments go to `driftflow motion` (the settings to judge, e.g.
 # --adaptive motion); the table gives the chosen settings' "kept" column, then the mean over
-# each recording's axes; "ideal 1 sd", what an ideal rule keeps of the 1-sigma rate (one that
-# detects it at once and removes the prior's mean: what it misses is the resting noise's own
-# mean over the segment, the floor of what any rule can show there); and the false alarms per
+# each recording's axes; "ideal 1 sd", a reference for the 1-sigma rate: sum(raw - prior mean)
+# / sum(added), whose distance from 100% is how far the resting noise's mean over the segment
+# is from the prior's (bias wander no rule can know at the onset); and the false alarms per
 # hour of the chosen settings on the recording's rest alone (episodes judged moving without
 # motion added). docs/MOTION.md shows its output.
 #

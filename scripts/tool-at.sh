@@ -1,5 +1,5 @@
 # shellcheck shell=bash
-# Sourced by scripts/test-against.sh and scripts/same-as-0.1.0.sh: builds the command-line tool
+# Sourced by scripts/test-against.sh and scripts/same-outputs.sh: builds the command-line tool
 # of revision REV in a worktree beside this checkout (../driftflow-REV, made once) and sets
 # `old_tool` to its absolute path. Called from the top of the repository.
 #

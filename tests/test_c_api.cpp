@@ -77,8 +77,7 @@ TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
 
 TEST_CASE("c api error: NULL arguments are invalid arguments with a message") {
   driftflow_options o = golden_options();
-  CHECK(driftflow_options_init_size(nullptr, sizeof(driftflow_options)) ==
-        DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(driftflow_options_init(nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
   CHECK(driftflow_compensator_new(&o, nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
   driftflow_compensator* c = reinterpret_cast<driftflow_compensator*>(1);
   CHECK(driftflow_compensator_new(nullptr, &c) == DRIFTFLOW_INVALID_ARGUMENT);
@@ -212,28 +211,28 @@ TEST_CASE("c api: a program built against 0.1.0's smaller options struct still r
   CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
 }
 
-TEST_CASE("c api: a program built against 0.1.0's smaller struct gets only its fields written") {
-  // 0.1.0's struct ends at rest_hold; its programs call the unsized driftflow_options_init,
-  // which must not write past it (the bytes after belong to the caller).
+TEST_CASE("c api: a binding with 0.1.0's smaller struct gets only its fields written") {
+  // 0.1.0's struct ends at rest_hold: driftflow_options_init_size with that size must not write
+  // past it (the bytes after belong to the caller).
   constexpr std::size_t v1 = offsetof(driftflow_options, p0);
-  unsigned char buf[sizeof(driftflow_options) + 16];
+  alignas(driftflow_options) unsigned char buf[sizeof(driftflow_options) + 16];
   std::memset(buf, 0xA5, sizeof buf);
   auto* o = reinterpret_cast<driftflow_options*>(buf);
-  REQUIRE((driftflow_options_init)(o) == DRIFTFLOW_OK);
+  REQUIRE(driftflow_options_init_size(o, v1) == DRIFTFLOW_OK);
   CHECK(o->struct_size == v1);
   CHECK(o->n_min == 5000);
   for (std::size_t i = v1; i < sizeof buf; ++i) REQUIRE(buf[i] == 0xA5);
-  // The same through the sized entry point, with 0.1.0's size; a size it does not know fails.
-  std::memset(buf, 0xA5, sizeof buf);
-  REQUIRE(driftflow_options_init_size(o, v1) == DRIFTFLOW_OK);
-  for (std::size_t i = v1; i < sizeof buf; ++i) REQUIRE(buf[i] == 0xA5);
-  CHECK(driftflow_options_init_size(o, v1 + 8) == DRIFTFLOW_INVALID_ARGUMENT);
   // Such a struct makes a compensator with the defaults of the later fields.
   driftflow_compensator* c = nullptr;
-  REQUIRE((driftflow_options_init)(o) == DRIFTFLOW_OK);
   o->n_min = 2000;
   CHECK(driftflow_compensator_new(o, &c) == DRIFTFLOW_OK);
   driftflow_compensator_free(c);
+  // The whole struct, and a size it does not know, which says the sizes it knows.
+  REQUIRE(driftflow_options_init_size(o, sizeof(driftflow_options)) == DRIFTFLOW_OK);
+  CHECK(o->struct_size == sizeof(driftflow_options));
+  CHECK(driftflow_options_init_size(o, v1 + 8) == DRIFTFLOW_INVALID_ARGUMENT);
+  CHECK(std::string(driftflow_last_error()).find(std::to_string(v1) + "); built against") !=
+        std::string::npos);
 }
 
 TEST_CASE("c api: min_rate reaches rest_level, in the input's units") {

@@ -144,8 +144,11 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: docs: every printed output is what its command prints now"},
       {"bash scripts/angle.sh", "ctest: docs: every printed output is what its command prints now"},
       // Builds release 0.1.0 (minutes): the suite compares with the sha256 of its outputs.
-      {"bash scripts/same-as-0.1.0.sh",
+      {"bash scripts/same-outputs.sh",
        "ctest: rules: none and sage_husa give 0.1.0's outputs, bit for bit"},
+      {"bash scripts/same-outputs.sh dc8e275 motion rest_level",
+       "ctest: rules: motion and rest_level give the outputs they had before the rules were "
+       "classes"},
       {"bash scripts/min-rate.sh --plot docs/motion/min-rate-all.svg",
        "ctest: docs: every printed output is what its command prints now"},
       {"bash scripts/min-rate.sh",

@@ -86,46 +86,44 @@ TEST_CASE("rules: the built-in rules are registered by name, and an unknown one 
   CHECK_FALSE(lets_motion_through(Adaptive::sage_husa));
   // The 0.1.0 enum still names them.
   CHECK(RuleName(Adaptive::sage_husa) == RuleName("sage_husa"));
-  CHECK_THROWS_WITH_AS(rule_type("sage_huza"),
-                       doctest::Contains("unknown rule 'sage_huza' (did you mean sage_husa?)"),
-                       Error);
+  CHECK_THROWS_WITH_AS(
+      rule_type("sage_huza"),
+      doctest::Contains("unknown adaptive rule 'sage_huza' (did you mean sage_husa?)"), Error);
   // The filter refuses it too, as the command line does.
   AkfPsrOptions o;
   o.adaptive = "fixed";
   std::vector<double> prior(600);
   test::Noise noise(3);
   for (double& v : prior) v = noise.normal();
-  CHECK_THROWS_WITH_AS(AkfPsr(prior, o), doctest::Contains("adaptive: unknown rule 'fixed'"),
-                       Error);
+  CHECK_THROWS_WITH_AS(AkfPsr(prior, o), doctest::Contains("unknown adaptive rule 'fixed'"), Error);
   const test::Run run = test::driftflow(
       "filter " + test::repo("pipelines/data/mpu6050_static_test.csv") +
       " --columns gx_lsb --output " + test::temp_dir("rules-cli") + "/o.csv --adaptive motoin");
   CHECK(run.status != 0);
-  CHECK(run.err.find("--adaptive: adaptive: unknown rule 'motoin' (did you mean motion?)") !=
+  CHECK(run.err.find("--adaptive: unknown adaptive rule 'motoin' (did you mean motion?)") !=
         std::string::npos);
 }
 
-TEST_CASE("rules: rest_level builds no neighbour model and runs no Kalman step") {
+TEST_CASE("rules: rest_level makes every output itself and does not look at a neighbour model") {
   std::vector<double> prior(2000);
   test::Noise noise(11);
   for (double& v : prior) v = noise.normal();
   AkfPsrOptions o;
   o.tau = 1;
   o.m = 3;
-  AkfPsr rest(prior, o);
-  CHECK(rest.options().adaptive == Adaptive::rest_level);
-  CHECK_FALSE(rest.rule_type().uses_model);
+  CHECK_FALSE(find_rule("rest_level")->uses_model);
+  // A model of another dimension, empty: the paper's filter refuses it, rest_level does not
+  // use it (and builds none of its own).
+  auto wrong = [] { return make_neighbour_model(2, 1, 2000, 0, NeighbourSearch::kdtree); };
   o.adaptive = Adaptive::none;
-  AkfPsr paper(prior, o);
-  for (int i = 0; i < 100; ++i) {
-    const double z = noise.normal();
-    rest.update(z);
-    paper.update(z);
-  }
-  // After 100 updates the paper's filter has moved P; rest_level's is the P_0 it never used.
-  const Eigen::MatrixXd p0 = rest.p0() * Eigen::MatrixXd::Identity(3, 3);
-  CHECK(rest.state_covariance().isApprox(p0));
-  CHECK_FALSE(paper.state_covariance().isApprox(p0));
+  CHECK_THROWS_WITH_AS(AkfPsr(prior, o, wrong()), doctest::Contains("does not match the filter"),
+                       Error);
+  o.adaptive = Adaptive::rest_level;
+  AkfPsr rest(prior, o, wrong());
+  // Its output at rest is the prior's mean, whatever the Kalman step would have made of it.
+  double mean = 0;
+  for (double v : prior) mean += v / 2000;
+  CHECK(rest.update(0.1) == doctest::Approx(mean).epsilon(1e-12));
 }
 
 TEST_CASE("rules: a plugin's rule from YAML, fixed_gain.constant, uses its gain") {
@@ -151,26 +149,36 @@ TEST_CASE("rules: a plugin's rule from YAML, fixed_gain.constant, uses its gain"
 
 TEST_CASE("rules: a plugin rule's parameter is checked, and refused with another rule") {
   CHECK(problems_of("adaptive: fixed_gain.constant, gain: 0.4") == "");
-  CHECK(problems_of("adaptive: fixed_gain.constant, gain: 2").find("gain") != std::string::npos);
+  CHECK(problems_of("adaptive: fixed_gain.constant, gain: 2")
+            .find("gain: 2 is out of range: expected number in [0, 1]") != std::string::npos);
   CHECK(problems_of("adaptive: rest_level, gain: 0.4")
             .find("gain is a parameter of adaptive rule fixed_gain.constant, not of rest_level") !=
         std::string::npos);
-  CHECK(problems_of("adaptive: fixed_gain.constnt")
-            .find("unknown rule 'fixed_gain.constnt' (did you mean fixed_gain.constant?)") !=
-        std::string::npos);
+  CHECK(
+      problems_of("adaptive: fixed_gain.constnt")
+          .find("unknown adaptive rule 'fixed_gain.constnt' (did you mean fixed_gain.constant?)") !=
+      std::string::npos);
+  // The rule is known in this program now, but a pipeline that does not load its plugin has not
+  // its parameters: it is told to load it.
+  const std::string dir = test::temp_dir("rules-unloaded");
+  const std::string yaml =
+      "pipeline: p\nprior: 2000\nsources: [{type: file, path: \"" +
+      test::repo("pipelines/data/mpu6050_static_test.csv") +
+      "\", columns: [gx_lsb]}]\nstages:\n  - {type: normalise}\n"
+      "  - {type: neighbours, tau: 1, m: 2}\n  - {type: akf, adaptive: fixed_gain.constant}\n"
+      "sinks: [{type: csv, path: out.csv}]\n";
+  CHECK_THROWS_WITH_AS(
+      load_pipeline_text(yaml, dir + "/p.yaml", dir, builtin_stages()),
+      doctest::Contains("which this pipeline does not load: name it under plugins:"), Error);
 }
 
-TEST_CASE("rules: none and sage_husa give 0.1.0's outputs, bit for bit") {
-  // tests/data/outputs-0.1.0.sha256 holds the sha256 of release 0.1.0's outputs, made with its
-  // own tool (the file says how); scripts/same-as-0.1.0.sh compares the outputs themselves, on
-  // the ADIS16405 too. The bits are those of GCC's release build, the one CI tests the tool in.
-#if defined(DRIFTFLOW_SANITIZED) || defined(__clang__) || !defined(NDEBUG)
-  std::cout << "SKIPPED: 0.1.0's outputs are compared bit for bit in GCC's release build\n";
-#else
-  const std::string dir = test::temp_dir("rules-0.1.0");
+// The outputs of `driftflow filter` on the shipped MPU-6050 for each case of a file of sha256
+// made with another revision's tool (the file says how); returns the cases compared.
+namespace {
+[[maybe_unused]] int compare_with_hashes(const std::string& hashes) {
+  const std::string dir = test::temp_dir("rules-hashes");
   int cases = 0;
-  for (const std::string& line :
-       test::lines_of(test::read_file(test::repo("tests/data/outputs-0.1.0.sha256")))) {
+  for (const std::string& line : test::lines_of(test::read_file(test::repo(hashes)))) {
     if (line.empty() || line[0] == '#') continue;
     std::istringstream in(line);
     std::string adaptive, transition, clip, sha;
@@ -185,6 +193,31 @@ TEST_CASE("rules: none and sage_husa give 0.1.0's outputs, bit for bit") {
     CHECK(run.out.substr(0, 64) == sha);
     ++cases;
   }
-  CHECK(cases == 5);
+  return cases;
+}
+}  // namespace
+
+// The bits are those of GCC's release build, the one CI tests the tool in.
+#if defined(DRIFTFLOW_SANITIZED) || defined(__clang__) || !defined(NDEBUG)
+#define DRIFTFLOW_SKIP_BITS 1
+#endif
+
+TEST_CASE("rules: none and sage_husa give 0.1.0's outputs, bit for bit") {
+  // Against release 0.1.0's own tool; scripts/same-outputs.sh compares the outputs themselves,
+  // on the ADIS16405 too.
+#ifdef DRIFTFLOW_SKIP_BITS
+  std::cout << "SKIPPED: outputs are compared bit for bit in GCC's release build\n";
+#else
+  CHECK(compare_with_hashes("tests/data/outputs-0.1.0.sha256") == 5);
+#endif
+}
+
+TEST_CASE("rules: motion and rest_level give the outputs they had before the rules were classes") {
+  // Against the tool of dc8e275; `scripts/same-outputs.sh dc8e275 motion rest_level` compares
+  // the outputs themselves.
+#ifdef DRIFTFLOW_SKIP_BITS
+  std::cout << "SKIPPED: outputs are compared bit for bit in GCC's release build\n";
+#else
+  CHECK(compare_with_hashes("tests/data/outputs-dc8e275.sha256") == 4);
 #endif
 }

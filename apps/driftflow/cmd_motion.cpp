@@ -138,8 +138,9 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   const std::string legend =
       "kept: the share of the added angle in the output, sum(out - out on rest alone) / "
       "sum(added) over the segment and 2 s after (for a sine, the share of its amplitude); kept "
-      "ideal: the same for an ideal rule (detects at once, removes the prior's mean), what the "
-      "noise itself leaves to show; rmse: against the true rate during the segment (deg/s); "
+      "ideal: sum(raw - prior mean) / sum(added), a reference: its distance from 100% is how "
+      "far the resting noise's mean over the segment is from the prior's; rmse: against the true "
+      "rate during the segment (deg/s); "
       "rest before/after: output/raw std at rest before the segment and from 2 s after it; "
       "detect: until the first sample judged as motion.";
   std::cout << t.str() << "\n" << legend << "\n";
@@ -652,12 +653,21 @@ int MotionCommand::run() {
   if (!markdown_.empty()) {
     make_parent_dirs(markdown_);
     AtomicFile f(markdown_);
-    f.write("# driftflow motion: " + file_ + ", " + column_ + "\n\nSettings: " + chosen_label +
-            ", n_min " + std::to_string(n_min) + ", " + fmt(rate) + " Hz." +
-            " The std ratio at rest is beside what the output keeps of known motion and slow "
-            "rates: on near-white noise a ratio below 1 can be the gain of the filter, not drift "
-            "removed, and under adaptive rest_level it says nothing of drift.\n" +
-            md.text);
+    // What the tables can show: the ratio beside what is kept of known motion (static), or
+    // beside the raw rate on the moving samples (a real moving recording, no truth).
+    const std::string settings =
+        !sweep_.empty() ? "adaptive rest_level, min_rate swept" : chosen_label;
+    const std::string reading =
+        moving_ ? " A real moving recording has no truth: the output is compared with the raw "
+                  "rate, and the std ratio on its still parts says nothing of drift under "
+                  "adaptive rest_level."
+                : " The std ratio at rest is beside what the output keeps of known motion and "
+                  "slow rates: on near-white noise a ratio below 1 can be the gain of the "
+                  "filter, not drift removed, and under adaptive rest_level it says nothing of "
+                  "drift.";
+    f.write("# driftflow motion: " + file_ + ", " + column_ + "\n\nSettings: " + settings +
+            ", n_min " + std::to_string(n_min) + ", " + fmt(rate) + " Hz." + reading + "\n" +
+            (md.text.empty() ? "\nNo scenario fits this recording.\n" : md.text));
     f.commit();
   }
   if (!plot_.empty() && !panels.empty()) {

@@ -12,8 +12,9 @@
 //
 // One step k -> k+1 of the filter, with the calls to its rule:
 //   X-, P- = A P A^T + Q                        (prediction, eqs. 21-23)
-//   v = measure(z, {X-_m, P-_mm + R_mm})        pass: output v.out, nothing else changes;
-//                                               restart: P = P_0, P- again
+//   v = measure(z, {X-_m, P-_mm + R_mm})        restart: P = P_0, P- again; v.y (default z)
+//                                               joins the history; pass: output v.out, the
+//                                               store, P and R unchanged
 //   nu = Z - X-; adapt(R, nu, P-)               (may change R)
 //   K = gain(P-, R) or P- (P- + R)^-1           (eq. 24)
 //   X+ = X- + K nu, P = (I - K) P-              (eqs. 25, 27)
@@ -29,6 +30,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -50,7 +52,9 @@ struct Prediction {
 
 // What the filter does with a measurement (or a missing sample).
 struct Verdict {
-  double y = 0;          // the measurement in the filter's coordinates, kept in its history
+  // The measurement in the filter's coordinates, kept in its history (the lags of the phase
+  // vector); unset: the measurement itself (for a missing sample, the prediction).
+  std::optional<double> y = std::nullopt;
   bool pass = false;     // output `out`; the store, P and R stay as they are
   double out = 0;        // when pass: the output
   bool restart = false;  // P = P_0 before the update: the state estimate is stale
@@ -64,7 +68,7 @@ class AdaptiveRule {
 
   virtual ~AdaptiveRule() = default;
   // A measurement z arrives. The default: the Kalman update with z.
-  virtual Verdict measure(double z, const Prediction&) { return {.y = z}; }
+  virtual Verdict measure(double /*z*/, const Prediction&) { return {}; }
   // A sample is missing. The default: predict only (pass = false; y is not used).
   virtual Verdict missing() { return {}; }
   // Before the gain: may change R in place, from the innovation nu and P-.

@@ -97,17 +97,17 @@ typedef struct driftflow_options {
   double motion_gate; /* adaptive motion: normalised innovation squared that is motion */
   int rest_hold;      /* adaptive motion: samples within the gate before compensating again */
   /* Since 0.2.0 (a program built against 0.1.0's smaller struct gets their defaults): */
-  double p0;      /* initial state covariance; < 0: r */
-  double k_sigma; /* the prior's outlier clip, in standard deviations */
-  int t_max;      /* largest lag of the C-C statistics; n_min / t_max >= 7 when estimating */
-  int tau_rule;   /* driftflow_tau_rule */
-  int m_rule;     /* driftflow_m_rule */
-  int m_max;      /* largest dimension the C-C estimate may choose */
-  int theiler;    /* neighbours closer in time than this are left out */
-  int search;     /* driftflow_search */
-  double ridge;   /* local_linear: ridge factor of the transition fit */
-  double b;       /* sage_husa: forgetting factor */
-  double r_bound; /* sage_husa, motion: R stays within [r / r_bound, r * r_bound] */
+  double p0;       /* initial state covariance; < 0: r */
+  double k_sigma;  /* the prior's outlier clip, in standard deviations */
+  int t_max;       /* largest lag of the C-C statistics; n_min / t_max >= 7 when estimating */
+  int tau_rule;    /* driftflow_tau_rule */
+  int m_rule;      /* driftflow_m_rule */
+  int m_max;       /* largest dimension the C-C estimate may choose */
+  int theiler;     /* neighbours closer in time than this are left out */
+  int search;      /* driftflow_search */
+  double ridge;    /* local_linear: ridge factor of the transition fit */
+  double b;        /* sage_husa: forgetting factor */
+  double r_bound;  /* sage_husa: R stays within [r / r_bound, r * r_bound] */
   double min_rate; /* rest_level: a persistent rate of at least this (input units) is rotation;
                       0: half the prior's long-run std */
 } driftflow_options;
@@ -128,16 +128,13 @@ const char* driftflow_status_text(driftflow_status status) DRIFTFLOW_NOEXCEPT;
 /* The message of the last failure on this thread; "" when none. */
 const char* driftflow_last_error(void) DRIFTFLOW_NOEXCEPT;
 
-/* Fills `options` with the defaults; `size` is sizeof(driftflow_options) as the caller was
-   built, so that a program built against an older, smaller struct gets only the fields it has.
-   Called through the macro driftflow_options_init(options). */
+/* Fills `options` with the defaults (the whole struct of these headers). */
+driftflow_status driftflow_options_init(driftflow_options* options) DRIFTFLOW_NOEXCEPT;
+/* The same for a struct of `size` bytes, as a binding that mirrors the struct of an earlier
+   version declares it (0.1.0's ends at rest_hold): only the fields it has are written, and the
+   later ones take their defaults. Any other size is DRIFTFLOW_INVALID_ARGUMENT. */
 driftflow_status driftflow_options_init_size(driftflow_options* options,
                                              size_t size) DRIFTFLOW_NOEXCEPT;
-/* 0.1.0's entry point, kept for programs built against it: fills its struct, which ends at
-   rest_hold, and nothing after it. Programs built against these headers call the sized one. */
-driftflow_status driftflow_options_init(driftflow_options* options) DRIFTFLOW_NOEXCEPT;
-#define driftflow_options_init(options) \
-  driftflow_options_init_size((options), sizeof *(options))
 /* Checks the whole configuration (each option's range and the rules between them, such as
    l > m + 1 and n_min / t_max >= 7 when tau or m is estimated) and makes a compensator; *out
    is NULL on failure, and nothing that new accepts fails later for its options. */

@@ -19,7 +19,8 @@
    its std::function factories, ParamSpec, LaneStage): a plugin is tied to the compiler's C++
    ABI and to the driftflow it was built against. A change to this struct, to the stage
    interface (driftflow/stage.hpp) or to the registry types changes the ABI major; additions
-   that old plugins do not see change the minor. Independently, libdriftflow's soname carries
+   that old plugins do not see change the minor (1.1: adaptive rules, PluginRegistrar::add_rule).
+   Independently, libdriftflow's soname carries
    its major and minor version (0.x), so a plugin linked against another release does not load
    at all, and the loader says so.
 
@@ -33,7 +34,7 @@
 #include <stdint.h>
 
 #define DRIFTFLOW_PLUGIN_ABI_MAJOR 1
-#define DRIFTFLOW_PLUGIN_ABI_MINOR 0
+#define DRIFTFLOW_PLUGIN_ABI_MINOR 1
 /* The name of the entry point, for dlsym. */
 #define DRIFTFLOW_PLUGIN_ENTRY_NAME "driftflow_plugin_entry"
 

@@ -58,7 +58,7 @@ class Filter final : public AkfPsr::Impl {
       P_ = o_.p0 * Mat::Identity();
       P_pred = A * P_ * A.transpose() + Q_;
     }
-    push_z(v.y);
+    push_z(v.y.value_or(z));
     if (v.pass) return v.out;
     return correct(x_pred, P_pred);
   }
@@ -69,7 +69,7 @@ class Filter final : public AkfPsr::Impl {
     predict(A, x_pred);
     const Verdict v = rule_.missing();
     if (v.pass) {
-      push_z(v.y);
+      push_z(v.y.value_or(x_pred(M - 1)));
       return v.out;
     }
     P_ = A * P_ * A.transpose() + Q_;
@@ -210,13 +210,18 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
   check_param(akf_params::q, o.q);
   check_param(akf_params::p0, o.p0);
   rule_type_ = &driftflow::rule_type(o.adaptive.str());
-  if (o.rule_values.has(akf_params::adaptive)) {
-    rule_ = rule_type_->make({prior, o, fit.phi, o.rule_values});
-  } else {
-    // Made without a stage: the rule's own parameters at their defaults.
-    const ParamValues defaults(rule_type_->params);
-    rule_ = rule_type_->make({prior, o, fit.phi, defaults});
+  // The rule's own parameters: as given in rule_values (a stage's values), else their defaults.
+  ParamValues values(rule_type_->params);
+  for (const ParamSpec* p : rule_type_->params) {
+    if (!o.rule_values.has(*p)) continue;
+    if (p->type == ParamType::text)
+      values.set(*p, ParamValue(o.rule_values.text(*p)));
+    else if (p->type == ParamType::text_list)
+      values.set(*p, ParamValue(o.rule_values.list(*p)));
+    else
+      values.set(*p, o.rule_values.number(*p));
   }
+  rule_ = rule_type_->make({prior, o, fit.phi, values});
   if (!rule_) throw Error("adaptive rule '" + o.adaptive.str() + "' made no rule");
   // A rule that makes every output itself needs no phase space: a model built by the
   // neighbours stage is dropped unused.
@@ -259,10 +264,16 @@ AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 
 // Without a filter the rule makes every output (rest_level): its verdicts pass.
 double AkfPsr::update(double z) {
-  return impl_ ? impl_->update(z) : rule_->measure(z, {}).out;
+  if (impl_) return impl_->update(z);
+  const Verdict v = rule_->measure(z, {});
+  if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
+  return v.out;
 }
 double AkfPsr::predict_only() {
-  return impl_ ? impl_->predict_only() : rule_->missing().out;
+  if (impl_) return impl_->predict_only();
+  const Verdict v = rule_->missing();
+  if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
+  return v.out;
 }
 double AkfPsr::r_now() const {
   return impl_ ? impl_->r_now() : options_.r;

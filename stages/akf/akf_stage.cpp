@@ -91,6 +91,12 @@ void builtin::register_akf(Registry& r) {
     // The rule is known (a plugin's once its plugin is loaded), and a rule's own parameter is
     // given only with that rule.
     const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
+    for (const ParamSpec* p : chosen.params) {
+      if (!v.has(*p)) {
+        throw Error("adaptive rule " + chosen.name + " comes from " + chosen.origin +
+                    ", which this pipeline does not load: name it under plugins:");
+      }
+    }
     for (const RuleType* rule : rule_types()) {
       if (rule == &chosen) continue;
       for (const ParamSpec* p : rule->params) {

@@ -37,8 +37,10 @@ class SageHusa final : public AdaptiveRule {
         return fade<3>(R, nu, P_pred, d);
       case 4:
         return fade<4>(R, nu, P_pred, d);
-      default:
+      case 5:
         return fade<5>(R, nu, P_pred, d);
+      default:
+        throw Error("sage_husa: no embedding dimension " + std::to_string(R.rows()));
     }
   }
 
@@ -206,7 +208,7 @@ class RestLevelRule final : public AdaptiveRule {
       throw Error("min_rate must be 0 (half the prior's long-run std) or positive");
   }
   Verdict measure(double z, const Prediction&) override {
-    return {.y = z, .pass = true, .out = rest_.update(z)};
+    return {.pass = true, .out = rest_.update(z)};
   }
   Verdict missing() override { return {.pass = true, .out = rest_.missing()}; }
   std::uint64_t motion_samples() const override { return rest_.motion_samples(); }
@@ -293,10 +295,10 @@ const RuleType& rule_type(std::string_view name) {
       nearest = r->name;
     }
   }
-  std::string msg = "adaptive: unknown rule '" + std::string(name) + "'";
+  std::string msg = "unknown adaptive rule '" + std::string(name) + "'";
   if (!nearest.empty()) msg += " (did you mean " + nearest + "?)";
   throw Error(msg + "; the rules are " + known +
-              " (a plugin's rule is known once its plugin is loaded)");
+              " (a plugin's rule is known where its plugin is loaded: a pipeline's plugins:)");
 }
 
 const RuleType* rule_declaring(const ParamSpec& p) {

@@ -24,8 +24,12 @@ thread_local std::string last_error;
 // 0.1.0's struct ends at rest_hold.
 constexpr std::size_t kV1Size = offsetof(driftflow_options, p0);
 
-// The built-in rules by their driftflow_adaptive value.
-constexpr const char* kRules[] = {"none", "sage_husa", "motion", "rest_level"};
+// The driftflow_adaptive value of a built-in rule's name (the enum's values are Adaptive's).
+int adaptive_index(const std::string& name) {
+  for (int i = 0; i < 4; ++i)
+    if (driftflow::RuleName(static_cast<driftflow::Adaptive>(i)).str() == name) return i;
+  return -1;
+}
 
 // Keeps the message; never throws (a message that cannot be stored is dropped).
 driftflow_status fail(driftflow_status s, const char* message,
@@ -83,7 +87,7 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
   out.m = o.m;
   out.l = o.l;
   out.transition = static_cast<driftflow::Transition>(o.transition);
-  out.adaptive = kRules[o.adaptive];
+  out.adaptive = static_cast<driftflow::Adaptive>(o.adaptive);
   out.clip_apply = static_cast<driftflow::ClipApply>(o.clip_apply);
   out.q = o.q;
   out.r = o.r;
@@ -143,8 +147,11 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
   if (!o) return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_options_init: options is NULL");
   if (size != sizeof(driftflow_options) && size != kV1Size)
     return fail(DRIFTFLOW_INVALID_ARGUMENT,
-                "driftflow_options_init: the struct's size is not that of a driftflow_options "
-                "this library knows");
+                ("driftflow_options_init_size: " + std::to_string(size) +
+                 " bytes is the size of no driftflow_options this library knows (" +
+                 std::to_string(sizeof(driftflow_options)) + ", or 0.1.0's " +
+                 std::to_string(kV1Size) + "); built against a newer driftflow?")
+                    .c_str());
   // Only the fields the caller's struct has are written.
   driftflow_options full;
   const driftflow::CompensatorOptions d;
@@ -156,8 +163,7 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
   full.m = d.m;
   full.l = d.l;
   full.transition = static_cast<int>(d.transition);
-  full.adaptive = static_cast<int>(
-      std::find(std::begin(kRules), std::end(kRules), d.adaptive.str()) - std::begin(kRules));
+  full.adaptive = adaptive_index(d.adaptive.str());
   full.clip_apply = static_cast<int>(d.clip_apply);
   full.q = d.q;
   full.r = d.r;
@@ -179,8 +185,8 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
   return DRIFTFLOW_OK;
 }
 
-driftflow_status(driftflow_options_init)(driftflow_options* o) noexcept {
-  return driftflow_options_init_size(o, kV1Size);
+driftflow_status driftflow_options_init(driftflow_options* o) noexcept {
+  return driftflow_options_init_size(o, sizeof(driftflow_options));
 }
 
 driftflow_status driftflow_compensator_new(const driftflow_options* options,

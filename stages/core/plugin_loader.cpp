@@ -247,6 +247,25 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
     }
     out.rules.push_back(rule.name);
   }
+  // A rule's parameters join the registry's akf stage, when it has one (a registry of plugins
+  // alone, as for the hints of unknown types, has none): a name the stage has already, from
+  // another declaration, refuses the plugin.
+  const StageType* akf = registry.find(StageKind::lane, "akf");
+  for (const RuleType& rule : r.rules) {
+    for (const ParamSpec* p : akf ? rule.params : std::vector<const ParamSpec*>{}) {
+      for (const ParamSpec* have : akf->params) {
+        if (have != p && have->name == p->name) {
+          const RuleType* owner = rule_declaring(*have);
+          throw PluginError(
+              where + ": adaptive rule '" + rule.name + "' of plugin " + out.name + " " +
+              out.version + " declares parameter " + std::string(p->name) +
+              ", which the akf stage has already" +
+              (owner ? " (from adaptive rule " + owner->name + ", " + owner->origin + ")"
+                     : std::string()));
+        }
+      }
+    }
+  }
   // The same library loaded again into the same registry: its stages are there.
   bool all_there = true;
   for (const StageType* t : types) {
@@ -265,14 +284,10 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
     for (const StageType* t : types) registry.add(*t);
   }
   // Its rules: their parameters join this registry's akf stage (again: nothing), the rules the
-  // table of every program's rules (again: nothing).
+  // table of every program's rules (again: nothing). Nothing here can refuse any more.
   for (const RuleType& rule : r.rules) {
-    try {
-      registry.add_params(StageKind::lane, "akf", rule.params, rule.origin);
-      add_rule(rule);
-    } catch (const Error& e) {
-      throw PluginError(where + ": " + e.what());
-    }
+    if (akf) registry.add_params(StageKind::lane, "akf", rule.params, rule.origin);
+    add_rule(rule);
   }
   return out;
 }

@@ -331,40 +331,28 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
       r.rest_ratio_after = sample_std(span_of(out, after, s.truth.size())) /
                            sample_std(span_of(raw, after, s.truth.size()));
     }
-    {
+    // The share of the added rate in `kept_k` (one value per sample): of its angle over the
+    // segment and 2 s after, or for a sinusoid, whose integral is 0, of its amplitude.
+    const auto share = [&](auto kept_k) {
       double kept = 0, added = 0;
       if (s.motions.front().kind == "sine") {
         for (const Motion& m : s.motions) {
           for (std::size_t k = m.begin; k < m.end; ++k) {
-            kept += (raw[k] - bias) * s.truth[k];
+            kept += kept_k(k) * s.truth[k];
             added += s.truth[k] * s.truth[k];
           }
         }
       } else {
         for (std::size_t k = a; k < after; ++k) {
-          kept += raw[k] - bias;
+          kept += kept_k(k);
           added += s.truth[k];
         }
       }
-      r.retention_ideal = kept / added;
-    }
-    if (out_rest.size() >= s.truth.size()) {
-      double kept = 0, added = 0;
-      if (s.motions.front().kind == "sine") {
-        for (const Motion& m : s.motions) {
-          for (std::size_t k = m.begin; k < m.end; ++k) {
-            kept += (out[k] - out_rest[k]) * s.truth[k];
-            added += s.truth[k] * s.truth[k];
-          }
-        }
-      } else {
-        for (std::size_t k = a; k < after; ++k) {
-          kept += out[k] - out_rest[k];
-          added += s.truth[k];
-        }
-      }
-      r.retention = kept / added;
-    }
+      return kept / added;
+    };
+    r.retention_ideal = share([&](std::size_t k) { return raw[k] - bias; });
+    if (out_rest.size() >= s.truth.size())
+      r.retention = share([&](std::size_t k) { return out[k] - out_rest[k]; });
   }
 
   // Recovery: the std of e over a 1 s window, against that before the first motion.

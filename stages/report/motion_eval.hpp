@@ -108,10 +108,11 @@ struct Result {
   // a sinusoid, whose integral is 0, the share of its amplitude kept, sum((out - out_rest)
   // truth) / sum(truth^2) over its periods. NaN without an output on rest.
   double retention = std::numeric_limits<double>::quiet_NaN();
-  // The same for an ideal rule that detects the motion at once and removes the prior's mean as
-  // the bias: sum(raw - prior mean) / sum(truth) (a sinusoid: as above). What it misses of 100%
-  // is the resting noise's own mean over the segment, which no rule that estimates the bias
-  // before the onset can know: the floor of what retention can show on this recording.
+  // A reference: sum(raw - prior mean) / sum(truth) over the same samples (a sinusoid: as
+  // above), what removing the prior's mean from the raw rate keeps. How far it is from 100% is
+  // how far the resting noise's own mean over the segment is from the prior's: a bias that
+  // wandered, which a rule that estimates the bias before the onset cannot know (one that
+  // tracks it may come closer, or not).
   double retention_ideal = std::numeric_limits<double>::quiet_NaN();
   // std(output) / std(raw) over the rest before the first motion, and from 2 s after the last.
   double rest_ratio_before = 0, rest_ratio_after = 0;

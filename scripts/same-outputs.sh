@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Outputs compared bit for bit with those of another revision's tool: by default release 0.1.0's
+# (a2315d3) for the paper's filter (adaptive none: both transitions, the stream clip of the
+# paper's experiment and the prior clip) and the Sage-Husa rule (both transitions), which must
+# never change; or REV's for the rules given (each with both transitions and the prior clip).
+# On the shipped MPU-6050 recording and, when the shared data set is beside the checkout, the
+# ADIS16405 (first 40,000 rows), with tau and m estimated. Builds REV's tool in a worktree beside
+# this checkout (../driftflow-REV, by scripts/tool-at.sh). Prints one line per case and exits 1
+# if any output differs.
+#
+#   bash scripts/same-outputs.sh                          # 0.1.0: none and sage_husa
+#   bash scripts/same-outputs.sh dc8e275 motion rest_level   # the rules before they were classes
+set -euo pipefail
+cd "$(dirname "$0")/.."
+# shellcheck source=scripts/tool-at.sh
+source scripts/tool-at.sh
+rev=${1:-a2315d3}  # release 0.1.0
+modes=("none paper stream" "none local_linear stream" "none paper prior" "sage_husa paper prior"
+  "sage_husa local_linear prior")
+if [ $# -gt 1 ]; then
+  modes=()
+  for a in "${@:2}"; do modes+=("$a paper prior" "$a local_linear prior"); done
+fi
+tool_at "$rev"
+old=$old_tool
+new=${DRIFTFLOW_TOOL:-build/driftflow}
+[ -x "$new" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+files=("pipelines/data/mpu6050_static_test.csv|gx_lsb,gy_lsb,gz_lsb|2000")
+adis=${DRIFTFLOW_SHARED:-../shared}/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv
+if [ -f "$adis" ]; then
+  head -n 40001 "$adis" >"$work/adis.csv"
+  files+=("$work/adis.csv|gx_dps,gy_dps,gz_dps|5000")
+fi
+differ=0
+for entry in "${files[@]}"; do
+  IFS='|' read -r file columns n_min <<<"$entry"
+  for mode in "${modes[@]}"; do
+    read -r adaptive transition clip <<<"$mode"
+    args=(filter "$file" --columns "$columns" --n-min "$n_min" --adaptive "$adaptive"
+      --transition "$transition" --clip-apply "$clip" --quiet)
+    "$old" "${args[@]}" --output "$work/old.csv"
+    "$new" "${args[@]}" --output "$work/new.csv"
+    if cmp -s "$work/old.csv" "$work/new.csv"; then verdict=identical; else verdict=DIFFERENT; differ=1; fi
+    printf '%-24s %-10s %-12s %-6s %s\n' "$(basename "$file")" "$adaptive" "$transition" "$clip" \
+      "$verdict ($(($(wc -l <"$work/new.csv") - 1)) rows)"
+  done
+done
+exit "$differ"
