@@ -316,6 +316,260 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
   }
 }
 
+// What every part of one `driftflow motion` run reads: the recording, the settings beside each
+// other, and what the run writes (JSON, Markdown, plot panels).
+struct MotionRun {
+  std::span<const double> x;  // deg/s, from --start on
+  double rate = 0;
+  std::size_t n_min = 0;
+  CompensatorOptions chosen, paper, paper_clip, ar1;
+  std::string chosen_label, column;
+  bool plot = false;  // --plot given
+  nlohmann::json& j;
+  MarkdownReport& md;
+  std::vector<plot::Panel>& panels;
+};
+
+// The panels of the 100 deg/s turn: 1 s before to 3 s after it, the rate, the error against
+// the truth and the angle from the turn's start, for raw, truth, the chosen settings and the
+// paper's filter (`out_c`, `out_p`: their whole outputs).
+std::vector<plot::Panel> turn_panels(const MotionRun& r, const motion::Scenario& s,
+                                     const std::vector<double>& out_c,
+                                     const std::vector<double>& out_p) {
+  // Around the turn: 1 s before to 3 s after, and the angle from the turn's start.
+  const motion::Motion& m = s.motions.front();
+  const std::size_t a =
+      m.begin > static_cast<std::size_t>(r.rate) ? m.begin - static_cast<std::size_t>(r.rate) : 0;
+  const std::size_t b = std::min(s.truth.size(), m.end + static_cast<std::size_t>(3 * r.rate));
+  const double bias = mean(std::span<const double>(r.x).subspan(0, r.n_min));
+  plot::Panel rp = panel("rate around a 90-degree turn at 100 deg/s peak", "time (s)", "deg/s");
+  plot::Panel ap = panel("integrated angle (prior mean removed)", "time (s)", "deg");
+  plot::Series raw = series("raw", "#999999");
+  plot::Series tru = series("truth", "#000000", true);
+  plot::Series oc = series(r.chosen_label, "#1f77b4");
+  plot::Series op = series("paper (none)", "#d62728");
+  plot::Series ar = series("raw", "#999999");
+  plot::Series at = series("truth", "#000000", true);
+  plot::Series ac = series(r.chosen_label, "#1f77b4");
+  plot::Series apa = series("paper (none)", "#d62728");
+  plot::Panel ep =
+      panel("error against the truth (output - prior mean - true rate)", "time (s)", "deg/s");
+  plot::Series er = series("raw", "#999999");
+  plot::Series epp = series("paper (none)", "#d62728");
+  plot::Series ec = series(r.chosen_label, "#1f77b4");
+  double th_r = 0, th_t = 0, th_c = 0, th_p = 0;
+  for (std::size_t k = a; k < b; ++k) {
+    const double tk = static_cast<double>(k) / r.rate;
+    const double rw = r.x[r.n_min + k] + s.truth[k];
+    for (plot::Series* sr : {&raw, &tru, &oc, &op}) sr->x.push_back(tk);
+    raw.y.push_back(rw - bias);
+    tru.y.push_back(s.truth[k]);
+    oc.y.push_back(out_c[r.n_min + k] - bias);
+    op.y.push_back(out_p[r.n_min + k] - bias);
+    for (plot::Series* sr : {&er, &epp, &ec}) sr->x.push_back(tk);
+    er.y.push_back(rw - bias - s.truth[k]);
+    epp.y.push_back(out_p[r.n_min + k] - bias - s.truth[k]);
+    ec.y.push_back(out_c[r.n_min + k] - bias - s.truth[k]);
+    if (k >= m.begin) {
+      th_r += (rw - bias) / r.rate;
+      th_t += s.truth[k] / r.rate;
+      th_c += (out_c[r.n_min + k] - bias) / r.rate;
+      th_p += (out_p[r.n_min + k] - bias) / r.rate;
+    }
+    for (plot::Series* sr : {&ar, &at, &ac, &apa}) sr->x.push_back(tk);
+    ar.y.push_back(th_r);
+    at.y.push_back(th_t);
+    ac.y.push_back(th_c);
+    apa.y.push_back(th_p);
+  }
+  rp.series = {raw, tru, op, oc};
+  ap.series = {ar, at, apa, ac};
+  ep.series = {er, epp, ec};
+  return {rp, ep, ap};
+}
+
+// A static recording: the known-motion scenarios, then retention and the mixed scenario, as
+// `scenarios` (--scenarios) asks.
+void run_static(const MotionRun& r, const std::string& scenarios_, const std::string& file_) {
+  const std::size_t after_prior = r.x.size() - r.n_min;
+  const double sigma = sample_std(std::span<const double>(r.x).subspan(0, r.n_min));
+  const bool all = scenarios_ == "all";
+  const auto scenarios = all || scenarios_ == "motion"
+                             ? motion::standard_scenarios(r.rate, after_prior)
+                             : std::vector<motion::Scenario>{};
+  const auto slow = all || scenarios_ == "retention"
+                        ? motion::retention_scenarios(r.rate, sigma, after_prior)
+                        : std::vector<motion::Scenario>{};
+  if (scenarios.empty() && slow.empty() && scenarios_ != "mixed") {
+    throw Error(file_ + ": " + std::to_string(after_prior) +
+                " samples after the prior window are too few for any scenario (each needs "
+                "about 30 s)");
+  }
+  Table t({"scenario", "rmse raw", "rmse", "rmse paper", "angle err", "angle paper", "angle clip",
+           "angle AR(1)", "rest ratio", "rest paper", "resume s", "recovery s", "motion"});
+  for (const motion::Scenario& s : scenarios) {
+    std::vector<double> out_c, out_p;
+    const motion::Result c = motion::evaluate(s, r.x, r.chosen, r.rate, &out_c);
+    const motion::Result p = motion::evaluate(s, r.x, r.paper, r.rate, &out_p);
+    const motion::Result pc = motion::evaluate(s, r.x, r.paper_clip, r.rate);
+    const motion::Result a1 = motion::evaluate(s, r.x, r.ar1, r.rate);
+    const bool turn = std::any_of(s.motions.begin(), s.motions.end(),
+                                  [](const motion::Motion& m) { return m.angle != 0; });
+    t.add({s.name, fmt(c.rmse_raw), fmt(c.rmse_comp), fmt(p.rmse_comp),
+           turn ? pct(c.angle_error_pct) : "-", turn ? pct(p.angle_error_pct) : "-",
+           turn ? pct(pc.angle_error_pct) : "-", turn ? pct(a1.angle_error_pct) : "-",
+           fmt(c.rest_ratio, 3), fmt(p.rest_ratio, 3), fmt(c.resume_s, 2), fmt(c.recovery_s, 2),
+           std::to_string(c.motion_samples)});
+    nlohmann::json o;
+    o["scenario"] = s.name;
+    for (const auto& [key, res] : {std::pair{"chosen", &c}, std::pair{"paper", &p},
+                                   std::pair{"paper_stream_clip", &pc}, std::pair{"ar1_kf", &a1}}) {
+      o[key] = {{"rmse_raw", res->rmse_raw},
+                {"rmse", res->rmse_comp},
+                {"angle_error_pct", res->angle_error_pct},
+                {"rest_ratio", res->rest_ratio},
+                {"recovery_s", res->recovery_s},
+                {"resume_s", res->resume_s},
+                {"peak_ratio", res->peak_ratio},
+                {"motion_samples", res->motion_samples}};
+    }
+    r.j["scenarios"].push_back(o);
+    if (s.name.find("peak 100") != std::string::npos && r.plot)
+      r.panels = turn_panels(r, s, out_c, out_p);
+  }
+  if (scenarios.empty()) {
+    if (all || scenarios_ == "motion") {
+      std::cout << "No motion scenario fits: each needs about 30 s after the prior window.\n";
+    }
+  } else {
+    const std::string legend =
+        "rmse: against the true rate during motion (deg/s); angle err: |integrated - true| / "
+        "true, per turn, the worst; rest ratio: output/raw std at rest before and 2 s after "
+        "motion; resume: until the first output that is not the input; recovery: until the "
+        "1 s std is at most 10% above rest; motion: samples judged as motion. 'paper': the "
+        "same filter with adaptive none; 'clip': that with the stream clip too (the paper's "
+        "experiment); 'AR(1)': the paper's baseline.";
+    std::cout << t.str() << "\n" << legend << "\n";
+    r.md.section("Known motion on the resting noise", {}, t, legend);
+  }
+  if (all || scenarios_ == "retention")
+    print_retention(slow, r.x, r.rate, sigma, {r.chosen, r.paper, r.ar1}, !scenarios.empty(), r.j,
+                    r.md);
+  if (all || scenarios_ == "mixed") {
+    print_mixed(r.x, r.rate, sigma, {r.chosen, r.paper, r.ar1}, "chosen (" + r.chosen_label + ")",
+                !scenarios.empty() || !slow.empty(), r.j, r.plot ? &r.panels : nullptr, r.md);
+  }
+}
+
+// A real moving recording, without truth: the output against the raw rate on its still and
+// moving parts, for the chosen settings and the paper's filter.
+void run_moving(const MotionRun& r) {
+  const double bias = mean(std::span<const double>(r.x).subspan(0, r.n_min));
+  const double sigma = sample_std(std::span<const double>(r.x).subspan(0, r.n_min));
+  Table t({"settings", "still samples", "still ratio", "moving samples", "peak ratio",
+           "rms(out - raw) / rms(raw)", "lag", "judged motion"});
+  for (const auto& [name, o] : {std::pair<std::string, CompensatorOptions>{"chosen", r.chosen},
+                                std::pair<std::string, CompensatorOptions>{"paper", r.paper}}) {
+    Compensator c(o);
+    std::vector<double> out(r.x.size());
+    for (std::size_t k = 0; k < r.x.size(); ++k) out[k] = c.push(r.x[k]);
+    const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.25 * r.rate));
+    std::vector<double> still_raw, still_out;
+    double peak_r = 0, peak_o = 0, se = 0, sr = 0;
+    std::size_t moving = 0;
+    for (std::size_t k = r.n_min; k < r.x.size(); ++k) {
+      const double e = r.x[k] - bias;
+      if (std::abs(e) > 10 * sigma) {
+        ++moving;
+        peak_r = std::max(peak_r, std::abs(e));
+        peak_o = std::max(peak_o, std::abs(out[k] - bias));
+        se += (out[k] - r.x[k]) * (out[k] - r.x[k]);
+        sr += e * e;
+        continue;
+      }
+      const std::size_t lo = k >= r.n_min + half ? k - half : r.n_min;
+      const std::size_t hi = std::min(r.x.size(), k + half + 1);
+      bool still = true;
+      for (std::size_t i = lo; i < hi && still; ++i) still = std::abs(r.x[i] - bias) <= 4 * sigma;
+      if (still) {
+        still_raw.push_back(r.x[k]);
+        still_out.push_back(out[k]);
+      }
+    }
+    // The lag that best lines the output up with the raw rate.
+    int best_lag = 0;
+    double best = -1e300;
+    for (int lag = -20; lag <= 20; ++lag) {
+      double sum = 0;
+      for (std::size_t k = r.n_min + 20; k + 20 < r.x.size(); ++k) {
+        sum += (out[static_cast<std::size_t>(static_cast<long>(k) + lag)] - bias) * (r.x[k] - bias);
+      }
+      if (sum > best) {
+        best = sum;
+        best_lag = lag;
+      }
+    }
+    const double still_ratio =
+        still_raw.size() > 1 ? sample_std(still_out) / sample_std(still_raw) : NAN;
+    const double peak_ratio = peak_r > 0 ? peak_o / peak_r : NAN;
+    const double rel = sr > 0 ? std::sqrt(se / sr) : NAN;
+    const std::uint64_t judged = c.akf() ? c.akf()->motion_samples() : 0;
+    t.add({name == "chosen" ? "chosen" : "paper (none)", std::to_string(still_raw.size()),
+           fmt(still_ratio, 3), std::to_string(moving), fmt(peak_ratio, 4), fmt(rel, 3),
+           std::to_string(best_lag), std::to_string(judged)});
+    r.j[name] = {{"still_samples", still_raw.size()}, {"still_ratio", still_ratio},
+                 {"moving_samples", moving},          {"peak_ratio", peak_ratio},
+                 {"rms_out_minus_raw_rel", rel},      {"lag", best_lag},
+                 {"motion_samples", judged}};
+    if (r.plot) {
+      // The whole recording, a close-up of 1.5 s around its largest rate, and the output's
+      // difference from the raw rate there.
+      std::size_t top = r.n_min;
+      for (std::size_t k = r.n_min; k < r.x.size(); ++k)
+        if (std::abs(r.x[k] - bias) > std::abs(r.x[top] - bias)) top = k;
+      const std::size_t w = static_cast<std::size_t>(0.75 * r.rate);
+      const std::size_t a = top > r.n_min + w ? top - w : r.n_min;
+      const std::size_t b = std::min(r.x.size(), top + w);
+      if (r.panels.empty()) {
+        r.panels = {panel(r.column + ": raw and output over the recording", "time (s)", "deg/s"),
+                    panel("close-up around the largest rate", "time (s)", "deg/s"),
+                    panel("output - raw in the close-up", "time (s)", "deg/s")};
+        plot::Series raw = series("raw", "#999999"), near = series("raw", "#999999");
+        for (std::size_t k = 0; k < r.x.size(); ++k) {
+          raw.x.push_back(static_cast<double>(k) / r.rate);
+          raw.y.push_back(r.x[k]);
+          if (k < a || k >= b) continue;
+          near.x.push_back(static_cast<double>(k) / r.rate);
+          near.y.push_back(r.x[k]);
+        }
+        r.panels[0].series.push_back(raw);
+        r.panels[1].series.push_back(near);
+      }
+      const std::string label = name == "chosen" ? r.chosen_label : "paper (none)";
+      const std::string color = name == "chosen" ? "#1f77b4" : "#d62728";
+      plot::Series so = series(label, color), sn = series(label, color), sd = series(label, color);
+      for (std::size_t k = 0; k < r.x.size(); ++k) {
+        so.x.push_back(static_cast<double>(k) / r.rate);
+        so.y.push_back(out[k]);
+        if (k < a || k >= b) continue;
+        sn.x.push_back(static_cast<double>(k) / r.rate);
+        sn.y.push_back(out[k]);
+        sd.x.push_back(static_cast<double>(k) / r.rate);
+        sd.y.push_back(out[k] - r.x[k]);
+      }
+      r.panels[0].series.push_back(so);
+      r.panels[1].series.push_back(sn);
+      r.panels[2].series.push_back(sd);
+    }
+  }
+  const std::string legend =
+      "still: the raw rate stays within 4 prior sigmas for 0.25 s either side; moving: more "
+      "than 10 sigmas from the prior mean. peak ratio and rms: output against raw on the "
+      "moving samples; lag: samples by which the output trails (correlation peak).";
+  std::cout << t.str() << "\n" << legend << "\n";
+  r.md.section("A real moving recording: the output against the raw rate", {}, t, legend);
+}
+
 }  // namespace
 
 void MotionCommand::setup(CLI::App& app) {
@@ -419,230 +673,12 @@ int MotionCommand::run() {
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
     print_sweep(x, rate, sigma, chosen, sweep_, j, plot_.empty() ? nullptr : &panels, md);
   } else if (!moving_) {
-    const std::size_t after_prior = x.size() - n_min;
-    const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
-    const bool all = scenarios_ == "all";
-    const auto scenarios = all || scenarios_ == "motion"
-                               ? motion::standard_scenarios(rate, after_prior)
-                               : std::vector<motion::Scenario>{};
-    const auto slow = all || scenarios_ == "retention"
-                          ? motion::retention_scenarios(rate, sigma, after_prior)
-                          : std::vector<motion::Scenario>{};
-    if (scenarios.empty() && slow.empty() && scenarios_ != "mixed") {
-      throw Error(file_ + ": " + std::to_string(after_prior) +
-                  " samples after the prior window are too few for any scenario (each needs "
-                  "about 30 s)");
-    }
-    Table t({"scenario", "rmse raw", "rmse", "rmse paper", "angle err", "angle paper", "angle clip",
-             "angle AR(1)", "rest ratio", "rest paper", "resume s", "recovery s", "motion"});
-    for (const motion::Scenario& s : scenarios) {
-      std::vector<double> out_c, out_p;
-      const motion::Result c = motion::evaluate(s, x, chosen, rate, &out_c);
-      const motion::Result p = motion::evaluate(s, x, paper, rate, &out_p);
-      const motion::Result pc = motion::evaluate(s, x, paper_clip, rate);
-      const motion::Result a1 = motion::evaluate(s, x, ar1, rate);
-      const bool turn = std::any_of(s.motions.begin(), s.motions.end(),
-                                    [](const motion::Motion& m) { return m.angle != 0; });
-      t.add({s.name, fmt(c.rmse_raw), fmt(c.rmse_comp), fmt(p.rmse_comp),
-             turn ? pct(c.angle_error_pct) : "-", turn ? pct(p.angle_error_pct) : "-",
-             turn ? pct(pc.angle_error_pct) : "-", turn ? pct(a1.angle_error_pct) : "-",
-             fmt(c.rest_ratio, 3), fmt(p.rest_ratio, 3), fmt(c.resume_s, 2), fmt(c.recovery_s, 2),
-             std::to_string(c.motion_samples)});
-      nlohmann::json o;
-      o["scenario"] = s.name;
-      for (const auto& [key, r] : {std::pair{"chosen", &c}, std::pair{"paper", &p},
-                                   std::pair{"paper_stream_clip", &pc}, std::pair{"ar1_kf", &a1}}) {
-        o[key] = {{"rmse_raw", r->rmse_raw},
-                  {"rmse", r->rmse_comp},
-                  {"angle_error_pct", r->angle_error_pct},
-                  {"rest_ratio", r->rest_ratio},
-                  {"recovery_s", r->recovery_s},
-                  {"resume_s", r->resume_s},
-                  {"peak_ratio", r->peak_ratio},
-                  {"motion_samples", r->motion_samples}};
-      }
-      j["scenarios"].push_back(o);
-      if (s.name.find("peak 100") != std::string::npos && !plot_.empty()) {
-        // Around the turn: 1 s before to 3 s after, and the angle from the turn's start.
-        const motion::Motion& m = s.motions.front();
-        const std::size_t a =
-            m.begin > static_cast<std::size_t>(rate) ? m.begin - static_cast<std::size_t>(rate) : 0;
-        const std::size_t b = std::min(s.truth.size(), m.end + static_cast<std::size_t>(3 * rate));
-        const double bias = mean(std::span<const double>(x).subspan(0, n_min));
-        plot::Panel rp =
-            panel("rate around a 90-degree turn at 100 deg/s peak", "time (s)", "deg/s");
-        plot::Panel ap = panel("integrated angle (prior mean removed)", "time (s)", "deg");
-        plot::Series raw = series("raw", "#999999");
-        plot::Series tru = series("truth", "#000000", true);
-        plot::Series oc = series(chosen_label, "#1f77b4");
-        plot::Series op = series("paper (none)", "#d62728");
-        plot::Series ar = series("raw", "#999999");
-        plot::Series at = series("truth", "#000000", true);
-        plot::Series ac = series(chosen_label, "#1f77b4");
-        plot::Series apa = series("paper (none)", "#d62728");
-        plot::Panel ep =
-            panel("error against the truth (output - prior mean - true rate)", "time (s)", "deg/s");
-        plot::Series er = series("raw", "#999999");
-        plot::Series epp = series("paper (none)", "#d62728");
-        plot::Series ec = series(chosen_label, "#1f77b4");
-        double th_r = 0, th_t = 0, th_c = 0, th_p = 0;
-        for (std::size_t k = a; k < b; ++k) {
-          const double tk = static_cast<double>(k) / rate;
-          const double rw = x[n_min + k] + s.truth[k];
-          for (plot::Series* sr : {&raw, &tru, &oc, &op}) sr->x.push_back(tk);
-          raw.y.push_back(rw - bias);
-          tru.y.push_back(s.truth[k]);
-          oc.y.push_back(out_c[n_min + k] - bias);
-          op.y.push_back(out_p[n_min + k] - bias);
-          for (plot::Series* sr : {&er, &epp, &ec}) sr->x.push_back(tk);
-          er.y.push_back(rw - bias - s.truth[k]);
-          epp.y.push_back(out_p[n_min + k] - bias - s.truth[k]);
-          ec.y.push_back(out_c[n_min + k] - bias - s.truth[k]);
-          if (k >= m.begin) {
-            th_r += (rw - bias) / rate;
-            th_t += s.truth[k] / rate;
-            th_c += (out_c[n_min + k] - bias) / rate;
-            th_p += (out_p[n_min + k] - bias) / rate;
-          }
-          for (plot::Series* sr : {&ar, &at, &ac, &apa}) sr->x.push_back(tk);
-          ar.y.push_back(th_r);
-          at.y.push_back(th_t);
-          ac.y.push_back(th_c);
-          apa.y.push_back(th_p);
-        }
-        rp.series = {raw, tru, op, oc};
-        ap.series = {ar, at, apa, ac};
-        ep.series = {er, epp, ec};
-        panels = {rp, ep, ap};
-      }
-    }
-    if (scenarios.empty()) {
-      if (all || scenarios_ == "motion") {
-        std::cout << "No motion scenario fits: each needs about 30 s after the prior window.\n";
-      }
-    } else {
-      const std::string legend =
-          "rmse: against the true rate during motion (deg/s); angle err: |integrated - true| / "
-          "true, per turn, the worst; rest ratio: output/raw std at rest before and 2 s after "
-          "motion; resume: until the first output that is not the input; recovery: until the "
-          "1 s std is at most 10% above rest; motion: samples judged as motion. 'paper': the "
-          "same filter with adaptive none; 'clip': that with the stream clip too (the paper's "
-          "experiment); 'AR(1)': the paper's baseline.";
-      std::cout << t.str() << "\n" << legend << "\n";
-      md.section("Known motion on the resting noise", {}, t, legend);
-    }
-    if (all || scenarios_ == "retention")
-      print_retention(slow, x, rate, sigma, {chosen, paper, ar1}, !scenarios.empty(), j, md);
-    if (all || scenarios_ == "mixed") {
-      print_mixed(x, rate, sigma, {chosen, paper, ar1}, "chosen (" + chosen_label + ")",
-                  !scenarios.empty() || !slow.empty(), j, plot_.empty() ? nullptr : &panels, md);
-    }
+    run_static({x, rate, n_min, chosen, paper, paper_clip, ar1, chosen_label, column_,
+                !plot_.empty(), j, md, panels},
+               scenarios_, file_);
   } else {
-    const double bias = mean(std::span<const double>(x).subspan(0, n_min));
-    const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
-    Table t({"settings", "still samples", "still ratio", "moving samples", "peak ratio",
-             "rms(out - raw) / rms(raw)", "lag", "judged motion"});
-    for (const auto& [name, o] : {std::pair<std::string, CompensatorOptions>{"chosen", chosen},
-                                  std::pair<std::string, CompensatorOptions>{"paper", paper}}) {
-      Compensator c(o);
-      std::vector<double> out(x.size());
-      for (std::size_t k = 0; k < x.size(); ++k) out[k] = c.push(x[k]);
-      const std::size_t half = static_cast<std::size_t>(std::max(1.0, 0.25 * rate));
-      std::vector<double> still_raw, still_out;
-      double peak_r = 0, peak_o = 0, se = 0, sr = 0;
-      std::size_t moving = 0;
-      for (std::size_t k = n_min; k < x.size(); ++k) {
-        const double e = x[k] - bias;
-        if (std::abs(e) > 10 * sigma) {
-          ++moving;
-          peak_r = std::max(peak_r, std::abs(e));
-          peak_o = std::max(peak_o, std::abs(out[k] - bias));
-          se += (out[k] - x[k]) * (out[k] - x[k]);
-          sr += e * e;
-          continue;
-        }
-        const std::size_t lo = k >= n_min + half ? k - half : n_min;
-        const std::size_t hi = std::min(x.size(), k + half + 1);
-        bool still = true;
-        for (std::size_t i = lo; i < hi && still; ++i) still = std::abs(x[i] - bias) <= 4 * sigma;
-        if (still) {
-          still_raw.push_back(x[k]);
-          still_out.push_back(out[k]);
-        }
-      }
-      // The lag that best lines the output up with the raw rate.
-      int best_lag = 0;
-      double best = -1e300;
-      for (int lag = -20; lag <= 20; ++lag) {
-        double sum = 0;
-        for (std::size_t k = n_min + 20; k + 20 < x.size(); ++k) {
-          sum += (out[static_cast<std::size_t>(static_cast<long>(k) + lag)] - bias) * (x[k] - bias);
-        }
-        if (sum > best) {
-          best = sum;
-          best_lag = lag;
-        }
-      }
-      const double still_ratio =
-          still_raw.size() > 1 ? sample_std(still_out) / sample_std(still_raw) : NAN;
-      const double peak_ratio = peak_r > 0 ? peak_o / peak_r : NAN;
-      const double rel = sr > 0 ? std::sqrt(se / sr) : NAN;
-      const std::uint64_t judged = c.akf() ? c.akf()->motion_samples() : 0;
-      t.add({name == "chosen" ? "chosen" : "paper (none)", std::to_string(still_raw.size()),
-             fmt(still_ratio, 3), std::to_string(moving), fmt(peak_ratio, 4), fmt(rel, 3),
-             std::to_string(best_lag), std::to_string(judged)});
-      j[name] = {{"still_samples", still_raw.size()}, {"still_ratio", still_ratio},
-                 {"moving_samples", moving},          {"peak_ratio", peak_ratio},
-                 {"rms_out_minus_raw_rel", rel},      {"lag", best_lag},
-                 {"motion_samples", judged}};
-      if (!plot_.empty()) {
-        // The whole recording, a close-up of 1.5 s around its largest rate, and the output's
-        // difference from the raw rate there.
-        std::size_t top = n_min;
-        for (std::size_t k = n_min; k < x.size(); ++k)
-          if (std::abs(x[k] - bias) > std::abs(x[top] - bias)) top = k;
-        const std::size_t w = static_cast<std::size_t>(0.75 * rate);
-        const std::size_t a = top > n_min + w ? top - w : n_min;
-        const std::size_t b = std::min(x.size(), top + w);
-        if (panels.empty()) {
-          panels = {panel(column_ + ": raw and output over the recording", "time (s)", "deg/s"),
-                    panel("close-up around the largest rate", "time (s)", "deg/s"),
-                    panel("output - raw in the close-up", "time (s)", "deg/s")};
-          plot::Series raw = series("raw", "#999999"), near = series("raw", "#999999");
-          for (std::size_t k = 0; k < x.size(); ++k) {
-            raw.x.push_back(static_cast<double>(k) / rate);
-            raw.y.push_back(x[k]);
-            if (k < a || k >= b) continue;
-            near.x.push_back(static_cast<double>(k) / rate);
-            near.y.push_back(x[k]);
-          }
-          panels[0].series.push_back(raw);
-          panels[1].series.push_back(near);
-        }
-        const std::string label = name == "chosen" ? chosen_label : "paper (none)";
-        const std::string color = name == "chosen" ? "#1f77b4" : "#d62728";
-        plot::Series so = series(label, color), sn = series(label, color),
-                     sd = series(label, color);
-        for (std::size_t k = 0; k < x.size(); ++k) {
-          so.x.push_back(static_cast<double>(k) / rate);
-          so.y.push_back(out[k]);
-          if (k < a || k >= b) continue;
-          sn.x.push_back(static_cast<double>(k) / rate);
-          sn.y.push_back(out[k]);
-          sd.x.push_back(static_cast<double>(k) / rate);
-          sd.y.push_back(out[k] - x[k]);
-        }
-        panels[0].series.push_back(so);
-        panels[1].series.push_back(sn);
-        panels[2].series.push_back(sd);
-      }
-    }
-    const std::string legend =
-        "still: the raw rate stays within 4 prior sigmas for 0.25 s either side; moving: more "
-        "than 10 sigmas from the prior mean. peak ratio and rms: output against raw on the "
-        "moving samples; lag: samples by which the output trails (correlation peak).";
-    std::cout << t.str() << "\n" << legend << "\n";
-    md.section("A real moving recording: the output against the raw rate", {}, t, legend);
+    run_moving({x, rate, n_min, chosen, paper, paper_clip, ar1, chosen_label, column_,
+                !plot_.empty(), j, md, panels});
   }
   if (!json_.empty()) {
     make_parent_dirs(json_);
