@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The trade-off of rest_level's min_rate on every static recording (scripts/static-recordings.sh):
 # for min_rate = 0.25, 0.5, 1 and 2 times the prior's std, the share kept of constant rates of
-# 0.5, 1 and 2 sigma, the rest std ratio, the false alarms per hour on the recording alone and
-# the mixed scenario's angle error against raw's, each the mean over the recording's axes
+# 0.5, 1 and 2 sigma (each the mean of its two signs), the rest std ratio, the false alarms per
+# hour on the recording alone and the mixed scenario's angle error against raw's, each the mean
+# over the recording's axes
 # (`driftflow motion --sweep-min-rate`). Extra arguments go to `driftflow motion`.
 # docs/MOTION.md shows its output. With --plot FILE.svg first, also draws the share kept of a
 # 1-sigma rate and the rest ratio against min_rate, one line per recording

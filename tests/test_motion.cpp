@@ -498,8 +498,9 @@ TEST_CASE(
 
 namespace {
 
-// The default's retention of the constant rates (0.5, 1, 2, 4, 20 sigma) on one axis, and the
-// worst rest std ratios before and after the segments.
+// The default's retention of the constant rates (0.5, 1, 2, 4, 20 sigma) on one axis, each the
+// mean of the rate added with either sign (the noise's own wander over the segment adds to one
+// what it takes from the other), and the worst rest std ratios before and after the segments.
 struct Kept {
   std::vector<double> kept;
   double rest_before = 0, rest_after = 0;
@@ -518,7 +519,9 @@ Kept constant_retention(const std::vector<double>& x, int n_min, double rate) {
     k.rest_before = std::max(k.rest_before, r.rest_ratio_before);
     k.rest_after = std::max(k.rest_after, r.rest_ratio_after);
   }
-  REQUIRE(k.kept.size() == 5);
+  REQUIRE(k.kept.size() == 10);  // + then -
+  for (std::size_t i = 0; i < 5; ++i) k.kept[i] = (k.kept[i] + k.kept[i + 5]) / 2;
+  k.kept.resize(5);
   return k;
 }
 
@@ -569,9 +572,8 @@ TEST_CASE("motion: the default keeps slow constant rates on the shared static re
     check_retention(axes, 0.99, 0.95, 0.995);
   }
   // The ADIS16405's bias wanders by 0.05 to 0.1 sigma over a scenario's minute (docs/MOTION.md,
-  // "Signal retention"): no causal rule can tell that from a rotation, and the targets are not
-  // met on imu2 (95% of a 1-sigma rate on average, 94% on its worst axis, 99.0% of 4 sigma).
-  // What is held here is what the docs state for it.
+  // "Signal retention"): one sign alone keeps 94% of 1 sigma on imu2's worst axis (+) and 87%
+  // on imu1's (-), which no causal rule can help; the mean of the two signs meets the targets.
   for (int i : {1, 2}) {
     std::vector<Kept> axes;
     for (const char* c : {"gx_dps", "gy_dps", "gz_dps"}) {
@@ -582,7 +584,7 @@ TEST_CASE("motion: the default keeps slow constant rates on the shared static re
                              5000, 100));
     }
     CAPTURE(i);
-    check_retention(axes, 0.95, 0.93, 0.985);
+    check_retention(axes, 0.99, 0.95, 0.995);
   }
 }
 
@@ -607,9 +609,12 @@ TEST_CASE(
   o.adaptive = Adaptive::rest_level;
   o.min_rate = 2 * sigma;
   const auto rest = motion::output_on_rest(x, o, x.size() - 2000);
-  const motion::Scenario s = motion::retention_scenarios(100, sigma, x.size() - 2000)[1];
-  REQUIRE(s.name.rfind("constant 1 sigma", 0) == 0);
-  const double kept = motion::evaluate(s, x, o, 100, nullptr, rest).retention;
+  const auto slow = motion::retention_scenarios(100, sigma, x.size() - 2000);
+  REQUIRE(slow[1].name.rfind("constant 1 sigma", 0) == 0);
+  REQUIRE(slow[6].name.rfind("constant -1 sigma", 0) == 0);
+  const double kept = (motion::evaluate(slow[1], x, o, 100, nullptr, rest).retention +
+                       motion::evaluate(slow[6], x, o, 100, nullptr, rest).retention) /
+                      2;  // the mean of the two signs
   const nlohmann::json& two = j["min_rate_sweep"][1];
   CHECK(two["factor"] == 2);
   CHECK(two["min_rate"].get<double>() == doctest::Approx(2 * sigma).epsilon(1e-12));
@@ -648,4 +653,27 @@ TEST_CASE("motion: --markdown is a report of the same tables, retention beside t
   const std::size_t row = md.find("| " + one["scenario"].get<std::string>() + " |");
   REQUIRE(row != std::string::npos);
   CHECK(md.substr(row, md.find('\n', row) - row).find(kept) != std::string::npos);
+
+  // Both signs: the k-th constant and the (k+5)-th are one rate with either sign, and the
+  // table's "kept" is the mean of the two; the ideal's two signs average to exactly 100%.
+  const nlohmann::json& minus = j["retention"][6];
+  REQUIRE(minus["scenario"].get<std::string>().rfind("constant -1 sigma", 0) == 0);
+  const nlohmann::json& both = j["retention_both_signs"][1];
+  CHECK(both["sigmas"] == 1);
+  CHECK(both["chosen"].get<double>() ==
+        doctest::Approx((one["chosen"]["retention"].get<double>() +
+                         minus["chosen"]["retention"].get<double>()) /
+                        2)
+            .epsilon(1e-12));
+  CHECK(both["ar1_kf"].get<double>() ==
+        doctest::Approx((one["ar1_kf"]["retention"].get<double>() +
+                         minus["ar1_kf"]["retention"].get<double>()) /
+                        2)
+            .epsilon(1e-12));
+  CHECK(both["wander"].get<double>() ==
+        doctest::Approx(one["retention_ideal"].get<double>() - 1).epsilon(1e-12));
+  CHECK((one["retention_ideal"].get<double>() + minus["retention_ideal"].get<double>()) / 2 ==
+        doctest::Approx(1).epsilon(1e-12));
+  CHECK(md.find("| rate | kept | kept + | kept - | wander | kept paper | kept AR(1) |") !=
+        std::string::npos);
 }

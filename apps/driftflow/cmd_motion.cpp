@@ -72,6 +72,50 @@ plot::Series series(std::string label, std::string color, bool dashed = false) {
   return s;
 }
 
+// The constant rates of the retention table by size, the two signs together (the k-th constant
+// of motion::retention_scenarios and the (k+5)-th): the mean of what each sign keeps is the
+// rule's retention with the resting noise's own wander over the segment cancelled to first
+// order; "wander" is that noise's share, kept ideal (+) - 100%, which adds to one sign what it
+// takes from the other. `results` per scenario, per setting (chosen, paper, AR(1)).
+void print_both_signs(const std::vector<motion::Scenario>& slow,
+                      const std::vector<std::vector<motion::Result>>& results, nlohmann::json& j,
+                      MarkdownReport& md) {
+  const auto constant = [&](std::size_t k) {
+    return k < slow.size() && slow[k].name.rfind("constant ", 0) == 0;
+  };
+  const std::string title =
+      "Constant rates, both signs (the mean of + and - is what the rule "
+      "keeps, the noise's wander cancelled)";
+  Table t({"rate", "kept", "kept +", "kept -", "wander", "kept paper", "kept AR(1)"});
+  std::size_t rows = 0;
+  for (std::size_t k = 0; k < 5 && constant(k) && constant(k + 5); ++k, ++rows) {
+    const std::vector<motion::Result>& plus = results[k];
+    const std::vector<motion::Result>& minus = results[k + 5];
+    const auto both = [&](std::size_t i) { return (plus[i].retention + minus[i].retention) / 2; };
+    const double sd = std::stod(slow[k].name.substr(9));  // "constant 0.5 sigma (...)"
+    const double wander = plus[0].retention_ideal - 1;
+    t.add({fmt(sd) + " sigma", pct(100 * both(0)), pct(100 * plus[0].retention),
+           pct(100 * minus[0].retention), pct(100 * wander), pct(100 * both(1)),
+           pct(100 * both(2))});
+    j["retention_both_signs"].push_back({{"sigmas", sd},
+                                         {"chosen", both(0)},
+                                         {"chosen_plus", plus[0].retention},
+                                         {"chosen_minus", minus[0].retention},
+                                         {"wander", wander},
+                                         {"paper", both(1)},
+                                         {"ar1_kf", both(2)}});
+  }
+  if (rows == 0) return;
+  const std::string legend =
+      "kept: (kept + + kept -) / 2 of a constant rate of 5,000 samples, of the chosen settings; "
+      "kept +, kept -: each sign alone, as in the table above; wander: kept ideal (+) - 100%, "
+      "the resting noise's own mean over the segment against the prior's, as a share of the "
+      "rate: it adds to a rate of one sign what it takes from the other, and no rule can know it "
+      "at the onset; kept paper, kept AR(1): the two signs' mean for those filters.";
+  std::cout << "\n" << title << "\n" << t.str() << "\n" << legend << "\n";
+  md.section(title, {}, t, legend);
+}
+
 // Signal retention: slow rates near the noise (motion::retention_scenarios) for the chosen
 // settings, the paper's filter and the AR(1) baseline (`settings`, in that order).
 void print_retention(const std::vector<motion::Scenario>& slow, std::span<const double> x,
@@ -97,8 +141,9 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   const char* keys[] = {"chosen", "paper", "ar1_kf"};
   Table t({"scenario", "kept", "kept ideal", "kept paper", "kept AR(1)", "rmse raw", "rmse",
            "rmse paper", "rmse AR(1)", "rest before", "rest after", "detect s"});
+  std::vector<std::vector<motion::Result>> results;  // per scenario, per setting
   for (const motion::Scenario& s : slow) {
-    std::vector<motion::Result> r;
+    std::vector<motion::Result>& r = results.emplace_back();
     for (std::size_t i = 0; i < settings.size(); ++i) {
       r.push_back(motion::evaluate(s, x, settings[i], rate, nullptr, rest[i]));
     }
@@ -147,6 +192,7 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   md.section(title,
              alarm_note.empty() ? std::vector<std::string>{} : std::vector<std::string>{alarm_note},
              t, legend);
+  print_both_signs(slow, results, j, md);
 }
 
 // The angle a user integrates, against truth (motion::mixed_scenario): for the chosen
@@ -228,9 +274,9 @@ void print_mixed(std::span<const double> x, double rate, double sigma,
 }
 
 // The trade-off of min_rate (rest_level): for each factor f, min_rate = f sigma, the share kept
-// of constant rates of 0.5, 1 and 2 sigma, the rest std ratio before them, the false alarms on
-// the recording alone and the mixed scenario's angle error against raw's. With `panels`, adds
-// the two plots of it.
+// of constant rates of 0.5, 1 and 2 sigma (the mean of the two signs), the rest std ratio before
+// them, the false alarms on the recording alone and the mixed scenario's angle error against raw's.
+// With `panels`, adds the two plots of it.
 void print_sweep(std::span<const double> x, double rate, double sigma, CompensatorOptions o,
                  const std::vector<double>& factors, nlohmann::json& j,
                  std::vector<plot::Panel>* panels, MarkdownReport& md) {
@@ -238,13 +284,14 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
   o.adaptive = "rest_level";
   const std::size_t after = x.size() - n_min;
   std::vector<motion::Scenario> slow;
+  // +0.5, +1, +2, then -0.5, -1, -2 sigma: each figure kept is the mean of the two signs (see
+  // print_both_signs).
   for (motion::Scenario& s : motion::retention_scenarios(rate, sigma, after)) {
-    if (s.name.rfind("constant 0.5 ", 0) == 0 || s.name.rfind("constant 1 ", 0) == 0 ||
-        s.name.rfind("constant 2 ", 0) == 0) {
-      slow.push_back(std::move(s));
+    for (const char* c : {"0.5 ", "1 ", "2 ", "-0.5 ", "-1 ", "-2 "}) {
+      if (s.name.rfind("constant " + std::string(c), 0) == 0) slow.push_back(std::move(s));
     }
   }
-  if (slow.size() != 3) {
+  if (slow.size() != 6) {
     throw Error("the min_rate sweep needs " + std::to_string(std::lround(17 * rate) + 5000) +
                 " samples after the prior window; there are " + std::to_string(after));
   }
@@ -278,6 +325,8 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
       share.push_back(r.retention);
       rest_ratio = std::max(rest_ratio, r.rest_ratio_before);
     }
+    for (std::size_t i = 0; i < 3; ++i) share[i] = (share[i] + share[i + 3]) / 2;
+    share.resize(3);
     std::vector<double> out;
     motion::evaluate(mixed, noise, o, rate, &out);
     const double angle =
@@ -301,8 +350,9 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
     ar.y.push_back(angle);
   }
   const std::string legend =
-      "kept: of constant rates of 0.5, 1 and 2 sigma for 5,000 samples (as in the retention "
-      "table); rest ratio: output/raw std at rest before them, the largest; alarms/h: episodes "
+      "kept: of constant rates of 0.5, 1 and 2 sigma for 5,000 samples, the mean of the two "
+      "signs (as in the table of both signs); rest ratio: output/raw std at rest before them, the "
+      "largest; alarms/h: episodes "
       "judged moving on the recording alone; angle: the mixed scenario's RMS angle error over "
       "raw's. A larger min_rate takes more slow change for bias: fewer false alarms, less of a "
       "slow rotation kept.";

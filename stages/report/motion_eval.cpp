@@ -94,7 +94,10 @@ std::vector<Scenario> standard_scenarios(double rate, std::size_t samples) {
 std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t samples) {
   std::vector<Scenario> out;
   char name[96];
-  for (double c : {0.5, 1.0, 2.0, 4.0, 20.0}) {
+  // Both signs: the resting noise's own mean over a segment (bias wander) adds to a rate of one
+  // sign what it takes from the other, so the mean of the two is the rule's retention with
+  // that wander cancelled to first order, and their difference is the wander.
+  for (double c : {0.5, 1.0, 2.0, 4.0, 20.0, -0.5, -1.0, -2.0, -4.0, -20.0}) {
     Scenario s;
     std::snprintf(name, sizeof name, "constant %g sigma (%.3g deg/s), 5000 samples", c, c * sigma);
     s.name = name;

@@ -53,9 +53,11 @@ std::vector<Scenario> standard_scenarios(double rate, std::size_t samples);
 
 // Signal retention: slow rates near the noise level, which a per-sample gate cannot see, at
 // `rate` Hz with `sigma` the std of the prior (deg/s). Constant rates of 0.5, 1, 2, 4 and 20
-// sigma for 5,000 samples; a ramp from 0 to 4 sigma over 20 s; sinusoids of 1 and 4 sigma at
-// 0.01 Hz (one period), 0.1 Hz (two) and 1 Hz (ten). Each starts with 5 s of rest and ends with
-// 12 s of it; those longer than `samples` are left out.
+// sigma for 5,000 samples, then the same rates negative (the k-th constant and the (k+5)-th are
+// one rate with either sign: the noise's own wander over a segment adds to one what it takes
+// from the other, so the mean of the two measures the rule); a ramp from 0 to 4 sigma over 20 s;
+// sinusoids of 1 and 4 sigma at 0.01 Hz (one period), 0.1 Hz (two) and 1 Hz (ten). Each starts
+// with 5 s of rest and ends with 12 s of it; those longer than `samples` are left out.
 std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t samples);
 
 // The angle a user integrates, against truth: about `seconds` (default 10 minutes) of rest
