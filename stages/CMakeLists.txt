@@ -25,6 +25,12 @@ target_sources(driftflow PRIVATE
   core/output_file.cpp
   core/pipeline_yaml.cpp
   core/run.cpp
+  core/run_state.cpp
+  core/monitor.cpp
+  core/chunk_writer.cpp
+  core/stage_body.cpp
+  core/split_body.cpp
+  core/source_feed.cpp
   core/plugin_loader.cpp
   core/builtin.cpp
   core/text.cpp

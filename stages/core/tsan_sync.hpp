@@ -97,4 +97,44 @@ class Published {
   F f_;
 };
 
+// The marks of one graph: its setup happens before every body, and every body before the
+// end of the run (the caller releases `setup` once the graph is wired and acquires `done` once
+// it has ended).
+struct GraphMarks {
+  const char setup = 0, done = 0;
+};
+
+// For the length of a serial node's body: it runs after the graph's setup and after its node's
+// previous body (`node`, any address that names the node), and before the end of the run.
+class BodyScope {
+ public:
+  BodyScope(const GraphMarks& marks, const void* node) : marks_(marks), node_(node) {
+    acquire(&marks_.setup);
+    acquire(node_);
+  }
+  ~BodyScope() {
+    release(node_);
+    release(&marks_.done);
+  }
+  BodyScope(const BodyScope&) = delete;
+  BodyScope& operator=(const BodyScope&) = delete;
+
+ private:
+  const GraphMarks& marks_;
+  const void* node_;
+};
+
+// For the length of a body, data that the node that sent it released (a lane's samples in a
+// chunk), released again for the next node when the body ends.
+class Held {
+ public:
+  explicit Held(const void* p) : p_(p) { acquire(p_); }
+  ~Held() { release(p_); }
+  Held(const Held&) = delete;
+  Held& operator=(const Held&) = delete;
+
+ private:
+  const void* p_;
+};
+
 }  // namespace driftflow::tsan

@@ -1,0 +1,269 @@
+#include "core/run_state.hpp"
+
+#include <algorithm>
+#include <condition_variable>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <thread>
+
+#include "core/output_file.hpp"
+
+namespace driftflow::graph {
+
+void Failure::set(std::string message, bool input_error) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!message_.empty()) return;
+    message_ = std::move(message);
+    input_error_ = input_error;
+  }
+  stop_.store(true);
+}
+
+bool Failure::failed() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return !message_.empty();
+}
+
+std::string Failure::message() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return message_;
+}
+
+bool Failure::input_error() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return input_error_;
+}
+
+std::string lane_message(const LaneState& lane, const Chunk& c, const Error& e) {
+  std::string s = lane.where + ": lane " + lane.info.name + ": " + e.what();
+  if (e.sample()) {
+    const std::uint64_t r = *e.sample();
+    s += " (sample " + std::to_string(r);
+    if (r >= c.first_row && r - c.first_row < c.line_numbers.size() &&
+        c.line_numbers[r - c.first_row] > 0) {
+      s += ", line " + std::to_string(c.line_numbers[r - c.first_row]);
+    }
+    s += ")";
+  }
+  return s;
+}
+
+std::string in_chunk(const Chunk& c) {
+  return " (in samples " + std::to_string(c.first_row) + " to " +
+         std::to_string(c.first_row + c.rows() - 1) + ")";
+}
+
+namespace {
+
+// Copies the caller's stop flag into the run's while the sources are made, before the monitor
+// exists: opening a FIFO that waits for its writer, or a header that has not come yet, must
+// see a Ctrl-C at once.
+class StopRelay {
+ public:
+  StopRelay(const std::atomic<bool>* from, std::atomic<bool>& to) {
+    if (!from) return;
+    thread_ = std::thread([this, from, &to] {
+      std::unique_lock<std::mutex> lock(mu_);
+      while (!cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return done_; })) {
+        if (from->load()) to.store(true);
+      }
+    });
+  }
+  ~StopRelay() {
+    if (!thread_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  StopRelay(const StopRelay&) = delete;
+  StopRelay& operator=(const StopRelay&) = delete;
+
+ private:
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+Error in_context(const StageConfig& c, const std::exception& e) {
+  return Error(c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
+}
+
+}  // namespace
+
+RunState::RunState(const PipelineSpec& spec_, const RunOptions& options_)
+    : spec(spec_), options(options_), stop(options_.stop && options_.stop->load()) {
+  const StopRelay relay(options.stop, stop);  // until the monitor takes over
+  make_sources();
+  make_lanes();
+  make_sinks();
+  summary.rows_written.assign(sources.size(), 0);
+}
+
+void RunState::make_sources() {
+  SourceContext context;
+  context.pipeline = spec.name;
+  context.base_dir = spec.base_dir;
+  context.n_min = spec.n_min;
+  context.chunk_rows = spec.chunk_rows;
+  context.chunk_samples = spec.chunk_samples;
+  context.stop = &stop;
+  for (const StageConfig& c : spec.sources) {
+    try {
+      sources.push_back(c.type->make_source(c.values, context));
+    } catch (const Interrupted&) {
+      throw;  // stopped before a row was read: not a fault of the source
+    } catch (const Error& e) {
+      throw in_context(c, e);
+    }
+  }
+}
+
+void RunState::make_lanes() {
+  info.pipeline = spec.name;
+  info.n_min = spec.n_min;
+  for (const StageConfig& c : spec.stages) info.stages.push_back(c.type->name);
+  for (const PluginInfo& p : spec.plugins) info.plugins.push_back(p.origin());
+  std::set<std::string> names;
+  info.lanes_of_source.resize(sources.size());
+  for (std::size_t s = 0; s < sources.size(); ++s) {
+    info.sources.push_back(sources[s].get());
+    const auto& cols = sources[s]->columns();
+    for (std::size_t k = 0; k < cols.size(); ++k) {
+      LaneState lane;
+      lane.info = {sources[s]->device() + "." + cols[k], sources[s]->device(), cols[k], s, k};
+      lane.where = sources[s]->where();
+      if (!names.insert(lane.info.name).second) {
+        throw Error(spec.sources[s].where + ": lane " + lane.info.name +
+                    " exists twice: give each source its own device name");
+      }
+      lane.prior = std::make_unique<PriorWindow>(lane.info.name, spec.n_min);
+      for (const StageConfig& c : spec.stages) {
+        // A stage from a plugin is named with its plugin, so a failure points at the library.
+        std::string name = c.type->name;
+        if (c.type->origin != "built-in") name += " (" + c.type->origin + ")";
+        std::unique_ptr<LaneStage> stage = c.type->make_lane(c.values);
+        if (!stage) throw Error(c.where + ": stage " + name + ": its factory made nothing");
+        lane.runners.emplace_back(std::move(name), std::move(stage));
+      }
+      lane.seconds.assign(spec.stages.size(), 0.0);
+      info.lanes_of_source[s].push_back(lanes.size());
+      info.lanes.push_back(lane.info);
+      lanes.push_back(std::move(lane));
+    }
+  }
+}
+
+void RunState::make_sinks() {
+  const SinkContext context{spec.name, spec.out_dir};
+  // Every output of every sink, checked before any is opened: none may be an input, none may
+  // be named twice. Two spellings of one file (o.csv, ./o.csv, $PWD/o.csv) are one output, also
+  // when nothing of it exists yet; a path that cannot be resolved (an input given as
+  // /dev/stdin, a link to "pipe:[N]") stands for itself, made absolute (output_identity).
+  std::map<std::filesystem::path, std::string> claimed;
+  for (const auto& source : sources) {
+    const std::filesystem::path in = source->input_path();
+    if (!in.empty()) claimed[output_identity(in)] = "the input of " + source->device();
+  }
+  for (const StageConfig& c : spec.sinks) {
+    try {
+      sinks.push_back(c.type->make_sink(c.values, context));
+      for (const std::filesystem::path& p : sinks.back()->outputs_for(info)) {
+        if (const std::string t = p.string(); !t.empty() && t.back() == '/') {
+          throw Error("output " + t + " ends in '/': give a file name");
+        }
+        const auto [it, fresh] =
+            claimed.emplace(output_identity(p), "an output of " + c.type->name);
+        if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
+      }
+    } catch (const Error& e) {
+      throw in_context(c, e);
+    }
+  }
+  for (std::size_t k = 0; k < sinks.size(); ++k) {
+    try {
+      sinks[k]->begin(info);
+    } catch (const std::exception& e) {
+      // Nothing is left of a run that could not start: the sinks' temporaries go with them,
+      // then the folders made for them.
+      const bool input = dynamic_cast<const Error*>(&e) != nullptr;
+      sinks.clear();
+      remove_created_folders();
+      if (input) throw in_context(spec.sinks[k], e);
+      throw;
+    }
+  }
+}
+
+RunSummary RunState::finish() {
+  if (options.stop && options.stop->load() && !failure.failed()) interrupted = true;
+  if (failure.failed()) {
+    summary.status = RunSummary::Status::failed;
+    summary.error = failure.message();
+    summary.input_error = failure.input_error();
+  } else if (interrupted) {
+    summary.status = RunSummary::Status::interrupted;
+  }
+  for (const auto& src : sources) summary.faults.push_back(src->faults());
+  for (LaneState& lane : lanes) {
+    summary.lanes.push_back(lane.info.name);
+    summary.models.push_back(lane.model);
+    double t = 0;
+    for (double s : lane.seconds) t += s;
+    summary.lane_seconds.push_back(t);
+  }
+  summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  // A run that ended with no lane past its prior window compensated nothing: it failed, so
+  // that no sink commits an output that looks like a result (the csv would be the input
+  // copied, the report would say "complete").
+  const bool fitted = std::any_of(lanes.begin(), lanes.end(),
+                                  [](const LaneState& l) { return l.model != nullptr; });
+  if (summary.status == RunSummary::Status::complete && !lanes.empty() && !fitted) {
+    summary.status = RunSummary::Status::failed;
+    summary.input_error = true;
+    summary.prior_incomplete = true;
+    std::string counts;
+    for (std::size_t s = 0; s < sources.size(); ++s) {
+      counts += (s ? ", " : "") + sources[s]->where() + ": " +
+                std::to_string(summary.rows_read[s]) + " rows";
+    }
+    summary.error = "no lane completed its prior window of " + std::to_string(spec.n_min) +
+                    " samples (" + counts + "): nothing was compensated";
+  }
+  for (auto& sink : sinks) {
+    try {
+      sink->finish(summary);
+    } catch (const std::exception& e) {
+      if (summary.status != RunSummary::Status::failed) {
+        summary.status = RunSummary::Status::failed;
+        summary.error = e.what();
+        summary.input_error = false;
+      }
+    }
+  }
+  // The folders made for the outputs go again with a run that wrote none (only when empty).
+  if (summary.status == RunSummary::Status::failed) {
+    remove_created_folders();
+  } else {
+    keep_created_folders();
+  }
+  for (auto& sink : sinks) {
+    for (std::string& o : sink->outputs()) summary.outputs.push_back(std::move(o));
+    if (std::string t = sink->summary(); !t.empty()) summary.texts.push_back(std::move(t));
+  }
+  // The stages die with this state; their filters must not be reached through the models.
+  for (LaneState& lane : lanes) {
+    if (lane.model) {
+      lane.model->akf = nullptr;
+      lane.model->ar1 = nullptr;
+    }
+  }
+  return summary;
+}
+
+}  // namespace driftflow::graph
