@@ -39,6 +39,12 @@ target_sources(driftflow PRIVATE
   sink_csv/csv_sink.cpp
   report/motion_eval.cpp
   report/report_sink.cpp
+  report/lane_account.cpp
+  report/report_model.cpp
+  report/report_json.cpp
+  report/report_markdown.cpp
+  report/report_text.cpp
+  report/report_svg.cpp
   report/streaming.cpp
   report/svg_plot.cpp
 )
