@@ -24,6 +24,8 @@ target_sources(driftflow PRIVATE
   source_file/file_source.cpp
   core/output_file.cpp
   core/pipeline_yaml.cpp
+  core/yaml_override.cpp
+  core/yaml_document.cpp
   core/run.cpp
   core/run_state.cpp
   core/monitor.cpp

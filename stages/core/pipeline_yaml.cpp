@@ -6,7 +6,6 @@
 #include <set>
 #include <sstream>
 
-#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <driftflow/compensator.hpp>
@@ -14,14 +13,17 @@
 #include <driftflow/plugin.hpp>
 
 #include "core/text.hpp"
+#include "core/yaml_document.hpp"
+#include "core/yaml_override.hpp"
 #include "source_file/file_source.hpp"
 
 namespace driftflow {
 
 namespace {
 
-// The top-level keys and their declarations.
-namespace top {
+// The keys at the top of a pipeline file, beside sources, stages and sinks, and their
+// declarations.
+namespace pipeline_keys {
 inline constexpr ParamSpec name{.name = "pipeline",
                                 .type = ParamType::text,
                                 .doc = "the pipeline's name, used in output paths as {pipeline}",
@@ -45,7 +47,7 @@ inline constexpr ParamSpec in_flight{
     "chunks",    1,
     1024,        4,
     {},          "chunks per source in the graph at a time (bounds memory)"};
-}  // namespace top
+}  // namespace pipeline_keys
 
 class Loader {
  public:
@@ -271,8 +273,8 @@ class Loader {
       return root;
     };
     if (const YAML::Node n = root["pipeline"]; !n) {
-      problem(root, "pipeline", "missing: " + std::string(top::name.doc));
-    } else if (const auto v = value(top::name, n, "pipeline", key_of("pipeline"))) {
+      problem(root, "pipeline", "missing: " + std::string(pipeline_keys::name.doc));
+    } else if (const auto v = value(pipeline_keys::name, n, "pipeline", key_of("pipeline"))) {
       spec.name = std::get<std::string>(*v);
       try {
         check_plain_name(spec.name, "the pipeline's name");
@@ -286,17 +288,18 @@ class Loader {
       }
     }
     if (const YAML::Node n = root["chunk_rows"]) {
-      if (const auto v = value(top::chunk_rows, n, "chunk_rows", key_of("chunk_rows"))) {
+      if (const auto v = value(pipeline_keys::chunk_rows, n, "chunk_rows", key_of("chunk_rows"))) {
         spec.chunk_rows = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
     if (const YAML::Node n = root["chunk_samples"]) {
-      if (const auto v = value(top::chunk_samples, n, "chunk_samples", key_of("chunk_samples"))) {
+      if (const auto v =
+              value(pipeline_keys::chunk_samples, n, "chunk_samples", key_of("chunk_samples"))) {
         spec.chunk_samples = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
     if (const YAML::Node n = root["in_flight"]) {
-      if (const auto v = value(top::in_flight, n, "in_flight", key_of("in_flight"))) {
+      if (const auto v = value(pipeline_keys::in_flight, n, "in_flight", key_of("in_flight"))) {
         spec.in_flight = static_cast<std::size_t>(std::get<double>(*v));
       }
     }
@@ -420,143 +423,10 @@ class Loader {
   std::vector<std::string> problems_;
 };
 
-// Applies "a.b[2].c=value" to the YAML tree; returns the canonical path ("b[2].c").
-std::string apply_override(YAML::Node root, const std::string& setting) {
-  const auto eq = setting.find('=');
-  if (eq == std::string::npos || eq == 0) {
-    throw PipelineError({"--set " + setting + ": expected key.path=value"});
-  }
-  const std::string path = setting.substr(0, eq);
-  YAML::Node value;
-  try {
-    value = YAML::Load(setting.substr(eq + 1));
-  } catch (const YAML::Exception& e) {
-    throw PipelineError({"--set " + path + ": the value is not YAML: " + e.msg});
-  }
-  YAML::Node cur;
-  cur.reset(root);
-  std::string done;
-  std::size_t i = 0;
-  while (i < path.size()) {
-    std::size_t j = path.find_first_of(".[", i);
-    if (j == std::string::npos) j = path.size();
-    const std::string key = path.substr(i, j - i);
-    if (key.empty()) throw PipelineError({"--set " + path + ": an empty key"});
-    const bool last = j == path.size();
-    done += (done.empty() ? "" : ".") + key;
-    if (!cur.IsMap() && cur.IsDefined() && !cur.IsNull()) {
-      throw PipelineError(
-          {"--set " + path + ": '" + done + "' is inside a value that is not a map"});
-    }
-    if (last) {
-      cur[key] = value;
-      return done;  // the path with its indices written plainly
-    }
-    YAML::Node next = cur[key];
-    i = j;
-    while (i < path.size() && path[i] == '[') {
-      const std::size_t close = path.find(']', i);
-      if (close == std::string::npos)
-        throw PipelineError({"--set " + path + ": a '[' without ']'"});
-      const std::string digits = path.substr(i + 1, close - i - 1);
-      if (digits.empty() || !std::all_of(digits.begin(), digits.end(), ::isdigit)) {
-        throw PipelineError({"--set " + path + ": '[" + digits + "]' is not an index"});
-      }
-      // Read by hand, saturating: std::stoul throws out_of_range on 30 digits, and no
-      // sequence has that many entries anyway.
-      std::size_t k = 0;
-      for (const char c : digits) {
-        const std::size_t d = static_cast<std::size_t>(c - '0');
-        k = k > (std::numeric_limits<std::size_t>::max() - d) / 10
-                ? std::numeric_limits<std::size_t>::max()
-                : k * 10 + d;
-      }
-      if (!next.IsSequence() || k >= next.size()) {
-        throw PipelineError({"--set " + path + ": " + done + " has " +
-                             std::to_string(next.IsSequence() ? next.size() : 0) + " entries"});
-      }
-      // stages[01] is stages[1]. Appended piece by piece: GCC 12 warns (-Wrestrict, a false
-      // positive) on a chained operator+ here.
-      done += '[';
-      done += std::to_string(k);
-      done += ']';
-      YAML::Node element = next[k];
-      next.reset(element);
-      i = close + 1;
-    }
-    if (i < path.size()) {
-      if (path[i] != '.') throw PipelineError({"--set " + path + ": expected '.' after ']'"});
-      ++i;
-      if (i == path.size()) throw PipelineError({"--set " + path + ": an empty key at the end"});
-    } else {
-      // The path ended with an index: replace that element.
-      next = value;
-      return done;
-    }
-    cur.reset(next);
-  }
-  return path;
-}
-
-// Parser events for counting documents, nothing more.
-class IgnoreEvents final : public YAML::EventHandler {
- public:
-  void OnDocumentStart(const YAML::Mark&) override {}
-  void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
-  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                const std::string&) override {}
-  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                       YAML::EmitterStyle::value) override {}
-  void OnSequenceEnd() override {}
-  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
-                  YAML::EmitterStyle::value) override {}
-  void OnMapEnd() override {}
-};
-
-// Blank lines, comments and document markers only.
-bool only_comments(const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    const std::size_t a = line.find_first_not_of(" \t\r");
-    if (a == std::string::npos || line[a] == '#') continue;
-    const std::string rest = line.substr(a, line.find_last_not_of(" \t\r") + 1 - a);
-    if (rest == "---" || rest == "...") continue;
-    return false;
-  }
-  return true;
-}
-
 PipelineSpec load(const std::string& text, const std::string& name,
                   const std::filesystem::path& base_dir, const Registry& registry,
                   const std::vector<std::string>& overrides, const std::filesystem::path& out_dir) {
-  YAML::Node root;
-  try {
-    // Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, its memory growing, on some invalid
-    // input (a file holding only ",": jbeder/yaml-cpp#1040, fixed upstream after 0.7 by #1319).
-    // The first document is loaded alone, and the parser is asked for a second one only once.
-    root = YAML::Load(text);
-    std::istringstream in(text);
-    YAML::Parser parser(in);
-    IgnoreEvents ignore;
-    if (root && !root.IsNull() && parser.HandleNextDocument(ignore) &&
-        parser.HandleNextDocument(ignore)) {
-      throw PipelineError({name +
-                           ": the file holds more than one YAML document (separated by ---); a "
-                           "pipeline is one"});
-    }
-  } catch (const YAML::ParserException& e) {
-    throw PipelineError({name + ":" + std::to_string(e.mark.line + 1) + ":" +
-                         std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg});
-  }
-  if (!root || root.IsNull()) {
-    // yaml-cpp 0.7 reads some invalid text (",") as an empty document: say which it was.
-    throw PipelineError(
-        {name + (only_comments(text) ? ": the file is empty"
-                                     : ": not valid YAML: no value could be read from it")});
-  }
+  YAML::Node root = read_one_document(text, name);
   std::set<std::string> overridden;
   for (const std::string& o : overrides) overridden.insert(apply_override(root, o));
   Loader loader(name, base_dir, registry, overridden);

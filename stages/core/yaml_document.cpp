@@ -1,0 +1,75 @@
+#include "core/yaml_document.hpp"
+
+#include <sstream>
+
+#include <yaml-cpp/eventhandler.h>
+
+#include <driftflow/pipeline.hpp>
+
+namespace driftflow {
+
+namespace {
+
+// Parser events for counting documents, nothing more.
+class IgnoreEvents final : public YAML::EventHandler {
+ public:
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnAlias(const YAML::Mark&, YAML::anchor_t) override {}
+  void OnScalar(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                const std::string&) override {}
+  void OnSequenceStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {}
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark&, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {}
+  void OnMapEnd() override {}
+};
+
+// Blank lines, comments and document markers only.
+bool only_comments(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t a = line.find_first_not_of(" \t\r");
+    if (a == std::string::npos || line[a] == '#') continue;
+    const std::string rest = line.substr(a, line.find_last_not_of(" \t\r") + 1 - a);
+    if (rest == "---" || rest == "...") continue;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+YAML::Node read_one_document(const std::string& text, const std::string& name) {
+  YAML::Node root;
+  try {
+    // Not YAML::LoadAll: in yaml-cpp 0.7 it loops for ever, its memory growing, on some invalid
+    // input (a file holding only ",": jbeder/yaml-cpp#1040, fixed upstream after 0.7 by #1319).
+    // The first document is loaded alone, and the parser is asked for a second one only once.
+    root = YAML::Load(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    IgnoreEvents ignore;
+    if (root && !root.IsNull() && parser.HandleNextDocument(ignore) &&
+        parser.HandleNextDocument(ignore)) {
+      throw PipelineError({name +
+                           ": the file holds more than one YAML document (separated by ---); a "
+                           "pipeline is one"});
+    }
+  } catch (const YAML::ParserException& e) {
+    throw PipelineError({name + ":" + std::to_string(e.mark.line + 1) + ":" +
+                         std::to_string(e.mark.column + 1) + ": not valid YAML: " + e.msg});
+  }
+  if (!root || root.IsNull()) {
+    // yaml-cpp 0.7 reads some invalid text (",") as an empty document: say which it was.
+    throw PipelineError(
+        {name + (only_comments(text) ? ": the file is empty"
+                                     : ": not valid YAML: no value could be read from it")});
+  }
+  return root;
+}
+
+}  // namespace driftflow
