@@ -36,12 +36,13 @@ target_sources(driftflow PRIVATE
   core/plugin_loader.cpp
   core/builtin.cpp
   core/text.cpp
+  core/table.cpp
   source_serial/serial_source.cpp
   source_serial/serial_lines.cpp
   sink_csv/csv_sink.cpp
   report/motion_eval.cpp
   report/report_sink.cpp
-  report/lane_account.cpp
+  report/lane_accumulator.cpp
   report/report_model.cpp
   report/report_json.cpp
   report/report_markdown.cpp

@@ -5,6 +5,9 @@ add_executable(driftflow_cli
   cmd_estimate.cpp
   cmd_filter.cpp
   cmd_run.cpp
+  compensator_flags.cpp
+  run_progress.cpp
+  stop_signals.cpp
   cmd_stages.cpp
   cmd_motion.cpp
 )

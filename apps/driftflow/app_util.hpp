@@ -16,7 +16,7 @@
 
 #include <driftflow/pipeline.hpp>
 
-#include "core/text.hpp"
+#include "core/table.hpp"
 
 namespace driftflow::cli {
 

@@ -24,8 +24,9 @@
 
 #include "app_util.hpp"
 #include "commands.hpp"
+#include "compensator_flags.hpp"
 #include "core/output_file.hpp"
-#include "core/text.hpp"
+#include "core/table.hpp"
 #include "report/motion_eval.hpp"
 #include "report/svg_plot.hpp"
 

@@ -11,80 +11,10 @@
 
 #include "app_util.hpp"
 #include "commands.hpp"
+#include "run_progress.hpp"
+#include "stop_signals.hpp"
 
 namespace driftflow::cli {
-
-namespace {
-
-std::atomic<int> last_signal{0};
-
-}  // namespace
-
-std::atomic<bool>& stop_flag() {
-  static std::atomic<bool> flag{false};
-  return flag;
-}
-
-void install_stop_handlers() {
-  // The signals are taken by a thread of their own with sigwait(), not by a handler: every
-  // other thread blocks them (threads made later inherit the mask). A handler runs on whichever
-  // thread the kernel picks, which may be a worker blocked inside oneTBB, where the interrupted
-  // wait simply resumes; under ThreadSanitizer it may never run at all. The sources wait in
-  // short steps and look at the stop flag, so they see the stop without being interrupted.
-  sigset_t set;
-  sigemptyset(&set);
-  sigaddset(&set, SIGINT);
-  sigaddset(&set, SIGTERM);
-  ::pthread_sigmask(SIG_BLOCK, &set, nullptr);
-  std::thread([set] {
-    int sig = 0;
-    while (::sigwait(&set, &sig) == 0) {
-      if (!stop_flag().load()) {
-        last_signal.store(sig);
-        stop_flag().store(true);
-        continue;
-      }
-      // A second signal: end now, as killed by it.
-      ::signal(sig, SIG_DFL);
-      sigset_t one;
-      sigemptyset(&one);
-      sigaddset(&one, sig);
-      ::pthread_sigmask(SIG_UNBLOCK, &one, nullptr);
-      ::raise(sig);
-    }
-  }).detach();
-}
-
-int stop_status() {
-  return 128 + (last_signal.load() ? last_signal.load() : SIGINT);
-}
-
-std::string unwritten_rows(const RunSummary& r) {
-  std::uint64_t read = 0, written = 0;
-  for (std::uint64_t n : r.rows_read) read += n;
-  for (std::uint64_t n : r.rows_written) written += n;
-  if (read <= written) return "";
-  return " (" + std::to_string(read - written) + " of the " + std::to_string(read) +
-         " rows read are not in the output: the run ended before they were written)";
-}
-
-std::function<void(const RunProgress&)> progress_printer(const std::string& label) {
-  if (!is_terminal(stderr)) return {};
-  return [label](const RunProgress& p) {
-    const double rate = p.seconds > 0 ? static_cast<double>(p.samples) / p.seconds : 0;
-    std::string left;
-    if (std::isfinite(p.fraction) && p.fraction > 0 && p.fraction < 1) {
-      left = ", " + fmt(p.seconds * (1 - p.fraction) / p.fraction, 2) + " s left";
-    }
-    const std::string done = std::isfinite(p.fraction) ? fmt(100 * p.fraction, 3) + "%  " : "";
-    const double per_lane =
-        p.lanes ? static_cast<double>(p.samples) / static_cast<double>(p.lanes) : 0;
-    std::fprintf(stderr, "\r\033[K%s: %s%s samples (%s per lane), %s samples/s%s", label.c_str(),
-                 done.c_str(), fmt(static_cast<double>(p.samples), 3).c_str(),
-                 fmt(per_lane, 3).c_str(), fmt(rate, 3).c_str(), left.c_str());
-    std::fflush(stderr);
-  };
-}
 
 void RunCommand::setup(CLI::App& app) {
   app.description(

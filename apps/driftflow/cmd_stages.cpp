@@ -84,7 +84,7 @@ std::vector<std::string> rules_of(const StageType& t) {
 
 std::string describe(const StageType& t) {
   std::ostringstream o;
-  o << t.name << "  (" << kind_name(t.kind) << ", " << t.origin << ")\n"
+  o << t.name << "  (" << yaml_word(t.kind) << ", " << t.origin << ")\n"
     << wrap(t.summary, 96, "  ") << "\n";
   if (!t.details.empty()) o << wrap(t.details, 96, "  ") << "\n";
   if (t.params.empty()) {

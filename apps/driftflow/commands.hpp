@@ -18,11 +18,6 @@
 
 namespace driftflow::cli {
 
-// The compensator's flags, each from its parameter declaration, and the options they give
-// (checked, with the flags' names in the messages). Shared by filter and motion.
-void add_compensator_flags(ParamFlags& f, CLI::App& app);
-CompensatorOptions compensator_options(const ParamFlags& f);
-
 class EstimateCommand {
  public:
   void setup(CLI::App& app);
@@ -82,18 +77,5 @@ class StagesCommand {
   bool markdown_ = false;
   std::vector<std::string> plugins_;
 };
-
-// Ctrl-C and SIGTERM: the first asks a running pipeline to stop cleanly (it finishes what is in
-// flight and writes it), a second one ends the program at once.
-std::atomic<bool>& stop_flag();
-void install_stop_handlers();
-// The exit status for a run that ended by a signal: 128 + its number.
-int stop_status();
-// For a run that stopped or failed before it wrote every row it read: " (N of the M rows read
-// are not in the output: ...)"; "" when every row read was written.
-std::string unwritten_rows(const RunSummary& r);
-
-// Renders a run's progress on stderr when it is a terminal.
-std::function<void(const RunProgress&)> progress_printer(const std::string& label);
 
 }  // namespace driftflow::cli

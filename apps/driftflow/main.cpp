@@ -7,6 +7,7 @@
 #include <driftflow/version.hpp>
 
 #include "commands.hpp"
+#include "stop_signals.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{

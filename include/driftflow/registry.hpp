@@ -28,7 +28,14 @@ struct SinkContext;
 // source: makes lanes from a file or a device; lane: one step of every lane; sink: takes the
 // lanes' outputs.
 enum class StageKind { source, lane, sink };
-std::string_view kind_name(StageKind kind);
+// The word a pipeline's YAML and its messages use for a type of this kind: "source", "stage"
+// (a lane stage is one of the pipeline's `stages:`) or "sink".
+std::string_view yaml_word(StageKind kind);
+[[deprecated(
+    "named yaml_word since 0.2: it gives \"stage\" for StageKind::lane")]] inline std::string_view
+kind_name(StageKind kind) {
+  return yaml_word(kind);
+}
 
 // What a stage's check may look at besides its own values.
 struct StageCheck {

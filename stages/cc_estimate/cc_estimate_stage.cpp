@@ -5,7 +5,7 @@
 #include <driftflow/error.hpp>
 
 #include "core/builtin.hpp"
-#include "core/text.hpp"
+#include "core/table.hpp"
 
 namespace driftflow {
 

@@ -12,6 +12,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/plugin.hpp>
 
+#include "core/table.hpp"
 #include "core/text.hpp"
 #include "core/yaml_document.hpp"
 #include "core/yaml_override.hpp"
@@ -162,7 +163,7 @@ class Loader {
     }
     const StageType* t = registry_->find(kind, type.Scalar());
     if (!t) {
-      std::string msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
+      std::string msg = "unknown " + std::string(yaml_word(kind)) + " type '" + type.Scalar() +
                         "'; the nearest are " + join(registry_->nearest(kind, type.Scalar()), ", ");
       // Plugin stages have dotted names; only for those are the plugin folders looked through
       // (which loads every library there).
@@ -170,7 +171,7 @@ class Loader {
                                 ? installed_provider(kind, type.Scalar())
                                 : nullptr;
       if (p) {
-        msg = "unknown " + std::string(kind_name(kind)) + " type '" + type.Scalar() +
+        msg = "unknown " + std::string(yaml_word(kind)) + " type '" + type.Scalar() +
               "': the installed plugin " + p->name + " " + p->version + " (" + p->path.string() +
               ") has it; name it under plugins: [" + p->path.filename().string() + "]";
       }
@@ -311,7 +312,7 @@ class Loader {
       if (!n) {
         if (required)
           problem(root, key,
-                  std::string("missing: a list of ") + std::string(kind_name(kind)) + "s");
+                  std::string("missing: a list of ") + std::string(yaml_word(kind)) + "s");
         return;
       }
       if (!n.IsSequence()) {

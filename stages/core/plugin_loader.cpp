@@ -10,6 +10,7 @@
 #include <driftflow/version.hpp>
 
 #include "core/plugin_manifest.hpp"
+#include "core/table.hpp"
 #include "core/text.hpp"
 
 // The registrar handed to a plugin: the registry it fills and the origin its types get.
@@ -49,7 +50,7 @@ void check_declarations(const std::string& what, const std::vector<const ParamSp
 void PluginRegistrar::add(StageType type) {
   // What the program will rely on later is checked now, with the stage named.
   check_plain_name(type.name, "a stage type's name");
-  const std::string what = std::string(kind_name(type.kind)) + " type '" + type.name + "'";
+  const std::string what = std::string(yaml_word(type.kind)) + " type '" + type.name + "'";
   const bool factory = (type.kind == StageKind::lane && type.make_lane) ||
                        (type.kind == StageKind::source && type.make_source) ||
                        (type.kind == StageKind::sink && type.make_sink);
@@ -276,7 +277,7 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
   if (!all_there) {
     for (const StageType* t : types) {
       if (const StageType* have = registry.find(t->kind, t->name)) {
-        throw PluginError(where + ": " + std::string(kind_name(t->kind)) + " type '" + t->name +
+        throw PluginError(where + ": " + std::string(yaml_word(t->kind)) + " type '" + t->name +
                           "' of plugin " + out.name + " " + out.version +
                           " is already registered by " + have->origin);
       }

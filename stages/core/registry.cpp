@@ -8,7 +8,7 @@
 
 namespace driftflow {
 
-std::string_view kind_name(StageKind kind) {
+std::string_view yaml_word(StageKind kind) {
   switch (kind) {
     case StageKind::source:
       return "source";
@@ -47,7 +47,7 @@ void check_plain_name(std::string_view name, std::string_view what) {
 
 void Registry::add(StageType type) {
   if (const StageType* old = find(type.kind, type.name)) {
-    throw Error(std::string(kind_name(type.kind)) + " type '" + type.name + "' from " +
+    throw Error(std::string(yaml_word(type.kind)) + " type '" + type.name + "' from " +
                 type.origin + " is already registered by " + old->origin);
   }
   types_.push_back(std::move(type));
@@ -59,7 +59,7 @@ void Registry::add_params(StageKind kind, std::string_view name,
   for (StageType& t : types_)
     if (t.kind == kind && t.name == name) type = &t;
   if (!type) {
-    throw Error(origin + " adds parameters to " + std::string(kind_name(kind)) + " type '" +
+    throw Error(origin + " adds parameters to " + std::string(yaml_word(kind)) + " type '" +
                 std::string(name) + "', which is not registered");
   }
   for (const ParamSpec* p : params) {
@@ -69,7 +69,7 @@ void Registry::add_params(StageKind kind, std::string_view name,
         there = true;
       else if (have->name == p->name) {
         throw Error(origin + " adds parameter " + std::string(p->name) + " to " +
-                    std::string(kind_name(kind)) + " type '" + type->name +
+                    std::string(yaml_word(kind)) + " type '" + type->name +
                     "', which has a parameter of that name");
       }
     }

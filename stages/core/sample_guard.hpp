@@ -14,6 +14,7 @@
 
 #include <driftflow/params.hpp>
 
+#include "core/table.hpp"
 #include "core/text.hpp"
 
 namespace driftflow {

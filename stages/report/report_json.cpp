@@ -33,7 +33,7 @@ nlohmann::json faults_json(const SourceFaults& f) {
 }
 
 nlohmann::json lane_json(const LaneReport& r) {
-  const LaneAccount& a = *r.account;
+  const LaneAccumulator& a = *r.account;
   nlohmann::json o;
   o["lane"] = a.info.name;
   o["device"] = a.info.device;

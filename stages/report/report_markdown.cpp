@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "core/text.hpp"
+#include "core/table.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow::report {
@@ -53,7 +53,7 @@ void allan_table(std::ostringstream& o, const RunReport& r) {
     << "|---|---|---|---|---|---|---|---|\n";
   for (const LaneReport& l : r.lanes) {
     if (!l.has_allan) continue;
-    const LaneAccount& a = *l.account;
+    const LaneAccumulator& a = *l.account;
     o << "| " << a.info.name << " | " << fmt(a.dt) << " | " << fmt(l.raw_arw) << " | "
       << fmt(l.comp_arw) << " | " << fmt(l.raw_bi) << " | " << fmt(l.comp_bi) << " | "
       << fmt(a.angle_raw) << " | " << fmt(a.angle_comp) << " |\n";

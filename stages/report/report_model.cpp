@@ -4,7 +4,7 @@
 
 #include <driftflow/akf_psr.hpp>
 
-#include "core/text.hpp"
+#include "core/table.hpp"
 
 namespace driftflow::report {
 
@@ -27,7 +27,7 @@ std::string status_text(const RunSummary& s) {
 // coefficient: the one-step prediction explains under 9% of the variance) a Kalman filter
 // mostly pulls each sample towards its prediction, so the ratio is about its gain and tells
 // nothing of drift. "" when the lane has no AR(1) fit to read phi from.
-std::string ratio_meaning(const LaneAccount& a, const LaneModel* m) {
+std::string ratio_meaning(const LaneAccumulator& a, const LaneModel* m) {
   if (m && m->akf && m->akf->options().adaptive == "rest_level")
     return "rest level output at rest: the ratio says nothing of drift";
   double phi = kNaN;
@@ -43,7 +43,7 @@ std::string ratio_meaning(const LaneAccount& a, const LaneModel* m) {
          ")";
 }
 
-LaneReport lane_report(const LaneAccount& a, const LaneModel* m, const RunInfo& run,
+LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunInfo& run,
                        const RunSummary& summary, double seconds) {
   LaneReport r;
   r.account = &a;
@@ -92,7 +92,7 @@ std::string int_or_dash(const std::optional<int>& v) {
 }
 
 RunReport make_run_report(const RunInfo& run, const RunSummary& summary,
-                          const std::vector<LaneAccount>& lanes, bool by_column, bool baseline,
+                          const std::vector<LaneAccumulator>& lanes, bool by_column, bool baseline,
                           double zoom_seconds, const std::vector<std::string>& svg_names) {
   RunReport r;
   r.pipeline = run.pipeline;

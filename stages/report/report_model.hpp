@@ -1,5 +1,5 @@
 // The report of a run as a value: per lane every figure the report gives, worked out once from
-// what the sink kept (LaneAccount) and the lane's model; each renderer (report_json.cpp,
+// what the sink kept (LaneAccumulator) and the lane's model; each renderer (report_json.cpp,
 // report_markdown.cpp, report_text.cpp, report_svg.cpp) is a function of it alone, as Arrow
 // Acero keeps an algorithm apart from its node. Internal to the report sink.
 //
@@ -19,14 +19,14 @@
 #include <driftflow/metrics.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "report/lane_account.hpp"
+#include "report/lane_accumulator.hpp"
 
 namespace driftflow::report {
 
 struct LaneReport {
-  const LaneAccount* account = nullptr;  // counts, envelopes and close-up (for the plots)
-  const SourceFaults* faults = nullptr;  // its source's, when known
-  double scale = 1;                      // of its source: the lane's unit is the column's / scale
+  const LaneAccumulator* account = nullptr;  // counts, envelopes and close-up (for the plots)
+  const SourceFaults* faults = nullptr;      // its source's, when known
+  double scale = 1;  // of its source: the lane's unit is the column's / scale
   double raw_std = kNaN, comp_std = kNaN, ratio = kNaN;
   bool has_baseline = false;
   double ar1_std = kNaN, ar1_ratio = kNaN, ar1_phi = kNaN, ar1_w = kNaN;
@@ -68,7 +68,7 @@ struct RunReport {
 
 // `svg_name(s)`: the plot's file name of source s, "" without plots.
 RunReport make_run_report(const RunInfo& run, const RunSummary& summary,
-                          const std::vector<LaneAccount>& lanes, bool by_column, bool baseline,
+                          const std::vector<LaneAccumulator>& lanes, bool by_column, bool baseline,
                           double zoom_seconds, const std::vector<std::string>& svg_names);
 
 // A lane's name as the report shows it: its column under `layout: columns`.

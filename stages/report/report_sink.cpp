@@ -2,7 +2,7 @@
 // baseline beside it, the Allan deviation with angle random walk and bias instability, the
 // angle drift, the faults, and plots; written as report.json, report.md and one SVG per source.
 //
-// The sink only keeps accounts (report/lane_account.hpp) while the run goes on; at its end one
+// The sink only keeps accounts (report/lane_accumulator.hpp) while the run goes on; at its end one
 // RunReport value is made of them (report/report_model.hpp) and each output is a renderer of it
 // (report_json.cpp, report_markdown.cpp, report_text.cpp, report_svg.cpp).
 #include <filesystem>
@@ -14,7 +14,7 @@
 #include "core/builtin.hpp"
 #include "core/output_file.hpp"
 #include "core/text.hpp"
-#include "report/lane_account.hpp"
+#include "report/lane_accumulator.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow {
@@ -120,7 +120,7 @@ class ReportSink final : public Sink {
       }
     }
     for (const LaneInfo& l : run.lanes) {
-      report::LaneAccount a;
+      report::LaneAccumulator a;
       a.info = l;
       lanes_.push_back(std::move(a));
     }
@@ -129,7 +129,7 @@ class ReportSink final : public Sink {
   void write(const Chunk& chunk, std::span<const LaneModel* const> models) override {
     const auto& ids = run_.lanes_of_source[chunk.source];
     for (std::size_t k = 0; k < ids.size(); ++k) {
-      report::LaneAccount& a = lanes_[ids[k]];
+      report::LaneAccumulator& a = lanes_[ids[k]];
       for (std::size_t i = 0; i < chunk.rows(); ++i) {
         const double stamp = i < chunk.time.size() ? chunk.time[i] : report::kNaN;
         a.add(chunk.lanes[k][i], chunk.first_row + i, stamp, chunk.period, models[k], baseline_,
@@ -142,7 +142,7 @@ class ReportSink final : public Sink {
     // A run that failed before it compensated a single sample leaves no output: its error
     // message says all there is to say.
     std::uint64_t evaluated = 0;
-    for (const report::LaneAccount& a : lanes_) evaluated += a.evaluated + a.missing;
+    for (const report::LaneAccumulator& a : lanes_) evaluated += a.evaluated + a.missing;
     if (summary.status == RunSummary::Status::failed && evaluated == 0) {
       if (json_file_) json_file_->abandon();
       if (md_file_) md_file_->abandon();
@@ -192,7 +192,7 @@ class ReportSink final : public Sink {
   bool by_column_ = false, baseline_ = true;
   double zoom_seconds_ = 5;
   RunInfo run_;
-  std::vector<report::LaneAccount> lanes_;
+  std::vector<report::LaneAccumulator> lanes_;
   std::unique_ptr<AtomicFile> json_file_, md_file_;
   std::vector<std::unique_ptr<AtomicFile>> svg_files_;
   std::vector<std::string> svg_names_;  // the plots' file names, for report.md

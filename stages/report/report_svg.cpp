@@ -2,7 +2,7 @@
 // of its first seconds with the AR(1) baseline, and the Allan deviation with its reading.
 #include <cmath>
 
-#include "core/text.hpp"
+#include "core/table.hpp"
 #include "report/report_model.hpp"
 #include "report/svg_plot.hpp"
 
@@ -60,7 +60,7 @@ std::string render_svg(const RunReport& r, std::size_t s) {
   const auto& ids = r.lanes_of_source[s];
   for (std::size_t k = 0; k < ids.size(); ++k) {
     const LaneReport& l = r.lanes[ids[k]];
-    const LaneAccount& a = *l.account;
+    const LaneAccumulator& a = *l.account;
     const char* color = colors[k % 6];
     const std::string time_label = std::isfinite(a.dt) ? "time (s)" : "row";
     // The lanes' unit: the column's, or the column's divided by its source's scale.

@@ -2,7 +2,7 @@
 // Allan figures, as aligned text.
 #include <map>
 
-#include "core/text.hpp"
+#include "core/table.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow::report {
@@ -14,7 +14,7 @@ std::string render_text(const RunReport& r) {
   Table t(head);
   std::uint64_t missing = 0, held = 0, skipped = 0;
   for (const LaneReport& l : r.lanes) {
-    const LaneAccount& a = *l.account;
+    const LaneAccumulator& a = *l.account;
     std::vector<std::string> row = {
         shown_name(r, l),   fmt(l.raw_std),
         fmt(l.comp_std),    fmt(l.ratio, 3),
@@ -46,7 +46,7 @@ std::string render_text(const RunReport& r) {
   for (const LaneReport& l : r.lanes) {
     if (!l.has_allan) continue;
     any = true;
-    const LaneAccount& a = *l.account;
+    const LaneAccumulator& a = *l.account;
     al.add({shown_name(r, l), fmt(a.dt), fmt(l.raw_arw), fmt(l.comp_arw), fmt(l.raw_bi),
             fmt(l.comp_bi), fmt(a.angle_raw), fmt(a.angle_comp)});
   }

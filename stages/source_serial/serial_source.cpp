@@ -18,7 +18,7 @@
 
 #include "core/builtin.hpp"
 #include "core/sample_guard.hpp"
-#include "core/text.hpp"
+#include "core/table.hpp"
 #include "core/time_track.hpp"
 #include "source_file/csv.hpp"
 #include "source_serial/serial_lines.hpp"

@@ -24,7 +24,7 @@ namespace driftflow::report {
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-struct LaneAccount {
+struct LaneAccumulator {
   // One row of the lane: its sample, the row's index in the source, the chunk's time stamp
   // (NaN where none could be read) and sample period, and the lane's model (null before its
   // prior completes). `baseline`: run the AR(1) baseline; `zoom_seconds`: the close-up's length.

@@ -1,4 +1,4 @@
-#include "report/lane_account.hpp"
+#include "report/lane_accumulator.hpp"
 
 #include <cmath>
 
@@ -6,8 +6,8 @@
 
 namespace driftflow::report {
 
-void LaneAccount::add(const Sample& s, std::uint64_t row, double stamp, double period,
-                      const LaneModel* model, bool with_baseline, double zoom_seconds) {
+void LaneAccumulator::add(const Sample& s, std::uint64_t row, double stamp, double period,
+                          const LaneModel* model, bool with_baseline, double zoom_seconds) {
   ++rows;
   // The row's time; where a stamp could not be read, one sample period after the last.
   double t;
