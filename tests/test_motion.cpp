@@ -50,8 +50,10 @@ std::vector<double> mpu_gx_dps() {
 }  // namespace
 
 TEST_CASE("motion: the default everywhere, the paper's experiment names none") {
-  CHECK(CompensatorOptions{}.adaptive == Adaptive::rest_level);
-  CHECK(AkfPsrOptions{}.adaptive == Adaptive::rest_level);
+  const CompensatorOptions compensator;
+  const AkfPsrOptions filter;
+  CHECK(compensator.adaptive == Adaptive::rest_level);
+  CHECK(filter.adaptive == Adaptive::rest_level);
   // The reproduction settings keep the paper's fixed filter.
   const PipelineSpec spec =
       load_pipeline(test::repo("pipelines/mpu6050_paper.yaml"), builtin_stages());

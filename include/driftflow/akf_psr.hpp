@@ -159,16 +159,14 @@ inline constexpr const ParamSpec* all[] = {
     &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold, &min_rate};
 }  // namespace akf_params
 
-struct AkfPsrOptions {
-  int tau = 1;                                      // lag, >= 1
-  int m = 2;                                        // embedding dimension, 2..5
-  int l = param_default<int>(neighbour_params::l);  // 0 = 2m + 2
-  int n_max = 0;                                    // 0 = the prior's length
-  int theiler = param_default<int>(neighbour_params::theiler);
-  NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
+// The akf stage's parameters as fields, each declared once, with its default from its
+// declaration above: AkfPsrOptions, the akf stage and CompensatorOptions derive from it, and
+// akf_fields ties each field to its declaration, for YAML, the tool's flags, the Compensator's
+// stage list and the checks.
+struct AkfParams {
   Transition transition = choice_default<Transition>(akf_params::transition);
   RuleName adaptive{std::string(akf_params::adaptive.default_string)};
-  double q = param_default<double>(akf_params::q);    // negative = default
+  double q = param_default<double>(akf_params::q);    // negative = default (spec section 5)
   double r = param_default<double>(akf_params::r);    // negative = default
   double p0 = param_default<double>(akf_params::p0);  // negative = r
   double ridge = param_default<double>(akf_params::ridge);
@@ -176,7 +174,31 @@ struct AkfPsrOptions {
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
-  double min_rate = 0;  // rest_level, in normalised units; 0: half the prior's long-run std
+  // rest_level; 0: half the prior's long-run std. In the lane's units where a lane is given
+  // (the akf stage, CompensatorOptions); AkfPsr works on normalised values and takes it so.
+  double min_rate = param_default<double>(akf_params::min_rate);
+};
+
+inline constexpr ParamField<AkfParams> akf_fields[] = {
+    param_field<akf_params::transition, &AkfParams::transition>(),
+    param_field<akf_params::adaptive, &AkfParams::adaptive>(),
+    param_field<akf_params::q, &AkfParams::q>(),
+    param_field<akf_params::r, &AkfParams::r>(),
+    param_field<akf_params::p0, &AkfParams::p0>(),
+    param_field<akf_params::ridge, &AkfParams::ridge>(),
+    param_field<akf_params::b, &AkfParams::b>(),
+    param_field<akf_params::r_bound, &AkfParams::r_bound>(),
+    param_field<akf_params::motion_gate, &AkfParams::motion_gate>(),
+    param_field<akf_params::rest_hold, &AkfParams::rest_hold>(),
+    param_field<akf_params::min_rate, &AkfParams::min_rate>()};
+
+struct AkfPsrOptions : AkfParams {
+  int tau = 1;                                      // lag, >= 1
+  int m = 2;                                        // embedding dimension, 2..5
+  int l = param_default<int>(neighbour_params::l);  // 0 = 2m + 2
+  int n_max = 0;                                    // 0 = the prior's length
+  int theiler = param_default<int>(neighbour_params::theiler);
+  NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
   // The akf stage's values, where a plugin's rule finds its own parameters (empty: defaults).
   ParamValues rule_values = ParamValues();
 };

@@ -58,20 +58,16 @@ inline constexpr ParamSpec n_min{
 inline constexpr const ParamSpec* all[] = {&method, &n_min};
 }  // namespace compensator_params
 
-// Plain fields; every default comes from the parameter declarations.
-struct CompensatorOptions {
+// Plain fields; every default comes from the parameter declarations. The akf stage's (q, r,
+// adaptive, min_rate in the lane's units, ...) are those of AkfParams.
+struct CompensatorOptions : AkfParams {
   Method method = choice_default<Method>(compensator_params::method);
   int n_min = param_default<int>(compensator_params::n_min);
   int n_max = param_default<int>(neighbour_params::n_max);  // 0 = n_min
   int tau = param_default<int>(neighbour_params::tau);      // 0 = estimate
   int m = param_default<int>(neighbour_params::m);          // 0 = estimate
   int l = param_default<int>(neighbour_params::l);          // 0 = 2m + 2
-  Transition transition = choice_default<Transition>(akf_params::transition);
-  RuleName adaptive{std::string(akf_params::adaptive.default_string)};
   ClipApply clip_apply = choice_default<ClipApply>(outlier_clip_params::apply);
-  double q = param_default<double>(akf_params::q);    // negative = default (spec section 5)
-  double r = param_default<double>(akf_params::r);    // negative = default
-  double p0 = param_default<double>(akf_params::p0);  // negative = r
   double k_sigma = param_default<double>(outlier_clip_params::k_sigma);
   int t_max = param_default<int>(cc_params::t_max);
   TauRule tau_rule = choice_default<TauRule>(cc_params::tau_rule);
@@ -79,12 +75,6 @@ struct CompensatorOptions {
   int m_max = param_default<int>(cc_params::m_max);
   int theiler = param_default<int>(neighbour_params::theiler);
   NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
-  double ridge = param_default<double>(akf_params::ridge);
-  double b = param_default<double>(akf_params::b);
-  double r_bound = param_default<double>(akf_params::r_bound);
-  double motion_gate = param_default<double>(akf_params::motion_gate);
-  int rest_hold = param_default<int>(akf_params::rest_hold);
-  double min_rate = param_default<double>(akf_params::min_rate);  // lane units
 };
 
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,

@@ -7,10 +7,13 @@
 // Lifetime: declarations are constexpr objects with static storage.
 #pragma once
 
+#include <cmath>
+#include <limits>
 #include <map>
 #include <span>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <variant>
 #include <vector>
 
@@ -123,6 +126,110 @@ class ParamValues {
   };
   const Slot& slot(const ParamSpec& p) const;
   std::map<std::string, Slot, std::less<>> slots_;
+};
+
+// Where the value of a field is read from: a stage's ParamValues (values_source()), the
+// tool's flags, ... `number`: an integer, a real or a choice's index; `text`: a text parameter.
+class ParamSource {
+ public:
+  virtual double number(const ParamSpec& p) const = 0;
+  virtual std::string text(const ParamSpec& p) const = 0;
+
+ protected:
+  ~ParamSource() = default;
+};
+
+// A declaration tied to the field it fills in an options struct T, so that the field is named
+// once: GNU Radio 4 annotates a block's members with their name, doc, unit and limits and
+// reflection does the rest; C++20 has no reflection, so the member pointer names the field
+// and param_field() makes the three functions every list of fields needs. A field is an int,
+// a double, an enum (a choice, by index) or a type made from and shown as text (a rule's name).
+template <class T>
+struct ParamField {
+  const ParamSpec* spec = nullptr;
+  void (*read)(T& to, const ParamSource& from) = nullptr;
+  void (*write)(const T& from, ParamValues& to) = nullptr;
+  // The field as a number for check_param(); NaN for a choice or a text.
+  double (*number)(const T& from) = nullptr;
+};
+
+namespace detail {
+template <class M>
+struct member_of;
+template <class T, class V>
+struct member_of<V T::*> {
+  using owner = T;
+  using value = V;
+};
+}  // namespace detail
+
+template <const ParamSpec& Spec, auto Member>
+constexpr ParamField<typename detail::member_of<decltype(Member)>::owner> param_field() {
+  using T = typename detail::member_of<decltype(Member)>::owner;
+  using V = typename detail::member_of<decltype(Member)>::value;
+  ParamField<T> f;
+  f.spec = &Spec;
+  f.read = [](T& to, const ParamSource& from) {
+    if constexpr (std::is_enum_v<V>) {
+      to.*Member = static_cast<V>(static_cast<int>(from.number(Spec)));
+    } else if constexpr (std::is_same_v<V, int>) {
+      to.*Member = static_cast<int>(from.number(Spec));
+    } else if constexpr (std::is_same_v<V, double>) {
+      to.*Member = from.number(Spec);
+    } else {
+      to.*Member = V(from.text(Spec));
+    }
+  };
+  f.write = [](const T& from, ParamValues& to) {
+    if constexpr (std::is_enum_v<V> || std::is_arithmetic_v<V>) {
+      to.set(Spec, static_cast<double>(from.*Member));
+    } else {
+      to.set(Spec, ParamValue(std::string((from.*Member).str())));
+    }
+  };
+  f.number = [](const T& from) {
+    if constexpr (std::is_arithmetic_v<V> && !std::is_enum_v<V>) {
+      return static_cast<double>(from.*Member);
+    } else {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  };
+  return f;
+}
+
+// Every field of `fields` from `from`, into `to`.
+template <class T>
+void read_fields(std::span<const ParamField<T>> fields, T& to, const ParamSource& from) {
+  for (const ParamField<T>& f : fields) f.read(to, from);
+}
+// Every field of `fields` from `from`, set in `to`.
+template <class T>
+void write_fields(std::span<const ParamField<T>> fields, const T& from, ParamValues& to) {
+  for (const ParamField<T>& f : fields) f.write(from, to);
+}
+// check_param() on every number among `fields` (a choice or a text is checked where it is
+// read). A negative value of a parameter whose special value is negative is that special
+// value ("negative = auto", as the options structs say) and passes.
+template <class T>
+void check_fields(std::span<const ParamField<T>> fields, const T& o) {
+  for (const ParamField<T>& f : fields) {
+    const double v = f.number(o);
+    if (std::isnan(v) && (f.spec->type == ParamType::choice || f.spec->type == ParamType::text))
+      continue;
+    if (f.spec->has_special && f.spec->special_value < 0 && v < 0) continue;
+    check_param(*f.spec, v);
+  }
+}
+
+// A stage's values as a ParamSource.
+class ValuesSource final : public ParamSource {
+ public:
+  explicit ValuesSource(const ParamValues& v) : v_(v) {}
+  double number(const ParamSpec& p) const override { return v_.number(p); }
+  std::string text(const ParamSpec& p) const override { return v_.text(p); }
+
+ private:
+  const ParamValues& v_;
 };
 
 }  // namespace driftflow

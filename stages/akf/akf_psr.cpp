@@ -197,12 +197,8 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
     throw Error("n_max = " + std::to_string(o.n_max) + " is smaller than the prior window (" +
                 std::to_string(prior.size()) + " samples); n_max >= n_min");
   }
-  check_param(akf_params::ridge, o.ridge);
-  check_param(akf_params::b, o.b);
-  check_param(akf_params::r_bound, o.r_bound);
-  check_param(akf_params::motion_gate, o.motion_gate);
-  check_param(akf_params::rest_hold, o.rest_hold);
-  const Ar1Fit fit = fit_ar1(prior);  // also rejects non-finite and constant priors
+  check_fields<AkfParams>(akf_fields, o);  // q, r and p0 again below, once defaulted
+  const Ar1Fit fit = fit_ar1(prior);       // also rejects non-finite and constant priors
   if (o.r < 0) o.r = fit.variance;
   if (o.q < 0) o.q = fit.w;
   if (o.p0 < 0) o.p0 = o.r;

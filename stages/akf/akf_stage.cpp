@@ -29,16 +29,7 @@ void AkfStage::fit(LaneModel& model) {
         }
       },
       model.neighbours);
-  a.transition = options_.transition;
-  a.adaptive = options_.adaptive;
-  a.q = options_.q;
-  a.r = options_.r;
-  a.p0 = options_.p0;
-  a.ridge = options_.ridge;
-  a.b = options_.b;
-  a.r_bound = options_.r_bound;
-  a.motion_gate = options_.motion_gate;
-  a.rest_hold = options_.rest_hold;
+  static_cast<AkfParams&>(a) = options_;
   // min_rate is given in the lane's units: the filter works on normalised values.
   a.min_rate = options_.min_rate / (model.normaliser ? model.normaliser->scale() : 1.0);
   a.rule_values = options_.values;
@@ -122,17 +113,7 @@ void builtin::register_akf(Registry& r) {
   };
   t.make_lane = [](const ParamValues& v) {
     AkfStageOptions o;
-    o.transition = v.choice_as<Transition>(akf_params::transition);
-    o.adaptive = v.text(akf_params::adaptive);
-    o.q = v.number(akf_params::q);
-    o.r = v.number(akf_params::r);
-    o.p0 = v.number(akf_params::p0);
-    o.ridge = v.number(akf_params::ridge);
-    o.b = v.number(akf_params::b);
-    o.r_bound = v.number(akf_params::r_bound);
-    o.motion_gate = v.number(akf_params::motion_gate);
-    o.rest_hold = v.integer(akf_params::rest_hold);
-    o.min_rate = v.number(akf_params::min_rate);
+    read_fields<AkfParams>(akf_fields, o, ValuesSource(v));
     o.values = v;
     return std::make_unique<AkfStage>(o);
   };

@@ -6,19 +6,10 @@
 
 namespace driftflow {
 
-// The akf stage's own options (the phase space comes from the neighbours stage).
-struct AkfStageOptions {
-  Transition transition = choice_default<Transition>(akf_params::transition);
-  RuleName adaptive{std::string(akf_params::adaptive.default_string)};
-  double q = -1, r = -1, p0 = -1;  // negative: the defaults of spec section 5
-  double ridge = param_default<double>(akf_params::ridge);
-  double b = param_default<double>(akf_params::b);
-  double r_bound = param_default<double>(akf_params::r_bound);
-  double motion_gate = param_default<double>(akf_params::motion_gate);
-  int rest_hold = param_default<int>(akf_params::rest_hold);
-  double min_rate = 0;  // lane units; 0: half the prior's long-run std
-  ParamValues values =
-      ParamValues();  // all of the stage's values, a plugin rule's parameters among them
+// The akf stage's own options (the phase space comes from the neighbours stage): its
+// parameters, and all of its values, where a plugin rule's parameters are found.
+struct AkfStageOptions : AkfParams {
+  ParamValues values = ParamValues();
 };
 
 // fit: takes the neighbour model built by the neighbours stage and sets up the filter (Q, R,

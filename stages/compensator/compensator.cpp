@@ -16,19 +16,11 @@ void validate(const CompensatorOptions& o) {
   check_param(neighbour_params::tau, o.tau);
   check_param(neighbour_params::m, o.m);
   check_param(neighbour_params::l, o.l);
-  if (o.q >= 0) check_param(akf_params::q, o.q);
-  if (o.r >= 0) check_param(akf_params::r, o.r);
-  if (o.p0 >= 0) check_param(akf_params::p0, o.p0);
   check_param(outlier_clip_params::k_sigma, o.k_sigma);
   check_param(cc_params::t_max, o.t_max);
   check_param(cc_params::m_max, o.m_max);
   check_param(neighbour_params::theiler, o.theiler);
-  check_param(akf_params::ridge, o.ridge);
-  check_param(akf_params::b, o.b);
-  check_param(akf_params::r_bound, o.r_bound);
-  check_param(akf_params::motion_gate, o.motion_gate);
-  check_param(akf_params::rest_hold, o.rest_hold);
-  check_param(akf_params::min_rate, o.min_rate);
+  check_fields<AkfParams>(akf_fields, o);
   if (o.method == Method::akf_psr && lets_motion_through(o.adaptive) &&
       o.clip_apply == ClipApply::stream) {
     throw Error("adaptive = " + o.adaptive.str() +
@@ -99,17 +91,7 @@ std::vector<StageConfig> compensator_stages(const CompensatorOptions& o) {
   nb.set(neighbour_params::theiler, o.theiler);
   nb.set(neighbour_params::search, static_cast<double>(o.search));
   ParamValues& akf = add("akf");
-  akf.set(akf_params::transition, static_cast<double>(o.transition));
-  akf.set(akf_params::adaptive, ParamValue(o.adaptive.str()));
-  akf.set(akf_params::q, o.q);
-  akf.set(akf_params::r, o.r);
-  akf.set(akf_params::p0, o.p0);
-  akf.set(akf_params::ridge, o.ridge);
-  akf.set(akf_params::b, o.b);
-  akf.set(akf_params::r_bound, o.r_bound);
-  akf.set(akf_params::motion_gate, o.motion_gate);
-  akf.set(akf_params::rest_hold, o.rest_hold);
-  akf.set(akf_params::min_rate, o.min_rate);
+  write_fields<AkfParams>(akf_fields, o, akf);
   return stages;
 }
 
