@@ -105,11 +105,12 @@ target_compile_features(driftflow PUBLIC cxx_std_20)
 # interposes on them, and the neighbour search calls small functions tens of times per sample.
 target_compile_options(driftflow PRIVATE -fno-semantic-interposition)
 # Internal headers of the stages (CSV reading and writing) for the tool and the tests.
-target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages")
+target_include_directories(driftflow PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
 target_link_libraries(driftflow
   PUBLIC Eigen3::Eigen
   PRIVATE TBB::tbb driftflow_nanoflann yaml-cpp nlohmann_json::nlohmann_json driftflow_warnings
           driftflow_fp ${CMAKE_DL_LIBS})
+add_subdirectory(engine)
 add_subdirectory(stages)
 
 # Before the plugins, whose folders add tests of their own.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The house targets of the code base, measured (docs/DESIGN.md): the longest functions (a
-# function over 160 lines fails), the longest source files under stages/ (over 500 lines fails)
+# function over 160 lines fails), the longest source files under engine/ and stages/ (over 500 lines fails)
 # and, per akf parameter, the source files that name it (over 4 fails). Prints each table and
 # exits 1 when a target is missed; --report prints the same without failing.
 #
@@ -12,7 +12,8 @@ strict=1
 python3 - "$strict" <<'PY'
 import glob, re, sys
 strict = sys.argv[1] == "1"
-sources = sorted(f for pat in ("include/**/*.hpp", "include/**/*.h", "stages/**/*.cpp",
+sources = sorted(f for pat in ("include/**/*.hpp", "include/**/*.h", "engine/**/*.cpp",
+                               "engine/**/*.hpp", "stages/**/*.cpp",
                                "stages/**/*.hpp", "apps/**/*.cpp", "apps/**/*.hpp",
                                "plugins/**/*.cpp", "plugins/**/*.hpp")
                  for f in glob.glob(pat, recursive=True))
@@ -84,9 +85,9 @@ for n, f, start, name in functions[:8]:
     failed |= n > 160
     print("  %5d  %s:%d %s%s" % (n, f, start, name, mark))
 
-print("longest source files under stages/ (target: at most 500 lines)")
+print("longest source files under engine/ and stages/ (target: at most 500 lines)")
 lengths = sorted(((sum(1 for _ in open(f, encoding="utf-8")), f) for f in sources
-                  if f.startswith("stages/")), reverse=True)
+                  if f.startswith(("engine/", "stages/"))), reverse=True)
 for n, f in lengths[:8]:
     mark = " OVER" if n > 500 else ""
     failed |= n > 500

@@ -1,8 +1,5 @@
 # Each stage folder adds its algorithm class (Eigen only) to the one driftflow library.
 target_sources(driftflow PRIVATE
-  core/params.cpp
-  core/lane_chain.cpp
-  core/registry.cpp
   outlier_clip/outlier_clip_stage.cpp
   normalise/normalise_stage.cpp
   cc_estimate/cc_estimate_stage.cpp
@@ -22,21 +19,6 @@ target_sources(driftflow PRIVATE
   report/metrics.cpp
   source_file/csv.cpp
   source_file/file_source.cpp
-  core/output_file.cpp
-  core/pipeline_yaml.cpp
-  core/yaml_override.cpp
-  core/yaml_document.cpp
-  core/run.cpp
-  core/run_state.cpp
-  core/monitor.cpp
-  core/chunk_writer.cpp
-  core/stage_body.cpp
-  core/split_body.cpp
-  core/source_feed.cpp
-  core/plugin_loader.cpp
-  core/builtin.cpp
-  core/text.cpp
-  core/table.cpp
   source_serial/serial_source.cpp
   source_serial/serial_lines.cpp
   sink_csv/csv_sink.cpp

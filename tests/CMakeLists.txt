@@ -32,7 +32,7 @@ add_executable(driftflow_tests
   test_docs.cpp
   test_rest_level.cpp
 )
-target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages")
+target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout

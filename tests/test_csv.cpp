@@ -8,7 +8,7 @@
 
 #include <driftflow/error.hpp>
 
-#include "core/text.hpp"
+#include "engine/text.hpp"
 #include "source_file/csv.hpp"
 #include "support.hpp"
 

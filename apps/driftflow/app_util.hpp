@@ -16,7 +16,7 @@
 
 #include <driftflow/pipeline.hpp>
 
-#include "core/table.hpp"
+#include "engine/table.hpp"
 
 namespace driftflow::cli {
 

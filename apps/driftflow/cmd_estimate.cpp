@@ -22,7 +22,7 @@
 
 #include "app_util.hpp"
 #include "commands.hpp"
-#include "core/output_file.hpp"
+#include "engine/output_file.hpp"
 #include "report/svg_plot.hpp"
 #include "source_file/file_source.hpp"
 

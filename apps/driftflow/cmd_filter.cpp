@@ -12,7 +12,7 @@
 #include "app_util.hpp"
 #include "commands.hpp"
 #include "compensator_flags.hpp"
-#include "core/output_file.hpp"
+#include "engine/output_file.hpp"
 #include "run_progress.hpp"
 #include "source_file/file_source.hpp"
 #include "stop_signals.hpp"

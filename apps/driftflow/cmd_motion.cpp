@@ -25,8 +25,8 @@
 #include "app_util.hpp"
 #include "commands.hpp"
 #include "compensator_flags.hpp"
-#include "core/output_file.hpp"
-#include "core/table.hpp"
+#include "engine/output_file.hpp"
+#include "engine/table.hpp"
 #include "report/motion_eval.hpp"
 #include "report/svg_plot.hpp"
 
@@ -144,7 +144,7 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
            "rmse paper", "rmse AR(1)", "rest before", "rest after", "detect s"});
   std::vector<std::vector<motion::Result>> results;  // per scenario, per setting
   for (const motion::Scenario& s : slow) {
-    std::vector<motion::Result>& r = results.emplace_back();
+    std::vector<motion::Result> r;
     for (std::size_t i = 0; i < settings.size(); ++i) {
       r.push_back(motion::evaluate(s, x, settings[i], rate, nullptr, rest[i]));
     }
@@ -168,6 +168,7 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
                     {"motion_samples", x_i.motion_samples}};
     }
     j["retention"].push_back(o);
+    results.push_back(std::move(r));
   }
   j["retention_sigma"] = sigma;
   // False alarms: the chosen settings on the recording's rest alone.

@@ -8,7 +8,7 @@
 #include <driftflow/adaptive_rule.hpp>
 #include <driftflow/error.hpp>
 
-#include "core/builtin.hpp"
+#include "engine/builtin.hpp"
 
 namespace driftflow {
 

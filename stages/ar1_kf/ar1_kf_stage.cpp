@@ -2,7 +2,7 @@
 
 #include <limits>
 
-#include "core/builtin.hpp"
+#include "engine/builtin.hpp"
 
 namespace driftflow {
 

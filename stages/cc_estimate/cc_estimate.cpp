@@ -12,7 +12,7 @@
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
 
-#include "core/tsan_sync.hpp"
+#include "engine/tsan_sync.hpp"
 
 // The pair-counting kernel is built for the machine's vector width where the compiler can
 // choose at load time (GCC's function multi-versioning); elsewhere for the baseline.

@@ -4,8 +4,8 @@
 
 #include <driftflow/error.hpp>
 
-#include "core/builtin.hpp"
-#include "core/table.hpp"
+#include "engine/builtin.hpp"
+#include "engine/table.hpp"
 
 namespace driftflow {
 

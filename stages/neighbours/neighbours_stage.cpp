@@ -5,7 +5,7 @@
 
 #include <driftflow/error.hpp>
 
-#include "core/builtin.hpp"
+#include "engine/builtin.hpp"
 
 namespace driftflow {
 

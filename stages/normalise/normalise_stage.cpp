@@ -1,6 +1,6 @@
 #include "normalise/normalise_stage.hpp"
 
-#include "core/builtin.hpp"
+#include "engine/builtin.hpp"
 
 namespace driftflow {
 

@@ -1,6 +1,6 @@
 #include "outlier_clip/outlier_clip_stage.hpp"
 
-#include "core/builtin.hpp"
+#include "engine/builtin.hpp"
 
 namespace driftflow {
 

@@ -3,7 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
-#include "core/table.hpp"
+#include "engine/table.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow::report {

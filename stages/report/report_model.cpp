@@ -4,7 +4,7 @@
 
 #include <driftflow/akf_psr.hpp>
 
-#include "core/table.hpp"
+#include "engine/table.hpp"
 
 namespace driftflow::report {
 

@@ -11,9 +11,9 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "core/builtin.hpp"
-#include "core/output_file.hpp"
-#include "core/text.hpp"
+#include "engine/builtin.hpp"
+#include "engine/output_file.hpp"
+#include "engine/text.hpp"
 #include "report/lane_accumulator.hpp"
 #include "report/report_model.hpp"
 

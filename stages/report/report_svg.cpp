@@ -2,7 +2,7 @@
 // of its first seconds with the AR(1) baseline, and the Allan deviation with its reading.
 #include <cmath>
 
-#include "core/table.hpp"
+#include "engine/table.hpp"
 #include "report/report_model.hpp"
 #include "report/svg_plot.hpp"
 

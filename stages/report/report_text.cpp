@@ -2,7 +2,7 @@
 // Allan figures, as aligned text.
 #include <map>
 
-#include "core/table.hpp"
+#include "engine/table.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow::report {

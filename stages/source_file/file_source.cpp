@@ -9,9 +9,9 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "core/builtin.hpp"
-#include "core/text.hpp"
-#include "core/time_track.hpp"
+#include "engine/builtin.hpp"
+#include "engine/text.hpp"
+#include "engine/time_track.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow {

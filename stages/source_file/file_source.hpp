@@ -5,7 +5,7 @@
 
 #include <driftflow/params.hpp>
 
-#include "core/sample_guard.hpp"
+#include "engine/sample_guard.hpp"
 
 namespace driftflow {
 

@@ -16,10 +16,10 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "core/builtin.hpp"
-#include "core/sample_guard.hpp"
-#include "core/table.hpp"
-#include "core/time_track.hpp"
+#include "engine/builtin.hpp"
+#include "engine/sample_guard.hpp"
+#include "engine/table.hpp"
+#include "engine/time_track.hpp"
 #include "source_file/csv.hpp"
 #include "source_serial/serial_lines.hpp"
 

@@ -4,7 +4,7 @@
 set(DRIFTFLOW_FUZZ_TARGETS csv pipeline_yaml serial_lines plugin_manifest)
 foreach(t IN LISTS DRIFTFLOW_FUZZ_TARGETS)
   add_executable(driftflow_fuzz_${t} fuzz_${t}.cpp)
-  target_include_directories(driftflow_fuzz_${t} PRIVATE "${PROJECT_SOURCE_DIR}/stages")
+  target_include_directories(driftflow_fuzz_${t} PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
   target_link_libraries(driftflow_fuzz_${t} PRIVATE driftflow driftflow_warnings)
   if(DRIFTFLOW_FUZZ)
     target_compile_options(driftflow_fuzz_${t} PRIVATE -fsanitize=fuzzer)

@@ -15,7 +15,7 @@
 
 #include <driftflow/error.hpp>
 
-#include "core/text.hpp"
+#include "engine/text.hpp"
 #include "fuzz_input.hpp"
 #include "source_file/csv.hpp"
 

@@ -24,7 +24,7 @@
 #include <driftflow/registry.hpp>
 #include <driftflow/stage.hpp>
 
-#include "core/plugin_manifest.hpp"
+#include "engine/plugin_manifest.hpp"
 #include "fuzz_input.hpp"
 
 using namespace driftflow;

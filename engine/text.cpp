@@ -1,4 +1,4 @@
-#include "core/text.hpp"
+#include "engine/text.hpp"
 
 #include <algorithm>
 

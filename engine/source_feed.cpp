@@ -1,4 +1,4 @@
-#include "core/source_feed.hpp"
+#include "engine/source_feed.hpp"
 
 namespace driftflow::graph {
 

@@ -1,4 +1,4 @@
-#include "core/stage_body.hpp"
+#include "engine/stage_body.hpp"
 
 namespace driftflow::graph {
 

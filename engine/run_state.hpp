@@ -20,7 +20,7 @@
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "core/tsan_sync.hpp"
+#include "engine/tsan_sync.hpp"
 
 namespace driftflow::graph {
 

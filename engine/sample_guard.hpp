@@ -14,8 +14,8 @@
 
 #include <driftflow/params.hpp>
 
-#include "core/table.hpp"
-#include "core/text.hpp"
+#include "engine/table.hpp"
+#include "engine/text.hpp"
 
 namespace driftflow {
 

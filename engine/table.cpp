@@ -1,4 +1,4 @@
-#include "core/table.hpp"
+#include "engine/table.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "core/yaml_override.hpp"
+#include "engine/yaml_override.hpp"
 
 #include <algorithm>
 #include <limits>

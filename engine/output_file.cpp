@@ -1,4 +1,4 @@
-#include "core/output_file.hpp"
+#include "engine/output_file.hpp"
 
 #include <algorithm>
 #include <cerrno>

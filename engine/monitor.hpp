@@ -11,7 +11,7 @@
 #include <mutex>
 #include <thread>
 
-#include "core/run_state.hpp"
+#include "engine/run_state.hpp"
 
 namespace driftflow::graph {
 

@@ -1,4 +1,4 @@
-#include "core/monitor.hpp"
+#include "engine/monitor.hpp"
 
 #include <cmath>
 

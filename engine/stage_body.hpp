@@ -8,7 +8,7 @@
 // share only the run's Failure. Lifetime: refers to the run state, which outlives the graph.
 #pragma once
 
-#include "core/run_state.hpp"
+#include "engine/run_state.hpp"
 
 namespace driftflow::graph {
 

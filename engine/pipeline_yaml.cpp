@@ -12,10 +12,10 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/plugin.hpp>
 
-#include "core/table.hpp"
-#include "core/text.hpp"
-#include "core/yaml_document.hpp"
-#include "core/yaml_override.hpp"
+#include "engine/table.hpp"
+#include "engine/text.hpp"
+#include "engine/yaml_document.hpp"
+#include "engine/yaml_override.hpp"
 #include "source_file/file_source.hpp"
 
 namespace driftflow {

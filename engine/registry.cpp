@@ -4,7 +4,7 @@
 #include <driftflow/error.hpp>
 #include <driftflow/registry.hpp>
 
-#include "core/text.hpp"
+#include "engine/text.hpp"
 
 namespace driftflow {
 

@@ -10,7 +10,7 @@
 
 #include <tbb/flow_graph.h>
 
-#include "core/run_state.hpp"
+#include "engine/run_state.hpp"
 
 namespace driftflow::graph {
 

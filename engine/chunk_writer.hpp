@@ -16,7 +16,7 @@
 #include <map>
 #include <vector>
 
-#include "core/run_state.hpp"
+#include "engine/run_state.hpp"
 
 namespace driftflow::graph {
 

@@ -1,4 +1,4 @@
-#include "core/run_state.hpp"
+#include "engine/run_state.hpp"
 
 #include <algorithm>
 #include <condition_variable>
@@ -7,7 +7,7 @@
 #include <set>
 #include <thread>
 
-#include "core/output_file.hpp"
+#include "engine/output_file.hpp"
 
 namespace driftflow::graph {
 

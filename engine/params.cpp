@@ -7,7 +7,7 @@
 #include <driftflow/error.hpp>
 #include <driftflow/params.hpp>
 
-#include "core/text.hpp"
+#include "engine/text.hpp"
 
 namespace driftflow {
 

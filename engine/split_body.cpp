@@ -1,4 +1,4 @@
-#include "core/split_body.hpp"
+#include "engine/split_body.hpp"
 
 namespace driftflow::graph {
 

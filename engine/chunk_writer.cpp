@@ -1,4 +1,4 @@
-#include "core/chunk_writer.hpp"
+#include "engine/chunk_writer.hpp"
 
 namespace driftflow::graph {
 

@@ -9,9 +9,9 @@
 #include <driftflow/plugin.hpp>
 #include <driftflow/version.hpp>
 
-#include "core/plugin_manifest.hpp"
-#include "core/table.hpp"
-#include "core/text.hpp"
+#include "engine/plugin_manifest.hpp"
+#include "engine/table.hpp"
+#include "engine/text.hpp"
 
 // The registrar handed to a plugin: the registry it fills and the origin its types get.
 struct driftflow_registrar {

@@ -26,12 +26,12 @@
 
 #include <driftflow/pipeline.hpp>
 
-#include "core/chunk_writer.hpp"
-#include "core/monitor.hpp"
-#include "core/run_state.hpp"
-#include "core/source_feed.hpp"
-#include "core/split_body.hpp"
-#include "core/stage_body.hpp"
+#include "engine/chunk_writer.hpp"
+#include "engine/monitor.hpp"
+#include "engine/run_state.hpp"
+#include "engine/source_feed.hpp"
+#include "engine/split_body.hpp"
+#include "engine/stage_body.hpp"
 
 namespace driftflow {
 

@@ -1,4 +1,4 @@
-#include "core/yaml_document.hpp"
+#include "engine/yaml_document.hpp"
 
 #include <sstream>
 
