@@ -79,10 +79,10 @@ plot::Series series(std::string label, std::string color, bool dashed = false) {
 // order; "wander" is that noise's share, kept ideal (+) - 100%, which adds to one sign what it
 // takes from the other. `results` per scenario, per setting (chosen, paper, AR(1)).
 void print_both_signs(const std::vector<motion::Scenario>& slow,
-                      const std::vector<std::vector<motion::Result>>& results, nlohmann::json& j,
-                      MarkdownReport& md) {
+                      const std::vector<std::vector<motion::Result>>& results, double sigma,
+                      nlohmann::json& j, MarkdownReport& md) {
   const auto constant = [&](std::size_t k) {
-    return k < slow.size() && slow[k].name.rfind("constant ", 0) == 0;
+    return k < slow.size() && slow[k].motions.size() == 1 && slow[k].motions[0].kind == "constant";
   };
   const std::string title =
       "Constant rates, both signs (the mean of + and - is what the rule "
@@ -93,7 +93,8 @@ void print_both_signs(const std::vector<motion::Scenario>& slow,
     const std::vector<motion::Result>& plus = results[k];
     const std::vector<motion::Result>& minus = results[k + 5];
     const auto both = [&](std::size_t i) { return (plus[i].retention + minus[i].retention) / 2; };
-    const double sd = std::stod(slow[k].name.substr(9));  // "constant 0.5 sigma (...)"
+    // The rate in sigmas (0.5 to 20: rounded off the last bits of the division).
+    const double sd = std::round(1e9 * slow[k].truth[slow[k].motions[0].begin] / sigma) / 1e9;
     const double wander = plus[0].retention_ideal - 1;
     t.add({fmt(sd) + " sigma", pct(100 * both(0)), pct(100 * plus[0].retention),
            pct(100 * minus[0].retention), pct(100 * wander), pct(100 * both(1)),
@@ -194,7 +195,7 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   md.section(title,
              alarm_note.empty() ? std::vector<std::string>{} : std::vector<std::string>{alarm_note},
              t, legend);
-  print_both_signs(slow, results, j, md);
+  print_both_signs(slow, results, sigma, j, md);
 }
 
 // The angle a user integrates, against truth (motion::mixed_scenario): for the chosen
