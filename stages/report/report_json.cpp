@@ -1,6 +1,8 @@
 // report.json: the run, its sources and each lane's figures (docs/PIPELINES.md, "report").
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "report/report_model.hpp"
 
 namespace driftflow::report {

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
