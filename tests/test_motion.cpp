@@ -510,6 +510,12 @@ struct Kept {
 Kept constant_retention(const std::vector<double>& x, int n_min, double rate) {
   CompensatorOptions o;  // the defaults
   o.n_min = n_min;
+  // rest_level uses no phase space (its RuleType says uses_model = false), so tau and m are
+  // given to spare the C-C fit of every run, the most of this test's time under the
+  // sanitizers; its output is the same bit for bit ("rest_level's output does not depend on
+  // tau and m").
+  o.tau = 1;
+  o.m = 2;
   const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
   const std::size_t after = x.size() - static_cast<std::size_t>(n_min);
   const auto rest = motion::output_on_rest(x, o, after);
@@ -546,6 +552,26 @@ void check_retention(const std::vector<Kept>& axes, double mean_1, double each_1
 }
 
 }  // namespace
+
+TEST_CASE("motion: rest_level's output does not depend on tau and m (it uses no phase space)") {
+  auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb");
+  for (double& v : x) v /= 131;
+  CompensatorOptions estimated;  // tau and m from the C-C method
+  estimated.n_min = 2000;
+  REQUIRE(estimated.adaptive == Adaptive::rest_level);
+  CompensatorOptions given = estimated;
+  given.tau = 1;
+  given.m = 2;
+  const auto a = motion::output_on_rest(x, estimated, x.size() - 2000);
+  const auto b = motion::output_on_rest(x, given, x.size() - 2000);
+  REQUIRE(a.size() == b.size());
+  for (std::size_t k = 0; k < a.size(); ++k) REQUIRE(a[k] == b[k]);
+  // The paper's filter does depend on them: the comparison can fail.
+  estimated.adaptive = Adaptive::none;
+  given.adaptive = Adaptive::none;
+  CHECK(motion::output_on_rest(x, estimated, x.size() - 2000) !=
+        motion::output_on_rest(x, given, x.size() - 2000));
+}
 
 TEST_CASE("motion: the default keeps slow constant rates on the shipped MPU-6050") {
   std::vector<Kept> axes;
