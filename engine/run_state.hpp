@@ -1,5 +1,5 @@
 // One run of a pipeline: what the graph's node bodies share. Internal to the library
-// (stages/core/run.cpp wires the graph over it).
+// (engine/run.cpp wires the graph over it).
 //
 // RunState is made before the graph exists, so that every error of the configuration (a source
 // that cannot open, a lane named twice, an output that is also an input) costs nothing and

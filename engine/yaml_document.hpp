@@ -1,6 +1,6 @@
 // A pipeline file's text as one YAML document, with the error a user can act on: the file,
 // line and column of a syntax error; an empty file; more than one document. Internal to the
-// library (core/pipeline_yaml.cpp).
+// library (engine/pipeline_yaml.cpp).
 //
 // Threading: a pure function of its arguments.
 #pragma once

@@ -1,5 +1,5 @@
 // `driftflow run --set KEY.PATH=VALUE`: one change of a pipeline's YAML tree before it is
-// checked. Internal to the library (core/pipeline_yaml.cpp).
+// checked. Internal to the library (engine/pipeline_yaml.cpp).
 //
 // Threading: a pure function of its arguments (it changes `root`).
 #pragma once
