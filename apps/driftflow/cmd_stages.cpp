@@ -17,16 +17,9 @@ namespace driftflow::cli {
 
 namespace {
 
+// The pipeline's YAML section of a kind: "sources", "stages" or "sinks".
 std::string section(StageKind k) {
-  switch (k) {
-    case StageKind::source:
-      return "sources";
-    case StageKind::lane:
-      return "stages";
-    case StageKind::sink:
-      return "sinks";
-  }
-  return "";
+  return std::string(yaml_word(k)) + "s";
 }
 
 // Wraps a paragraph at `width` columns with `indent`.
