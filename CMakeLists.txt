@@ -112,6 +112,8 @@ target_link_libraries(driftflow
           driftflow_fp ${CMAKE_DL_LIBS})
 add_subdirectory(engine)
 add_subdirectory(stages)
+add_subdirectory(analysis)
+add_subdirectory(bindings/c)
 
 # Before the plugins, whose folders add tests of their own.
 if(DRIFTFLOW_BUILD_TESTS)

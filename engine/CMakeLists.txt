@@ -4,6 +4,7 @@
 target_sources(driftflow PRIVATE
   params.cpp
   lane_chain.cpp
+  attachments.cpp
   registry.cpp
   output_file.cpp
   pipeline_yaml.cpp

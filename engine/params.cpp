@@ -31,8 +31,17 @@ std::string number_text(double v) {
 }  // namespace
 
 int choice_index(const ParamSpec& p, std::string_view text) {
+  // '-' and '_' are the same in a choice, as in a flag's name: `--method ar1-kf` is ar1_kf.
+  const auto same = [](std::string_view a, std::string_view b) {
+    if (a.size() != b.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const char x = a[i] == '-' ? '_' : a[i], y = b[i] == '-' ? '_' : b[i];
+      if (x != y) return false;
+    }
+    return true;
+  };
   for (std::size_t i = 0; i < p.choices.size(); ++i) {
-    if (p.choices[i] == text) return static_cast<int>(i);
+    if (same(p.choices[i], text)) return static_cast<int>(i);
   }
   return -1;
 }
@@ -214,10 +223,16 @@ std::string ParamValues::describe(const ParamSpec& p) const {
 }
 
 void check_declaration(const ParamSpec& p) {
-  const bool plain_name = !p.name.empty() && std::all_of(p.name.begin(), p.name.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
-  });
-  if (!plain_name) {
+  const auto plain = [](std::string_view name) {
+    return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || c == '_';
+    });
+  };
+  if (!p.alias.empty() && (!plain(p.alias) || p.alias == p.name)) {
+    throw Error("parameter " + excerpt(p.name) + ": its alias '" + excerpt(p.alias) +
+                "' is not a plain name different from it");
+  }
+  if (!plain(p.name)) {
     throw Error("a parameter named '" + excerpt(p.name) +
                 "': a name is letters, digits and '_' (it is a YAML key and a command-line flag)");
   }

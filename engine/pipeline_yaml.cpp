@@ -3,6 +3,7 @@
 #include <fstream>
 #include <glob.h>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -29,25 +30,29 @@ inline constexpr ParamSpec name{.name = "pipeline",
                                 .type = ParamType::text,
                                 .doc = "the pipeline's name, used in output paths as {pipeline}",
                                 .required = true};
-inline constexpr ParamSpec chunk_rows{
-    "chunk_rows", ParamType::integer,
-    "rows",       16,
-    1e7,          4096,
-    {},           "rows per chunk passed through the graph at most"};
+inline constexpr ParamSpec chunk_rows{.name = "chunk_rows",
+                                      .type = ParamType::integer,
+                                      .unit = "rows",
+                                      .min = 16,
+                                      .max = 1e7,
+                                      .default_value = 4096,
+                                      .doc = "rows per chunk passed through the graph at most"};
 inline constexpr ParamSpec chunk_samples{
-    "chunk_samples",
-    ParamType::integer,
-    "samples",
-    16,
-    1e9,
-    16384,
-    {},
-    "samples per chunk (rows x the source's columns) at most; at least 64 rows"};
+    .name = "chunk_samples",
+    .type = ParamType::integer,
+    .unit = "samples",
+    .min = 16,
+    .max = 1e9,
+    .default_value = 16384,
+    .doc = "samples per chunk (rows x the source's columns) at most; at least 64 rows"};
 inline constexpr ParamSpec in_flight{
-    "in_flight", ParamType::integer,
-    "chunks",    1,
-    1024,        4,
-    {},          "chunks per source in the graph at a time (bounds memory)"};
+    .name = "in_flight",
+    .type = ParamType::integer,
+    .unit = "chunks",
+    .min = 1,
+    .max = 1024,
+    .default_value = 4,
+    .doc = "chunks per source in the graph at a time (bounds memory)"};
 }  // namespace pipeline_keys
 
 class Loader {
@@ -183,12 +188,18 @@ class Loader {
     c.values = ParamValues(t->params);
     c.where = where(n, path);
     bool ok = true;
-    std::set<std::string> seen;
+    std::map<std::string, std::string> seen;  // a parameter's name -> the key it was given as
     for (auto it = n.begin(); it != n.end(); ++it) {
       const std::string key = it->first.Scalar();
       const std::string kpath = path + "." + key;
-      if (!seen.insert(key).second) {
-        problem(it->first, kpath, "given twice");
+      const auto by_alias =
+          std::find_if(t->params.begin(), t->params.end(),
+                       [&](const ParamSpec* p) { return !p->alias.empty() && p->alias == key; });
+      const std::string name = by_alias == t->params.end() ? key : std::string((*by_alias)->name);
+      if (const auto [at, fresh] = seen.emplace(name, key); !fresh) {
+        problem(it->first, kpath,
+                at->second == key ? "given twice"
+                                  : "given twice (as " + at->second + " and " + key + ")");
         ok = false;
         continue;
       }
@@ -199,8 +210,9 @@ class Loader {
         ok = false;
         continue;
       }
-      const auto spec = std::find_if(t->params.begin(), t->params.end(),
-                                     [&](const ParamSpec* p) { return p->name == key; });
+      const auto spec = std::find_if(t->params.begin(), t->params.end(), [&](const ParamSpec* p) {
+        return p->name == key || (!p->alias.empty() && p->alias == key);
+      });
       if (spec == t->params.end()) {
         std::vector<std::pair<std::size_t, std::string>> near;
         for (const ParamSpec* p : t->params)

@@ -258,10 +258,7 @@ RunSummary RunState::finish() {
   }
   // The stages die with this state; their filters must not be reached through the models.
   for (LaneState& lane : lanes) {
-    if (lane.model) {
-      lane.model->akf = nullptr;
-      lane.model->ar1 = nullptr;
-    }
+    if (lane.model) lane.model->drop_lent();
   }
   return summary;
 }

@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 fmt="${CLANG_FORMAT:-clang-format}"
-mapfile -t files < <(find include engine stages apps tests plugins -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.c' | sort)
+mapfile -t files < <(find include engine stages analysis bindings apps tests plugins -name '*.cpp' -o -name '*.hpp' -o -name '*.h' -o -name '*.c' | sort)
 bad=()
 for f in "${files[@]}"; do
   if ! "$fmt" --dry-run --Werror "$f" >/dev/null 2>&1; then bad+=("$f"); fi

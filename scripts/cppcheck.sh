@@ -11,5 +11,5 @@ fi
 cppcheck --version
 cppcheck --enable=warning,performance,portability --std=c++20 --inline-suppr --error-exitcode=1 \
   --quiet --suppressions-list=.cppcheck-suppressions -j "$(nproc)" \
-  -I include -I stages -I . -I build/include engine stages apps plugins include tests
+  -I include -I stages -I . -I build/include engine stages analysis bindings apps plugins include tests
 echo "cppcheck: no findings"

@@ -14,7 +14,8 @@ import glob, re, sys
 strict = sys.argv[1] == "1"
 sources = sorted(f for pat in ("include/**/*.hpp", "include/**/*.h", "engine/**/*.cpp",
                                "engine/**/*.hpp", "stages/**/*.cpp",
-                               "stages/**/*.hpp", "apps/**/*.cpp", "apps/**/*.hpp",
+                               "stages/**/*.hpp", "analysis/**/*.cpp", "analysis/**/*.hpp",
+                               "bindings/**/*.cpp", "apps/**/*.cpp", "apps/**/*.hpp",
                                "plugins/**/*.cpp", "plugins/**/*.hpp")
                  for f in glob.glob(pat, recursive=True))
 

@@ -15,14 +15,11 @@ target_sources(driftflow PRIVATE
   akf/rules.cpp
   ar1_kf/ar1_kalman.cpp
   compensator/compensator.cpp
-  compensator/c_api.cpp
-  report/metrics.cpp
   source_file/csv.cpp
   source_file/file_source.cpp
   source_serial/serial_source.cpp
   source_serial/serial_lines.cpp
   sink_csv/csv_sink.cpp
-  report/motion_eval.cpp
   report/report_sink.cpp
   report/lane_accumulator.cpp
   report/report_model.cpp
@@ -30,8 +27,6 @@ target_sources(driftflow PRIVATE
   report/report_markdown.cpp
   report/report_text.cpp
   report/report_svg.cpp
-  report/streaming.cpp
-  report/svg_plot.cpp
 )
 # The C-C kernel's loops are plain array passes; -O3 lets GCC vectorise them all (at -O2 it
 # vectorises only the cheapest, docs/PERFORMANCE.md).

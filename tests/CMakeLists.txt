@@ -31,6 +31,8 @@ add_executable(driftflow_tests
   test_usability.cpp
   test_docs.cpp
   test_rest_level.cpp
+  test_attachments.cpp
+  test_new_source.cpp
 )
 target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
 target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb

@@ -169,7 +169,7 @@ TEST_CASE("c api: every option of CompensatorOptions is there, with its default"
   CHECK(o.theiler == d.theiler);
   CHECK(o.search == static_cast<int>(d.search));
   CHECK(o.ridge == d.ridge);
-  CHECK(o.b == d.b);
+  CHECK(o.fading_factor == d.fading_factor);
   CHECK(o.r_bound == d.r_bound);
   CHECK(o.n_max == d.n_max);
   CHECK(o.r == d.r);

@@ -262,7 +262,7 @@ TEST_CASE("cli error: AKF-PSR parameters with --method ar1-kf") {
   const std::string dir = test::temp_dir("cli-ar1-flags");
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
                               "/o.csv' --method ar1-kf --transition local_linear"),
-              "--transition applies to --method akf-psr only", dir + "/o.csv");
+              "--transition applies to --method akf_psr only", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: numbers are decimal, and counts are not negative") {
@@ -474,4 +474,17 @@ TEST_CASE("cli: the report says what the std ratio can show on each lane") {
   CHECK(rest == "rest level output at rest: the ratio says nothing of drift");
   const auto [ar1, ar1_out] = meaning("'" + kSynthetic + "' --columns x --adaptive motion", "x");
   CHECK(ar1 == "correlated noise: read the Allan deviation at long cluster times (phi 0.43)");
+}
+
+TEST_CASE("cli: --fading-factor, and its old name --b, set sage_husa's fading factor") {
+  const std::string dir = test::temp_dir("cli-fading");
+  const std::string base = "filter '" + kMpu +
+                           "' --columns gx_lsb --quiet --adaptive sage_husa --tau 1 --m 2 " +
+                           "--output '" + dir;
+  REQUIRE(test::driftflow(base + "/new.csv' --fading-factor 0.9").status == 0);
+  REQUIRE(test::driftflow(base + "/old.csv' --b 0.9").status == 0);
+  REQUIRE(test::driftflow(base + "/default.csv'").status == 0);
+  const std::string out = test::read_file(dir + "/new.csv");
+  CHECK(out == test::read_file(dir + "/old.csv"));
+  CHECK(out != test::read_file(dir + "/default.csv"));
 }

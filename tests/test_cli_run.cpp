@@ -270,7 +270,8 @@ TEST_CASE("stages: lists every type and describes one from its declarations") {
   }
   const test::Run akf = test::driftflow("stages akf");
   REQUIRE(akf.status == 0);
-  for (const char* p : {"transition", "adaptive", "q", "r", "p0", "ridge", "b", "r_bound"}) {
+  for (const char* p :
+       {"transition", "adaptive", "q", "r", "p0", "ridge", "fading_factor", "r_bound"}) {
     CHECK_MESSAGE(akf.out.find("  " + std::string(p) + " ") != std::string::npos, p);
   }
   CHECK(akf.out.find("one of paper, local_linear") != std::string::npos);
@@ -425,4 +426,23 @@ sinks: [{type: csv, path: out.csv}]
   const int status = p.wait();
   ::close(w);
   CHECK(status == 128 + SIGINT);
+}
+
+TEST_CASE("run: sage_husa's fading factor is fading_factor, and its old name b still works") {
+  const std::string rule = "  - {type: akf, transition: paper, adaptive: sage_husa, ";
+  const std::string dir = setup("run-fading", replace(kGood, "  - {type: akf, transition: paper}\n",
+                                                      rule + "fading_factor: 0.9}\n"));
+  const std::string old = setup(
+      "run-fading-b", replace(kGood, "  - {type: akf, transition: paper}\n", rule + "b: 0.9}\n"));
+  const std::string other =
+      setup("run-fading-other",
+            replace(kGood, "  - {type: akf, transition: paper}\n", rule + "fading_factor: 0.8}\n"));
+  for (const std::string& d : {dir, old, other})
+    REQUIRE(test::driftflow("run '" + d + "/p.yaml' --quiet").status == 0);
+  const std::string out = test::read_file(dir + "/out/d.csv");
+  CHECK(out == test::read_file(old + "/out/d.csv"));
+  CHECK(out != test::read_file(other + "/out/d.csv"));  // the value reaches the rule
+  check_invalid(setup("run-fading-twice", replace(kGood, "  - {type: akf, transition: paper}\n",
+                                                  rule + "b: 0.9, fading_factor: 0.9}\n")),
+                "", "stages[4].fading_factor: given twice (as b and fading_factor)");
 }

@@ -1,6 +1,6 @@
 // adaptive: motion, the default: motion passes through, rest is compensated, the store keeps
 // rest only; and the harness targets on real resting noise with known motion added
-// (stages/report/motion_eval.hpp, docs/MOTION.md).
+// (analysis/motion_eval.hpp, docs/MOTION.md).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -18,7 +18,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
-#include "report/motion_eval.hpp"
+#include "analysis/motion_eval.hpp"
 #include "support.hpp"
 
 using namespace driftflow;

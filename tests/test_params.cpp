@@ -85,7 +85,8 @@ TEST_CASE("declaration check: bounds and defaults of numbers") {
                        "parameter k: its default 2 is outside [0, 1]", Error);
   CHECK_THROWS_AS(check_declaration({"k", ParamType::real, "", 0, 1, NAN}), Error);
   // A default that is the special value lies outside the range by design.
-  ParamSpec special{"k", ParamType::integer, "", 2, 5, 0};
+  ParamSpec special{
+      .name = "k", .type = ParamType::integer, .min = 2, .max = 5, .default_value = 0};
   special.has_special = true;
   CHECK_NOTHROW(check_declaration(special));
 }
@@ -108,4 +109,26 @@ TEST_CASE("declaration check: a type that is none of the five") {
                        "parameter t: its type (9) is none of integer, real, choice, text, "
                        "text_list",
                        Error);
+}
+
+TEST_CASE("params: a choice reads '-' and '_' alike, as flag names do") {
+  // The method's choices are named as the stages are (ar1_kf); ar1-kf, the 0.1.0 spelling,
+  // still reads.
+  CHECK(choice_index(compensator_params::method, "ar1_kf") == 1);
+  CHECK(choice_index(compensator_params::method, "ar1-kf") == 1);
+  CHECK(choice_index(compensator_params::method, "akf-psr") == 0);
+  CHECK(choice_index(compensator_params::method, "ar1kf") == -1);
+  CHECK(choice_index(compensator_params::method, "ar1_kf_") == -1);
+}
+
+TEST_CASE("params error: an alias that is not a plain name different from the name") {
+  ParamSpec p{.name = "fading_factor", .type = ParamType::real, .min = 0, .max = 1, .alias = "b c"};
+  CHECK_THROWS_WITH_AS(check_declaration(p),
+                       "parameter fading_factor: its alias 'b c' is not a plain name different "
+                       "from it",
+                       Error);
+  p.alias = "fading_factor";
+  CHECK_THROWS_AS(check_declaration(p), Error);
+  p.alias = "b";
+  CHECK_NOTHROW(check_declaration(p));
 }

@@ -41,7 +41,14 @@ void ParamFlags::add(CLI::App& app, const ParamSpec& spec, std::string flag) {
                      : spec.type == ParamType::real  ? "NUM"
                      : spec.type == ParamType::text  ? "NAME"
                                                      : "CHOICE";
-  e->option = app.add_option(e->flag, e->value, describe(spec))->type_name(type);
+  std::string names = e->flag;
+  if (!spec.alias.empty()) {
+    // The older name still works; --help shows both.
+    std::string old(spec.alias);
+    for (char& c : old) c = c == '_' ? '-' : c;
+    names += ",--" + old;
+  }
+  e->option = app.add_option(names, e->value, describe(spec))->type_name(type);
   entries_.push_back(std::move(e));
 }
 
@@ -50,6 +57,13 @@ const ParamFlags::Entry& ParamFlags::find(const ParamSpec& spec) const {
     if (e->spec == &spec) return *e;
   }
   throw std::logic_error("parameter " + std::string(spec.name) + " has no flag");
+}
+
+std::string ParamFlags::flag_named(std::string_view name) const {
+  for (const auto& e : entries_) {
+    if (e->spec->name == name) return e->flag;
+  }
+  return {};
 }
 
 bool ParamFlags::given(const ParamSpec& spec) const {

@@ -27,6 +27,8 @@ class ParamFlags {
   bool given(const ParamSpec& spec) const;
   // "--name" as registered.
   const std::string& flag(const ParamSpec& spec) const { return find(spec).flag; }
+  // The flag of the parameter named `name` ("n_max" -> "--n-max"); "" when none has that name.
+  std::string flag_named(std::string_view name) const;
   // The given value or the default, checked against the declaration. Throws driftflow::Error
   // naming the flag. "auto" stands for the special value where the parameter has one.
   double number(const ParamSpec& spec) const;
@@ -58,22 +60,32 @@ std::string describe(const ParamSpec& spec);
 // Options of the tool itself, declared like the algorithm's parameters so that their checks
 // and messages are the same.
 namespace tool_params {
-inline constexpr ParamSpec threads{
-    "threads", ParamType::integer, "", 0, 1024, 0, {}, "worker threads (0 = one per core)"};
-inline constexpr ParamSpec rate{"rate",
-                                ParamType::real,
-                                "Hz",
-                                1e-6,
-                                1e9,
-                                0,
-                                {},
-                                "sample rate when there is no time column",
-                                true,
-                                0,
-                                "from the time column"};
-inline constexpr ParamSpec max_rows{
-    "max_rows", ParamType::integer, "rows", 1, 1e15, 0, {}, "read only the first N data rows", true,
-    0,          "all rows"};
+inline constexpr ParamSpec threads{.name = "threads",
+                                   .type = ParamType::integer,
+                                   .min = 0,
+                                   .max = 1024,
+                                   .default_value = 0,
+                                   .doc = "worker threads (0 = one per core)"};
+inline constexpr ParamSpec rate{.name = "rate",
+                                .type = ParamType::real,
+                                .unit = "Hz",
+                                .min = 1e-6,
+                                .max = 1e9,
+                                .default_value = 0,
+                                .doc = "sample rate when there is no time column",
+                                .has_special = true,
+                                .special_value = 0,
+                                .special_doc = "from the time column"};
+inline constexpr ParamSpec max_rows{.name = "max_rows",
+                                    .type = ParamType::integer,
+                                    .unit = "rows",
+                                    .min = 1,
+                                    .max = 1e15,
+                                    .default_value = 0,
+                                    .doc = "read only the first N data rows",
+                                    .has_special = true,
+                                    .special_value = 0,
+                                    .special_doc = "all rows"};
 }  // namespace tool_params
 
 // The C-C estimate needs floor(n_min / t_max) >= 7 points per subseries; throws

@@ -20,10 +20,10 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "analysis/svg_plot.hpp"
 #include "app_util.hpp"
 #include "commands.hpp"
 #include "engine/output_file.hpp"
-#include "report/svg_plot.hpp"
 #include "source_file/file_source.hpp"
 
 namespace driftflow::cli {

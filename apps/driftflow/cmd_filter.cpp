@@ -13,7 +13,9 @@
 #include "commands.hpp"
 #include "compensator_flags.hpp"
 #include "engine/output_file.hpp"
+#include "report/report_params.hpp"
 #include "run_progress.hpp"
+#include "sink_csv/csv_sink.hpp"
 #include "source_file/file_source.hpp"
 #include "stop_signals.hpp"
 
@@ -38,13 +40,6 @@ StageConfig config(StageKind kind, const char* type) {
   c.type = builtin_stages().find(kind, type);
   c.values = ParamValues(c.type->params);
   return c;
-}
-
-const ParamSpec& param_of(const StageConfig& c, std::string_view name) {
-  for (const ParamSpec* p : c.type->params) {
-    if (p->name == name) return *p;
-  }
-  throw std::logic_error("no parameter " + std::string(name) + " in " + c.type->name);
 }
 
 }  // namespace
@@ -136,15 +131,18 @@ int FilterCommand::run() {
   spec.sources.push_back(std::move(source));
   spec.stages = compensator_stages(options);
   StageConfig csv = config(StageKind::sink, "csv");
-  csv.values.set(param_of(csv, "path"), output_);
+  csv.values.set(csv_params::path, output_);
   spec.sinks.push_back(std::move(csv));
   StageConfig report = config(StageKind::sink, "report");
-  report.values.set(param_of(report, "path"), std::string());
-  report.values.set(param_of(report, "json"), report_);
-  report.values.set(param_of(report, "markdown"), std::string());
-  report.values.set(param_of(report, "svg"), plot_);
-  report.values.set(param_of(report, "layout"), 1.0);  // one object per column
-  report.values.set(param_of(report, "baseline"), options.method == Method::akf_psr ? 0.0 : 1.0);
+  report.values.set(report_params::path, std::string());
+  report.values.set(report_params::json, report_);
+  report.values.set(report_params::markdown, std::string());
+  report.values.set(report_params::svg, plot_);
+  report.values.set(report_params::layout, static_cast<double>(ReportLayout::columns));
+  // The AR(1) baseline beside the paper's filter; none when the AR(1) filter is the method.
+  const ReportBaseline baseline =
+      options.method == Method::akf_psr ? ReportBaseline::ar1 : ReportBaseline::none;
+  report.values.set(report_params::baseline, static_cast<double>(baseline));
   spec.sinks.push_back(std::move(report));
 
   install_stop_handlers();

@@ -1,7 +1,7 @@
 // driftflow motion: how the compensator handles motion.
 //
 // On a static recording (the default): known motion is added to its real resting noise
-// (stages/report/motion_eval.hpp), the truth is known, and each scenario gives the RMSE
+// (analysis/motion_eval.hpp), the truth is known, and each scenario gives the RMSE
 // during motion, the integrated-angle error of each turn, the rest std ratio and the recovery
 // time, beside the same for the paper's fixed filter (adaptive: none).
 //
@@ -22,13 +22,13 @@
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
 
+#include "analysis/motion_eval.hpp"
+#include "analysis/svg_plot.hpp"
 #include "app_util.hpp"
 #include "commands.hpp"
 #include "compensator_flags.hpp"
 #include "engine/output_file.hpp"
 #include "engine/table.hpp"
-#include "report/motion_eval.hpp"
-#include "report/svg_plot.hpp"
 
 namespace driftflow::cli {
 
@@ -708,7 +708,7 @@ int MotionCommand::run() {
   ar1.method = Method::ar1_kf;
   // The chosen settings in tables and plots: their rule's name.
   const std::string chosen_label =
-      chosen.method == Method::ar1_kf ? std::string("ar1-kf") : "adaptive " + chosen.adaptive.str();
+      chosen.method == Method::ar1_kf ? std::string("ar1_kf") : "adaptive " + chosen.adaptive.str();
   nlohmann::json j;
   j["file"] = file_;
   j["column"] = column_;

@@ -17,6 +17,15 @@ namespace driftflow::cli {
 
 namespace {
 
+// A parameter's doc line as `stages` and the docs print it: with what auto means, and the
+// older name it still accepts.
+std::string doc_of(const ParamSpec& p) {
+  std::string doc(p.doc);
+  if (p.has_special && p.type != ParamType::choice) doc += "; auto: " + std::string(p.special_doc);
+  if (!p.alias.empty()) doc += "; also accepted as " + std::string(p.alias);
+  return doc;
+}
+
 // The pipeline's YAML section of a kind: "sources", "stages" or "sinks".
 std::string section(StageKind k) {
   return std::string(yaml_word(k)) + "s";
@@ -85,9 +94,7 @@ std::string describe(const StageType& t) {
   } else {
     Table table({"  parameter", "accepts", "default", "unit", "meaning"});
     for (const ParamSpec* p : t.params) {
-      std::string doc(p->doc);
-      if (p->has_special && p->type != ParamType::choice)
-        doc += "; auto: " + std::string(p->special_doc);
+      const std::string doc = doc_of(*p);
       std::string accepts = range_text(*p);
       if (p->has_special) {
         if (const auto at = accepts.find(", or auto"); at != std::string::npos) accepts.resize(at);
@@ -158,9 +165,7 @@ std::string markdown(const Registry& r) {
     if (!t->params.empty()) {
       o << "| parameter | accepts | default | unit | meaning |\n|---|---|---|---|---|\n";
       for (const ParamSpec* p : t->params) {
-        std::string doc(p->doc);
-        if (p->has_special && p->type != ParamType::choice)
-          doc += "; auto: " + std::string(p->special_doc);
+        const std::string doc = doc_of(*p);
         o << "| `" << p->name << "` | " << range_text(*p) << " | " << default_text(*p) << " | "
           << p->unit << " | " << doc << " |\n";
       }

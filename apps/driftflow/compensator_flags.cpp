@@ -41,7 +41,7 @@ class FlagsSource final : public ParamSource {
 
 }  // namespace
 
-// The parameters of AKF-PSR alone; with --method ar1-kf they would be silently ignored.
+// The parameters of AKF-PSR alone; with --method ar1_kf they would be silently ignored.
 constexpr const ParamSpec* kAkfOnly[] = {
     &neighbour_params::n_max, &neighbour_params::tau,      &neighbour_params::m,
     &neighbour_params::l,     &outlier_clip_params::apply, &outlier_clip_params::k_sigma,
@@ -68,10 +68,10 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   // The cross-field rules, with the flags' names.
   if (o.method == Method::ar1_kf) {
     for (const ParamSpec* p : kAkfOnly) {
-      if (f.given(*p)) throw Error(f.flag(*p) + " applies to --method akf-psr only");
+      if (f.given(*p)) throw Error(f.flag(*p) + " applies to --method akf_psr only");
     }
     for (const ParamField<AkfParams>& p : akf_fields) {
-      if (f.given(*p.spec)) throw Error(f.flag(*p.spec) + " applies to --method akf-psr only");
+      if (f.given(*p.spec)) throw Error(f.flag(*p.spec) + " applies to --method akf_psr only");
     }
   }
   // A t_max given that cannot work is refused; without one, the default is lowered to what
@@ -79,15 +79,17 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) && f.given(cc_params::t_max)) {
     check_cc_fits(o.n_min, o.t_max);
   }
-  if (o.n_max != 0 && o.n_max < o.n_min) {
-    throw Error("--n-max " + std::to_string(o.n_max) + " must be at least --n-min " +
-                std::to_string(o.n_min));
+  // The rules between options are written once, in validate(); its messages begin with the
+  // option ("l = 3 must be ..."), said here as the flag ("--l 3 must be ...").
+  try {
+    validate(o);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    const std::size_t eq = what.find(" = ");
+    const std::string flag = eq == std::string::npos ? "" : f.flag_named(what.substr(0, eq));
+    if (!flag.empty()) throw Error(flag + " " + what.substr(eq + 3));
+    throw;
   }
-  if (o.l != 0 && o.m != 0 && o.l <= o.m + 1) {
-    throw Error("--l " + std::to_string(o.l) + " must be greater than m + 1 = " +
-                std::to_string(o.m + 1) + " (the paper's condition on the neighbours)");
-  }
-  validate(o);
   return o;
 }
 

@@ -5,8 +5,12 @@
 namespace {
 
 // Each parameter is declared once; YAML validation and `driftflow stages` read it from here.
-constexpr driftflow::ParamSpec scale{"scale", driftflow::ParamType::real,   "", 0, 1e6, 1,
-                                     {},      "multiplies the bias removed"};
+constexpr driftflow::ParamSpec scale{.name = "scale",
+                                     .type = driftflow::ParamType::real,
+                                     .min = 0,
+                                     .max = 1e6,
+                                     .default_value = 1,
+                                     .doc = "multiplies the bias removed"};
 constexpr const driftflow::ParamSpec* params[] = {&scale};
 
 class Bias final : public driftflow::LaneStage {

@@ -64,14 +64,11 @@ bool lets_motion_through(const RuleName& rule);
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};
 inline constexpr ParamSpec transition{
-    "transition",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    transition_choices,
-    "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
+    .name = "transition",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = transition_choices,
+    .doc = "transition matrix: paper (eq. 21 as pseudo-inverse) or local_linear (ridge fit)"};
 inline constexpr ParamSpec adaptive{
     .name = "adaptive",
     .type = ParamType::text,
@@ -81,82 +78,90 @@ inline constexpr ParamSpec adaptive{
         "rest, lets fast motion through), none (fixed Q, R: the paper), sage_husa (adapt R), "
         "or a rule a plugin registered",
     .default_string = "rest_level"};
-inline constexpr ParamSpec q{"q",
-                             ParamType::real,
-                             "normalised^2",
-                             0,
-                             1e6,
-                             0,
-                             {},
-                             "process noise variance, Q = q I (eq. 23)",
-                             true,
-                             -1,
-                             "AR(1) residual variance of the normalised prior"};
-inline constexpr ParamSpec r{"r",
-                             ParamType::real,
-                             "normalised^2",
-                             1e-300,
-                             1e6,
-                             0,
-                             {},
-                             "measurement noise variance, R = r I (eq. 24)",
-                             true,
-                             -1,
-                             "variance of the normalised prior"};
-inline constexpr ParamSpec p0{"p0",
-                              ParamType::real,
-                              "normalised^2",
-                              0,
-                              1e6,
-                              0,
-                              {},
-                              "initial state covariance, P_0 = p0 I",
-                              true,
-                              -1,
-                              "r"};
-inline constexpr ParamSpec ridge{
-    "ridge", ParamType::real,
-    "",      0,
-    1,       1e-6,
-    {},      "local_linear: ridge lambda as a fraction of trace(D D^T)"};
-inline constexpr ParamSpec b{"b",     ParamType::real,
-                             "",      0.5,
-                             0.99999, 0.97,
-                             {},      "sage_husa: fading factor, d_k = (1-b) / (1-b^(k+1))"};
+inline constexpr ParamSpec q{.name = "q",
+                             .type = ParamType::real,
+                             .unit = "normalised^2",
+                             .min = 0,
+                             .max = 1e6,
+                             .default_value = 0,
+                             .doc = "process noise variance, Q = q I (eq. 23)",
+                             .has_special = true,
+                             .special_value = -1,
+                             .special_doc = "AR(1) residual variance of the normalised prior"};
+inline constexpr ParamSpec r{.name = "r",
+                             .type = ParamType::real,
+                             .unit = "normalised^2",
+                             .min = 1e-300,
+                             .max = 1e6,
+                             .default_value = 0,
+                             .doc = "measurement noise variance, R = r I (eq. 24)",
+                             .has_special = true,
+                             .special_value = -1,
+                             .special_doc = "variance of the normalised prior"};
+inline constexpr ParamSpec p0{.name = "p0",
+                              .type = ParamType::real,
+                              .unit = "normalised^2",
+                              .min = 0,
+                              .max = 1e6,
+                              .default_value = 0,
+                              .doc = "initial state covariance, P_0 = p0 I",
+                              .has_special = true,
+                              .special_value = -1,
+                              .special_doc = "r"};
+inline constexpr ParamSpec ridge{.name = "ridge",
+                                 .type = ParamType::real,
+                                 .min = 0,
+                                 .max = 1,
+                                 .default_value = 1e-6,
+                                 .doc = "local_linear: ridge lambda as a fraction of trace(D D^T)"};
+// The paper's b (Sage-Husa's forgetting factor); "b" is still accepted.
+inline constexpr ParamSpec fading_factor{
+    .name = "fading_factor",
+    .type = ParamType::real,
+    .min = 0.5,
+    .max = 0.99999,
+    .default_value = 0.97,
+    .doc = "sage_husa: fading factor b, d_k = (1-b) / (1-b^(k+1))",
+    .alias = "b"};
 inline constexpr ParamSpec r_bound{
-    "r_bound", ParamType::real,
-    "",        1,
-    1e6,       10,
-    {},        "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
+    .name = "r_bound",
+    .type = ParamType::real,
+    .min = 1,
+    .max = 1e6,
+    .default_value = 10,
+    .doc = "sage_husa: the eigenvalues of R stay within [r / r_bound, r * r_bound]"};
 inline constexpr ParamSpec motion_gate{
-    "motion_gate",
-    ParamType::real,
-    "chi2 (1 dof)",
-    1,
-    1e6,
-    16,
-    {},
-    "motion: a squared innovation or offset from rest, in variances, above this is motion"};
+    .name = "motion_gate",
+    .type = ParamType::real,
+    .unit = "chi2 (1 dof)",
+    .min = 1,
+    .max = 1e6,
+    .default_value = 16,
+    .doc = "motion: a squared innovation or offset from rest, in variances, above this is motion"};
 inline constexpr ParamSpec rest_hold{
-    "rest_hold", ParamType::integer,
-    "samples",   1,
-    1e6,         10,
-    {},          "motion: samples in a row at the rest level before compensation resumes"};
+    .name = "rest_hold",
+    .type = ParamType::integer,
+    .unit = "samples",
+    .min = 1,
+    .max = 1e6,
+    .default_value = 10,
+    .doc = "motion: samples in a row at the rest level before compensation resumes"};
 inline constexpr ParamSpec min_rate{
-    "min_rate",
-    ParamType::real,
-    "lane units",
-    0,
-    1e12,
-    0,
-    {},
-    "rest_level: a persistent rate of at least this is rotation and kept (at the default, "
-    "found in about 90 samples); slower change at rest is bias drift and removed",
-    true,
-    0,
-    "half the prior's long-run std, sigma sqrt((1 + phi) / (1 - phi))"};
+    .name = "min_rate",
+    .type = ParamType::real,
+    .unit = "lane units",
+    .min = 0,
+    .max = 1e12,
+    .default_value = 0,
+    .doc =
+        "rest_level: a persistent rate of at least this is rotation and kept (at the default, "
+        "found in about 90 samples); slower change at rest is bias drift and removed",
+    .has_special = true,
+    .special_value = 0,
+    .special_doc = "half the prior's long-run std, sigma sqrt((1 + phi) / (1 - phi))"};
 inline constexpr const ParamSpec* all[] = {
-    &transition, &adaptive, &q, &r, &p0, &ridge, &b, &r_bound, &motion_gate, &rest_hold, &min_rate};
+    &transition,    &adaptive, &q,           &r,         &p0,      &ridge,
+    &fading_factor, &r_bound,  &motion_gate, &rest_hold, &min_rate};
 }  // namespace akf_params
 
 // The akf stage's parameters as fields, each declared once, with its default from its
@@ -170,7 +175,7 @@ struct AkfParams {
   double r = param_default<double>(akf_params::r);    // negative = default
   double p0 = param_default<double>(akf_params::p0);  // negative = r
   double ridge = param_default<double>(akf_params::ridge);
-  double b = param_default<double>(akf_params::b);
+  double fading_factor = param_default<double>(akf_params::fading_factor);
   double r_bound = param_default<double>(akf_params::r_bound);
   double motion_gate = param_default<double>(akf_params::motion_gate);
   int rest_hold = param_default<int>(akf_params::rest_hold);
@@ -186,7 +191,7 @@ inline constexpr ParamField<AkfParams> akf_fields[] = {
     param_field<akf_params::r, &AkfParams::r>(),
     param_field<akf_params::p0, &AkfParams::p0>(),
     param_field<akf_params::ridge, &AkfParams::ridge>(),
-    param_field<akf_params::b, &AkfParams::b>(),
+    param_field<akf_params::fading_factor, &AkfParams::fading_factor>(),
     param_field<akf_params::r_bound, &AkfParams::r_bound>(),
     param_field<akf_params::motion_gate, &AkfParams::motion_gate>(),
     param_field<akf_params::rest_hold, &AkfParams::rest_hold>(),

@@ -31,32 +31,32 @@ namespace cc_params {
 inline constexpr std::string_view tau_rule_choices[] = {"ds_bar_min", "s_bar_zero"};
 inline constexpr std::string_view m_rule_choices[] = {"round", "floor"};
 inline constexpr ParamSpec t_max{
-    "t_max",   ParamType::integer,
-    "samples", 2,
-    100000,    200,
-    {},        "largest lag t of the C-C statistics S(m, r, t) (eqs. 13-17)"};
+    .name = "t_max",
+    .type = ParamType::integer,
+    .unit = "samples",
+    .min = 2,
+    .max = 100000,
+    .default_value = 200,
+    .doc = "largest lag t of the C-C statistics S(m, r, t) (eqs. 13-17)"};
 inline constexpr ParamSpec tau_rule{
-    "tau_rule",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    tau_rule_choices,
-    "rule for tau: first local minimum of dS_bar, or first zero crossing of S_bar"};
-inline constexpr ParamSpec m_rule{"m_rule",
-                                  ParamType::choice,
-                                  "",
-                                  0,
-                                  0,
-                                  0,
-                                  m_rule_choices,
-                                  "m = round(tau_w / tau) + 1 (halves up), or floor(...) + 1"};
+    .name = "tau_rule",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = tau_rule_choices,
+    .doc = "rule for tau: first local minimum of dS_bar, or first zero crossing of S_bar"};
+inline constexpr ParamSpec m_rule{
+    .name = "m_rule",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = m_rule_choices,
+    .doc = "m = round(tau_w / tau) + 1 (halves up), or floor(...) + 1"};
 inline constexpr ParamSpec m_max{
-    "m_max", ParamType::integer,
-    "",      2,
-    5,       5,
-    {},      "largest embedding dimension m (the paper's 2 <= m <= 5, eq. 12)"};
+    .name = "m_max",
+    .type = ParamType::integer,
+    .min = 2,
+    .max = 5,
+    .default_value = 5,
+    .doc = "largest embedding dimension m (the paper's 2 <= m <= 5, eq. 12)"};
 inline constexpr const ParamSpec* all[] = {&t_max, &tau_rule, &m_rule, &m_max};
 }  // namespace cc_params
 

@@ -37,24 +37,22 @@ namespace driftflow {
 enum class Method { akf_psr, ar1_kf };
 
 namespace compensator_params {
-inline constexpr std::string_view method_choices[] = {"akf-psr", "ar1-kf"};
-inline constexpr ParamSpec method{"method",
-                                  ParamType::choice,
-                                  "",
-                                  0,
-                                  0,
-                                  0,
-                                  method_choices,
-                                  "akf-psr (the paper's method) or ar1-kf (its AR(1) baseline)"};
-inline constexpr ParamSpec n_min{
-    "n_min",
-    ParamType::integer,
-    "samples",
-    500,
-    1e8,
-    5000,
-    {},
-    "prior samples per lane before compensation starts (>= 7 t_max when tau or m is estimated)"};
+inline constexpr std::string_view method_choices[] = {"akf_psr", "ar1_kf"};
+inline constexpr ParamSpec method{
+    .name = "method",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = method_choices,
+    .doc = "akf_psr (the paper's method) or ar1_kf (its AR(1) baseline, the stage ar1_kf)"};
+inline constexpr ParamSpec n_min{.name = "n_min",
+                                 .type = ParamType::integer,
+                                 .unit = "samples",
+                                 .min = 500,
+                                 .max = 1e8,
+                                 .default_value = 5000,
+                                 .doc =
+                                     "prior samples per lane before compensation starts (>= 7 "
+                                     "t_max when tau or m is estimated)"};
 inline constexpr const ParamSpec* all[] = {&method, &n_min};
 }  // namespace compensator_params
 
@@ -104,8 +102,8 @@ class Compensator {
   std::uint64_t nonfinite() const { return nonfinite_; }
   const CompensatorOptions& options() const { return options_; }
 
-  // The model in use; valid when ready(). For ar1-kf, tau, m and l are 0 and q, r are the AR(1)
-  // filter's, in input units squared; for akf-psr q and r are in normalised units squared.
+  // The model in use; valid when ready(). For ar1_kf, tau, m and l are 0 and q, r are the AR(1)
+  // filter's, in input units squared; for akf_psr q and r are in normalised units squared.
   int tau() const;
   int m() const;
   int l() const;

@@ -97,19 +97,19 @@ typedef struct driftflow_options {
   double motion_gate; /* adaptive motion: normalised innovation squared that is motion */
   int rest_hold;      /* adaptive motion: samples within the gate before compensating again */
   /* Since 0.2.0 (a program built against 0.1.0's smaller struct gets their defaults): */
-  double p0;       /* initial state covariance; < 0: r */
-  double k_sigma;  /* the prior's outlier clip, in standard deviations */
-  int t_max;       /* largest lag of the C-C statistics; n_min / t_max >= 7 when estimating */
-  int tau_rule;    /* driftflow_tau_rule */
-  int m_rule;      /* driftflow_m_rule */
-  int m_max;       /* largest dimension the C-C estimate may choose */
-  int theiler;     /* neighbours closer in time than this are left out */
-  int search;      /* driftflow_search */
-  double ridge;    /* local_linear: ridge factor of the transition fit */
-  double b;        /* sage_husa: forgetting factor */
-  double r_bound;  /* sage_husa: R stays within [r / r_bound, r * r_bound] */
-  double min_rate; /* rest_level: a persistent rate of at least this (input units) is rotation;
-                      0: half the prior's long-run std */
+  double p0;            /* initial state covariance; < 0: r */
+  double k_sigma;       /* the prior's outlier clip, in standard deviations */
+  int t_max;            /* largest lag of the C-C statistics; n_min / t_max >= 7 when estimating */
+  int tau_rule;         /* driftflow_tau_rule */
+  int m_rule;           /* driftflow_m_rule */
+  int m_max;            /* largest dimension the C-C estimate may choose */
+  int theiler;          /* neighbours closer in time than this are left out */
+  int search;           /* driftflow_search */
+  double ridge;         /* local_linear: ridge factor of the transition fit */
+  double fading_factor; /* sage_husa: the fading factor b (paper eq. 26) */
+  double r_bound;       /* sage_husa: R stays within [r / r_bound, r * r_bound] */
+  double min_rate;      /* rest_level: a persistent rate of at least this (input units) is rotation;
+                           0: half the prior's long-run std */
 } driftflow_options;
 
 /* What the compensator chose on its prior window. */

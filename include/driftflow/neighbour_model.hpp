@@ -50,39 +50,58 @@ enum class NeighbourSearch { kdtree, nanoflann, brute_force };
 
 namespace neighbour_params {
 inline constexpr std::string_view search_choices[] = {"kdtree", "nanoflann", "brute_force"};
-inline constexpr ParamSpec tau{
-    "tau", ParamType::integer, "samples", 1, 10000, 0, {}, "phase-space lag", true,
-    0,     "from cc_estimate"};
-inline constexpr ParamSpec m{
-    "m", ParamType::integer, "", 2, 5, 0, {}, "embedding dimension (eq. 12)", true,
-    0,   "from cc_estimate"};
+inline constexpr ParamSpec tau{.name = "tau",
+                               .type = ParamType::integer,
+                               .unit = "samples",
+                               .min = 1,
+                               .max = 10000,
+                               .default_value = 0,
+                               .doc = "phase-space lag",
+                               .has_special = true,
+                               .special_value = 0,
+                               .special_doc = "from cc_estimate"};
+inline constexpr ParamSpec m{.name = "m",
+                             .type = ParamType::integer,
+                             .min = 2,
+                             .max = 5,
+                             .default_value = 0,
+                             .doc = "embedding dimension (eq. 12)",
+                             .has_special = true,
+                             .special_value = 0,
+                             .special_doc = "from cc_estimate"};
 inline constexpr ParamSpec n_max{
-    "n_max",   ParamType::integer,
-    "samples", 500,
-    1e8,       0,
-    {},        "values kept in the phase-space store; the oldest leave first (>= n_min)",
-    true,      0,
-    "n_min"};
-inline constexpr ParamSpec l{
-    "l",     ParamType::integer,
-    "",      3,
-    1000,    0,
-    {},      "nearest neighbours of X_k used for the transition (l > m + 1)",
-    true,    0,
-    "2m + 2"};
-inline constexpr ParamSpec theiler{"theiler", ParamType::integer,
-                                   "samples", 0,
-                                   1e6,       0,
-                                   {},        "exclude library points P_i with k - i <= theiler"};
+    .name = "n_max",
+    .type = ParamType::integer,
+    .unit = "samples",
+    .min = 500,
+    .max = 1e8,
+    .default_value = 0,
+    .doc = "values kept in the phase-space store; the oldest leave first (>= n_min)",
+    .has_special = true,
+    .special_value = 0,
+    .special_doc = "n_min"};
+inline constexpr ParamSpec l{.name = "l",
+                             .type = ParamType::integer,
+                             .min = 3,
+                             .max = 1000,
+                             .default_value = 0,
+                             .doc = "nearest neighbours of X_k used for the transition (l > m + 1)",
+                             .has_special = true,
+                             .special_value = 0,
+                             .special_doc = "2m + 2"};
+inline constexpr ParamSpec theiler{.name = "theiler",
+                                   .type = ParamType::integer,
+                                   .unit = "samples",
+                                   .min = 0,
+                                   .max = 1e6,
+                                   .default_value = 0,
+                                   .doc = "exclude library points P_i with k - i <= theiler"};
 inline constexpr ParamSpec search{
-    "search",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    search_choices,
-    "neighbour search: incremental KD-tree (ours or nanoflann's) or a scan of every point"};
+    .name = "search",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = search_choices,
+    .doc = "neighbour search: incremental KD-tree (ours or nanoflann's) or a scan of every point"};
 inline constexpr const ParamSpec* all[] = {&tau, &m, &n_max, &l, &theiler, &search};
 }  // namespace neighbour_params
 
@@ -149,6 +168,11 @@ extern template class NeighbourModel<2>;
 extern template class NeighbourModel<3>;
 extern template class NeighbourModel<4>;
 extern template class NeighbourModel<5>;
+
+// The paper's condition on the neighbours used per step: l > m + 1, so that the local
+// transition fit is determined (eq. 20). Throws driftflow::Error naming both. The one place
+// the rule is written; check_phase_space and the neighbours stage's YAML check call it.
+void check_neighbour_count(int m, int l);
 
 // The paper's conditions on a phase space of dimension m and lag tau over a window of `prior`
 // values: m in 2..5, tau >= 1, l > m + 1, and at least l library points (phase points with a

@@ -20,19 +20,20 @@ enum class ClipApply { prior, stream };
 namespace outlier_clip_params {
 inline constexpr std::string_view apply_choices[] = {"prior", "stream"};
 inline constexpr ParamSpec k_sigma{
-    "k_sigma", ParamType::real,
-    "sigma",   0.5,
-    1000,      3,
-    {},        "half-width of the clip band in prior standard deviations (eq. 6)"};
+    .name = "k_sigma",
+    .type = ParamType::real,
+    .unit = "sigma",
+    .min = 0.5,
+    .max = 1000,
+    .default_value = 3,
+    .doc = "half-width of the clip band in prior standard deviations (eq. 6)"};
 inline constexpr ParamSpec apply{
-    "apply",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    apply_choices,
-    "prior: clip the prior window only; stream: also clip later samples (paper reproduction)"};
+    .name = "apply",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = apply_choices,
+    .doc =
+        "prior: clip the prior window only; stream: also clip later samples (paper reproduction)"};
 inline constexpr const ParamSpec* all[] = {&k_sigma, &apply};
 }  // namespace outlier_clip_params
 

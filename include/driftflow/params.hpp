@@ -40,6 +40,8 @@ struct ParamSpec {
   std::string_view default_string = {};
   // The value must be given (no default).
   bool required = false;
+  // An older name, still accepted in YAML and on the command line ("" when none).
+  std::string_view alias = {};
 };
 
 // The default of an integer or real parameter as the option structs store it.
@@ -60,7 +62,7 @@ constexpr std::string_view choice_name(const ParamSpec& p, Enum e) {
   return p.choices[static_cast<std::size_t>(e)];
 }
 
-// Index of `text` among the choices of `p`, or -1.
+// Index of `text` among the choices of `p` (with - and _ alike), or -1.
 int choice_index(const ParamSpec& p, std::string_view text);
 
 // The default as text ("5000", "auto", "paper"), for help texts and docs.

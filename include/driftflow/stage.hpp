@@ -23,20 +23,13 @@
 #include <functional>
 #include <map>
 #include <memory>
-#include <optional>
 #include <span>
 #include <string>
 #include <vector>
 
-#include <driftflow/cc_estimate.hpp>
-#include <driftflow/neighbour_model.hpp>
-#include <driftflow/normaliser.hpp>
-#include <driftflow/outlier_clip.hpp>
+#include <driftflow/attachments.hpp>
 
 namespace driftflow {
-
-class AkfPsr;
-class Ar1Kalman;
 
 // One sample of a lane on its way through the stages.
 struct Sample {
@@ -51,8 +44,12 @@ struct Sample {
   std::uint8_t flags = 0;
 };
 
-// What the stages of one lane learn on its prior window. Filled along the chain by fit().
-struct LaneModel {
+// What the stages of one lane learn on its prior window. Filled along the chain by fit(). What a
+// stage publishes for later stages and the report is attached by type (attachments.hpp): the
+// built-in stages attach OutlierClip, Normaliser, CcResult, PhaseSpace, AnyNeighbourModel
+// (built by neighbours, taken by akf), and lend their AkfPsr or Ar1Kalman; a plugin attaches
+// its own types the same way.
+struct LaneModel : Attachments {
   std::string lane;  // "<device>.<column>"
   std::uint64_t n_min = 0;
   // The prior window in the units of the stage being fitted; each fit() may transform it in
@@ -61,16 +58,6 @@ struct LaneModel {
   // Maps a working value after the last stage back to input units. A stage that changes units
   // (the normaliser) composes its inverse onto it.
   std::function<double(double)> to_input = [](double v) { return v; };
-  // Published by the built-in stages for later stages and the report; empty when no stage set
-  // them.
-  std::optional<OutlierClip> clip;
-  std::optional<Normaliser> normaliser;
-  std::optional<CcResult> cc;
-  int tau = 0, m = 0;            // the phase space: from cc_estimate, or given to neighbours
-  AnyNeighbourModel neighbours;  // built by the neighbours stage on the prior, taken by akf
-  int l = 0;                     // neighbours used per step
-  const AkfPsr* akf = nullptr;   // the filter in use, for reading its noise levels
-  const Ar1Kalman* ar1 = nullptr;
   // Figures for the report (name -> value), e.g. "q", "r", "tau_w".
   std::map<std::string, double> figures;
   std::vector<std::string> warnings;

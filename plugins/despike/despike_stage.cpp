@@ -20,20 +20,22 @@ namespace despike {
 namespace params {
 using driftflow::ParamSpec;
 using driftflow::ParamType;
-inline constexpr ParamSpec window{
-    "window",  ParamType::integer,
-    "samples", 3,
-    255,       7,
-    {},        "samples in the median window, the current one included"};
-inline constexpr ParamSpec threshold{
-    "threshold",
-    ParamType::real,
-    "sigma",
-    1,
-    1000,
-    6,
-    {},
-    "a sample further than this many noise sigmas (MAD of the prior) from the median is a spike"};
+inline constexpr ParamSpec window{.name = "window",
+                                  .type = ParamType::integer,
+                                  .unit = "samples",
+                                  .min = 3,
+                                  .max = 255,
+                                  .default_value = 7,
+                                  .doc = "samples in the median window, the current one included"};
+inline constexpr ParamSpec threshold{.name = "threshold",
+                                     .type = ParamType::real,
+                                     .unit = "sigma",
+                                     .min = 1,
+                                     .max = 1000,
+                                     .default_value = 6,
+                                     .doc =
+                                         "a sample further than this many noise sigmas (MAD of the "
+                                         "prior) from the median is a spike"};
 inline constexpr const ParamSpec* all[] = {&window, &threshold};
 }  // namespace params
 

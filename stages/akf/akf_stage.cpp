@@ -7,19 +7,24 @@
 
 #include <driftflow/adaptive_rule.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/normaliser.hpp>
+#include <driftflow/outlier_clip.hpp>
+#include <driftflow/phase_space.hpp>
 
 #include "engine/builtin.hpp"
 
 namespace driftflow {
 
 void AkfStage::fit(LaneModel& model) {
-  if (model.neighbours.index() == 0) {
+  std::optional<AnyNeighbourModel> index = model.take<AnyNeighbourModel>();
+  const PhaseSpace* space = model.find<PhaseSpace>();
+  if (!index || index->index() == 0 || space == nullptr) {
     throw Error("no neighbour model: the akf stage needs a neighbours stage before it");
   }
   AkfPsrOptions a;
-  a.tau = model.tau;
-  a.m = model.m;
-  a.l = model.l;
+  a.tau = space->tau;
+  a.m = space->m;
+  a.l = space->l;
   std::visit(
       [&](const auto& nm) {
         if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
@@ -28,23 +33,23 @@ void AkfStage::fit(LaneModel& model) {
           a.search = nm.search();
         }
       },
-      model.neighbours);
+      *index);
   static_cast<AkfParams&>(a) = options_;
   // min_rate is given in the lane's units: the filter works on normalised values.
-  a.min_rate = options_.min_rate / (model.normaliser ? model.normaliser->scale() : 1.0);
+  const Normaliser* norm = model.find<Normaliser>();
+  a.min_rate = options_.min_rate / (norm ? norm->scale() : 1.0);
   a.rule_values = options_.values;
   // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
-  if (lets_motion_through(a.adaptive) && model.clip &&
-      model.clip->apply_to() == ClipApply::stream) {
+  const OutlierClip* clip = model.find<OutlierClip>();
+  if (lets_motion_through(a.adaptive) && clip && clip->apply_to() == ClipApply::stream) {
     throw Error(
         "adaptive: " + a.adaptive.str() +
         " lets motion through, but outlier_clip with apply: stream caps every "
         "sample at k_sigma of the resting prior; use apply: prior (or adaptive: none for the "
         "paper's experiment)");
   }
-  akf_.emplace(model.prior, a, std::move(model.neighbours));
-  model.neighbours = std::monostate{};
-  model.akf = &*akf_;
+  akf_.emplace(model.prior, a, std::move(*index));
+  model.lend(*akf_);
   model.figures["q"] = akf_->q();
   model.figures["r"] = akf_->r();
 }

@@ -24,7 +24,10 @@ namespace {
 class SageHusa final : public AdaptiveRule {
  public:
   explicit SageHusa(const AkfPsrOptions& o)
-      : b_(o.b), b_pow_(o.b), r_lo_(o.r / o.r_bound), r_hi_(o.r * o.r_bound) {}
+      : b_(o.fading_factor),
+        b_pow_(o.fading_factor),
+        r_lo_(o.r / o.r_bound),
+        r_hi_(o.r * o.r_bound) {}
 
   void adapt(MatrixRef R, ConstVectorRef nu, ConstMatrixRef P_pred) override {
     b_pow_ *= b_;
@@ -236,7 +239,8 @@ std::deque<RuleType> builtin_rules() {
   t.push_back(builtin("none", "fixed Q and R: the paper's filter", false, true,
                       [](const RuleContext&) { return std::make_unique<AdaptiveRule>(); }));
   t.push_back(builtin(
-      "sage_husa", "a fading-memory estimate of R from the innovations (b, r_bound)", false, true,
+      "sage_husa", "a fading-memory estimate of R from the innovations (fading_factor, r_bound)",
+      false, true,
       [](const RuleContext& c) -> Made { return std::make_unique<SageHusa>(c.options); }));
   t.push_back(builtin("motion",
                       "the paper's filter at rest; a sample the rest model cannot explain "

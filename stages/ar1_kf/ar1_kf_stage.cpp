@@ -8,7 +8,7 @@ namespace driftflow {
 
 void Ar1KfStage::fit(LaneModel& model) {
   kf_.emplace(Ar1Kalman::from_prior(model.prior));
-  model.ar1 = &*kf_;
+  model.lend(*kf_);
   model.figures["ar1_phi"] = kf_->fit().phi;
   model.figures["q"] = kf_->q();
   model.figures["r"] = kf_->r();

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <driftflow/error.hpp>
+#include <driftflow/phase_space.hpp>
 
 #include "engine/builtin.hpp"
 #include "engine/table.hpp"
@@ -30,12 +31,11 @@ void CcEstimateStage::fit(LaneModel& model) {
   }
   model.figures["t_max"] = o.t_max;
   CcResult r = CcEstimate(o)(model.prior);
-  model.tau = r.tau;
-  model.m = r.m;
+  model.put(PhaseSpace{.tau = r.tau, .m = r.m, .l = 0});
   model.figures["tau_w"] = r.tau_w;
   model.figures["m_unclamped"] = r.m_unclamped;
   for (const std::string& w : r.warnings) model.warnings.push_back("cc_estimate: " + w);
-  model.cc = std::move(r);
+  model.put(std::move(r));
 }
 
 void builtin::register_cc_estimate(Registry& r) {

@@ -5,6 +5,7 @@
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/phase_space.hpp>
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
@@ -32,10 +33,7 @@ void validate(const CompensatorOptions& o) {
     throw Error("n_max = " + std::to_string(o.n_max) +
                 " must be at least n_min = " + std::to_string(o.n_min));
   }
-  if (o.l != 0 && o.m != 0 && o.l <= o.m + 1) {
-    throw Error("l = " + std::to_string(o.l) + " must be greater than m + 1 = " +
-                std::to_string(o.m + 1) + " (the paper's condition on the neighbours)");
-  }
+  if (o.l != 0 && o.m != 0) check_neighbour_count(o.m, o.l);
   if (o.m != 0 && o.m > o.m_max) {
     throw Error("m = " + std::to_string(o.m) + " is above m_max = " + std::to_string(o.m_max));
   }
@@ -134,14 +132,21 @@ const LaneModel* Compensator::model() const {
   return chain_->model();
 }
 
+// The phase space in use: only a chain with the paper's filter has one.
+static PhaseSpace space_of(const LaneModel* model) {
+  if (model == nullptr || !model->has<AkfPsr>()) return {};
+  const PhaseSpace* s = model->find<PhaseSpace>();
+  return s ? *s : PhaseSpace{};
+}
+
 int Compensator::tau() const {
-  return model() && model()->akf ? model()->tau : 0;
+  return space_of(model()).tau;
 }
 int Compensator::m() const {
-  return model() && model()->akf ? model()->m : 0;
+  return space_of(model()).m;
 }
 int Compensator::l() const {
-  return model() && model()->akf ? model()->l : 0;
+  return space_of(model()).l;
 }
 double Compensator::q() const {
   if (const AkfPsr* a = akf()) return a->q();
@@ -154,19 +159,19 @@ double Compensator::r() const {
   return std::numeric_limits<double>::quiet_NaN();
 }
 const CcResult* Compensator::cc() const {
-  return model() && model()->cc ? &*model()->cc : nullptr;
+  return model() ? model()->find<CcResult>() : nullptr;
 }
 const OutlierClip* Compensator::clip() const {
-  return model() && model()->clip ? &*model()->clip : nullptr;
+  return model() ? model()->find<OutlierClip>() : nullptr;
 }
 const Normaliser* Compensator::normaliser() const {
-  return model() && model()->normaliser ? &*model()->normaliser : nullptr;
+  return model() ? model()->find<Normaliser>() : nullptr;
 }
 const AkfPsr* Compensator::akf() const {
-  return model() ? model()->akf : nullptr;
+  return model() ? model()->find<AkfPsr>() : nullptr;
 }
 const Ar1Kalman* Compensator::ar1() const {
-  return model() ? model()->ar1 : nullptr;
+  return model() ? model()->find<Ar1Kalman>() : nullptr;
 }
 
 }  // namespace driftflow

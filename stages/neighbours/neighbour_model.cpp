@@ -297,15 +297,19 @@ template class NeighbourModel<3>;
 template class NeighbourModel<4>;
 template class NeighbourModel<5>;
 
+void check_neighbour_count(int m, int l) {
+  if (l <= m + 1) {
+    throw Error("l = " + std::to_string(l) + " must be greater than m + 1 = " +
+                std::to_string(m + 1) + " (the paper's condition on the neighbours)");
+  }
+}
+
 void check_phase_space(int m, int tau, int l, int theiler, std::size_t prior) {
   if (m < 2 || m > 5) {
     throw Error("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
   }
   if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
-  if (l <= m + 1) {
-    throw Error("l = " + std::to_string(l) + " must be greater than m + 1 = " +
-                std::to_string(m + 1) + " (the paper's condition on the neighbours)");
-  }
+  check_neighbour_count(m, l);
   check_param(neighbour_params::l, l);
   check_param(neighbour_params::theiler, theiler);
   const long long span = static_cast<long long>(m - 1) * tau;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <variant>
 
+#include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/phase_space.hpp>
 
 #include "engine/builtin.hpp"
 
@@ -11,7 +13,8 @@ namespace driftflow {
 
 void NeighboursStage::fit(LaneModel& model) {
   const NeighboursOptions& o = options_;
-  const int tau = o.tau != 0 ? o.tau : model.tau;
+  const PhaseSpace* estimated = model.find<PhaseSpace>();
+  const int tau = o.tau != 0 ? o.tau : estimated ? estimated->tau : 0;
   if (tau == 0) {
     throw Error(
         "tau is auto, but no stage before this one estimated it: put cc_estimate "
@@ -20,11 +23,10 @@ void NeighboursStage::fit(LaneModel& model) {
   int m = o.m;
   if (m == 0) {
     // With a given tau the dimension follows the delay window: m = tau_w / tau + 1 (eq. 12).
-    if (model.cc) {
-      m = tau == model.cc->tau ? model.cc->m
-                               : CcEstimate(model.cc->options).dimension(model.cc->tau_w, tau);
-    } else {
-      m = model.m;
+    if (const CcResult* cc = model.find<CcResult>()) {
+      m = tau == cc->tau ? cc->m : CcEstimate(cc->options).dimension(cc->tau_w, tau);
+    } else if (estimated) {
+      m = estimated->m;
     }
   }
   if (m == 0) {
@@ -40,17 +42,15 @@ void NeighboursStage::fit(LaneModel& model) {
   }
   const int l = o.l != 0 ? o.l : 2 * m + 2;
   check_phase_space(m, tau, l, o.theiler, prior);
-  model.neighbours = make_neighbour_model(m, tau, n_max, o.theiler, o.search);
+  AnyNeighbourModel& index = model.put(make_neighbour_model(m, tau, n_max, o.theiler, o.search));
   std::visit(
       [&](auto& nm) {
         if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
           for (double v : model.prior) nm.push(v);
         }
       },
-      model.neighbours);
-  model.tau = tau;
-  model.m = m;
-  model.l = l;
+      index);
+  model.put(PhaseSpace{.tau = tau, .m = m, .l = l});
   model.figures["tau"] = tau;
   model.figures["m"] = m;
   model.figures["l"] = l;
@@ -82,10 +82,7 @@ void builtin::register_neighbours(Registry& r) {
                   std::to_string(c.n_min) + ")");
     }
     const int m = v.integer(neighbour_params::m), l = v.integer(neighbour_params::l);
-    if (m != 0 && l != 0 && l <= m + 1) {
-      throw Error("l = " + std::to_string(l) + " must be greater than m + 1 = " +
-                  std::to_string(m + 1) + " (the paper's condition on the neighbours)");
-    }
+    if (m != 0 && l != 0) check_neighbour_count(m, l);
   };
   t.make_lane = [](const ParamValues& v) {
     NeighboursOptions o;

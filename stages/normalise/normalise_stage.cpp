@@ -7,7 +7,7 @@ namespace driftflow {
 void NormaliseStage::fit(LaneModel& model) {
   norm_.emplace(Normaliser::fit(model.prior));
   for (double& v : model.prior) v = norm_->forward(v);
-  model.normaliser = norm_;
+  model.put(*norm_);
   const Normaliser n = *norm_;
   model.to_input = [prev = std::move(model.to_input), n](double y) { return prev(n.inverse(y)); };
 }

@@ -7,7 +7,7 @@ namespace driftflow {
 void OutlierClipStage::fit(LaneModel& model) {
   clip_.emplace(OutlierClip::fit(model.prior, options_));
   model.figures["clipped"] = static_cast<double>(clip_->clamp_prior(model.prior));
-  model.clip = clip_;
+  model.put(*clip_);
 }
 
 void OutlierClipStage::process(std::span<Sample> samples, std::uint64_t) {

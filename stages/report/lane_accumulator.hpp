@@ -18,7 +18,7 @@
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/pipeline.hpp>
 
-#include "report/streaming.hpp"
+#include "analysis/streaming.hpp"
 
 namespace driftflow::report {
 

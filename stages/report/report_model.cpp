@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <driftflow/akf_psr.hpp>
+#include <driftflow/phase_space.hpp>
 
 #include "engine/table.hpp"
 
@@ -28,7 +29,8 @@ std::string status_text(const RunSummary& s) {
 // mostly pulls each sample towards its prediction, so the ratio is about its gain and tells
 // nothing of drift. "" when the lane has no AR(1) fit to read phi from.
 std::string ratio_meaning(const LaneAccumulator& a, const LaneModel* m) {
-  if (m && m->akf && m->akf->options().adaptive == "rest_level")
+  const AkfPsr* akf = m ? m->find<AkfPsr>() : nullptr;
+  if (akf && akf->options().adaptive == "rest_level")
     return "rest level output at rest: the ratio says nothing of drift";
   double phi = kNaN;
   if (a.baseline) {
@@ -63,12 +65,15 @@ LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunIn
   r.seconds = seconds;
   if (m) {
     r.has_model = true;
-    if (m->tau) r.tau = m->tau;
-    if (m->m) r.m = m->m;
-    if (m->l) r.l = m->l;
-    if (m->akf && lets_motion_through(m->akf->options().adaptive)) {
-      r.motion_samples = m->akf->motion_samples();
-      r.motion_episodes = m->akf->motion_episodes();
+    if (const PhaseSpace* space = m->find<PhaseSpace>()) {
+      if (space->tau) r.tau = space->tau;
+      if (space->m) r.m = space->m;
+      if (space->l) r.l = space->l;
+    }
+    const AkfPsr* akf = m->find<AkfPsr>();
+    if (akf && lets_motion_through(akf->options().adaptive)) {
+      r.motion_samples = akf->motion_samples();
+      r.motion_episodes = akf->motion_episodes();
     }
     r.figures = m->figures;
     r.warnings = m->warnings;

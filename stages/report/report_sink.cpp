@@ -18,57 +18,11 @@
 #include "engine/text.hpp"
 #include "report/lane_accumulator.hpp"
 #include "report/report_model.hpp"
+#include "report/report_params.hpp"
 
 namespace driftflow {
 
 namespace {
-
-namespace report_params {
-inline constexpr std::string_view layout_choices[] = {"lanes", "columns"};
-inline constexpr std::string_view baseline_choices[] = {"ar1", "none"};
-inline constexpr ParamSpec path{.name = "path",
-                                .type = ParamType::text,
-                                .doc = "the report's folder; {pipeline} is replaced",
-                                .default_string = "out/{pipeline}"};
-inline constexpr ParamSpec json{
-    .name = "json",
-    .type = ParamType::text,
-    .doc = "the JSON report, in the folder unless absolute; \"\" for none",
-    .default_string = "report.json"};
-inline constexpr ParamSpec markdown{
-    .name = "markdown",
-    .type = ParamType::text,
-    .doc = "the report for reading: tables and what they mean; \"\" for none",
-    .default_string = "report.md"};
-inline constexpr ParamSpec svg{.name = "svg",
-                               .type = ParamType::text,
-                               .doc = "plots per source ({device} is replaced); \"\" for none",
-                               .default_string = "{device}.svg"};
-inline constexpr ParamSpec layout{
-    "layout",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    layout_choices,
-    "JSON layout: a run with its sources and lanes, or one object per column (one source)"};
-inline constexpr ParamSpec baseline{
-    "baseline",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    baseline_choices,
-    "run the paper's AR(1) Kalman baseline on each raw lane for comparison, or not"};
-inline constexpr ParamSpec zoom{"zoom", ParamType::real,
-                                "s",    0.01,
-                                1e6,    5,
-                                {},     "length of the close-up plot after the prior window"};
-inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
-                                           &layout, &baseline, &zoom};
-}  // namespace report_params
 
 std::string replace_all(const std::string& s, const std::string& key, const std::string& value) {
   return expand_path_part(s, key.substr(1, key.size() - 2), value);
@@ -89,8 +43,8 @@ class ReportSink final : public Sink {
         json_(v.text(report_params::json)),
         markdown_(v.text(report_params::markdown)),
         svg_(v.text(report_params::svg)),
-        by_column_(v.choice(report_params::layout) == 1),
-        baseline_(v.choice(report_params::baseline) == 0),
+        by_column_(v.choice_as<ReportLayout>(report_params::layout) == ReportLayout::columns),
+        baseline_(v.choice_as<ReportBaseline>(report_params::baseline) == ReportBaseline::ar1),
         zoom_seconds_(v.number(report_params::zoom)) {}
 
   std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const override {

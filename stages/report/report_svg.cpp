@@ -2,9 +2,9 @@
 // of its first seconds with the AR(1) baseline, and the Allan deviation with its reading.
 #include <cmath>
 
+#include "analysis/svg_plot.hpp"
 #include "engine/table.hpp"
 #include "report/report_model.hpp"
-#include "report/svg_plot.hpp"
 
 namespace driftflow::report {
 

@@ -1,5 +1,7 @@
 // The csv sink: one output file per source, every input row with its columns unchanged and a
 // <column>_comp column per lane.
+#include "sink_csv/csv_sink.hpp"
+
 #include <algorithm>
 #include <filesystem>
 #include <memory>
@@ -17,15 +19,6 @@
 namespace driftflow {
 
 namespace {
-
-namespace csv_params {
-inline constexpr ParamSpec path{
-    .name = "path",
-    .type = ParamType::text,
-    .doc = "output file per source; {pipeline} and {device} are replaced",
-    .default_string = "out/{pipeline}/{device}.csv"};
-inline constexpr const ParamSpec* all[] = {&path};
-}  // namespace csv_params
 
 std::string expand(const std::string& s, const std::string& pipeline, const std::string& device) {
   return expand_path_part(expand_path_part(s, "pipeline", pipeline), "device", device);

@@ -28,22 +28,19 @@ inline constexpr ParamSpec time{
     .name = "time",
     .type = ParamType::text,
     .doc = "the time column (default: t_s when the file has it; none for no time column)"};
-inline constexpr ParamSpec unit{"unit",
-                                ParamType::choice,
-                                "",
-                                0,
-                                0,
-                                0,
-                                unit_choices,
-                                "unit of the time column: seconds, or nanoseconds (EuRoC)"};
-inline constexpr ParamSpec scale{"scale",
-                                 ParamType::real,
-                                 "input units per output unit",
-                                 1e-12,
-                                 1e12,
-                                 1,
-                                 {},
-                                 "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr ParamSpec unit{.name = "unit",
+                                .type = ParamType::choice,
+                                .default_value = 0,
+                                .choices = unit_choices,
+                                .doc = "unit of the time column: seconds, or nanoseconds (EuRoC)"};
+inline constexpr ParamSpec scale{
+    .name = "scale",
+    .type = ParamType::real,
+    .unit = "input units per output unit",
+    .min = 1e-12,
+    .max = 1e12,
+    .default_value = 1,
+    .doc = "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
 inline constexpr ParamSpec delimiter{.name = "delimiter",
                                      .type = ParamType::text,
                                      .doc = "the field delimiter: one character, or tab",
@@ -52,29 +49,33 @@ inline constexpr ParamSpec comment{
     .name = "comment",
     .type = ParamType::text,
     .doc = "lines starting with this text are comments, not rows (default: none)"};
-inline constexpr ParamSpec bad_rows{
-    "bad_rows",
-    ParamType::choice,
-    "",
-    0,
-    0,
-    0,
-    bad_rows_choices,
-    "a bad cell after the prior window: hold the last good value, skip it, predict it, or fail"};
-inline constexpr ParamSpec max_rows{
-    "max_rows", ParamType::integer, "rows", 1, 1e15, 0, {}, "read only the first N data rows", true,
-    0,          "all rows"};
-inline constexpr ParamSpec rate{"rate",
-                                ParamType::real,
-                                "Hz",
-                                1e-6,
-                                1e9,
-                                0,
-                                {},
-                                "sample rate when there is no time column",
-                                true,
-                                0,
-                                "from the time column"};
+inline constexpr ParamSpec bad_rows{.name = "bad_rows",
+                                    .type = ParamType::choice,
+                                    .default_value = 0,
+                                    .choices = bad_rows_choices,
+                                    .doc =
+                                        "a bad cell after the prior window: hold the last good "
+                                        "value, skip it, predict it, or fail"};
+inline constexpr ParamSpec max_rows{.name = "max_rows",
+                                    .type = ParamType::integer,
+                                    .unit = "rows",
+                                    .min = 1,
+                                    .max = 1e15,
+                                    .default_value = 0,
+                                    .doc = "read only the first N data rows",
+                                    .has_special = true,
+                                    .special_value = 0,
+                                    .special_doc = "all rows"};
+inline constexpr ParamSpec rate{.name = "rate",
+                                .type = ParamType::real,
+                                .unit = "Hz",
+                                .min = 1e-6,
+                                .max = 1e9,
+                                .default_value = 0,
+                                .doc = "sample rate when there is no time column",
+                                .has_special = true,
+                                .special_value = 0,
+                                .special_doc = "from the time column"};
 inline constexpr const ParamSpec* all[] = {&path,     &device,   &columns,   &time,
                                            &unit,     &scale,    &delimiter, &comment,
                                            &bad_rows, &max_rows, &rate,      &max_excursion_param};

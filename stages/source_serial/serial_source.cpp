@@ -36,8 +36,13 @@ inline constexpr ParamSpec device{.name = "device",
                                   .type = ParamType::text,
                                   .doc = "the device's name; lanes are named <device>.<column>",
                                   .required = true};
-inline constexpr ParamSpec baud{
-    "baud", ParamType::integer, "bit/s", 50, 4000000, 115200, {}, "line speed (a standard rate)"};
+inline constexpr ParamSpec baud{.name = "baud",
+                                .type = ParamType::integer,
+                                .unit = "bit/s",
+                                .min = 50,
+                                .max = 4000000,
+                                .default_value = 115200,
+                                .doc = "line speed (a standard rate)"};
 inline constexpr ParamSpec columns{
     .name = "columns",
     .type = ParamType::text_list,
@@ -50,63 +55,65 @@ inline constexpr ParamSpec time{
     .doc =
         "the field holding the device's time stamp, one of columns (not a lane); none: each "
         "line gets its receive time, a column t_rx_s"};
-inline constexpr ParamSpec time_unit{"time_unit",
-                                     ParamType::choice,
-                                     "",
-                                     0,
-                                     0,
-                                     0,
-                                     time_unit_choices,
-                                     "unit of the time field (ms, us, ns: counted from the first)"};
-inline constexpr ParamSpec scale{"scale",
-                                 ParamType::real,
-                                 "input units per output unit",
-                                 1e-12,
-                                 1e12,
-                                 1,
-                                 {},
-                                 "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
-inline constexpr ParamSpec rate{"rate",
-                                ParamType::real,
-                                "Hz",
-                                1e-6,
-                                1e9,
-                                0,
-                                {},
-                                "the device's sample rate, for the Allan deviation",
-                                true,
-                                0,
-                                "from the time stamps"};
-inline constexpr ParamSpec max_samples{"max_samples",
-                                       ParamType::integer,
-                                       "samples",
-                                       1,
-                                       1e15,
-                                       0,
-                                       {},
-                                       "stop after this many samples",
-                                       true,
-                                       0,
-                                       "run until stopped"};
+inline constexpr ParamSpec time_unit{
+    .name = "time_unit",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = time_unit_choices,
+    .doc = "unit of the time field (ms, us, ns: counted from the first)"};
+inline constexpr ParamSpec scale{
+    .name = "scale",
+    .type = ParamType::real,
+    .unit = "input units per output unit",
+    .min = 1e-12,
+    .max = 1e12,
+    .default_value = 1,
+    .doc = "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr ParamSpec rate{.name = "rate",
+                                .type = ParamType::real,
+                                .unit = "Hz",
+                                .min = 1e-6,
+                                .max = 1e9,
+                                .default_value = 0,
+                                .doc = "the device's sample rate, for the Allan deviation",
+                                .has_special = true,
+                                .special_value = 0,
+                                .special_doc = "from the time stamps"};
+inline constexpr ParamSpec max_samples{.name = "max_samples",
+                                       .type = ParamType::integer,
+                                       .unit = "samples",
+                                       .min = 1,
+                                       .max = 1e15,
+                                       .default_value = 0,
+                                       .doc = "stop after this many samples",
+                                       .has_special = true,
+                                       .special_value = 0,
+                                       .special_doc = "run until stopped"};
 inline constexpr ParamSpec reopen_timeout{
-    "reopen_timeout",
-    ParamType::real,
-    "s",
-    0.01,
-    1e9,
-    0,
-    {},
-    "when the device goes away, keep trying to reopen it for this long",
-    true,
-    0,
-    "forever"};
-inline constexpr ParamSpec line_max{"line_max", ParamType::integer,        "bytes", 16, 1e7, 4096,
-                                    {},         "longer lines are garbage"};
-inline constexpr ParamSpec latency{
-    "latency", ParamType::real,
-    "ms",      1,
-    60000,     100,
-    {},        "a chunk goes on at least this often while data come"};
+    .name = "reopen_timeout",
+    .type = ParamType::real,
+    .unit = "s",
+    .min = 0.01,
+    .max = 1e9,
+    .default_value = 0,
+    .doc = "when the device goes away, keep trying to reopen it for this long",
+    .has_special = true,
+    .special_value = 0,
+    .special_doc = "forever"};
+inline constexpr ParamSpec line_max{.name = "line_max",
+                                    .type = ParamType::integer,
+                                    .unit = "bytes",
+                                    .min = 16,
+                                    .max = 1e7,
+                                    .default_value = 4096,
+                                    .doc = "longer lines are garbage"};
+inline constexpr ParamSpec latency{.name = "latency",
+                                   .type = ParamType::real,
+                                   .unit = "ms",
+                                   .min = 1,
+                                   .max = 60000,
+                                   .default_value = 100,
+                                   .doc = "a chunk goes on at least this often while data come"};
 inline constexpr const ParamSpec* all[] = {
     &port, &device,      &baud,           &columns,  &time,    &time_unit,          &scale,
     &rate, &max_samples, &reopen_timeout, &line_max, &latency, &max_excursion_param};

@@ -101,7 +101,7 @@ void add_types(PluginRegistrar& r) {
         type.params.push_back(nullptr);
         continue;
       }
-      ParamSpec p{keep(m, in.text(16)), static_cast<ParamType>(in.byte() % 6)};
+      ParamSpec p{.name = keep(m, in.text(16)), .type = static_cast<ParamType>(in.byte() % 6)};
       p.unit = keep(m, in.text(8));
       p.min = number(in);
       p.max = number(in);

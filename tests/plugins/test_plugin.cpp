@@ -10,26 +10,29 @@
 namespace {
 
 inline constexpr std::string_view kinds[] = {"error", "std", "other"};
-inline constexpr driftflow::ParamSpec at{
-    "at", driftflow::ParamType::integer, "samples", 0, 1e9, 3000, {}, "the sample that throws"};
-inline constexpr driftflow::ParamSpec kind{"kind",
-                                           driftflow::ParamType::choice,
-                                           "",
-                                           0,
-                                           0,
-                                           0,
-                                           kinds,
-                                           "what is thrown: driftflow::Error, std::runtime_error, "
-                                           "or an int"};
-inline constexpr driftflow::ParamSpec above{"above",
-                                            driftflow::ParamType::real,
-                                            "",
-                                            -1e300,
-                                            1e300,
-                                            -1e300,
-                                            {},
-                                            "throws only where the sample's raw value is above "
-                                            "this: on one lane of several"};
+inline constexpr driftflow::ParamSpec at{.name = "at",
+                                         .type = driftflow::ParamType::integer,
+                                         .unit = "samples",
+                                         .min = 0,
+                                         .max = 1e9,
+                                         .default_value = 3000,
+                                         .doc = "the sample that throws"};
+inline constexpr driftflow::ParamSpec kind{
+    .name = "kind",
+    .type = driftflow::ParamType::choice,
+    .default_value = 0,
+    .choices = kinds,
+    .doc =
+        "what is thrown: driftflow::Error, std::runtime_error, "
+        "or an int"};
+inline constexpr driftflow::ParamSpec above{.name = "above",
+                                            .type = driftflow::ParamType::real,
+                                            .min = -1e300,
+                                            .max = 1e300,
+                                            .default_value = -1e300,
+                                            .doc =
+                                                "throws only where the sample's raw value is above "
+                                                "this: on one lane of several"};
 inline constexpr const driftflow::ParamSpec* params[] = {&at, &kind, &above};
 
 class Throws final : public driftflow::LaneStage {

@@ -106,7 +106,7 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
     out.theiler = o.theiler;
     out.search = static_cast<driftflow::NeighbourSearch>(o.search);
     out.ridge = o.ridge;
-    out.b = o.b;
+    out.fading_factor = o.fading_factor;
     out.r_bound = o.r_bound;
     out.min_rate = o.min_rate;
   }
@@ -178,7 +178,7 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
   full.theiler = d.theiler;
   full.search = static_cast<int>(d.search);
   full.ridge = d.ridge;
-  full.b = d.b;
+  full.fading_factor = d.fading_factor;
   full.r_bound = d.r_bound;
   full.min_rate = d.min_rate;
   std::memcpy(static_cast<void*>(o), &full, size);

@@ -1,4 +1,4 @@
-#include "report/streaming.hpp"
+#include "analysis/streaming.hpp"
 
 #include <cmath>
 #include <limits>

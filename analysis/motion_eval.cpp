@@ -1,4 +1,4 @@
-#include "report/motion_eval.hpp"
+#include "analysis/motion_eval.hpp"
 
 #include <algorithm>
 #include <cmath>

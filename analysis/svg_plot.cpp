@@ -1,4 +1,4 @@
-#include "report/svg_plot.hpp"
+#include "analysis/svg_plot.hpp"
 
 #include <algorithm>
 #include <cmath>

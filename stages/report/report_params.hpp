@@ -1,0 +1,61 @@
+// The report sink's parameters, declared once: YAML validation, `driftflow stages report` and the
+// tool's `filter` (which sets them from its flags) read them from here.
+//
+// Threading and lifetime: constexpr data.
+#pragma once
+
+#include <string_view>
+
+#include <driftflow/params.hpp>
+
+namespace driftflow {
+
+// The choices of layout and baseline, in the order of their declarations' choices.
+enum class ReportLayout { lanes, columns };
+enum class ReportBaseline { ar1, none };
+
+namespace report_params {
+inline constexpr std::string_view layout_choices[] = {"lanes", "columns"};
+inline constexpr std::string_view baseline_choices[] = {"ar1", "none"};
+inline constexpr ParamSpec path{.name = "path",
+                                .type = ParamType::text,
+                                .doc = "the report's folder; {pipeline} is replaced",
+                                .default_string = "out/{pipeline}"};
+inline constexpr ParamSpec json{
+    .name = "json",
+    .type = ParamType::text,
+    .doc = "the JSON report, in the folder unless absolute; \"\" for none",
+    .default_string = "report.json"};
+inline constexpr ParamSpec markdown{
+    .name = "markdown",
+    .type = ParamType::text,
+    .doc = "the report for reading: tables and what they mean; \"\" for none",
+    .default_string = "report.md"};
+inline constexpr ParamSpec svg{.name = "svg",
+                               .type = ParamType::text,
+                               .doc = "plots per source ({device} is replaced); \"\" for none",
+                               .default_string = "{device}.svg"};
+inline constexpr ParamSpec layout{
+    .name = "layout",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = layout_choices,
+    .doc = "JSON layout: a run with its sources and lanes, or one object per column (one source)"};
+inline constexpr ParamSpec baseline{
+    .name = "baseline",
+    .type = ParamType::choice,
+    .default_value = 0,
+    .choices = baseline_choices,
+    .doc = "run the paper's AR(1) Kalman baseline on each raw lane for comparison, or not"};
+inline constexpr ParamSpec zoom{.name = "zoom",
+                                .type = ParamType::real,
+                                .unit = "s",
+                                .min = 0.01,
+                                .max = 1e6,
+                                .default_value = 5,
+                                .doc = "length of the close-up plot after the prior window"};
+inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
+                                           &layout, &baseline, &zoom};
+}  // namespace report_params
+
+}  // namespace driftflow
