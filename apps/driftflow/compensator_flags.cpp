@@ -41,34 +41,19 @@ class FlagsSource final : public ParamSource {
 
 }  // namespace
 
-// The parameters of AKF-PSR alone; with --method ar1_kf they would be silently ignored.
-constexpr const ParamSpec* kAkfOnly[] = {
-    &neighbour_params::n_max, &neighbour_params::tau,      &neighbour_params::m,
-    &neighbour_params::l,     &outlier_clip_params::apply, &outlier_clip_params::k_sigma,
-    &cc_params::t_max,        &cc_params::tau_rule,        &cc_params::m_rule,
-    &cc_params::m_max,        &neighbour_params::theiler,  &neighbour_params::search};
-
 CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
-  o.method = f.choice_as<Method>(compensator_params::method);
-  o.n_min = f.integer(compensator_params::n_min);
-  o.n_max = f.integer(neighbour_params::n_max);
-  o.tau = f.integer(neighbour_params::tau);
-  o.m = f.integer(neighbour_params::m);
-  o.l = f.integer(neighbour_params::l);
-  o.clip_apply = f.choice_as<ClipApply>(outlier_clip_params::apply);
-  o.k_sigma = f.number(outlier_clip_params::k_sigma);
-  o.t_max = f.integer(cc_params::t_max);
-  o.tau_rule = f.choice_as<TauRule>(cc_params::tau_rule);
-  o.m_rule = f.choice_as<MRule>(cc_params::m_rule);
-  o.m_max = f.integer(cc_params::m_max);
-  o.theiler = f.integer(neighbour_params::theiler);
-  o.search = f.choice_as<NeighbourSearch>(neighbour_params::search);
+  read_fields<CompensatorOptions>(compensator_fields, o, FlagsSource(f));
   read_fields<AkfParams>(akf_fields, o, FlagsSource(f));
   // The cross-field rules, with the flags' names.
   if (o.method == Method::ar1_kf) {
-    for (const ParamSpec* p : kAkfOnly) {
-      if (f.given(*p)) throw Error(f.flag(*p) + " applies to --method akf_psr only");
+    // All but the method and the prior window are AKF-PSR's; with --method ar1_kf they would
+    // be silently ignored.
+    for (const ParamField<CompensatorOptions>& p : compensator_fields) {
+      const bool shared =
+          p.spec == &compensator_params::method || p.spec == &compensator_params::n_min;
+      if (!shared && f.given(*p.spec))
+        throw Error(f.flag(*p.spec) + " applies to --method akf_psr only");
     }
     for (const ParamField<AkfParams>& p : akf_fields) {
       if (f.given(*p.spec)) throw Error(f.flag(*p.spec) + " applies to --method akf_psr only");

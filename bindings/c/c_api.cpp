@@ -5,7 +5,9 @@
 #include <cstddef>
 #include <cstring>
 #include <new>
+#include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/driftflow.h>
@@ -61,6 +63,119 @@ driftflow_status guarded(driftflow_status bad, const driftflow_compensator* c, F
   }
 }
 
+// Each member of driftflow_options and the declaration it fills, named once: reading a struct,
+// filling one with the defaults and checking its enums all go over this list and the fields
+// of CompensatorOptions tied to the same declarations (compensator_fields, akf_fields).
+struct Member {
+  const char* name;
+  const driftflow::ParamSpec* spec;
+  std::size_t offset;
+  bool integer;  // an int (an enum's value, a count), else a double
+};
+#define DRIFTFLOW_MEMBER(member, spec)                              \
+  Member {                                                          \
+#member, &driftflow::spec, offsetof(driftflow_options, member), \
+        std::is_same_v < decltype(driftflow_options::member), int>  \
+  }
+constexpr Member kMembers[] = {
+    DRIFTFLOW_MEMBER(method, compensator_params::method),
+    DRIFTFLOW_MEMBER(n_min, compensator_params::n_min),
+    DRIFTFLOW_MEMBER(n_max, neighbour_params::n_max),
+    DRIFTFLOW_MEMBER(tau, neighbour_params::tau),
+    DRIFTFLOW_MEMBER(m, neighbour_params::m),
+    DRIFTFLOW_MEMBER(l, neighbour_params::l),
+    DRIFTFLOW_MEMBER(transition, akf_params::transition),
+    DRIFTFLOW_MEMBER(adaptive, akf_params::adaptive),
+    DRIFTFLOW_MEMBER(clip_apply, outlier_clip_params::apply),
+    DRIFTFLOW_MEMBER(q, akf_params::q),
+    DRIFTFLOW_MEMBER(r, akf_params::r),
+    DRIFTFLOW_MEMBER(motion_gate, akf_params::motion_gate),
+    DRIFTFLOW_MEMBER(rest_hold, akf_params::rest_hold),
+    DRIFTFLOW_MEMBER(p0, akf_params::p0),
+    DRIFTFLOW_MEMBER(k_sigma, outlier_clip_params::k_sigma),
+    DRIFTFLOW_MEMBER(t_max, cc_params::t_max),
+    DRIFTFLOW_MEMBER(tau_rule, cc_params::tau_rule),
+    DRIFTFLOW_MEMBER(m_rule, cc_params::m_rule),
+    DRIFTFLOW_MEMBER(m_max, cc_params::m_max),
+    DRIFTFLOW_MEMBER(theiler, neighbour_params::theiler),
+    DRIFTFLOW_MEMBER(search, neighbour_params::search),
+    DRIFTFLOW_MEMBER(ridge, akf_params::ridge),
+    DRIFTFLOW_MEMBER(fading_factor, akf_params::fading_factor),
+    DRIFTFLOW_MEMBER(r_bound, akf_params::r_bound),
+    DRIFTFLOW_MEMBER(min_rate, akf_params::min_rate),
+};
+#undef DRIFTFLOW_MEMBER
+
+template <class T, std::size_t N>
+constexpr bool each_has_a_member(const driftflow::ParamField<T> (&fields)[N]) {
+  for (const auto& f : fields) {
+    bool found = false;
+    for (const Member& m : kMembers) found = found || m.spec == f.spec;
+    if (!found) return false;
+  }
+  return true;
+}
+// Every option of CompensatorOptions is reachable from C: a field added to the options without
+// a member here does not compile.
+static_assert(each_has_a_member(driftflow::compensator_fields) &&
+                  each_has_a_member(driftflow::akf_fields) &&
+                  std::size(kMembers) ==
+                      std::size(driftflow::compensator_fields) + std::size(driftflow::akf_fields),
+              "driftflow_options and CompensatorOptions differ");
+
+const Member& member_of(const driftflow::ParamSpec& spec) {
+  for (const Member& m : kMembers)
+    if (m.spec == &spec) return m;
+  throw std::logic_error("no member of driftflow_options for " + std::string(spec.name));
+}
+
+// The C adaptive is an index of the built-in rules (their enum's order), the C++ one a name.
+constexpr int kBuiltinRules = 4;
+bool is_rule(const driftflow::ParamSpec& spec) {
+  return &spec == &driftflow::akf_params::adaptive;
+}
+
+// A caller's struct as the source of the options' fields. Members past its struct_size (a
+// struct of an earlier version) read as their defaults.
+class StructSource final : public driftflow::ParamSource {
+ public:
+  explicit StructSource(const driftflow_options& o) : o_(o) {}
+  double number(const driftflow::ParamSpec& p) const override {
+    const Member& m = member_of(p);
+    if (m.offset >= o_.struct_size) return driftflow::param_default<double>(p);
+    const char* at = reinterpret_cast<const char*>(&o_) + m.offset;
+    if (m.integer) {
+      int v;
+      std::memcpy(&v, at, sizeof v);
+      return v;
+    }
+    double v;
+    std::memcpy(&v, at, sizeof v);
+    return v;
+  }
+  std::string text(const driftflow::ParamSpec& p) const override {
+    return driftflow::RuleName(static_cast<driftflow::Adaptive>(static_cast<int>(number(p)))).str();
+  }
+
+ private:
+  const driftflow_options& o_;
+};
+
+// "transition: not 0 (paper) or 1 (local_linear)" when an enum's value is none of its choices.
+std::string enum_problem(const Member& m, int value) {
+  const int count = is_rule(*m.spec) ? kBuiltinRules : static_cast<int>(m.spec->choices.size());
+  if (value >= 0 && value < count) return {};
+  std::string s = std::string(m.name) + ": not ";
+  for (int i = 0; i < count; ++i) {
+    if (i > 0) s += i + 1 == count ? " or " : ", ";
+    const std::string name = is_rule(*m.spec)
+                                 ? driftflow::RuleName(static_cast<driftflow::Adaptive>(i)).str()
+                                 : std::string(m.spec->choices[static_cast<std::size_t>(i)]);
+    s += std::to_string(i) + " (" + name + ")";
+  }
+  return s;
+}
+
 driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOptions& out) {
   // A struct that driftflow_options_init did not fill, or one of a layout this library does
   // not know. 0.1.0's struct ends at rest_hold: a program built against it gets the defaults
@@ -69,48 +184,39 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
     return fail(DRIFTFLOW_INVALID_ARGUMENT,
                 "options: struct_size is not the size of a driftflow_options this library knows; "
                 "fill the struct with driftflow_options_init first");
-  const bool v2 = o.struct_size >= sizeof(driftflow_options);
-  auto in_range = [](int v, int n) { return v >= 0 && v < n; };
-  if (!in_range(o.method, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "method: not 0 or 1");
-  if (!in_range(o.transition, 2))
-    return fail(DRIFTFLOW_INVALID_ARGUMENT, "transition: not 0 (paper) or 1 (local_linear)");
-  if (!in_range(o.adaptive, 4))
-    return fail(DRIFTFLOW_INVALID_ARGUMENT,
-                "adaptive: not 0 (none), 1 (sage_husa), 2 (motion) or 3 (rest_level)");
-  if (!in_range(o.clip_apply, 2))
-    return fail(DRIFTFLOW_INVALID_ARGUMENT, "clip_apply: not 0 (prior) or 1 (stream)");
-  out = driftflow::CompensatorOptions{};
-  out.method = static_cast<driftflow::Method>(o.method);
-  out.n_min = o.n_min;
-  out.n_max = o.n_max;
-  out.tau = o.tau;
-  out.m = o.m;
-  out.l = o.l;
-  out.transition = static_cast<driftflow::Transition>(o.transition);
-  out.adaptive = static_cast<driftflow::Adaptive>(o.adaptive);
-  out.clip_apply = static_cast<driftflow::ClipApply>(o.clip_apply);
-  out.q = o.q;
-  out.r = o.r;
-  out.motion_gate = o.motion_gate;
-  out.rest_hold = o.rest_hold;
-  if (v2) {
-    if (!in_range(o.tau_rule, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "tau_rule: not 0 or 1");
-    if (!in_range(o.m_rule, 2)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "m_rule: not 0 or 1");
-    if (!in_range(o.search, 3)) return fail(DRIFTFLOW_INVALID_ARGUMENT, "search: not 0, 1 or 2");
-    out.p0 = o.p0;
-    out.k_sigma = o.k_sigma;
-    out.t_max = o.t_max;
-    out.tau_rule = static_cast<driftflow::TauRule>(o.tau_rule);
-    out.m_rule = static_cast<driftflow::MRule>(o.m_rule);
-    out.m_max = o.m_max;
-    out.theiler = o.theiler;
-    out.search = static_cast<driftflow::NeighbourSearch>(o.search);
-    out.ridge = o.ridge;
-    out.fading_factor = o.fading_factor;
-    out.r_bound = o.r_bound;
-    out.min_rate = o.min_rate;
+  const StructSource source(o);
+  for (const Member& m : kMembers) {
+    if (m.spec->type != driftflow::ParamType::choice && !is_rule(*m.spec)) continue;
+    if (const std::string p = enum_problem(m, static_cast<int>(source.number(*m.spec))); !p.empty())
+      return fail(DRIFTFLOW_INVALID_ARGUMENT, p.c_str());
   }
+  out = driftflow::CompensatorOptions{};
+  driftflow::read_fields<driftflow::CompensatorOptions>(driftflow::compensator_fields, out, source);
+  driftflow::read_fields<driftflow::AkfParams>(driftflow::akf_fields, out, source);
   return DRIFTFLOW_OK;
+}
+
+// Writes `value` into the member of `o`.
+void store(driftflow_options& o, const Member& m, double value) {
+  char* at = reinterpret_cast<char*>(&o) + m.offset;
+  if (m.integer) {
+    const int v = static_cast<int>(value);
+    std::memcpy(at, &v, sizeof v);
+  } else {
+    std::memcpy(at, &value, sizeof value);
+  }
+}
+
+// The defaults of every member, from CompensatorOptions{}.
+driftflow_options default_options() {
+  driftflow_options full{};
+  const driftflow::CompensatorOptions d;
+  for (const auto& f : driftflow::compensator_fields) store(full, member_of(*f.spec), f.number(d));
+  for (const auto& f : driftflow::akf_fields) {
+    const double v = is_rule(*f.spec) ? adaptive_index(d.adaptive.str()) : f.number(d);
+    store(full, member_of(*f.spec), v);
+  }
+  return full;
 }
 
 }  // namespace
@@ -153,34 +259,8 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
                  std::to_string(kV1Size) + "); built against a newer driftflow?")
                     .c_str());
   // Only the fields the caller's struct has are written.
-  driftflow_options full;
-  const driftflow::CompensatorOptions d;
+  driftflow_options full = default_options();
   full.struct_size = size;
-  full.method = static_cast<int>(d.method);
-  full.n_min = d.n_min;
-  full.n_max = d.n_max;
-  full.tau = d.tau;
-  full.m = d.m;
-  full.l = d.l;
-  full.transition = static_cast<int>(d.transition);
-  full.adaptive = adaptive_index(d.adaptive.str());
-  full.clip_apply = static_cast<int>(d.clip_apply);
-  full.q = d.q;
-  full.r = d.r;
-  full.motion_gate = d.motion_gate;
-  full.rest_hold = d.rest_hold;
-  full.p0 = d.p0;
-  full.k_sigma = d.k_sigma;
-  full.t_max = d.t_max;
-  full.tau_rule = static_cast<int>(d.tau_rule);
-  full.m_rule = static_cast<int>(d.m_rule);
-  full.m_max = d.m_max;
-  full.theiler = d.theiler;
-  full.search = static_cast<int>(d.search);
-  full.ridge = d.ridge;
-  full.fading_factor = d.fading_factor;
-  full.r_bound = d.r_bound;
-  full.min_rate = d.min_rate;
   std::memcpy(static_cast<void*>(o), &full, size);
   return DRIFTFLOW_OK;
 }

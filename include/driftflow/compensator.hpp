@@ -75,6 +75,25 @@ struct CompensatorOptions : AkfParams {
   NeighbourSearch search = choice_default<NeighbourSearch>(neighbour_params::search);
 };
 
+// The Compensator's own fields, each tied to its declaration (params.hpp); with akf_fields, every
+// field of CompensatorOptions. The tool's flags, the C API and validate() go through them.
+inline constexpr ParamField<CompensatorOptions> compensator_fields[] = {
+    param_field<compensator_params::method, &CompensatorOptions::method>(),
+    param_field<compensator_params::n_min, &CompensatorOptions::n_min>(),
+    param_field<neighbour_params::n_max, &CompensatorOptions::n_max>(),
+    param_field<neighbour_params::tau, &CompensatorOptions::tau>(),
+    param_field<neighbour_params::m, &CompensatorOptions::m>(),
+    param_field<neighbour_params::l, &CompensatorOptions::l>(),
+    param_field<outlier_clip_params::apply, &CompensatorOptions::clip_apply>(),
+    param_field<outlier_clip_params::k_sigma, &CompensatorOptions::k_sigma>(),
+    param_field<cc_params::t_max, &CompensatorOptions::t_max>(),
+    param_field<cc_params::tau_rule, &CompensatorOptions::tau_rule>(),
+    param_field<cc_params::m_rule, &CompensatorOptions::m_rule>(),
+    param_field<cc_params::m_max, &CompensatorOptions::m_max>(),
+    param_field<neighbour_params::theiler, &CompensatorOptions::theiler>(),
+    param_field<neighbour_params::search, &CompensatorOptions::search>(),
+};
+
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,
 // l > m + 1 when both are given); throws driftflow::Error naming the parameter.
 void validate(const CompensatorOptions& options);

@@ -151,7 +151,7 @@ struct ParamField {
   const ParamSpec* spec = nullptr;
   void (*read)(T& to, const ParamSource& from) = nullptr;
   void (*write)(const T& from, ParamValues& to) = nullptr;
-  // The field as a number for check_param(); NaN for a choice or a text.
+  // The field as a number: its value, a choice's index; NaN for a text.
   double (*number)(const T& from) = nullptr;
 };
 
@@ -190,7 +190,7 @@ constexpr ParamField<typename detail::member_of<decltype(Member)>::owner> param_
     }
   };
   f.number = [](const T& from) {
-    if constexpr (std::is_arithmetic_v<V> && !std::is_enum_v<V>) {
+    if constexpr (std::is_arithmetic_v<V> || std::is_enum_v<V>) {
       return static_cast<double>(from.*Member);
     } else {
       return std::numeric_limits<double>::quiet_NaN();
@@ -215,9 +215,8 @@ void write_fields(std::span<const ParamField<T>> fields, const T& from, ParamVal
 template <class T>
 void check_fields(std::span<const ParamField<T>> fields, const T& o) {
   for (const ParamField<T>& f : fields) {
+    if (f.spec->type == ParamType::choice || f.spec->type == ParamType::text) continue;
     const double v = f.number(o);
-    if (std::isnan(v) && (f.spec->type == ParamType::choice || f.spec->type == ParamType::text))
-      continue;
     if (f.spec->has_special && f.spec->special_value < 0 && v < 0) continue;
     check_param(*f.spec, v);
   }

@@ -12,15 +12,7 @@
 namespace driftflow {
 
 void validate(const CompensatorOptions& o) {
-  check_param(compensator_params::n_min, o.n_min);
-  check_param(neighbour_params::n_max, o.n_max);
-  check_param(neighbour_params::tau, o.tau);
-  check_param(neighbour_params::m, o.m);
-  check_param(neighbour_params::l, o.l);
-  check_param(outlier_clip_params::k_sigma, o.k_sigma);
-  check_param(cc_params::t_max, o.t_max);
-  check_param(cc_params::m_max, o.m_max);
-  check_param(neighbour_params::theiler, o.theiler);
+  check_fields<CompensatorOptions>(compensator_fields, o);
   check_fields<AkfParams>(akf_fields, o);
   if (o.method == Method::akf_psr && lets_motion_through(o.adaptive) &&
       o.clip_apply == ClipApply::stream) {
