@@ -59,8 +59,8 @@ void PluginRegistrar::add(StageType type) {
                                                        : "make_sink";
   if (!factory) throw Error(what + " has no factory for its kind (" + field + " is empty)");
   check_declarations(what, type.params);
-  type.origin = r_->origin;
-  r_->registry->add(std::move(type));
+  type.origin = registrar_->origin;
+  registrar_->registry->add(std::move(type));
 }
 
 void PluginRegistrar::add_rule(RuleType rule) {
@@ -75,8 +75,8 @@ void PluginRegistrar::add_rule(RuleType rule) {
                     ", which the akf stage has already");
     }
   }
-  rule.origin = r_->origin;
-  r_->rules.push_back(std::move(rule));
+  rule.origin = registrar_->origin;
+  registrar_->rules.push_back(std::move(rule));
 }
 
 std::string PluginInfo::origin() const {

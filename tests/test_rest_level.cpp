@@ -33,20 +33,20 @@ double mean_as_summed(const std::vector<double>& x) {
 
 TEST_CASE("rest_level: the CUSUM threshold gives the run length at rest asked for") {
   const auto prior = white(2000, 0.1, 3);
-  const RestLevel rl(prior, {.r = 0.01});
+  const RestLevel rl(prior, {.noise_var = 0.01});
   CHECK(rl.k() == doctest::Approx(0.25));  // min_rate 0.5 sigma: k = half of it
   // Siegmund's approximation, evaluated at the threshold found, is the run length asked for.
   CHECK(RestLevel::arl(rl.k(), rl.h(), 0) == doctest::Approx(1e6).epsilon(1e-6));
   // A shift of 1 sigma is found within about 30 samples on average.
   CHECK(RestLevel::arl(rl.k(), rl.h(), 1) < 35);
   CHECK(rl.window() == 144);  // (3 / k)^2
-  CHECK_THROWS_AS(RestLevel(prior, {.r = 0}), Error);
+  CHECK_THROWS_AS(RestLevel(prior, {.noise_var = 0}), Error);
 }
 
 TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms are rare") {
   const auto prior = white(2000, 0.1, 5);
   const double m0 = mean_as_summed(prior);
-  RestLevel rl(prior, {.r = 0.01});
+  RestLevel rl(prior, {.noise_var = 0.01});
   const auto rest = white(40000, 0.1, 6);
   std::size_t flat = 0, passed = 0;
   for (double z : rest) {
@@ -71,7 +71,7 @@ TEST_CASE("rest_level: at rest the output is the prior's mean, and false alarms 
 TEST_CASE("rest_level: a persistent offset of one sigma is found and kept, drift removed") {
   const auto prior = white(2000, 0.1, 7);
   const double m0 = mean_as_summed(prior);
-  RestLevel rl(prior, {.r = 0.01});
+  RestLevel rl(prior, {.noise_var = 0.01});
   auto z = white(8000, 0.1, 8);
   for (std::size_t k = 500; k < 5500; ++k) z[k] += 0.1;  // 1 sigma, no single sample shows it
   std::size_t found = 0, rested = 0;
@@ -96,7 +96,7 @@ TEST_CASE("rest_level: the motion's onset, before the alarm, is not taken as bia
   // moves far less than a bias that followed every sample before the alarm (memory: the
   // prior's length).
   const auto prior = white(2000, 0.1, 9);
-  RestLevel rl(prior, {.r = 0.01});
+  RestLevel rl(prior, {.noise_var = 0.01});
   auto z = white(3000, 0.1, 10);
   for (std::size_t k = 300; k < z.size(); ++k) z[k] += 0.05;
   double before = 0, followed = 0;

@@ -174,10 +174,9 @@ void BM_AkfPsr(benchmark::State& st) {
   const auto search = static_cast<driftflow::NeighbourSearch>(st.range(2));
   const std::vector<double> y = series(n_max + 20000);
   driftflow::AkfPsrOptions o;
+  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
   o.m = m;
   o.tau = 2;
-  o.transition = driftflow::Transition::paper;
-  o.adaptive = "none";
   o.search = search;
   driftflow::AkfPsr f(std::span<const double>(y).subspan(0, n_max), o);
   if (search != driftflow::NeighbourSearch::kdtree) {

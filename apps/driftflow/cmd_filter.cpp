@@ -180,14 +180,7 @@ int FilterCommand::run() {
   std::ostream& out = on_stdout ? std::cerr : std::cout;
   if (!quiet_) {
     print_lane_warnings(r);
-    const bool akf = options.method == Method::akf_psr;
-    out << file_ << ": " << choice_name(compensator_params::method, options.method);
-    if (akf) {
-      out << " (transition " << choice_name(akf_params::transition, options.transition)
-          << ", adaptive " << options.adaptive.str() << ", clip "
-          << choice_name(outlier_clip_params::apply, options.clip_apply) << ")";
-    }
-    out << "; n_min " << options.n_min << ", "
+    out << file_ << ": " << describe_method(options) << "; n_min " << options.n_min << ", "
         << (rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
                               : "the prior window did not complete")
         << (!r.faults.empty() && r.faults[0].truncated ? " (stopped at --max-rows)" : "") << "\n\n";

@@ -197,6 +197,16 @@ inline constexpr ParamField<AkfParams> akf_fields[] = {
     param_field<akf_params::rest_hold, &AkfParams::rest_hold>(),
     param_field<akf_params::min_rate, &AkfParams::min_rate>()};
 
+// The filter as the paper's experiment ran it: the pseudo-inverse transition (eq. 21) and no
+// adaptive rule; every other parameter its default. (The default rule, rest_level, differs:
+// it keeps rotation, docs/MOTION.md.)
+inline AkfParams paper_filter() {
+  AkfParams p;
+  p.transition = Transition::paper;
+  p.adaptive = Adaptive::none;
+  return p;
+}
+
 struct AkfPsrOptions : AkfParams {
   int tau = 1;                                      // lag, >= 1
   int m = 2;                                        // embedding dimension, 2..5

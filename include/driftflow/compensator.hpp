@@ -94,6 +94,10 @@ inline constexpr ParamField<CompensatorOptions> compensator_fields[] = {
     param_field<neighbour_params::search, &CompensatorOptions::search>(),
 };
 
+// The method and its settings in a line, as `driftflow filter` prints them:
+// "akf_psr (transition paper, adaptive none, clip stream)" or "ar1_kf".
+std::string describe_method(const CompensatorOptions& options);
+
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,
 // l > m + 1 when both are given); throws driftflow::Error naming the parameter.
 void validate(const CompensatorOptions& options);

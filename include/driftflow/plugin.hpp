@@ -46,7 +46,7 @@ namespace driftflow {
 // the plugin's origin ("plugin NAME VERSION, PATH").
 class PluginRegistrar {
  public:
-  explicit PluginRegistrar(driftflow_registrar* r) : r_(r) {}
+  explicit PluginRegistrar(driftflow_registrar* r) : registrar_(r) {}
   // Throws driftflow::Error when the registry already has a type of that kind and name,
   // naming both origins.
   void add(StageType type);
@@ -56,7 +56,7 @@ class PluginRegistrar {
   void add_rule(RuleType rule);
 
  private:
-  driftflow_registrar* r_;
+  driftflow_registrar* registrar_;
 };
 
 // A plugin that was loaded.

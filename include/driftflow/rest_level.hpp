@@ -10,12 +10,12 @@
 //   a sample beyond the gate (e^2 > gate r): a fast motion, at once;
 //   a two-sided CUSUM on e (Page 1954): S+ = max(0, S+ + e/s - k), S- = max(0, S- - e/s - k),
 //   motion when either exceeds h. It sees a persistent offset that no single sample shows:
-//   k = min_rate / (2 s), half the smallest rate that counts as rotation, and h from k for an
-//   average run length at rest of arl0 samples per side (Siegmund's approximation). s is the
-//   long-run std of the noise, sqrt(r (1 + phi) / (1 - phi)) with phi the prior's AR(1)
-//   coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a rate; the
-//   default min_rate is s / 2, so k = 1/4 and the window W below is 144 samples on any noise.
-//   arl0 is 10^6: that is the run length on noise the AR(1) model describes; real gyro noise
+//   k = min_shift / (2 s), half the smallest rate (the akf's min_rate, normalised) that counts as
+//   rotation, and h from k for an average run length at rest of arl0 samples per side (Siegmund's
+//   approximation). s is the long-run std of the noise, sqrt(r (1 + phi) / (1 - phi)) with phi the
+//   prior's AR(1) coefficient (0 <= phi <= 0.9), so that correlated noise does not look like a
+//   rate; the default min_shift is s / 2, so k = 1/4 and the window W below is 144 samples on any
+//   noise. arl0 is 10^6: that is the run length on noise the AR(1) model describes; real gyro noise
 //   has more power at low frequencies than that model, and its false alarms are more frequent
 //   (docs/MOTION.md gives them as measured).
 // A sample at rest beyond the pass gate (e^2 > pass_gate r, 3 sigma) is output as measured, the
@@ -43,9 +43,10 @@
 namespace driftflow {
 
 struct RestLevelOptions {
-  double r = 0;          // the measurement noise variance of the normalised prior (> 0)
-  double phi = 0;        // the prior's AR(1) coefficient
-  double min_rate = 0;   // normalised; 0: half the long-run std, 0.5 sqrt(r (1 + phi) / (1 - phi))
+  double noise_var =
+      0;           // the measurement noise variance of the normalised prior, the akf's r (> 0)
+  double phi = 0;  // the prior's AR(1) coefficient
+  double min_shift = 0;  // the akf's min_rate, normalised; 0: half the long-run std s
   double gate = 16;      // the per-sample gate, in variances (16 = 4 sigma)
   double pass_gate = 9;  // at rest, a sample beyond this (in variances) is output as measured
   double arl0 = 1e6;     // the CUSUM's average run length at rest, per side (samples)

@@ -15,16 +15,16 @@ double RestLevel::arl(double k, double h, double shift) {
 
 RestLevel::RestLevel(std::span<const double> prior, const RestLevelOptions& o) {
   if (prior.empty()) throw Error("rest_level: an empty prior window");
-  if (!(o.r > 0)) throw Error("rest_level: the noise variance r must be positive");
+  if (!(o.noise_var > 0)) throw Error("rest_level: the noise variance r must be positive");
   double sum = 0;
   for (double y : prior) sum += y;
   m0_ = bias_ = bias_at_pos_zero_ = bias_at_neg_zero_ = last_out_ =
       sum / static_cast<double>(prior.size());
-  sigma_ = std::sqrt(o.r);
+  sigma_ = std::sqrt(o.noise_var);
   const double phi = std::clamp(o.phi, 0.0, 0.9);
   s_ = sigma_ * std::sqrt((1 + phi) / (1 - phi));
-  const double min_rate = o.min_rate > 0 ? o.min_rate : 0.5 * s_;
-  k_ = min_rate / (2 * s_);
+  const double min_shift = o.min_shift > 0 ? o.min_shift : 0.5 * s_;
+  k_ = min_shift / (2 * s_);
   // h for the run length at rest: the ARL grows with h, so a bisection finds it.
   double lo = 0, hi = 1e4;
   for (int i = 0; i < 200; ++i) {

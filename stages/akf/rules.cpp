@@ -205,8 +205,9 @@ class Motion final : public AdaptiveRule {
 class RestLevelRule final : public AdaptiveRule {
  public:
   RestLevelRule(std::span<const double> prior, const AkfPsrOptions& o, double phi)
-      : rest_(prior, RestLevelOptions{
-                         .r = o.r, .phi = phi, .min_rate = o.min_rate, .gate = o.motion_gate}) {
+      : rest_(prior,
+              RestLevelOptions{
+                  .noise_var = o.r, .phi = phi, .min_shift = o.min_rate, .gate = o.motion_gate}) {
     if (!(o.min_rate >= 0))
       throw Error("min_rate must be 0 (half the prior's long-run std) or positive");
   }

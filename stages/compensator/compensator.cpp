@@ -11,6 +11,16 @@
 
 namespace driftflow {
 
+std::string describe_method(const CompensatorOptions& o) {
+  std::string s(choice_name(compensator_params::method, o.method));
+  if (o.method == Method::akf_psr) {
+    s += " (transition " + std::string(choice_name(akf_params::transition, o.transition)) +
+         ", adaptive " + o.adaptive.str() + ", clip " +
+         std::string(choice_name(outlier_clip_params::apply, o.clip_apply)) + ")";
+  }
+  return s;
+}
+
 void validate(const CompensatorOptions& o) {
   check_fields<CompensatorOptions>(compensator_fields, o);
   check_fields<AkfParams>(akf_fields, o);
