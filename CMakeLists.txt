@@ -90,6 +90,10 @@ configure_file(include/driftflow/version.h.in "${PROJECT_BINARY_DIR}/include/dri
 add_library(driftflow SHARED)
 add_library(driftflow::driftflow ALIAS driftflow)
 set_target_properties(driftflow PROPERTIES
+  # Only the public headers' declarations are exported (driftflow/export.h), and the few
+  # internal ones the tool and the tests use, marked DRIFTFLOW_INTERNAL_BEGIN.
+  CXX_VISIBILITY_PRESET hidden
+  C_VISIBILITY_PRESET hidden
   VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
   EXPORT_NAME driftflow)
@@ -110,6 +114,14 @@ target_link_libraries(driftflow
   PUBLIC Eigen3::Eigen
   PRIVATE TBB::tbb driftflow_nanoflann yaml-cpp nlohmann_json::nlohmann_json driftflow_warnings
           driftflow_fp ${CMAKE_DL_LIBS})
+# The internal headers that the tool, its tests, fuzz targets and benchmark use beyond the
+# public API: their declarations are exported between DRIFTFLOW_INTERNAL_BEGIN and
+# DRIFTFLOW_INTERNAL_END (driftflow/export.h). Not installed, and not for applications, which
+# get only include/driftflow through driftflow::driftflow.
+add_library(driftflow_internal INTERFACE)
+target_include_directories(driftflow_internal INTERFACE "${PROJECT_SOURCE_DIR}/stages"
+                           "${PROJECT_SOURCE_DIR}")
+target_link_libraries(driftflow_internal INTERFACE driftflow)
 add_subdirectory(engine)
 add_subdirectory(stages)
 add_subdirectory(analysis)

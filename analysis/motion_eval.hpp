@@ -29,6 +29,9 @@
 #include <vector>
 
 #include <driftflow/compensator.hpp>
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
 
 namespace driftflow::motion {
 
@@ -131,3 +134,5 @@ Result evaluate(const Scenario& s, std::span<const double> noise, const Compensa
                 std::span<const double> out_rest = {});
 
 }  // namespace driftflow::motion
+
+DRIFTFLOW_INTERNAL_END

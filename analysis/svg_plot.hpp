@@ -7,6 +7,10 @@
 #include <string>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow::plot {
 
 struct Series {
@@ -36,3 +40,5 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
                        int panel_width = 960, int panel_height = 320);
 
 }  // namespace driftflow::plot
+
+DRIFTFLOW_INTERNAL_END

@@ -11,6 +11,10 @@
 #include <string>
 #include <sys/types.h>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow {
 
 // Writes to a temporary file beside `path` and renames it to `path` on commit(), so no
@@ -78,3 +82,5 @@ void remove_created_folders();
 void keep_created_folders();
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

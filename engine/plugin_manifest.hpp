@@ -7,8 +7,11 @@
 #include <filesystem>
 #include <functional>
 
+#include <driftflow/export.h>
 #include <driftflow/plugin.h>
 #include <driftflow/plugin.hpp>
+
+DRIFTFLOW_INTERNAL_BEGIN
 
 namespace driftflow {
 
@@ -22,3 +25,5 @@ PluginInfo register_plugin(Registry& registry, const driftflow_plugin_info* info
                            const std::function<void()>& before_refusal = {});
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

@@ -8,6 +8,10 @@
 #include <string>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow {
 
 // Columns of text, the first left-aligned and the rest right-aligned.
@@ -32,3 +36,5 @@ std::string join(const std::vector<std::string>& items, const char* sep);
 std::string fmt(double v, int digits = 4);
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

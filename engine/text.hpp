@@ -8,6 +8,10 @@
 #include <string>
 #include <string_view>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow {
 
 // Input text as it may appear in a message: bytes that a terminal would not show as text
@@ -23,3 +27,5 @@ std::string excerpt(std::string_view text, std::size_t max_chars = 48);
 std::string expand_path_part(std::string pattern, const std::string& key, const std::string& value);
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

@@ -34,8 +34,7 @@ add_executable(driftflow_tests
   test_attachments.cpp
   test_new_source.cpp
 )
-target_include_directories(driftflow_tests PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
-target_link_libraries(driftflow_tests PRIVATE driftflow doctest::doctest TBB::tbb
+target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout
 # (DRIFTFLOW_SHARED in the environment overrides the last).
@@ -45,7 +44,8 @@ target_compile_definitions(driftflow_tests PRIVATE
   DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>"
   DRIFTFLOW_EXAMPLE_COMPENSATE="$<TARGET_FILE:driftflow_example_compensate>"
   DRIFTFLOW_EXAMPLE_COMPENSATE_C="$<TARGET_FILE:driftflow_example_compensate_c>"
-  DRIFTFLOW_EXAMPLE_BIAS_PLUGIN="$<TARGET_FILE:driftflow_example_bias>")
+  DRIFTFLOW_EXAMPLE_BIAS_PLUGIN="$<TARGET_FILE:driftflow_example_bias>"
+  DRIFTFLOW_LIBRARY="$<TARGET_FILE:driftflow>")
 add_dependencies(driftflow_tests driftflow_cli driftflow_example_compensate
                  driftflow_example_compensate_c driftflow_example_bias)
 

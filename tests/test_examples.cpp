@@ -134,3 +134,25 @@ TEST_CASE("the README's demo command is the one scripts/demo.sh runs, and it run
   REQUIRE(m != std::string::npos);
   CHECK(readme.find("```sh", a + 6) > m);
 }
+
+TEST_CASE("library: it exports the public API and the marked internal headers, nothing else") {
+  // nm lists the library's dynamic symbols (binutils comes with the compiler).
+  const std::string dir = test::temp_dir("exports");
+  const std::string cmd = std::string("nm -DC --defined-only '") + DRIFTFLOW_LIBRARY + "' > '" +
+                          dir + "/symbols' 2>/dev/null";
+  if (std::system(cmd.c_str()) != 0) {
+    MESSAGE("skipped: nm could not read the library");
+    return;
+  }
+  const std::string symbols = test::read_file(dir + "/symbols");
+  // Public: the Compensator, the C API, the registry.
+  CHECK(symbols.find("driftflow::Compensator::push(") != std::string::npos);
+  CHECK(symbols.find(" driftflow_compensator_new") != std::string::npos);
+  CHECK(symbols.find("driftflow::Registry::add(") != std::string::npos);
+  // Internal, marked for the tool: the CSV reader.
+  CHECK(symbols.find("driftflow::csv::Reader::next(") != std::string::npos);
+  // Hidden: the engine's node bodies and run state, the built-in stages' registration.
+  CHECK(symbols.find("driftflow::graph::") == std::string::npos);
+  CHECK(symbols.find("driftflow::builtin::") == std::string::npos);
+  CHECK(symbols.find("driftflow::AkfStage") == std::string::npos);
+}

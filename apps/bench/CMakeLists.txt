@@ -6,10 +6,9 @@ if(NOT benchmark_FOUND)
   return()
 endif()
 add_executable(driftflow_bench bench.cpp)
-target_link_libraries(driftflow_bench PRIVATE driftflow TBB::tbb benchmark::benchmark
+target_link_libraries(driftflow_bench PRIVATE driftflow driftflow_internal TBB::tbb benchmark::benchmark
                       driftflow_nanoflann driftflow_warnings driftflow_fp)
 # The library's own KD-tree header (stages/neighbours/kd_tree.hpp) for the single-tree floor.
-target_include_directories(driftflow_bench PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
 target_compile_definitions(driftflow_bench PRIVATE
   DRIFTFLOW_BENCH_DATA="${PROJECT_SOURCE_DIR}/tests/data/synthetic_ar1.csv")
 if(DRIFTFLOW_BUILD_TESTS)

@@ -13,6 +13,5 @@ add_executable(driftflow_cli
 )
 set_target_properties(driftflow_cli PROPERTIES OUTPUT_NAME driftflow
                       RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
-target_include_directories(driftflow_cli PRIVATE "${PROJECT_SOURCE_DIR}/stages" "${PROJECT_SOURCE_DIR}")
-target_link_libraries(driftflow_cli PRIVATE driftflow TBB::tbb CLI11::CLI11
+target_link_libraries(driftflow_cli PRIVATE driftflow driftflow_internal TBB::tbb CLI11::CLI11
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)

@@ -38,7 +38,10 @@
 
 #include <Eigen/Core>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -121,3 +124,5 @@ const RuleType* rule_declaring(const ParamSpec& p);
 void add_rule(RuleType type);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -34,8 +34,11 @@
 #include <string_view>
 #include <utility>
 
+#include <driftflow/export.h>
 #include <driftflow/neighbour_model.hpp>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -271,3 +274,5 @@ class AkfPsr {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

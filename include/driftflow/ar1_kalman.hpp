@@ -7,6 +7,10 @@
 
 #include <span>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 // Least-squares AR(1) fit of a series: e = x - mean, phi = sum e_k e_{k-1} / sum e_{k-1}^2,
@@ -49,3 +53,5 @@ class Ar1Kalman {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

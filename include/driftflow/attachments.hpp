@@ -21,6 +21,10 @@
 #include <typeinfo>
 #include <utility>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 class Attachments {
@@ -83,3 +87,5 @@ class Attachments {
 std::string type_name(const std::type_info& type);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -16,7 +16,10 @@
 #include <string_view>
 #include <vector>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -129,3 +132,5 @@ class CcEstimate {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

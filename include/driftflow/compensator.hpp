@@ -25,11 +25,14 @@
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/cc_estimate.hpp>
+#include <driftflow/export.h>
 #include <driftflow/neighbour_model.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
 #include <driftflow/params.hpp>
 #include <driftflow/stage.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -156,3 +159,5 @@ struct StageConfig;
 std::vector<StageConfig> compensator_stages(const CompensatorOptions& options);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

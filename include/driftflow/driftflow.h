@@ -25,7 +25,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <driftflow/export.h>
 #include <driftflow/version.h>
+
+DRIFTFLOW_API_BEGIN
 
 #ifdef __cplusplus
 /* No exception leaves any of these functions. */
@@ -165,5 +168,7 @@ const char* driftflow_compensator_error(const driftflow_compensator* c) DRIFTFLO
 #ifdef __cplusplus
 }
 #endif
+
+DRIFTFLOW_API_END
 
 #endif

@@ -11,6 +11,10 @@
 #include <stdexcept>
 #include <string>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 class Error : public std::runtime_error {
@@ -36,3 +40,5 @@ class Interrupted : public Error {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

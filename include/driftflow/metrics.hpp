@@ -10,6 +10,10 @@
 #include <span>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 // Arithmetic mean; NaN for an empty series.
@@ -57,3 +61,5 @@ std::vector<double> integrate_angle(std::span<const double> rate, std::span<cons
 std::vector<double> integrate_angle(std::span<const double> rate, double dt, double bias);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -33,7 +33,10 @@
 
 #include <Eigen/Core>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -191,3 +194,5 @@ AnyNeighbourModel make_neighbour_model(int m, int tau, int n_max, int theiler = 
 int dimension_of(const AnyNeighbourModel& model);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

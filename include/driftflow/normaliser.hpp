@@ -6,6 +6,10 @@
 
 #include <span>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 class Normaliser {
@@ -33,3 +37,5 @@ class Normaliser {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -8,7 +8,10 @@
 #include <span>
 #include <string_view>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -69,3 +72,5 @@ class OutlierClip {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

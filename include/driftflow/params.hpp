@@ -17,6 +17,10 @@
 #include <variant>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 // text: a string (a path, a name); text_list: a list of strings (column names).
@@ -234,3 +238,5 @@ class ValuesSource final : public ParamSource {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -4,6 +4,9 @@
 //
 // Threading and lifetime: a plain value.
 #pragma once
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -14,3 +17,5 @@ struct PhaseSpace {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

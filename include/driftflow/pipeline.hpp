@@ -28,10 +28,13 @@
 #include <vector>
 
 #include <driftflow/error.hpp>
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
 #include <driftflow/plugin.hpp>
 #include <driftflow/registry.hpp>
 #include <driftflow/stage.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -267,3 +270,5 @@ struct RunOptions {
 RunSummary run_pipeline(const PipelineSpec& spec, const RunOptions& options = {});
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

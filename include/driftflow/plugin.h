@@ -33,6 +33,10 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 #define DRIFTFLOW_PLUGIN_ABI_MAJOR 1
 #define DRIFTFLOW_PLUGIN_ABI_MINOR 1
 /* The name of the entry point, for dlsym. */
@@ -59,5 +63,7 @@ typedef const driftflow_plugin_info* (*driftflow_plugin_entry_fn)(void);
 #ifdef __cplusplus
 }
 #endif
+
+DRIFTFLOW_API_END
 
 #endif

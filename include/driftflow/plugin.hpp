@@ -37,8 +37,11 @@
 
 #include <driftflow/adaptive_rule.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/export.h>
 #include <driftflow/plugin.h>
 #include <driftflow/registry.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -138,3 +141,5 @@ int register_guarded(driftflow_registrar* r, char* error, std::size_t size, F&& 
         }};                                                                       \
     return &info;                                                                 \
   }
+
+DRIFTFLOW_API_END

@@ -15,8 +15,11 @@
 #include <string_view>
 #include <vector>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
 #include <driftflow/stage.hpp>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -93,3 +96,5 @@ std::size_t edit_distance(std::string_view a, std::string_view b);
 void check_plain_name(std::string_view name, std::string_view what);
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

@@ -40,6 +40,10 @@
 #include <span>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
+
 namespace driftflow {
 
 struct RestLevelOptions {
@@ -87,3 +91,5 @@ class RestLevel {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

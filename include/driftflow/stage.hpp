@@ -28,6 +28,9 @@
 #include <vector>
 
 #include <driftflow/attachments.hpp>
+#include <driftflow/export.h>
+
+DRIFTFLOW_API_BEGIN
 
 namespace driftflow {
 
@@ -141,3 +144,5 @@ class LaneChain {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_API_END

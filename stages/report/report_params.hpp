@@ -6,7 +6,10 @@
 
 #include <string_view>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_INTERNAL_BEGIN
 
 namespace driftflow {
 
@@ -59,3 +62,5 @@ inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
 }  // namespace report_params
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

@@ -4,7 +4,10 @@
 // Threading and lifetime: constexpr data.
 #pragma once
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
+
+DRIFTFLOW_INTERNAL_BEGIN
 
 namespace driftflow {
 
@@ -18,3 +21,5 @@ inline constexpr const ParamSpec* all[] = {&path};
 }  // namespace csv_params
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

@@ -13,6 +13,10 @@
 #include <string_view>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow::csv {
 
 struct Field {
@@ -132,3 +136,5 @@ class Reader {
 };
 
 }  // namespace driftflow::csv
+
+DRIFTFLOW_INTERNAL_END

@@ -3,9 +3,12 @@
 
 #include <string_view>
 
+#include <driftflow/export.h>
 #include <driftflow/params.hpp>
 
 #include "engine/sample_guard.hpp"
+
+DRIFTFLOW_INTERNAL_BEGIN
 
 namespace driftflow {
 
@@ -82,3 +85,5 @@ inline constexpr const ParamSpec* all[] = {&path,     &device,   &columns,   &ti
 }  // namespace file_params
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END

@@ -8,6 +8,10 @@
 #include <string>
 #include <vector>
 
+#include <driftflow/export.h>
+
+DRIFTFLOW_INTERNAL_BEGIN
+
 namespace driftflow {
 
 // Splits a byte stream into lines of `fields` comma-separated finite numbers. Anything else is a
@@ -48,3 +52,5 @@ class SerialLines {
 };
 
 }  // namespace driftflow
+
+DRIFTFLOW_INTERNAL_END
