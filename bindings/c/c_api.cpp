@@ -5,7 +5,6 @@
 #include <cstddef>
 #include <cstring>
 #include <new>
-#include <stdexcept>
 #include <string>
 #include <type_traits>
 
@@ -123,10 +122,12 @@ static_assert(each_has_a_member(driftflow::compensator_fields) &&
                       std::size(driftflow::compensator_fields) + std::size(driftflow::akf_fields),
               "driftflow_options and CompensatorOptions differ");
 
-const Member& member_of(const driftflow::ParamSpec& spec) {
+// The member of a declaration; every field has one (the static_assert above).
+const Member& member_of(const driftflow::ParamSpec& spec) noexcept {
+  const Member* found = &kMembers[0];
   for (const Member& m : kMembers)
-    if (m.spec == &spec) return m;
-  throw std::logic_error("no member of driftflow_options for " + std::string(spec.name));
+    if (m.spec == &spec) found = &m;
+  return *found;
 }
 
 // The C adaptive is an index of the built-in rules (their enum's order), the C++ one a name.
@@ -259,7 +260,11 @@ driftflow_status driftflow_options_init_size(driftflow_options* o, size_t size) 
                  std::to_string(kV1Size) + "); built against a newer driftflow?")
                     .c_str());
   // Only the fields the caller's struct has are written.
-  driftflow_options full = default_options();
+  driftflow_options full;
+  if (const driftflow_status s =
+          guarded(DRIFTFLOW_INTERNAL, nullptr, [&] { full = default_options(); });
+      s != DRIFTFLOW_OK)
+    return s;
   full.struct_size = size;
   std::memcpy(static_cast<void*>(o), &full, size);
   return DRIFTFLOW_OK;
@@ -276,7 +281,12 @@ driftflow_status driftflow_compensator_new(const driftflow_options* options,
   if (!options)
     return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_new: options is NULL");
   driftflow::CompensatorOptions o;
-  if (const driftflow_status s = to_options(*options, o); s != DRIFTFLOW_OK) return s;
+  driftflow_status read = DRIFTFLOW_OK;
+  if (const driftflow_status s =
+          guarded(DRIFTFLOW_INTERNAL, nullptr, [&] { read = to_options(*options, o); });
+      s != DRIFTFLOW_OK)
+    return s;
+  if (read != DRIFTFLOW_OK) return read;
   return guarded(DRIFTFLOW_INVALID_ARGUMENT, nullptr, [&] {
     *out = new driftflow_compensator{driftflow::Compensator(o), {}};
   });
