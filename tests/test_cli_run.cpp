@@ -446,3 +446,16 @@ TEST_CASE("run: sage_husa's fading factor is fading_factor, and its old name b s
                                                   rule + "b: 0.9, fading_factor: 0.9}\n")),
                 "", "stages[4].fading_factor: given twice (as b and fading_factor)");
 }
+
+TEST_CASE("run error: a rule that lets motion through behind a stream clip names both keys") {
+  // rest_level (the default rule) keeps rotation; apply: stream would cap it at k_sigma.
+  const std::string dir =
+      setup("run-rule-clip", replace(replace(kGood, "{type: outlier_clip, k_sigma: 3}",
+                                             "{type: outlier_clip, k_sigma: 3, apply: stream}"),
+                                     "{type: akf, transition: paper}", "{type: akf}"));
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("adaptive: rest_level lets motion through, but outlier_clip with apply: "
+                   "stream caps every sample at k_sigma of the resting prior; use apply: prior "
+                   "(or adaptive: none for the paper's experiment)") != std::string::npos);
+}

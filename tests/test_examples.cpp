@@ -151,8 +151,19 @@ TEST_CASE("library: it exports the public API and the marked internal headers, n
   CHECK(symbols.find("driftflow::Registry::add(") != std::string::npos);
   // Internal, marked for the tool: the CSV reader.
   CHECK(symbols.find("driftflow::csv::Reader::next(") != std::string::npos);
-  // Hidden: the engine's node bodies and run state, the built-in stages' registration.
-  CHECK(symbols.find("driftflow::graph::") == std::string::npos);
-  CHECK(symbols.find("driftflow::builtin::") == std::string::npos);
-  CHECK(symbols.find("driftflow::AkfStage") == std::string::npos);
+  // Hidden: the engine's node bodies and run state, the built-in stages' registration. (A
+  // standard library template instantiated on such a type may still be exported, weak, in an
+  // unoptimised build: the standard library's namespace is declared visible. Only names in
+  // these namespaces are checked.)
+  std::istringstream lines(symbols);
+  std::string hidden_but_exported;
+  for (std::string line; std::getline(lines, line);) {
+    // "<address> <type> <name>"
+    const std::size_t at = line.find(' ', line.find(' ') + 1);
+    const std::string name = at == std::string::npos ? line : line.substr(at + 1);
+    for (const char* internal :
+         {"driftflow::graph::", "driftflow::builtin::", "driftflow::AkfStage"})
+      if (name.rfind(internal, 0) == 0) hidden_but_exported += name + "\n";
+  }
+  CHECK_MESSAGE(hidden_but_exported.empty(), hidden_but_exported);
 }

@@ -63,6 +63,12 @@ class RuleName {
 // True when the rule lets motion through the filter (and so cannot run behind a stream clip);
 // throws driftflow::Error for an unknown name.
 bool lets_motion_through(const RuleName& rule);
+// The one rule between the adaptive rule and the outlier clip, checked where the Compensator's
+// options and a pipeline's akf stage are: a rule that lets motion through cannot run behind a
+// clip of every sample (apply: stream), which caps all motion at k_sigma of the resting prior.
+// Throws driftflow::Error; `in_yaml` words the message as a pipeline's keys ("adaptive: motion",
+// "outlier_clip with apply: stream"), else as the options' fields ("clip_apply = stream").
+void check_rule_behind_clip(const RuleName& rule, bool stream_clip, bool in_yaml);
 
 namespace akf_params {
 inline constexpr std::string_view transition_choices[] = {"paper", "local_linear"};

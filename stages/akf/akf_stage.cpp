@@ -39,15 +39,8 @@ void AkfStage::fit(LaneModel& model) {
   const Normaliser* norm = model.find<Normaliser>();
   a.min_rate = options_.min_rate / (norm ? norm->scale() : 1.0);
   a.rule_values = options_.values;
-  // The stream clip caps every sample at k sigma of the resting prior: no motion could pass.
   const OutlierClip* clip = model.find<OutlierClip>();
-  if (lets_motion_through(a.adaptive) && clip && clip->apply_to() == ClipApply::stream) {
-    throw Error(
-        "adaptive: " + a.adaptive.str() +
-        " lets motion through, but outlier_clip with apply: stream caps every "
-        "sample at k_sigma of the resting prior; use apply: prior (or adaptive: none for the "
-        "paper's experiment)");
-  }
+  check_rule_behind_clip(a.adaptive, clip && clip->apply_to() == ClipApply::stream, true);
   akf_.emplace(model.prior, a, std::move(*index));
   model.lend(*akf_);
   model.figures["q"] = akf_->q();

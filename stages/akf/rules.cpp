@@ -337,4 +337,14 @@ bool lets_motion_through(const RuleName& rule) {
   return rule_type(rule.str()).lets_motion_through;
 }
 
+void check_rule_behind_clip(const RuleName& rule, bool stream_clip, bool in_yaml) {
+  if (!stream_clip || !lets_motion_through(rule)) return;
+  const std::string is = in_yaml ? ": " : " = ";
+  throw Error("adaptive" + is + rule.str() + " lets motion through, but " +
+              (in_yaml ? "outlier_clip with apply: stream" : "clip_apply = stream") +
+              " caps every sample at k_sigma of the resting prior; use " +
+              (in_yaml ? "apply: prior" : "clip_apply = prior") + " (or adaptive" + is +
+              "none for the paper's experiment)");
+}
+
 }  // namespace driftflow

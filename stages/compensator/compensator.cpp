@@ -24,13 +24,8 @@ std::string describe_method(const CompensatorOptions& o) {
 void validate(const CompensatorOptions& o) {
   check_fields<CompensatorOptions>(compensator_fields, o);
   check_fields<AkfParams>(akf_fields, o);
-  if (o.method == Method::akf_psr && lets_motion_through(o.adaptive) &&
-      o.clip_apply == ClipApply::stream) {
-    throw Error("adaptive = " + o.adaptive.str() +
-                " lets motion through, but clip_apply = stream caps every sample at "
-                "k_sigma of the resting prior; use clip_apply = prior (or adaptive = none for the "
-                "paper's experiment)");
-  }
+  if (o.method == Method::akf_psr)
+    check_rule_behind_clip(o.adaptive, o.clip_apply == ClipApply::stream, false);
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("n_max = " + std::to_string(o.n_max) +
                 " must be at least n_min = " + std::to_string(o.n_min));

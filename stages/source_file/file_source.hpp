@@ -7,6 +7,7 @@
 #include <driftflow/params.hpp>
 
 #include "engine/sample_guard.hpp"
+#include "source_params.hpp"
 
 DRIFTFLOW_INTERNAL_BEGIN
 
@@ -36,14 +37,7 @@ inline constexpr ParamSpec unit{.name = "unit",
                                 .default_value = 0,
                                 .choices = unit_choices,
                                 .doc = "unit of the time column: seconds, or nanoseconds (EuRoC)"};
-inline constexpr ParamSpec scale{
-    .name = "scale",
-    .type = ParamType::real,
-    .unit = "input units per output unit",
-    .min = 1e-12,
-    .max = 1e12,
-    .default_value = 1,
-    .doc = "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr const ParamSpec& scale = source_params::scale;
 inline constexpr ParamSpec delimiter{.name = "delimiter",
                                      .type = ParamType::text,
                                      .doc = "the field delimiter: one character, or tab",

@@ -21,6 +21,7 @@
 #include "engine/table.hpp"
 #include "engine/time_track.hpp"
 #include "source_file/csv.hpp"
+#include "source_params.hpp"
 #include "source_serial/serial_lines.hpp"
 
 namespace driftflow {
@@ -61,14 +62,7 @@ inline constexpr ParamSpec time_unit{
     .default_value = 0,
     .choices = time_unit_choices,
     .doc = "unit of the time field (ms, us, ns: counted from the first)"};
-inline constexpr ParamSpec scale{
-    .name = "scale",
-    .type = ParamType::real,
-    .unit = "input units per output unit",
-    .min = 1e-12,
-    .max = 1e12,
-    .default_value = 1,
-    .doc = "values are divided by it, e.g. 131 for MPU-6050 counts to deg/s"};
+inline constexpr const ParamSpec& scale = source_params::scale;
 inline constexpr ParamSpec rate{.name = "rate",
                                 .type = ParamType::real,
                                 .unit = "Hz",
