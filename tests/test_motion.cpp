@@ -475,7 +475,16 @@ TEST_CASE(
           "the ADIS16405 and Memsense recordings (their licences forbid shipping them)"))
     return;
   const std::string data = *test::shared_dir() + "/data/";
-  for (int i : {1, 2}) {
+#ifdef DRIFTFLOW_SANITIZED
+  // The same code on one recording of each unit under the sanitizers: all five took 148 s
+  // there, the longest test of the sanitized suite. The release suite runs them all.
+  const std::vector<int> imus = {1};
+  const std::vector<const char*> recordings = {"00"};
+#else
+  const std::vector<int> imus = {1, 2};
+  const std::vector<const char*> recordings = {"00", "04", "08"};
+#endif
+  for (int i : imus) {
     std::vector<AngleRatios> axes;
     for (const char* c : {"gx_dps", "gy_dps", "gz_dps"}) {
       const auto x = test::read_column(data + "adis16405_smac_imudata/adis16405_imu" +
@@ -486,7 +495,7 @@ TEST_CASE(
     CAPTURE(i);
     check_angle_targets(axes);
   }
-  for (const char* r : {"00", "04", "08"}) {
+  for (const char* r : recordings) {
     std::vector<AngleRatios> axes;
     for (const char* c : {"ch0_dps", "ch1_dps", "ch2_dps"}) {
       const auto x = test::read_column(
