@@ -6,8 +6,8 @@
 
 namespace driftflow {
 
-// fit: tau, tau_w and m of the (clipped, normalised) prior window, published as model.cc,
-// model.tau and model.m. process: nothing; the estimate concerns the prior window only.
+// fit: tau, tau_w and m of the (clipped, normalised) prior window, attached as a CcResult and a
+// PhaseSpace. process: nothing; the estimate concerns the prior window only.
 class CcEstimateStage final : public LaneStage {
  public:
   explicit CcEstimateStage(const CcOptions& o) : options_(o) {}

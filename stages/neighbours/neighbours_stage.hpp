@@ -15,10 +15,11 @@ struct NeighboursOptions {
   NeighbourSearch search = NeighbourSearch::kdtree;
 };
 
-// fit: settles tau, m, n_max and l, builds the phase-space store and its KD-tree index over
-// the prior window, and hands it on as model.neighbours. process: nothing here. The search of
-// each step needs the output of the step before (the store holds compensated values), so the
-// per-sample search runs inside the akf stage, on the model this stage built.
+// fit: settles tau, m, n_max and l (attached as a PhaseSpace), builds the phase-space store and
+// its KD-tree index over the prior window, and attaches it (an AnyNeighbourModel) for akf to
+// take. process: nothing here. The search of each step needs the output of the step before (the
+// store holds compensated values), so the per-sample search runs inside the akf stage, on the
+// model this stage built.
 class NeighboursStage final : public LaneStage {
  public:
   explicit NeighboursStage(const NeighboursOptions& o) : options_(o) {}

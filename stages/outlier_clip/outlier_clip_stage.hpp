@@ -6,7 +6,7 @@
 
 namespace driftflow {
 
-// fit: the k-sigma band of the prior window, which it then clamps (published as model.clip).
+// fit: the k-sigma band of the prior window, which it then clamps (attached as an OutlierClip).
 // process: clamps each sample in `stream` mode, passes it in `prior` mode.
 class OutlierClipStage final : public LaneStage {
  public:
