@@ -13,6 +13,8 @@
 
 #include <driftflow/params.hpp>
 
+#include "source_file/file_source.hpp"
+
 namespace driftflow::cli {
 
 class ParamFlags {
@@ -66,26 +68,9 @@ inline constexpr ParamSpec threads{.name = "threads",
                                    .max = 1024,
                                    .default_value = 0,
                                    .doc = "worker threads (0 = one per core)"};
-inline constexpr ParamSpec rate{.name = "rate",
-                                .type = ParamType::real,
-                                .unit = "Hz",
-                                .min = 1e-6,
-                                .max = 1e9,
-                                .default_value = 0,
-                                .doc = "sample rate when there is no time column",
-                                .has_special = true,
-                                .special_value = 0,
-                                .special_doc = "from the time column"};
-inline constexpr ParamSpec max_rows{.name = "max_rows",
-                                    .type = ParamType::integer,
-                                    .unit = "rows",
-                                    .min = 1,
-                                    .max = 1e15,
-                                    .default_value = 0,
-                                    .doc = "read only the first N data rows",
-                                    .has_special = true,
-                                    .special_value = 0,
-                                    .special_doc = "all rows"};
+// --rate and --max-rows are the file source's rate and max_rows, handed to it as they are.
+inline constexpr const ParamSpec& rate = file_params::rate;
+inline constexpr const ParamSpec& max_rows = file_params::max_rows;
 }  // namespace tool_params
 
 // The C-C estimate needs floor(n_min / t_max) >= 7 points per subseries; throws

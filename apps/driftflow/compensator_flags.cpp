@@ -6,21 +6,16 @@
 
 namespace driftflow::cli {
 
-// The filter's flags, each from its parameter declaration. The clip's `apply` is --clip-apply
-// here, where it sits beside other stages' parameters.
+// The filter's flags, one per field of CompensatorOptions, each from its declaration. The clip's
+// `apply` is --clip-apply here, where it sits beside other stages' parameters; the akf's own
+// parameters follow the phase space's (l), where --help has always listed them.
 void add_compensator_flags(ParamFlags& f, CLI::App& app) {
-  f.add(app, compensator_params::method);
-  f.add(app, compensator_params::n_min);
-  f.add(app, neighbour_params::n_max);
-  f.add(app, neighbour_params::tau);
-  f.add(app, neighbour_params::m);
-  f.add(app, neighbour_params::l);
-  for (const ParamField<AkfParams>& p : akf_fields) f.add(app, *p.spec);
-  f.add(app, outlier_clip_params::apply, "clip-apply");
-  f.add(app, outlier_clip_params::k_sigma);
-  f.add_all(app, cc_params::all);
-  f.add(app, neighbour_params::theiler);
-  f.add(app, neighbour_params::search);
+  for (const ParamField<CompensatorOptions>& c : compensator_fields) {
+    f.add(app, *c.spec, c.spec == &outlier_clip_params::apply ? "clip-apply" : "");
+    if (c.spec == &neighbour_params::l) {
+      for (const ParamField<AkfParams>& p : akf_fields) f.add(app, *p.spec);
+    }
+  }
 }
 
 namespace {
