@@ -11,21 +11,41 @@ namespace driftflow {
 StageRunner::StageRunner(std::string name, std::unique_ptr<LaneStage> stage)
     : name_(std::move(name)), stage_(std::move(stage)) {}
 
+StageRunner StageRunner::branch(std::string name, std::unique_ptr<LaneStage> stage) {
+  StageRunner r(std::move(name), std::move(stage));
+  r.is_branch_ = true;
+  return r;
+}
+
+StageRunner::~StageRunner() {
+  // The branch's model outlives this runner (the lane's model holds it); what the stage lent
+  // to it dies here.
+  if (branch_model_) branch_model_->drop_lent();
+}
+
 void StageRunner::run(std::span<Sample> batch, std::uint64_t first, LaneModel* model) {
   try {
     if (model && !fitted_) {
-      stage_->fit(*model);
+      if (is_branch_) {
+        fit_branch(*model);
+      } else {
+        stage_->fit(*model);
+      }
       fitted_ = true;
     }
     if (!fitted_) return;  // the whole batch is prior
-    // The samples after the window, in runs without skipped ones.
-    std::size_t i = 0;
-    while (i < batch.size()) {
-      while (i < batch.size() && (batch[i].flags & (Sample::prior | Sample::skipped))) ++i;
-      std::size_t j = i;
-      while (j < batch.size() && !(batch[j].flags & (Sample::prior | Sample::skipped))) ++j;
-      if (j > i) stage_->process(batch.subspan(i, j - i), first + i);
-      i = j;
+    if (!is_branch_) {
+      process(batch, first);
+      return;
+    }
+    if (!branch_model_) return;  // the branch could not be fitted on this lane
+    scratch_.assign(batch.begin(), batch.end());
+    for (Sample& s : scratch_) s.value = s.raw;
+    process(scratch_, first);
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      if (!(batch[i].flags & (Sample::prior | Sample::skipped))) {
+        batch[i].baseline = branch_model_->to_input(scratch_[i].value);
+      }
     }
   } catch (const Interrupted&) {
     throw;
@@ -33,6 +53,35 @@ void StageRunner::run(std::span<Sample> batch, std::uint64_t first, LaneModel* m
     const std::string what = "stage " + name_ + ": " + e.what();
     if (e.sample()) throw Error(what, *e.sample());
     throw Error(what);
+  }
+}
+
+void StageRunner::fit_branch(LaneModel& lane) {
+  auto own = std::make_shared<LaneModel>();
+  own->lane = lane.lane;
+  own->n_min = lane.n_min;
+  own->prior = lane.prior;  // still raw: the branch runs before the lane's first stage
+  own->stop = lane.stop;
+  try {
+    stage_->fit(*own);
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const Error&) {
+    return;  // a prior the branch cannot fit (an AR(1) on a constant one): no branch here
+  }
+  branch_model_ = own;
+  lane.put(LaneBranch{std::move(own)});
+}
+
+// The samples after the window, in runs without skipped ones.
+void StageRunner::process(std::span<Sample> batch, std::uint64_t first) {
+  std::size_t i = 0;
+  while (i < batch.size()) {
+    while (i < batch.size() && (batch[i].flags & (Sample::prior | Sample::skipped))) ++i;
+    std::size_t j = i;
+    while (j < batch.size() && !(batch[j].flags & (Sample::prior | Sample::skipped))) ++j;
+    if (j > i) stage_->process(batch.subspan(i, j - i), first + i);
+    i = j;
   }
 }
 

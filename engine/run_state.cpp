@@ -124,11 +124,34 @@ void RunState::make_sources() {
   }
 }
 
+// The lane branch the sinks ask for (StageType::lane_branch): at most one stage type, found in
+// the pipeline's registry or the built-in one.
+std::optional<RunState::Branch> RunState::lane_branch() const {
+  std::optional<Branch> out;
+  const Registry& registry = spec.registry ? *spec.registry : builtin_stages();
+  for (const StageConfig& c : spec.sinks) {
+    const std::string name = c.type->lane_branch ? c.type->lane_branch(c.values) : "";
+    if (name.empty()) continue;
+    const StageType* t = registry.find(StageKind::lane, name);
+    if (!t || !t->make_lane) {
+      throw Error(c.where + ": sink " + c.type->name + " asks for lane stage " + name +
+                  " as a branch, which is not a known lane stage");
+    }
+    if (out && out->type != t) {
+      throw Error(c.where + ": sink " + c.type->name + " asks for lane branch " + name + ", " +
+                  out->where + " for " + out->type->name + ": a run has one branch at most");
+    }
+    out = Branch{t, c.where};
+  }
+  return out;
+}
+
 void RunState::make_lanes() {
   info.pipeline = spec.name;
   info.n_min = spec.n_min;
   for (const StageConfig& c : spec.stages) info.stages.push_back(c.type->name);
   for (const PluginInfo& p : spec.plugins) info.plugins.push_back(p.origin());
+  const std::optional<Branch> branch = lane_branch();
   std::set<std::string> names;
   info.lanes_of_source.resize(sources.size());
   for (std::size_t s = 0; s < sources.size(); ++s) {
@@ -143,6 +166,15 @@ void RunState::make_lanes() {
                     " exists twice: give each source its own device name");
       }
       lane.prior = std::make_unique<PriorWindow>(lane.info.name, spec.n_min);
+      if (branch) {
+        std::unique_ptr<LaneStage> stage =
+            branch->type->make_lane(ParamValues(branch->type->params));
+        if (!stage)
+          throw Error(branch->where + ": lane branch " + branch->type->name +
+                      ": its factory made nothing");
+        lane.runners.push_back(
+            StageRunner::branch(branch->type->name + " (branch)", std::move(stage)));
+      }
       for (const StageConfig& c : spec.stages) {
         // A stage from a plugin is named with its plugin, so a failure points at the library.
         std::string name = c.type->name;
@@ -151,7 +183,7 @@ void RunState::make_lanes() {
         if (!stage) throw Error(c.where + ": stage " + name + ": its factory made nothing");
         lane.runners.emplace_back(std::move(name), std::move(stage));
       }
-      lane.seconds.assign(spec.stages.size(), 0.0);
+      lane.seconds.assign(lane.runners.size(), 0.0);
       info.lanes_of_source[s].push_back(lanes.size());
       info.lanes.push_back(lane.info);
       lanes.push_back(std::move(lane));

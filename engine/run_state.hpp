@@ -14,6 +14,7 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -99,6 +100,11 @@ struct RunState {
   bool interrupted = false;  // by the monitor (graph::Monitor), read after it ended
 
  private:
+  struct Branch {
+    const StageType* type;
+    std::string where;  // the YAML place of the sink that asked for it
+  };
+  std::optional<Branch> lane_branch() const;
   void make_sources();
   void make_lanes();
   void make_sinks();

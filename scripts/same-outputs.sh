@@ -4,9 +4,10 @@
 # paper's experiment and the prior clip) and the Sage-Husa rule (both transitions), which must
 # never change; or REV's for the rules given (each with both transitions and the prior clip).
 # On the shipped MPU-6050 recording and, when the shared data set is beside the checkout, the
-# ADIS16405 (first 40,000 rows), with tau and m estimated. Builds REV's tool in a worktree beside
-# this checkout (../driftflow-REV, by scripts/tool-at.sh). Prints one line per case and exits 1
-# if any output differs.
+# ADIS16405 (first 40,000 rows), with tau and m estimated. The report's AR(1) baseline figures
+# (report.json's ar1_* keys of each lane, those both revisions write) are compared too. Builds
+# REV's tool in a worktree beside this checkout (../driftflow-REV, by scripts/tool-at.sh).
+# Prints one line per case and exits 1 if any output differs.
 #
 #   bash scripts/same-outputs.sh                          # 0.1.0: none and sage_husa
 #   bash scripts/same-outputs.sh dc8e275 motion rest_level   # the rules before they were classes
@@ -40,11 +41,22 @@ for entry in "${files[@]}"; do
     read -r adaptive transition clip <<<"$mode"
     args=(filter "$file" --columns "$columns" --n-min "$n_min" --adaptive "$adaptive"
       --transition "$transition" --clip-apply "$clip" --quiet)
-    "$old" "${args[@]}" --output "$work/old.csv"
-    "$new" "${args[@]}" --output "$work/new.csv"
+    "$old" "${args[@]}" --output "$work/old.csv" --report "$work/old.json"
+    "$new" "${args[@]}" --output "$work/new.csv" --report "$work/new.json"
     if cmp -s "$work/old.csv" "$work/new.csv"; then verdict=identical; else verdict=DIFFERENT; differ=1; fi
-    printf '%-24s %-10s %-12s %-6s %s\n' "$(basename "$file")" "$adaptive" "$transition" "$clip" \
-      "$verdict ($(($(wc -l <"$work/new.csv") - 1)) rows)"
+    baseline=$(python3 - "$work/old.json" "$work/new.json" <<'PY'
+import json, sys
+# A one-file report is keyed by column, a pipeline's by lane under "lanes".
+old, new = (j.get("lanes", j) for j in (json.load(open(p)) for p in sys.argv[1:]))
+same = all({k: v for k, v in old[n].items() if k.startswith("ar1_") and k in new[n]} ==
+           {k: v for k, v in new[n].items() if k.startswith("ar1_") and k in old[n]}
+           for n in old)
+print("identical" if same and old.keys() == new.keys() else "DIFFERENT")
+PY
+)
+    [ "$baseline" = identical ] || differ=1
+    printf '%-24s %-10s %-12s %-6s %s, AR(1) baseline %s\n' "$(basename "$file")" "$adaptive" \
+      "$transition" "$clip" "$verdict ($(($(wc -l <"$work/new.csv") - 1)) rows)" "$baseline"
   done
 done
 exit "$differ"

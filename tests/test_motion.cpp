@@ -668,6 +668,16 @@ TEST_CASE("motion error: the min_rate sweep needs a static recording") {
   CHECK(r.err.find("--sweep-min-rate needs a static recording") != std::string::npos);
 }
 
+TEST_CASE("motion error: the min_rate sweep is of rest_level, not of another rule") {
+  const test::Run r =
+      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+                      "' --column gx_lsb --scale 131 --n-min 2000 --adaptive sage_husa "
+                      "--sweep-min-rate 1");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("--sweep-min-rate sweeps min_rate, a parameter of adaptive rest_level (the "
+                   "default); these settings choose adaptive sage_husa") != std::string::npos);
+}
+
 TEST_CASE("motion: --markdown is a report of the same tables, retention beside the std ratio") {
   const std::string dir = test::temp_dir("motion-markdown");
   const test::Run r =

@@ -13,6 +13,7 @@
 #include <doctest/doctest.h>
 #include <nlohmann/json.hpp>
 
+#include <driftflow/ar1_kalman.hpp>
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
@@ -320,6 +321,68 @@ sinks: [{type: report, path: ".", svg: "", markdown: ""}]
   std::ifstream f(dir + "/report.json");
   const nlohmann::json j = nlohmann::json::parse(f);
   CHECK(j["lanes"]["d.x"]["allan"]["dt_s"].get<double>() == doctest::Approx(0.005));
+}
+
+// The report's AR(1) baseline is the lane's branch, run by the engine on the raw values: it is
+// Ar1Kalman (tested against the golden values in test_ar1_kalman.cpp) fitted on the raw prior
+// window and fed every raw value after it, predicting only over a missing one, whatever the
+// lane's own stages do to the prior window (the clip and the normaliser change it in place).
+TEST_CASE("report: the AR(1) baseline is Ar1Kalman on the raw lane, missing and held rows too") {
+  const auto lines =
+      test::lines_of(test::read_file(test::repo("pipelines/data/mpu6050_static_test.csv")));
+  for (const char* bad_rows : {"predict", "hold"}) {
+    const std::string dir = test::temp_dir(std::string("pipe-baseline-") + bad_rows);
+    // gx_lsb with three bad cells after the prior window.
+    std::string csv = "t_s,gx\n";
+    std::vector<double> x;
+    std::vector<bool> bad;
+    for (std::size_t i = 1; i < lines.size(); ++i) {
+      const std::string t = lines[i].substr(0, lines[i].find(','));
+      const std::string rest = lines[i].substr(t.size() + 1);
+      const std::string v = rest.substr(0, rest.find(','));
+      const bool broken = i == 2500 || i == 2501 || i == 7000;
+      csv += t + "," + (broken ? std::string("oops") : v) + "\n";
+      x.push_back(broken ? 0 : std::stod(v));
+      bad.push_back(broken);
+    }
+    test::write_file(dir + "/d.csv", csv);
+    const RunSummary s = run_text(std::string(R"(
+pipeline: baseline
+prior: 2000
+sources: [{type: file, path: d.csv, device: mpu, bad_rows: )") +
+                                      bad_rows + R"(}]
+stages: [{type: outlier_clip}, {type: normalise}]
+sinks: [{type: report, path: ".", svg: "", markdown: ""}]
+)",
+                                  dir);
+    REQUIRE(s.status == RunSummary::Status::complete);
+    const std::size_t n_min = 2000;
+    Ar1Kalman kf = Ar1Kalman::from_prior(std::span<const double>(x).subspan(0, n_min));
+    std::vector<double> out;
+    double last_good = x[n_min - 1];
+    for (std::size_t i = n_min; i < x.size(); ++i) {
+      if (!bad[i]) {
+        last_good = x[i];
+        out.push_back(kf.update(x[i]));
+      } else if (std::string(bad_rows) == "hold") {
+        out.push_back(kf.update(last_good));
+      } else {
+        kf.predict_only();
+      }
+    }
+    double mean = 0, ss = 0;
+    for (double v : out) mean += v;
+    mean /= static_cast<double>(out.size());
+    for (double v : out) ss += (v - mean) * (v - mean);
+    const double expected_std = std::sqrt(ss / static_cast<double>(out.size() - 1));
+    std::ifstream f(dir + "/report.json");
+    const nlohmann::json lane = nlohmann::json::parse(f)["lanes"]["mpu.gx"];
+    CAPTURE(bad_rows);
+    CHECK(lane["ar1_phi"].get<double>() == kf.fit().phi);
+    CHECK(lane["ar1_w"].get<double>() == kf.fit().w);
+    CHECK(lane["ar1_std"].get<double>() == doctest::Approx(expected_std).epsilon(1e-12));
+    CHECK(out.size() == x.size() - n_min - (std::string(bad_rows) == "hold" ? 0 : 3));
+  }
 }
 
 TEST_CASE("report: streaming Allan deviation equals the whole-series one for small clusters") {

@@ -173,8 +173,7 @@ void print_retention(const std::vector<motion::Scenario>& slow, std::span<const 
   }
   j["retention_sigma"] = sigma;
   // False alarms: the chosen settings on the recording's rest alone.
-  if (lets_motion_through(settings.front().adaptive) &&
-      settings.front().method == Method::akf_psr) {
+  if (settings.front().lets_motion_through() && settings.front().method == Method::akf_psr) {
     const double rest_s = static_cast<double>(x.size() - n_min) / rate;
     j["false_alarms"] = {
         {"episodes", alarms.episodes}, {"samples", alarms.samples}, {"rest_s", rest_s}};
@@ -284,7 +283,12 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
                  const std::vector<double>& factors, nlohmann::json& j,
                  std::vector<plot::Panel>* panels, MarkdownReport& md) {
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
-  o.adaptive = "rest_level";
+  if (!o.outputs_rest_level()) {
+    throw Error(
+        "--sweep-min-rate sweeps min_rate, a parameter of adaptive rest_level (the "
+        "default); these settings choose adaptive " +
+        o.rule());
+  }
   const std::size_t after = x.size() - n_min;
   std::vector<motion::Scenario> slow;
   // +0.5, +1, +2, then -0.5, -1, -2 sigma: each figure kept is the mean of the two signs (see
@@ -699,7 +703,7 @@ int MotionCommand::run() {
   }
   // The paper's fixed filter beside the chosen settings: the same options, adaptive none.
   CompensatorOptions paper = chosen;
-  paper.adaptive = "none";
+  paper.use_fixed_filter();
   // The paper's whole experiment (stream clip too), and its AR(1) baseline: what motion meets
   // without a motion rule.
   CompensatorOptions paper_clip = paper;
@@ -708,7 +712,7 @@ int MotionCommand::run() {
   ar1.method = Method::ar1_kf;
   // The chosen settings in tables and plots: their rule's name.
   const std::string chosen_label =
-      chosen.method == Method::ar1_kf ? std::string("ar1_kf") : "adaptive " + chosen.adaptive.str();
+      chosen.method == Method::ar1_kf ? std::string("ar1_kf") : "adaptive " + chosen.rule();
   nlohmann::json j;
   j["file"] = file_;
   j["column"] = column_;

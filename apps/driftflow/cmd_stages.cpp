@@ -70,7 +70,8 @@ std::string example(const StageType& t) {
 // The rules a stage with `adaptive` can choose (the akf stage), as "name (origin): summary".
 std::vector<std::string> rules_of(const StageType& t) {
   std::vector<std::string> out;
-  if (std::find(t.params.begin(), t.params.end(), &akf_params::adaptive) == t.params.end())
+  if (std::none_of(t.params.begin(), t.params.end(),
+                   [](const ParamSpec* p) { return is_rule_choice(*p); }))
     return out;
   for (const RuleType* r : rule_types()) {
     std::string origin = r->origin;

@@ -132,9 +132,6 @@ const Member& member_of(const driftflow::ParamSpec& spec) noexcept {
 
 // The C adaptive is an index of the built-in rules (their enum's order), the C++ one a name.
 constexpr int kBuiltinRules = 4;
-bool is_rule(const driftflow::ParamSpec& spec) {
-  return &spec == &driftflow::akf_params::adaptive;
-}
 
 // A caller's struct as the source of the options' fields. Members past its struct_size (a
 // struct of an earlier version) read as their defaults.
@@ -164,12 +161,13 @@ class StructSource final : public driftflow::ParamSource {
 
 // "transition: not 0 (paper) or 1 (local_linear)" when an enum's value is none of its choices.
 std::string enum_problem(const Member& m, int value) {
-  const int count = is_rule(*m.spec) ? kBuiltinRules : static_cast<int>(m.spec->choices.size());
+  const int count =
+      driftflow::is_rule_choice(*m.spec) ? kBuiltinRules : static_cast<int>(m.spec->choices.size());
   if (value >= 0 && value < count) return {};
   std::string s = std::string(m.name) + ": not ";
   for (int i = 0; i < count; ++i) {
     if (i > 0) s += i + 1 == count ? " or " : ", ";
-    const std::string name = is_rule(*m.spec)
+    const std::string name = driftflow::is_rule_choice(*m.spec)
                                  ? driftflow::RuleName(static_cast<driftflow::Adaptive>(i)).str()
                                  : std::string(m.spec->choices[static_cast<std::size_t>(i)]);
     s += std::to_string(i) + " (" + name + ")";
@@ -187,7 +185,8 @@ driftflow_status to_options(const driftflow_options& o, driftflow::CompensatorOp
                 "fill the struct with driftflow_options_init first");
   const StructSource source(o);
   for (const Member& m : kMembers) {
-    if (m.spec->type != driftflow::ParamType::choice && !is_rule(*m.spec)) continue;
+    if (m.spec->type != driftflow::ParamType::choice && !driftflow::is_rule_choice(*m.spec))
+      continue;
     if (const std::string p = enum_problem(m, static_cast<int>(source.number(*m.spec))); !p.empty())
       return fail(DRIFTFLOW_INVALID_ARGUMENT, p.c_str());
   }
@@ -214,7 +213,7 @@ driftflow_options default_options() {
   const driftflow::CompensatorOptions d;
   for (const auto& f : driftflow::compensator_fields) store(full, member_of(*f.spec), f.number(d));
   for (const auto& f : driftflow::akf_fields) {
-    const double v = is_rule(*f.spec) ? adaptive_index(d.adaptive.str()) : f.number(d);
+    const double v = driftflow::is_rule_choice(*f.spec) ? adaptive_index(d.rule()) : f.number(d);
     store(full, member_of(*f.spec), v);
   }
   return full;

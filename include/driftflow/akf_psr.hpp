@@ -191,7 +191,29 @@ struct AkfParams {
   // rest_level; 0: half the prior's long-run std. In the lane's units where a lane is given
   // (the akf stage, CompensatorOptions); AkfPsr works on normalised values and takes it so.
   double min_rate = param_default<double>(akf_params::min_rate);
+
+  // What the chosen rule does, asked of the options rather than of the rule's name (each
+  // throws driftflow::Error for a rule that is not registered).
+  const std::string& rule() const { return adaptive.str(); }
+  bool lets_motion_through() const;  // and so cannot run behind a stream clip
+  bool outputs_rest_level() const;   // rest_level: at rest the output is the rest level
+  // check_rule_behind_clip() for the chosen rule.
+  void check_behind_clip(bool stream_clip, bool in_yaml) const;
+  // No adaptive rule: the paper's fixed filter (eqs. 23-25) at these values.
+  void use_fixed_filter();
+  // The choices, as `driftflow filter` prints them: "transition paper, adaptive none".
+  std::string describe() const;
+  // The same options with each parameter declared in "lane units" (min_rate) divided by
+  // `scale`, the normaliser's: the filter works on normalised values.
+  AkfParams in_normalised_units(double scale) const;
 };
+
+// True for the declaration that names the adaptive rule (the C API gives it as an index, `driftflow
+// stages` lists the rules beside it).
+bool is_rule_choice(const ParamSpec& p);
+// An akf stage's values: the rule they name is known (a plugin's once its plugin is loaded),
+// and a rule's own parameter is given only with that rule. Throws driftflow::Error.
+void check_rule_values(const ParamValues& values);
 
 inline constexpr ParamField<AkfParams> akf_fields[] = {
     param_field<akf_params::transition, &AkfParams::transition>(),

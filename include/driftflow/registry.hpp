@@ -60,6 +60,11 @@ struct StageType {
   std::function<std::unique_ptr<LaneStage>(const ParamValues&)> make_lane;
   std::function<std::unique_ptr<Source>(const ParamValues&, const SourceContext&)> make_source;
   std::function<std::unique_ptr<Sink>(const ParamValues&, const SinkContext&)> make_sink;
+  // A sink only, may be empty: the lane stage type this sink compares each lane's output with
+  // ("ar1_kf" for the report's AR(1) baseline), or "" for none. The engine runs that stage on
+  // every lane as a branch beside the lane's own stages, on the raw values, and hands its
+  // output to every sink in Sample::baseline (StageRunner::branch).
+  std::function<std::string(const ParamValues&)> lane_branch;
 };
 
 class Registry {

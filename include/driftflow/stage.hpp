@@ -21,6 +21,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <span>
@@ -45,6 +46,10 @@ struct Sample {
   double raw = 0;    // the value as read (divided by the source's scale)
   double value = 0;  // the working value, transformed in place by each stage
   std::uint8_t flags = 0;
+  // The lane branch's output for this sample, in input units (the report's AR(1) baseline:
+  // StageRunner::branch); NaN where the run has no branch, inside the prior window, and for a
+  // missing or skipped sample.
+  double baseline = std::numeric_limits<double>::quiet_NaN();
 };
 
 // What the stages of one lane learn on its prior window. Filled along the chain by fit(). What a
@@ -68,6 +73,12 @@ struct LaneModel : Attachments {
   const std::atomic<bool>* stop = nullptr;
 };
 
+// What a lane branch attaches to its lane's model: the branch's own model, fitted on the raw
+// prior window, with what its stage attached (the AR(1) baseline lends its Ar1Kalman).
+struct LaneBranch {
+  std::shared_ptr<const LaneModel> model;
+};
+
 class LaneStage {
  public:
   virtual ~LaneStage() = default;
@@ -86,10 +97,23 @@ class LaneStage {
 // window, then processes the batch's samples after the window, leaving out skipped ones. The
 // flow-graph node of a stage and LaneChain both call it, so the two cannot differ.
 //
-// Threading: as LaneStage. Lifetime: owns its stage.
+// A branch runner runs a stage beside the lane's own, on the raw values (the report's AR(1)
+// baseline, asked for by a sink: StageType::lane_branch). It is fitted on a model of its own,
+// a copy of the raw prior window attached to the lane's as LaneBranch; it works on a copy of
+// each batch with value = raw and writes its output to Sample::baseline, touching nothing else.
+// A branch that cannot be fitted (an AR(1) on a constant prior) leaves baseline NaN for the
+// lane, which goes on. It must run before the lane's first stage, which may transform the
+// prior window in place.
+//
+// Threading: as LaneStage. Lifetime: owns its stage; a branch forgets what its stage lent to
+// the branch's model when the runner dies.
 class StageRunner {
  public:
   StageRunner(std::string name, std::unique_ptr<LaneStage> stage);
+  static StageRunner branch(std::string name, std::unique_ptr<LaneStage> stage);
+  StageRunner(StageRunner&&) noexcept = default;
+  StageRunner& operator=(StageRunner&&) noexcept = default;
+  ~StageRunner();
   const std::string& name() const { return name_; }
   LaneStage& stage() { return *stage_; }
   // `first`: the lane's index of batch[0]. `model`: non-null on the batch in which the prior
@@ -97,9 +121,15 @@ class StageRunner {
   void run(std::span<Sample> batch, std::uint64_t first, LaneModel* model);
 
  private:
+  void fit_branch(LaneModel& lane);
+  void process(std::span<Sample> batch, std::uint64_t first);
+
   std::string name_;
   std::unique_ptr<LaneStage> stage_;
   bool fitted_ = false;
+  bool is_branch_ = false;
+  std::shared_ptr<LaneModel> branch_model_;  // a branch's; null until fitted, or when it failed
+  std::vector<Sample> scratch_;              // a branch's copy of the batch
 };
 
 // The entry of a lane: marks the first n_min samples (skipped ones aside) as prior and, when

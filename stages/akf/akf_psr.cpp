@@ -292,4 +292,67 @@ Eigen::MatrixXd AkfPsr::state_covariance() const {
                : Eigen::MatrixXd(options_.p0 * Eigen::MatrixXd::Identity(options_.m, options_.m));
 }
 
+bool AkfParams::lets_motion_through() const {
+  return driftflow::lets_motion_through(adaptive);
+}
+
+bool AkfParams::outputs_rest_level() const {
+  return adaptive == Adaptive::rest_level;
+}
+
+void AkfParams::check_behind_clip(bool stream_clip, bool in_yaml) const {
+  check_rule_behind_clip(adaptive, stream_clip, in_yaml);
+}
+
+void AkfParams::use_fixed_filter() {
+  adaptive = Adaptive::none;
+}
+
+std::string AkfParams::describe() const {
+  ParamValues v(akf_params::all);
+  write_fields<AkfParams>(akf_fields, *this, v);
+  std::string s;
+  for (const ParamSpec* p : akf_params::all) {
+    if (p->type != ParamType::choice && p->type != ParamType::text) continue;
+    s += (s.empty() ? "" : ", ") + std::string(p->name) + " " + v.describe(*p);
+  }
+  return s;
+}
+
+AkfParams AkfParams::in_normalised_units(double scale) const {
+  ParamValues v(akf_params::all);
+  write_fields<AkfParams>(akf_fields, *this, v);
+  for (const ParamField<AkfParams>& f : akf_fields) {
+    if (f.spec->unit == "lane units") v.set(*f.spec, f.number(*this) / scale);
+  }
+  AkfParams out;
+  read_fields<AkfParams>(akf_fields, out, ValuesSource(v));
+  return out;
+}
+
+bool is_rule_choice(const ParamSpec& p) {
+  return &p == &akf_params::adaptive;
+}
+
+void check_rule_values(const ParamValues& v) {
+  const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
+  for (const ParamSpec* p : chosen.params) {
+    if (!v.has(*p)) {
+      throw Error("adaptive rule " + chosen.name + " comes from " + chosen.origin +
+                  ", which this pipeline does not load: name it under plugins:");
+    }
+  }
+  for (const RuleType* rule : rule_types()) {
+    if (rule == &chosen) continue;
+    for (const ParamSpec* p : rule->params) {
+      const bool its_own =
+          std::find(chosen.params.begin(), chosen.params.end(), p) != chosen.params.end();
+      if (!its_own && v.has(*p) && v.given(*p)) {
+        throw Error(std::string(p->name) + " is a parameter of adaptive rule " + rule->name +
+                    ", not of " + chosen.name);
+      }
+    }
+  }
+}
+
 }  // namespace driftflow

@@ -34,13 +34,12 @@ void AkfStage::fit(LaneModel& model) {
         }
       },
       *index);
-  static_cast<AkfParams&>(a) = options_;
-  // min_rate is given in the lane's units: the filter works on normalised values.
+  // Parameters in the lane's units (min_rate): the filter works on normalised values.
   const Normaliser* norm = model.find<Normaliser>();
-  a.min_rate = options_.min_rate / (norm ? norm->scale() : 1.0);
+  static_cast<AkfParams&>(a) = options_.in_normalised_units(norm ? norm->scale() : 1.0);
   a.rule_values = options_.values;
   const OutlierClip* clip = model.find<OutlierClip>();
-  check_rule_behind_clip(a.adaptive, clip && clip->apply_to() == ClipApply::stream, true);
+  a.check_behind_clip(clip && clip->apply_to() == ClipApply::stream, true);
   akf_.emplace(model.prior, a, std::move(*index));
   model.lend(*akf_);
   model.figures["q"] = akf_->q();
@@ -77,26 +76,7 @@ void builtin::register_akf(Registry& r) {
       "before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
   t.check = [](const ParamValues& v, const StageCheck& c) {
-    // The rule is known (a plugin's once its plugin is loaded), and a rule's own parameter is
-    // given only with that rule.
-    const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
-    for (const ParamSpec* p : chosen.params) {
-      if (!v.has(*p)) {
-        throw Error("adaptive rule " + chosen.name + " comes from " + chosen.origin +
-                    ", which this pipeline does not load: name it under plugins:");
-      }
-    }
-    for (const RuleType* rule : rule_types()) {
-      if (rule == &chosen) continue;
-      for (const ParamSpec* p : rule->params) {
-        const bool its_own =
-            std::find(chosen.params.begin(), chosen.params.end(), p) != chosen.params.end();
-        if (!its_own && v.has(*p) && v.given(*p)) {
-          throw Error(std::string(p->name) + " is a parameter of adaptive rule " + rule->name +
-                      ", not of " + chosen.name);
-        }
-      }
-    }
+    check_rule_values(v);
     // Each akf takes the index of a neighbours stage before it; one index serves one filter.
     const auto built = std::count(c.before.begin(), c.before.end(), "neighbours");
     const auto taken = std::count(c.before.begin(), c.before.end(), "akf");

@@ -14,8 +14,7 @@ namespace driftflow {
 std::string describe_method(const CompensatorOptions& o) {
   std::string s(choice_name(compensator_params::method, o.method));
   if (o.method == Method::akf_psr) {
-    s += " (transition " + std::string(choice_name(akf_params::transition, o.transition)) +
-         ", adaptive " + o.adaptive.str() + ", clip " +
+    s += " (" + o.describe() + ", clip " +
          std::string(choice_name(outlier_clip_params::apply, o.clip_apply)) + ")";
   }
   return s;
@@ -24,8 +23,7 @@ std::string describe_method(const CompensatorOptions& o) {
 void validate(const CompensatorOptions& o) {
   check_fields<CompensatorOptions>(compensator_fields, o);
   check_fields<AkfParams>(akf_fields, o);
-  if (o.method == Method::akf_psr)
-    check_rule_behind_clip(o.adaptive, o.clip_apply == ClipApply::stream, false);
+  if (o.method == Method::akf_psr) o.check_behind_clip(o.clip_apply == ClipApply::stream, false);
   if (o.n_max != 0 && o.n_max < o.n_min) {
     throw Error("n_max = " + std::to_string(o.n_max) +
                 " must be at least n_min = " + std::to_string(o.n_min));

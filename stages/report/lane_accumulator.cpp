@@ -2,12 +2,10 @@
 
 #include <cmath>
 
-#include <driftflow/error.hpp>
-
 namespace driftflow::report {
 
 void LaneAccumulator::add(const Sample& s, std::uint64_t row, double stamp, double period,
-                          const LaneModel* model, bool with_baseline, double zoom_seconds) {
+                          const LaneModel* model, double zoom_seconds) {
   ++rows;
   // The row's time; where a stamp could not be read, one sample period after the last.
   double t;
@@ -26,7 +24,6 @@ void LaneAccumulator::add(const Sample& s, std::uint64_t row, double stamp, doub
   if (s.flags & Sample::prior) {
     ++prior;
     prior_stats.add(s.raw);
-    if (with_baseline) prior_raw.push_back(s.raw);
     return;
   }
   if (evaluated == 0 && missing == 0 && !std::isfinite(dt)) {
@@ -39,27 +36,17 @@ void LaneAccumulator::add(const Sample& s, std::uint64_t row, double stamp, doub
       zoom_samples = static_cast<std::size_t>(std::llround(zoom_seconds / dt));
     }
   }
-  if (with_baseline && !baseline && prior_raw.size() >= 3) {
-    try {
-      baseline.emplace(Ar1Kalman::from_prior(prior_raw));
-    } catch (const Error&) {
-      // a prior the baseline cannot fit (constant): no baseline for this lane
-    }
-    prior_raw.clear();
-    prior_raw.shrink_to_fit();
-  }
   if (s.flags & Sample::held) ++held;
   if (s.flags & Sample::missing) {
     ++missing;
-    if (baseline) baseline->predict_only();
     return;
   }
   const double out = output_of(s, model);
-  const double b = baseline ? baseline->update(s.raw) : kNaN;
+  const double b = s.baseline;  // NaN without the lane branch
   ++evaluated;
   raw.add(s.raw);
   comp.add(out);
-  if (baseline) base.add(b);
+  if (!std::isnan(b)) base.add(b);
   if (allan_raw) {
     allan_raw->add(s.raw);
     allan_comp->add(out);

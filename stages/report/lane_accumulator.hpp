@@ -3,9 +3,8 @@
 // plots' envelopes and close-up. Internal to the report sink (report_sink.cpp), which feeds it
 // every row the writer hands it; LaneReport (report_model.hpp) is made from it at the end.
 //
-// The AR(1) baseline runs here, on the raw values the report sees, because the lane's stages
-// transform the samples in place: the baseline needs the raw prior and raw measurements, which
-// every Sample still carries.
+// The AR(1) baseline is not run here: the engine runs it as the lane's branch (the report sink
+// asks for it, StageType::lane_branch) and each Sample brings its output.
 //
 // Threading: one thread at a time (the sink's). Lifetime: a plain value.
 #pragma once
@@ -15,7 +14,6 @@
 #include <optional>
 #include <vector>
 
-#include <driftflow/ar1_kalman.hpp>
 #include <driftflow/pipeline.hpp>
 
 #include "analysis/streaming.hpp"
@@ -27,16 +25,14 @@ inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 struct LaneAccumulator {
   // One row of the lane: its sample, the row's index in the source, the chunk's time stamp
   // (NaN where none could be read) and sample period, and the lane's model (null before its
-  // prior completes). `baseline`: run the AR(1) baseline; `zoom_seconds`: the close-up's length.
+  // prior completes). `zoom_seconds`: the close-up's length.
   void add(const Sample& s, std::uint64_t row, double stamp, double period, const LaneModel* model,
-           bool baseline, double zoom_seconds);
+           double zoom_seconds);
 
   LaneInfo info;
   double dt = kNaN;
   std::uint64_t rows = 0, prior = 0, held = 0, skipped = 0, missing = 0;
   RunningStats raw, comp, base, prior_stats;
-  std::vector<double> prior_raw;  // for the AR(1) baseline's fit, until the window completes
-  std::optional<Ar1Kalman> baseline;
   std::optional<StreamingAllan> allan_raw, allan_comp;
   double angle_raw = 0, angle_comp = 0, last_raw = kNaN, last_comp = kNaN;
   Envelope env_raw, env_comp;

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <driftflow/akf_psr.hpp>
+#include <driftflow/ar1_kalman.hpp>
 #include <driftflow/phase_space.hpp>
 
 #include "engine/table.hpp"
@@ -28,13 +29,20 @@ std::string status_text(const RunSummary& s) {
 // coefficient: the one-step prediction explains under 9% of the variance) a Kalman filter
 // mostly pulls each sample towards its prediction, so the ratio is about its gain and tells
 // nothing of drift. "" when the lane has no AR(1) fit to read phi from.
-std::string ratio_meaning(const LaneAccumulator& a, const LaneModel* m) {
+// The lane branch's AR(1) fit (the baseline), or null when the run had no branch or it could
+// not be fitted on this lane.
+const Ar1Kalman* baseline_of(const LaneModel* m) {
+  const LaneBranch* branch = m ? m->find<LaneBranch>() : nullptr;
+  return branch ? branch->model->find<Ar1Kalman>() : nullptr;
+}
+
+std::string ratio_meaning(const LaneModel* m) {
   const AkfPsr* akf = m ? m->find<AkfPsr>() : nullptr;
-  if (akf && akf->options().adaptive == "rest_level")
+  if (akf && akf->options().outputs_rest_level())
     return "rest level output at rest: the ratio says nothing of drift";
   double phi = kNaN;
-  if (a.baseline) {
-    phi = a.baseline->fit().phi;
+  if (const Ar1Kalman* baseline = baseline_of(m)) {
+    phi = baseline->fit().phi;
   } else if (m) {
     const auto it = m->figures.find("ar1_phi");
     if (it != m->figures.end()) phi = it->second;
@@ -54,14 +62,15 @@ LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunIn
   r.raw_std = a.raw.std_dev();
   r.comp_std = a.comp.std_dev();
   r.ratio = r.comp_std / r.raw_std;
-  r.has_baseline = a.baseline.has_value();
-  if (a.baseline) {
+  const Ar1Kalman* baseline = baseline_of(m);
+  r.has_baseline = baseline != nullptr;
+  if (baseline) {
     r.ar1_std = a.base.std_dev();
     r.ar1_ratio = r.ar1_std / r.raw_std;
-    r.ar1_phi = a.baseline->fit().phi;
-    r.ar1_w = a.baseline->fit().w;
+    r.ar1_phi = baseline->fit().phi;
+    r.ar1_w = baseline->fit().w;
   }
-  r.ratio_meaning = ratio_meaning(a, m);
+  r.ratio_meaning = ratio_meaning(m);
   r.seconds = seconds;
   if (m) {
     r.has_model = true;
@@ -71,7 +80,7 @@ LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunIn
       if (space->l) r.l = space->l;
     }
     const AkfPsr* akf = m->find<AkfPsr>();
-    if (akf && lets_motion_through(akf->options().adaptive)) {
+    if (akf && akf->options().lets_motion_through()) {
       r.motion_samples = akf->motion_samples();
       r.motion_episodes = akf->motion_episodes();
     }

@@ -88,7 +88,7 @@ class ReportSink final : public Sink {
       report::LaneAccumulator& a = lanes_[ids[k]];
       for (std::size_t i = 0; i < chunk.rows(); ++i) {
         const double stamp = i < chunk.time.size() ? chunk.time[i] : report::kNaN;
-        a.add(chunk.lanes[k][i], chunk.first_row + i, stamp, chunk.period, models[k], baseline_,
+        a.add(chunk.lanes[k][i], chunk.first_row + i, stamp, chunk.period, models[k],
               zoom_seconds_);
       }
     }
@@ -174,6 +174,12 @@ void builtin::register_report(Registry& r) {
   t.params.assign(std::begin(report_params::all), std::end(report_params::all));
   t.make_sink = [](const ParamValues& v, const SinkContext& ctx) -> std::unique_ptr<Sink> {
     return std::make_unique<ReportSink>(v, ctx);
+  };
+  // The AR(1) baseline is a lane branch, an estimator run by the engine like any stage; the
+  // report only reads its output (Sample::baseline) and its fit (LaneBranch).
+  t.lane_branch = [](const ParamValues& v) -> std::string {
+    return v.choice_as<ReportBaseline>(report_params::baseline) == ReportBaseline::ar1 ? "ar1_kf"
+                                                                                       : "";
   };
   r.add(std::move(t));
 }
