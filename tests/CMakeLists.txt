@@ -64,6 +64,11 @@ if(DRIFTFLOW_CLANG_FORMAT)
                        ENVIRONMENT "CLANG_FORMAT=${DRIFTFLOW_CLANG_FORMAT}")
 endif()
 
+# The house's targets (docs/DESIGN.md, "Keeping the house small"): function and file lengths,
+# and the files that name each akf parameter.
+add_test(NAME "house: the size and parameter targets of docs/DESIGN.md hold"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/house.sh")
+
 # One ctest test per doctest test case. A test that needs ../shared and does not find it
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests

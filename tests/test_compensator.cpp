@@ -168,3 +168,45 @@ TEST_CASE("an estimated m with a given l <= m + 1 is an error when the prior com
   CHECK_THROWS_WITH_AS(c.push(x[4999]), doctest::Contains("l = 4 must be greater than m + 1 = 5"),
                        Error);
 }
+
+// set_option(): one option by its declared name, as a binding's keyword arguments give them.
+TEST_CASE("set_option: a number, a choice by name and a rule set the fields they name") {
+  CompensatorOptions o;
+  set_option(o, "min_rate", 0.25);
+  set_option(o, "transition", std::string("local_linear"));
+  set_option(o, "search", 2.0);  // a choice by its index: brute_force
+  set_option(o, "adaptive", std::string("sage_husa"));
+  set_option(o, "n_min", 3000.0);
+  CHECK(o.min_rate == 0.25);
+  CHECK(o.transition == Transition::local_linear);
+  CHECK(o.search == NeighbourSearch::brute_force);
+  CHECK(o.rule() == "sage_husa");
+  CHECK(o.n_min == 3000);
+}
+
+TEST_CASE("set_option: an alias sets its parameter") {
+  CompensatorOptions o;
+  set_option(o, "b", 0.9);
+  CHECK(o.fading_factor == 0.9);
+}
+
+TEST_CASE("set_option: an unknown name is an error with the nearest one") {
+  CompensatorOptions o;
+  CHECK_THROWS_WITH(set_option(o, "min_rat", 1.0),
+                    "unknown option 'min_rat'; the nearest is min_rate");
+}
+
+TEST_CASE("set_option: a value outside the declared range is refused, the options unchanged") {
+  CompensatorOptions o;
+  CHECK_THROWS_WITH_AS(set_option(o, "m", 9.0), doctest::Contains("m"), Error);
+  CHECK(o.m == CompensatorOptions{}.m);
+  CHECK_THROWS_WITH_AS(set_option(o, "transition", std::string("linear")),
+                       doctest::Contains("transition: "), Error);
+  CHECK_THROWS_WITH_AS(set_option(o, "search", 7.0), doctest::Contains("search: "), Error);
+}
+
+TEST_CASE("set_option: a text where a number is declared is refused") {
+  CompensatorOptions o;
+  CHECK_THROWS_WITH_AS(set_option(o, "q", std::string("big")), doctest::Contains("q: "), Error);
+  CHECK_THROWS_WITH_AS(set_option(o, "adaptive", 1.0), doctest::Contains("not a number"), Error);
+}

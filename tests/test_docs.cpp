@@ -133,6 +133,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/demo.sh", ".ci/run"},
       {"bash scripts/test.sh", ".ci/run"},
       {"bash scripts/cppcheck.sh", ".ci/run"},
+      {"bash scripts/house.sh",
+       "ctest: house: the size and parameter targets of docs/DESIGN.md hold"},
       {"bash scripts/sanitize.sh address", ".ci/run"},
       {"bash scripts/sanitize.sh thread", ".ci/run"},
       {"bash scripts/fuzz.sh 60", ".ci/run"},

@@ -322,7 +322,8 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
   plot::Series rr = series("rest std ratio", "#ff7f0e"),
                ar = series("angle rms / raw's (mixed)", "#d62728");
   for (const double f : factors) {
-    o.min_rate = f * sigma;
+    const double threshold = f * sigma;
+    set_option(o, "min_rate", threshold);
     motion::FalseAlarms alarms;
     const std::vector<double> rest = motion::output_on_rest(x, o, after, &alarms);
     std::vector<double> share;
@@ -341,10 +342,10 @@ void print_sweep(std::span<const double> x, double rate, double sigma, Compensat
             .rms_deg /
         raw_rms;
     const double per_hour = 3600 * static_cast<double>(alarms.episodes) / rest_s;
-    t.add({fmt(f, 3), fmt(o.min_rate), pct(100 * share[0]), pct(100 * share[1]),
-           pct(100 * share[2]), fmt(rest_ratio, 3), fmt(per_hour, 3), fmt(angle, 3)});
+    t.add({fmt(f, 3), fmt(threshold), pct(100 * share[0]), pct(100 * share[1]), pct(100 * share[2]),
+           fmt(rest_ratio, 3), fmt(per_hour, 3), fmt(angle, 3)});
     j["min_rate_sweep"].push_back({{"factor", f},
-                                   {"min_rate", o.min_rate},
+                                   {"min_rate", threshold},
                                    {"kept", share},
                                    {"rest_ratio", rest_ratio},
                                    {"false_alarms_per_hour", per_hour},

@@ -101,6 +101,13 @@ inline constexpr ParamField<CompensatorOptions> compensator_fields[] = {
 // "akf_psr (transition paper, adaptive none, clip stream)" or "ar1_kf".
 std::string describe_method(const CompensatorOptions& options);
 
+// Sets one option by its declared name or alias ("min_rate", "fading_factor", "b"), as a
+// pipeline's YAML or a binding's keyword arguments name it, after GNU Radio 4's settings by
+// name: a number for an integer, a real or a choice (also given by its name, "local_linear"),
+// a text for the rule. Throws driftflow::Error naming the option for an unknown name (with the
+// nearest one), a value of the wrong kind or one outside the declared range.
+void set_option(CompensatorOptions& options, std::string_view name, const ParamValue& value);
+
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,
 // l > m + 1 when both are given); throws driftflow::Error naming the parameter.
 void validate(const CompensatorOptions& options);

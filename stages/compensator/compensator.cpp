@@ -2,6 +2,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <variant>
 
 #include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
@@ -18,6 +19,66 @@ std::string describe_method(const CompensatorOptions& o) {
          std::string(choice_name(outlier_clip_params::apply, o.clip_apply)) + ")";
   }
   return s;
+}
+
+namespace {
+
+// The one value of set_option() as the source of its field.
+class OneValue final : public ParamSource {
+ public:
+  OneValue(std::string_view name, const ParamValue& v) : name_(name), v_(v) {}
+  double number(const ParamSpec& p) const override {
+    if (const auto* d = std::get_if<double>(&v_)) return *d;
+    const auto* t = std::get_if<std::string>(&v_);
+    const int i = t && p.type == ParamType::choice ? choice_index(p, *t) : -1;
+    if (i < 0) throw Error(name_ + ": " + range_text(p) + " expected");
+    return i;
+  }
+  std::string text(const ParamSpec& p) const override {
+    if (const auto* t = std::get_if<std::string>(&v_)) return *t;
+    throw Error(name_ + ": " + range_text(p) + " expected, not a number");
+  }
+
+ private:
+  std::string name_;
+  const ParamValue& v_;
+};
+
+template <class T>
+bool set_in(std::span<const ParamField<T>> fields, T& o, std::string_view name,
+            const ParamValue& v) {
+  for (const ParamField<T>& f : fields) {
+    if (f.spec->name != name && (f.spec->alias.empty() || f.spec->alias != name)) continue;
+    T changed = o;
+    f.read(changed, OneValue(name, v));
+    const double x = f.number(changed);
+    if (f.spec->type == ParamType::choice) {
+      if (!(x >= 0 && x < static_cast<double>(f.spec->choices.size()) && x == std::floor(x)))
+        throw Error(std::string(name) + ": " + range_text(*f.spec) + " expected");
+    } else if (f.spec->type != ParamType::text &&
+               !(f.spec->has_special && f.spec->special_value < 0 && x < 0)) {
+      check_param(*f.spec, x);
+    }
+    o = std::move(changed);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void set_option(CompensatorOptions& o, std::string_view name, const ParamValue& v) {
+  if (set_in<CompensatorOptions>(compensator_fields, o, name, v)) return;
+  if (set_in<AkfParams>(akf_fields, o, name, v)) return;
+  std::string nearest;
+  std::size_t best = std::string_view::npos;
+  const auto consider = [&](const ParamSpec* p) {
+    const std::size_t d = edit_distance(name, p->name);
+    if (d < best) best = d, nearest = p->name;
+  };
+  for (const auto& f : compensator_fields) consider(f.spec);
+  for (const auto& f : akf_fields) consider(f.spec);
+  throw Error("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
 }
 
 void validate(const CompensatorOptions& o) {
