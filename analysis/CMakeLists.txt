@@ -7,4 +7,7 @@ target_sources(driftflow PRIVATE
   streaming.cpp
   svg_plot.cpp
   motion_eval.cpp
+  allan.cpp
+  allan_noise.cpp
+  allan_output.cpp
 )

@@ -108,6 +108,40 @@ Axis make_axis(const Panel& p, bool is_x) {
   return a;
 }
 
+// The labelled points of a panel: a ring at the point, the text to its upper right (to its
+// upper left in the right quarter of the plot, so it stays inside); a text that would cover
+// one placed before moves down a line until it does not.
+void render_labels(std::ostream& o, const Panel& p, const Axis& ax, const Axis& ay, double x0,
+                   double x1, double y0, double y1) {
+  struct Box {
+    double left, right, top, bottom;
+  };
+  std::vector<Box> placed;
+  for (const Label& l : p.labels) {
+    if (!usable(l.x, p.log_x) || !usable(l.y, p.log_y)) continue;
+    const double px = ax.map(l.x, x0, x1), py = ay.map(l.y, y1, y0);
+    const bool left = px > x0 + 0.75 * (x1 - x0);
+    const double w = 6.5 * static_cast<double>(l.text.size());
+    const double tx = left ? px - 7 : px + 7;
+    double ty = py - 7;
+    for (bool moved = true; moved;) {
+      moved = false;
+      const Box b{left ? tx - w : tx, left ? tx : tx + w, ty - 12, ty + 2};
+      for (const Box& q : placed) {
+        if (b.left < q.right && q.left < b.right && b.top < q.bottom && q.top < b.bottom) {
+          ty = q.bottom + 13;
+          moved = true;
+        }
+      }
+    }
+    placed.push_back({left ? tx - w : tx, left ? tx : tx + w, ty - 12, ty + 2});
+    o << "<circle cx=\"" << px << "\" cy=\"" << py << "\" r=\"4\" fill=\"none\" stroke=\""
+      << l.color << "\" stroke-width=\"1.5\"/><text x=\"" << tx << "\" y=\"" << ty << "\" fill=\""
+      << l.color << "\"" << (left ? " text-anchor=\"end\"" : "") << ">" << esc(l.text)
+      << "</text>\n";
+  }
+}
+
 }  // namespace
 
 std::string render_svg(const std::string& title, const std::vector<Panel>& panels, int columns,
@@ -231,6 +265,7 @@ std::string render_svg(const std::string& title, const std::vector<Panel>& panel
         << (s.dotted ? " stroke-dasharray=\"1,3\"" : "") << "/>\n";
     }
     o << "</svg>\n";
+    render_labels(o, p, ax, ay, x0, x1, y0, y1);
     // The legend, top right inside the plot.
     std::size_t longest = 0, labelled = 0;
     for (const Series& s : p.series) {

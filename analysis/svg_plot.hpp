@@ -25,11 +25,19 @@ struct Series {
   std::vector<double> y_lo = {};
 };
 
+// A point marked on the plot with a text beside it (a value read off a curve).
+struct Label {
+  double x = 0, y = 0;
+  std::string text;
+  std::string color = "#000";
+};
+
 struct Panel {
   std::string title, x_label, y_label;
   bool log_x = false, log_y = false;
   std::vector<Series> series;
   std::vector<double> markers;  // vertical lines at these x
+  std::vector<Label> labels = {};
 };
 
 // One SVG document with the panels in a grid of `columns`, filled row by row; each panel is

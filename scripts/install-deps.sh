@@ -12,6 +12,8 @@ packages=(
   ccache
   # the hardening checks: clang with libFuzzer and its sanitizer runtimes, cppcheck
   clang libclang-rt-14-dev cppcheck
+  # the independent numpy check of the Allan estimators (tests/allan_reference.py)
+  python3 python3-numpy
 )
 
 missing=()

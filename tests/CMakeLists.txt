@@ -33,8 +33,9 @@ add_executable(driftflow_tests
   test_rest_level.cpp
   test_attachments.cpp
   test_new_source.cpp
+  test_allan.cpp
 )
-target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb
+target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout
 # (DRIFTFLOW_SHARED in the environment overrides the last).
@@ -164,5 +165,12 @@ add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)
 set_tests_properties("bench: the end-to-end script runs (20,000 rows, not timed)" PROPERTIES
                      ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
+# The Allan comparison with numpy of docs/PERFORMANCE.md, on 20,000 rows once (not timed); it
+# says so and passes when python3-numpy is missing.
+add_test(NAME "bench: the allan-against-numpy script runs (20,000 rows, not timed)"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/allan-bench.sh" 20000 1)
+set_tests_properties("bench: the allan-against-numpy script runs (20,000 rows, not timed)"
+                     PROPERTIES ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>"
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 add_subdirectory(fuzz)

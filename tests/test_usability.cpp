@@ -64,7 +64,7 @@ std::string scaled_mpu_pipeline(const std::string& sinks) {
 
 TEST_CASE("usability: every example of every --help runs as printed, from the repository") {
   std::size_t ran = 0;
-  for (const std::string cmd : {"filter", "run", "estimate", "motion", "stages"}) {
+  for (const std::string cmd : {"filter", "run", "estimate", "motion", "stages", "allan"}) {
     CAPTURE(cmd);
     const test::Run help = test::driftflow(cmd + std::string(" --help"));
     REQUIRE(help.status == 0);

@@ -10,6 +10,7 @@ add_executable(driftflow_cli
   stop_signals.cpp
   cmd_stages.cpp
   cmd_motion.cpp
+  cmd_allan.cpp
 )
 set_target_properties(driftflow_cli PROPERTIES OUTPUT_NAME driftflow
                       RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")

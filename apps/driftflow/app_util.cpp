@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 #include <unistd.h>
 
@@ -42,6 +43,18 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
   for (Chunk c; source->next(c); c = Chunk{}) {
     for (const Sample& s : c.lanes[0]) out.values.push_back(s.value);
     if (std::isfinite(c.period)) out.period = c.period;
+  }
+  return out;
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    while (!item.empty() && item.front() == ' ') item.erase(0, 1);
+    while (!item.empty() && item.back() == ' ') item.pop_back();
+    if (!item.empty()) out.push_back(item);
   }
   return out;
 }

@@ -33,6 +33,10 @@ struct ColumnValues {
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
                          std::uint64_t max_rows, const std::string& time);
 
+// "a, b,c" as {"a", "b", "c"}: a flag's comma-separated list, spaces around items dropped,
+// empty items left out.
+std::vector<std::string> split_list(const std::string& s);
+
 // The warnings of each lane's stages (a C-C estimate clamped, a t_max lowered), one line each
 // on stderr: "driftflow: warning: lane mpu0.gx: cc_estimate: ...".
 void print_lane_warnings(const RunSummary& r);

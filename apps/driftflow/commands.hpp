@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,19 @@
 #include "cli_params.hpp"
 
 namespace driftflow::cli {
+
+class AllanCommand {
+ public:
+  void setup(CLI::App& app);
+  int run();
+
+ private:
+  std::string file_, columns_, accel_, unit_, time_, json_, plot_, kalibr_;
+  std::string taus_ = "octave", rostopic_ = "/imu0";
+  double scale_ = 1, min_clusters_ = 9, max_tau_ = 0;
+  std::optional<double> rate_;
+  bool quiet_ = false;
+};
 
 class EstimateCommand {
  public:

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
       "  driftflow stages [NAME]                       the stages a pipeline can use\n"
       "  driftflow estimate FILE.csv --column gx       the C-C estimate of tau and m\n"
       "  driftflow motion FILE.csv --column gx         turns on real noise: does motion pass?\n"
+      "  driftflow allan FILE.csv --columns gx,gy,gz   the noise: Allan deviation, N, B, K\n"
       "and `driftflow COMMAND --help` for each command's options.",
       "driftflow"};
   app.set_version_flag("--version", DRIFTFLOW_VERSION_STRING);
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   driftflow::cli::RunCommand run;
   driftflow::cli::StagesCommand stages;
   driftflow::cli::MotionCommand motion;
+  driftflow::cli::AllanCommand allan;
   CLI::App* fil = app.add_subcommand("filter", "compensate gyro columns of a CSV file");
   CLI::App* rn = app.add_subcommand("run", "run a YAML pipeline: many lanes and devices at once");
   CLI::App* est = app.add_subcommand("estimate", "C-C estimate of the lag tau and dimension m");
@@ -37,11 +39,14 @@ int main(int argc, char** argv) {
       "motion",
       "how the filter handles motion: known turns on real resting noise, or a real "
       "moving recording");
+  CLI::App* aln = app.add_subcommand(
+      "allan", "the noise of a recording: Allan deviations, N, B, K, a Kalibr imu.yaml");
   filter.setup(*fil);
   run.setup(*rn);
   estimate.setup(*est);
   stages.setup(*stg);
   motion.setup(*mot);
+  allan.setup(*aln);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
@@ -56,6 +61,7 @@ int main(int argc, char** argv) {
     if (rn->parsed()) return run.run();
     if (stg->parsed()) return stages.run();
     if (mot->parsed()) return motion.run();
+    if (aln->parsed()) return allan.run();
     return filter.run();
   } catch (const driftflow::Interrupted&) {
     // Stopped before any row was read (waiting for a FIFO's writer or a header): nothing to
