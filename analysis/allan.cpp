@@ -129,7 +129,8 @@ double third_run(const double* h, const double* l, std::uint64_t i0, std::uint64
 }  // namespace
 
 void AllanAnalysis::State::add(std::span<const double> y) {
-  const std::uint64_t room = mask + 1 - (3 * m_max + 1);  // new slots between two passes
+  const std::uint64_t reach = (o.adev_only ? 2 : 3) * m_max + 1;  // slots read back
+  const std::uint64_t room = mask + 1 - reach;                    // new slots between two passes
   while (!y.empty()) {
     const std::size_t take = static_cast<std::size_t>(std::min<std::uint64_t>(y.size(), room));
     const std::span<const double> piece = y.first(take);
@@ -142,14 +143,23 @@ void AllanAnalysis::State::add(std::span<const double> y) {
       have_offset = true;
     }
     const std::uint64_t g0 = points;
-    for (const double v : piece) {
-      add_dd(last_sh, last_sl, last_xh, last_xl);  // X_p = X_{p-1} + x_{p-1}
-      add_dd(last_xh, last_xl, v - offset, 0.0);   // x_p = x_{p-1} + (y - offset)
-      const std::uint64_t slot = points++ & mask;
-      xh[slot] = last_xh;
-      xl[slot] = last_xl;
-      sh[slot] = last_sh;
-      sl[slot] = last_sl;
+    if (o.adev_only) {
+      for (const double v : piece) {
+        add_dd(last_xh, last_xl, v - offset, 0.0);  // x_p = x_{p-1} + (y - offset)
+        const std::uint64_t slot = points++ & mask;
+        xh[slot] = last_xh;
+        xl[slot] = last_xl;
+      }
+    } else {
+      for (const double v : piece) {
+        add_dd(last_sh, last_sl, last_xh, last_xl);  // X_p = X_{p-1} + x_{p-1}
+        add_dd(last_xh, last_xl, v - offset, 0.0);   // x_p = x_{p-1} + (y - offset)
+        const std::uint64_t slot = points++ & mask;
+        xh[slot] = last_xh;
+        xl[slot] = last_xl;
+        sh[slot] = last_sh;
+        sl[slot] = last_sl;
+      }
     }
     process(g0, points);
     y = y.subspan(take);
@@ -169,7 +179,7 @@ void AllanAnalysis::State::process(std::uint64_t g0, std::uint64_t g1) {
       });
       L.avar.add(part);
     }
-    if (h0 < g1) {
+    if (h0 < g1 && !o.adev_only) {
       double hpart = 0, mpart = 0;
       runs(h0, g1, m, 3, size, [&](std::uint64_t g, std::uint64_t n) {
         const std::uint64_t i0 = g & mask, i1 = (g - m) & mask, i2 = (g - 2 * m) & mask,
@@ -203,9 +213,13 @@ AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>
   s.m_max = std::max<std::uint64_t>(m_max, 1);
   for (const std::uint64_t m : cluster_sizes(o.spacing, o.per_decade, s.m_max))
     s.levels.push_back({m, {}, {}, {}});
-  const std::uint64_t size = std::bit_ceil(3 * s.m_max + 1 + kBlock);
+  // The ring holds what the largest cluster size reads back (with octaves, at most m_max).
+  s.m_max = s.levels.back().m;
+  const std::uint64_t size = std::bit_ceil((o.adev_only ? 2 : 3) * s.m_max + 1 + kBlock);
   s.mask = size - 1;
-  for (auto* v : {&s.xh, &s.xl, &s.sh, &s.sl}) v->assign(static_cast<std::size_t>(size), 0.0);
+  for (auto* v : {&s.xh, &s.xl}) v->assign(static_cast<std::size_t>(size), 0.0);
+  if (!o.adev_only)
+    for (auto* v : {&s.sh, &s.sl}) v->assign(static_cast<std::size_t>(size), 0.0);
 }
 
 AllanAnalysis::~AllanAnalysis() = default;
@@ -230,7 +244,7 @@ std::uint64_t AllanAnalysis::count() const {
 }
 
 std::size_t AllanAnalysis::buffer_bytes() const {
-  return 4 * s_->xh.size() * sizeof(double);
+  return (s_->xh.size() + s_->xl.size() + s_->sh.size() + s_->sl.size()) * sizeof(double);
 }
 
 AllanResult AllanAnalysis::result() const {
@@ -246,6 +260,11 @@ AllanResult AllanAnalysis::result() const {
     const std::uint64_t m = L.m;
     if (static_cast<double>(r.n) / static_cast<double>(m) < s.o.min_clusters) break;
     const double md = static_cast<double>(m);
+    r.m.push_back(m);
+    r.tau_s.push_back(md / s.o.rate_hz);
+    r.clusters.push_back(r.n / m);
+    r.adev.push_back(std::sqrt(L.avar.value() / (2 * md * md * (np - 2 * md))));
+    if (s.o.adev_only) continue;
     // The modified variance's last term, j = Np - 3m: X_{Np} - 3 X_{Np-m} + 3 X_{Np-2m} -
     // X_{Np-3m}, the differences taken as in third_run.
     const std::uint64_t g = s.points, i1 = (g - m) & s.mask, i2 = (g - 2 * m) & s.mask,
@@ -256,10 +275,6 @@ AllanResult AllanAnalysis::result() const {
     const double last = (a - b) - (b - c);
     CompensatedSum mvar = L.mvar;
     mvar.add(last * last);
-    r.m.push_back(m);
-    r.tau_s.push_back(md / s.o.rate_hz);
-    r.clusters.push_back(r.n / m);
-    r.adev.push_back(std::sqrt(L.avar.value() / (2 * md * md * (np - 2 * md))));
     r.hdev.push_back(std::sqrt(L.hvar.value() / (6 * md * md * (np - 3 * md))));
     r.mdev.push_back(std::sqrt(mvar.value() / (2 * md * md * md * md * (np - 3 * md + 1))));
   }

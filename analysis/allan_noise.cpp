@@ -5,6 +5,7 @@
 #include <limits>
 #include <numbers>
 #include <string>
+#include <vector>
 
 #include <driftflow/allan.hpp>
 #include <driftflow/error.hpp>
@@ -117,7 +118,7 @@ NoiseTerm read_term(std::span<const double> tau, std::span<const double> adev, d
   if (n == 0) return t;
   std::size_t best_lo = 0, best_len = 0;
   for (std::size_t i = first; i + 1 < n && i + 1 <= last;) {
-    if (std::abs(segment_slope(tau, adev, i) - slope) > 0.25) {
+    if (!(std::abs(segment_slope(tau, adev, i) - slope) <= 0.25)) {  // a NaN slope too
       ++i;
       continue;
     }
@@ -202,9 +203,20 @@ void refine(std::span<const double> tau, std::span<const double> adev, NoisePara
 
 }  // namespace
 
-NoiseParameters identify_noise(std::span<const double> tau, std::span<const double> adev) {
+NoiseParameters identify_noise(std::span<const double> tau_in, std::span<const double> adev_in) {
   NoiseParameters p;
-  if (tau.empty() || tau.size() != adev.size()) return p;
+  if (tau_in.size() != adev_in.size()) return p;
+  // Only points with a positive, finite deviation have a slope (a constant output, such as
+  // rest_level's at rest, has none).
+  std::vector<double> tau_kept, adev_kept;
+  for (std::size_t i = 0; i < tau_in.size(); ++i) {
+    if (std::isfinite(adev_in[i]) && adev_in[i] > 0 && tau_in[i] > 0) {
+      tau_kept.push_back(tau_in[i]);
+      adev_kept.push_back(adev_in[i]);
+    }
+  }
+  const std::span<const double> tau(tau_kept), adev(adev_kept);
+  if (tau.empty()) return p;
   // Q: adev = sqrt(3) Q / tau; N: adev = N tau^-1/2; K: adev = K sqrt(tau / 3); R: adev =
   // R tau / sqrt(2) (IEEE Std 952-1997, annex C).
   // The terms dominate in this order along tau: a part of slope -1 after the -1/2 part, or of

@@ -86,18 +86,17 @@ nlohmann::json to_json(const Column& c) {
     kalibr = {{"gyroscope_noise_density", num(arw_rad_per_s_sqrt_hz(p.arw_N.value, c.unit))},
               {"gyroscope_random_walk", num(rrw_rad_per_s2_sqrt_hz(p.rrw_K.value, c.unit))}};
   }
-  std::vector<double> m(r.m.begin(), r.m.end()), clusters(r.clusters.begin(), r.clusters.end());
   return {{"rate_hz", r.rate_hz},
           {"n", r.n},
           {"unit", u},
           {"tau_s", nums(r.tau_s)},
-          {"m", m},
+          {"m", r.m},
           {"adev", nums(r.adev)},
           {"adev_lo", nums(r.adev_lo)},
           {"adev_hi", nums(r.adev_hi)},
           {"mdev", nums(r.mdev)},
           {"hdev", nums(r.hdev)},
-          {"clusters", clusters},
+          {"clusters", r.clusters},
           {"edf", nums(r.edf)},
           {"alpha", r.alpha},
           {"noise", noise},

@@ -397,3 +397,16 @@ TEST_CASE("allan cli: a pipe without --max-tau is an error, with it the rows are
   CHECK_MESSAGE(ok.status == 0, ok.err);
   CHECK(ok.out.find("9986 rows") != std::string::npos);
 }
+
+// A constant rate (rest_level's output at rest) has a zero deviation and no slope anywhere.
+TEST_CASE("allan: a constant series gives zero deviations and reads no term") {
+  AllanOptions o;
+  o.rate_hz = 100;
+  const AllanResult r = analyse(std::vector<double>(5000, 0.25), o);
+  REQUIRE_FALSE(r.adev.empty());
+  for (double v : r.adev) CHECK(v == 0);
+  CHECK(std::isnan(r.noise.arw_N.value));
+  CHECK(std::isnan(r.noise.bias_instability_B.value));
+  const double tau[] = {0.01, 0.02, 0.04}, adev[] = {0.1, 0.0, 0.05};
+  CHECK(identify_noise(tau, adev).arw_N.points <= 2);  // the zero point is left out
+}

@@ -257,7 +257,9 @@ sinks: [{type: csv, path: "out/{device}.csv"}, {type: report, path: out, svg: ""
   // The longer file has 3,600,000 lane samples more. Keeping as little as one double per
   // sample would take 28 MB more; a run whose memory is bounded differs only by noise (which
   // threads touch which allocator arenas: a few MB on a loaded machine). 24 MB is 6.7 bytes
-  // per extra lane sample.
+  // per extra lane sample. The report's Allan buffers are bounded by their largest cluster
+  // time (octaves up to 65,536 samples by default): here 2 MiB a lane for the short file, 8 MiB
+  // for the long one, 12 MiB more for the two lanes; within the 24 MB.
   CHECK(rss[1] < rss[0] + 24 * 1024);
 }
 

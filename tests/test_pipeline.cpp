@@ -385,7 +385,10 @@ sinks: [{type: report, path: ".", svg: "", markdown: ""}]
   }
 }
 
-TEST_CASE("report: streaming Allan deviation equals the whole-series one for small clusters") {
+// The report's Allan deviation is the exact fully overlapping one (AllanAnalysis), at every
+// octave cluster size with at least 9 clusters: here against its definition computed on the
+// whole series at once (the phase in long double, every offset).
+TEST_CASE("report: the Allan deviation is the exact overlapping one at every octave") {
   const std::string dir = test::temp_dir("pipe-allan");
   write_noise(dir + "/d.csv", 1, 30000, 7);
   const RunSummary s = run_text(R"(
@@ -401,21 +404,27 @@ sinks: [{type: report, path: ".", svg: "", markdown: "", baseline: none}]
   const nlohmann::json j = nlohmann::json::parse(f);
   const auto& al = j["lanes"]["d.c0"]["allan"];
   const auto x = test::read_column(dir + "/d.csv", "c0");
-  const AllanDeviation want = allan_deviation(std::vector<double>(x.begin() + 600, x.end()), 0.01);
+  std::vector<long double> phase(1, 0.0L);  // after the prior window, in units of dt
+  for (std::size_t k = 600; k < x.size(); ++k) phase.push_back(phase.back() + x[k]);
+  const std::size_t np = phase.size();
   const auto tau = al["tau_s"].get<std::vector<double>>();
   const auto adev = al["raw_adev"].get<std::vector<double>>();
-  REQUIRE(tau.size() >= 20);
+  REQUIRE(tau.size() == 12);  // 1 .. 2048 samples: 29,400 / 2048 >= 9
   for (std::size_t i = 0; i < tau.size(); ++i) {
-    // the same cluster size in the whole-series curve
-    std::size_t k = 0;
-    while (k < want.tau.size() && std::abs(want.tau[k] - tau[i]) > 1e-9) ++k;
-    if (k == want.tau.size()) continue;  // a cluster size rounded to a multiple of its step
-    if (want.cluster[k] < 32) {
-      CHECK(adev[i] == doctest::Approx(want.adev[k]).epsilon(1e-9));
-    } else if (want.cluster[k] * 20 <= want.samples) {
-      CHECK(adev[i] == doctest::Approx(want.adev[k]).epsilon(0.05));
+    const std::size_t m = std::size_t{1} << i;
+    CAPTURE(m);
+    long double sum = 0;
+    for (std::size_t k = 0; k + 2 * m < np; ++k) {
+      const long double d = phase[k + 2 * m] - 2 * phase[k + m] + phase[k];
+      sum += d * d;
     }
+    const double want =
+        static_cast<double>(std::sqrt(sum / (2.0L * m * m * static_cast<long double>(np - 2 * m))));
+    CHECK(tau[i] == doctest::Approx(0.01 * static_cast<double>(m)));
+    CHECK(adev[i] == doctest::Approx(want).scale(0).epsilon(1e-9));
   }
+  CHECK(al["raw_adev_lo"].size() == tau.size());
+  CHECK(al["raw_noise"]["arw_N"].contains("tau_range_s"));
 }
 
 TEST_CASE("file source: a long row is cut at the header's width and counted") {

@@ -269,13 +269,15 @@ TEST_CASE("usability: plots label their axes with the unit and draw the envelope
   const std::string svg = test::read_file(dir + "/r/d.svg");
   CHECK(svg.find(">gx_lsb / 131</text>") != std::string::npos);
   CHECK(svg.find(">Allan deviation (gx_lsb / 131)</text>") != std::string::npos);
-  // The raw and the compensated envelope: two filled bands, half transparent.
+  // The raw and the compensated envelope, and the Allan intervals: filled bands, half
+  // transparent.
   std::size_t bands = 0;
   for (std::size_t at = svg.find("fill-opacity=\"0.35\" stroke="); at != std::string::npos;
        at = svg.find("fill-opacity=\"0.35\" stroke=", at + 1)) {
     ++bands;
   }
-  CHECK(bands == 4);  // two bands and their two legend keys
+  // The two envelopes and the raw and compensated Allan intervals, each with its legend key.
+  CHECK(bands == 8);
   // The dashed baseline is drawn after the compensated curve, so it is not hidden under it.
   CHECK(svg.find(">compensated</text>") < svg.find(">AR(1) KF</text>"));
 }

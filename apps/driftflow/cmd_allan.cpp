@@ -22,25 +22,12 @@
 #include "app_util.hpp"
 #include "commands.hpp"
 #include "engine/output_file.hpp"
+#include "source_file/csv.hpp"
 #include "source_file/file_source.hpp"
 
 namespace driftflow::cli {
 
 namespace {
-
-// Line ends in the file: an upper bound on its rows (the header and any blank or comment line
-// are among them), which sizes the phase buffer before the one pass over the rows.
-std::uint64_t line_count(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw Error(path + ": cannot be opened");
-  std::vector<char> buf(1 << 20);
-  std::uint64_t n = 0;
-  while (f) {
-    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    n += static_cast<std::uint64_t>(std::count(buf.data(), buf.data() + f.gcount(), '\n'));
-  }
-  return n + 1;  // a last line without its line end
-}
 
 // The rate's unit: --unit when given, else what the column's name says (_dps deg/s, _rads
 // rad/s), else deg/s when --scale converts counts to deg/s, else the column's own ("native").
@@ -189,7 +176,7 @@ int AllanCommand::run() {
   }
   // A pipe can be read once: its length cannot be counted first, so --max-tau sizes the buffer.
   if (std::filesystem::is_regular_file(file_)) {
-    base.expected_samples = line_count(file_);
+    base.expected_samples = csv::count_lines(file_);
   } else if (!(max_tau_ > 0)) {
     throw Error(file_ +
                 " is not a regular file, so its rows cannot be counted before the pass: "

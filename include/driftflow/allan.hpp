@@ -47,6 +47,9 @@ struct AllanOptions {
   std::uint64_t expected_samples = 0;
   double max_tau_s = 0;        // 0: no bound but min_clusters
   double confidence = 0.6827;  // the two-sided confidence of adev_lo..adev_hi (1 sigma)
+  // The Allan deviation only (mdev and hdev stay empty): half the buffer, a third of the work
+  // (the report's figures).
+  bool adev_only = false;
 };
 
 // One noise term read from the Allan deviation: its value in the rate's units (see each field
@@ -83,8 +86,9 @@ struct AllanResult {
 };
 
 // The streaming analysis. Memory: the phase buffer (the phase and its running sum, both as
-// double-double pairs, 32 bytes a value, 3 m_max + 1 values plus a block of 4,096) and a few
-// sums per cluster size; it does not grow with the series.
+// double-double pairs, 32 bytes a value, a power of two >= 3 m + 1 values plus a block of
+// 4,096, m the largest cluster size; with adev_only the phase alone, 16 bytes, >= 2 m + 1 plus
+// the block) and a few sums per cluster size; it does not grow with the series.
 class AllanAnalysis {
  public:
   // Throws driftflow::Error for a rate that is not positive, neither expected_samples nor

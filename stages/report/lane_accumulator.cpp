@@ -31,8 +31,13 @@ void LaneAccumulator::add(const Sample& s, std::uint64_t row, double stamp, doub
     // settles it on the first steps), so the figures that need it start here.
     dt = period;
     if (std::isfinite(dt) && dt > 0) {
-      allan_raw.emplace(dt);
-      allan_comp.emplace(dt);
+      AllanOptions o;
+      o.rate_hz = 1 / dt;
+      o.adev_only = true;
+      o.expected_samples = expected_rows;
+      o.max_tau_s = allan_max_tau_s > 0 ? allan_max_tau_s : kMaxClusterSamples * dt;
+      allan_raw.emplace(o);
+      allan_comp.emplace(o);
       zoom_samples = static_cast<std::size_t>(std::llround(zoom_seconds / dt));
     }
   }

@@ -14,6 +14,7 @@
 #include <optional>
 #include <vector>
 
+#include <driftflow/allan.hpp>
 #include <driftflow/pipeline.hpp>
 
 #include "analysis/streaming.hpp"
@@ -29,11 +30,18 @@ struct LaneAccumulator {
   void add(const Sample& s, std::uint64_t row, double stamp, double period, const LaneModel* model,
            double zoom_seconds);
 
+  // The bounds of the Allan analyses, set before the first row: the source's rows when known
+  // (a file's line count), and the largest cluster time (0: kMaxClusterSamples samples), so
+  // that a lane's memory stays bounded whatever the input's length.
+  static constexpr double kMaxClusterSamples = 100000;  // octaves to 65,536: 2 x 4 MiB
+  std::uint64_t expected_rows = 0;
+  double allan_max_tau_s = 0;
+
   LaneInfo info;
   double dt = kNaN;
   std::uint64_t rows = 0, prior = 0, held = 0, skipped = 0, missing = 0;
   RunningStats raw, comp, base, prior_stats;
-  std::optional<StreamingAllan> allan_raw, allan_comp;
+  std::optional<AllanAnalysis> allan_raw, allan_comp;  // the exact estimator, adev only
   double angle_raw = 0, angle_comp = 0, last_raw = kNaN, last_comp = kNaN;
   Envelope env_raw, env_comp;
   std::vector<double> zt, zraw, zcomp, zbase;  // the close-up after the prior window

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "analysis/allan_output.hpp"
 #include "report/report_model.hpp"
 
 namespace driftflow::report {
@@ -94,19 +95,29 @@ nlohmann::json lane_json(const LaneReport& r) {
   o["seconds"] = r.seconds;
   if (r.has_allan) {
     nlohmann::json al;
+    const allan_output::Column raw{"raw", r.unit, r.unit_text, r.allan_raw},
+        comp{"comp", r.unit, r.unit_text, r.allan_comp};
+    const nlohmann::json jr = allan_output::to_json(raw), jc = allan_output::to_json(comp);
     al["dt_s"] = a.dt;
-    al["tau_s"] = r.allan_raw.tau;
-    al["raw_adev"] = r.allan_raw.adev;
-    al["comp_adev"] = r.allan_comp.adev;
-    al["raw_arw"] = num(r.raw_arw);
-    al["comp_arw"] = num(r.comp_arw);
-    al["raw_bias_instability"] = num(r.raw_bi);
-    al["comp_bias_instability"] = num(r.comp_bi);
+    al["unit"] = r.unit_text;
+    al["tau_s"] = jr["tau_s"];
+    al["clusters"] = jr["clusters"];
+    for (const char* k : {"adev", "adev_lo", "adev_hi"}) {
+      al[std::string("raw_") + k] = jr[k];
+      al[std::string("comp_") + k] = jc[k];
+    }
+    al["raw_arw"] = num(r.allan_raw.noise.arw_N.value);
+    al["comp_arw"] = num(r.allan_comp.noise.arw_N.value);
+    al["raw_bias_instability"] = num(r.allan_raw.noise.bias_instability_B.value);
+    al["comp_bias_instability"] = num(r.allan_comp.noise.bias_instability_B.value);
+    al["raw_noise"] = jr["noise"];
+    al["comp_noise"] = jc["noise"];
     al["raw_angle_end"] = num(a.angle_raw);
     al["comp_angle_end"] = num(a.angle_comp);
     al["units"] =
         "adev and bias instability in the lane's units; arw in units * s^0.5; angles in "
-        "units * s, integrated after the prior window with the prior mean as bias";
+        "units * s, integrated after the prior window with the prior mean as bias; the noise "
+        "terms as in docs/ALLAN.md";
     o["allan"] = al;
   } else {
     o["allan"] = nullptr;

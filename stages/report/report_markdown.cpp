@@ -48,22 +48,29 @@ void allan_table(std::ostringstream& o, const RunReport& r) {
   for (const LaneReport& l : r.lanes) any = any || l.has_allan;
   if (!any) return;
   o << "## Allan deviation\n\n"
-    << "| lane | sample period (s) | ARW raw | ARW compensated | bias instability raw | bias "
-       "instability compensated | angle raw | angle compensated |\n"
-    << "|---|---|---|---|---|---|---|---|\n";
+    << "| lane | sample period (s) | N raw | N compensated | B raw | B compensated | K raw | K "
+       "compensated | angle raw | angle compensated |\n"
+    << "|---|---|---|---|---|---|---|---|---|---|\n";
   for (const LaneReport& l : r.lanes) {
     if (!l.has_allan) continue;
     const LaneAccumulator& a = *l.account;
-    o << "| " << a.info.name << " | " << fmt(a.dt) << " | " << fmt(l.raw_arw) << " | "
-      << fmt(l.comp_arw) << " | " << fmt(l.raw_bi) << " | " << fmt(l.comp_bi) << " | "
-      << fmt(a.angle_raw) << " | " << fmt(a.angle_comp) << " |\n";
+    const NoiseParameters &raw = l.allan_raw.noise, &comp = l.allan_comp.noise;
+    o << "| " << a.info.name << " | " << fmt(a.dt) << " | " << term_text(raw.arw_N) << " | "
+      << term_text(comp.arw_N) << " | " << term_text(raw.bias_instability_B) << " | "
+      << term_text(comp.bias_instability_B) << " | " << term_text(raw.rrw_K) << " | "
+      << term_text(comp.rrw_K) << " | " << fmt(a.angle_raw) << " | " << fmt(a.angle_comp) << " |\n";
   }
-  o << "\nOverlapping Allan deviation of the rate after the prior window (IEEE Std 952). "
-       "Angle random walk: the slope -1/2 line read at a cluster time of 1 s, in the lane's "
-       "units times s^0.5 (for deg/s, times 60 gives deg/sqrt(h)). Bias instability: the "
-       "minimum of the curve divided by 0.664, in the lane's units. Angle: the rate "
-       "integrated over the evaluated samples with the prior mean as bias, in the lane's "
-       "units times s; at rest it should stay near zero.\n\n";
+  o << "\nThe fully overlapping Allan deviation of the rate after the prior window (IEEE Std "
+       "952, exact: docs/ALLAN.md), at octave cluster times with at least 9 clusters, and the "
+       "noise terms read where the curve has their slope: angle random walk N (slope -1/2, at "
+       "1 s, in the lane's units times s^0.5; for deg/s, times 60 gives deg/sqrt(h)), bias "
+       "instability B (the minimum over 0.664, in the lane's units), rate random walk K (slope "
+       "+1/2, at 3 s, in the lane's units per s^0.5). '<=': only an upper bound, no part of the "
+       "curve has that slope (a short run bounds B and K). On the compensated output the curve "
+       "describes the filter's output, not the sensor: the Kalman gain scales it, and a rule that "
+       "outputs the rest level flattens it. Angle: the rate integrated over the evaluated "
+       "samples with the prior mean as bias, in the lane's units times s; at rest it should stay "
+       "near zero.\n\n";
 }
 
 void inputs(std::ostringstream& o, const RunReport& r) {

@@ -88,18 +88,36 @@ LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunIn
     r.warnings = m->warnings;
   }
   if (a.allan_raw) {
-    r.has_allan = true;
     r.allan_raw = a.allan_raw->result();
     r.allan_comp = a.allan_comp->result();
-    r.raw_arw = angle_random_walk(r.allan_raw);
-    r.comp_arw = angle_random_walk(r.allan_comp);
-    r.raw_bi = bias_instability(r.allan_raw);
-    r.comp_bi = bias_instability(r.allan_comp);
+    r.has_allan = !r.allan_raw.tau_s.empty();
+  }
+  {
+    // The lane's unit: the column's name says deg/s or rad/s (_dps, _rads) when no scale
+    // changed it; else the column's unit, divided by the scale.
+    const std::string& c = a.info.column;
+    const auto ends = [&](const std::string& e) {
+      return c.size() >= e.size() && c.compare(c.size() - e.size(), e.size(), e) == 0;
+    };
+    if (r.scale == 1.0 && ends("_dps")) {
+      r.unit = RateUnit::deg_per_s;
+      r.unit_text = "deg/s";
+    } else if (r.scale == 1.0 && ends("_rads")) {
+      r.unit = RateUnit::rad_per_s;
+      r.unit_text = "rad/s";
+    } else {
+      r.unit_text = r.scale == 1.0 ? c : c + " / " + fmt(r.scale, 6);
+    }
   }
   return r;
 }
 
 }  // namespace
+
+std::string term_text(const NoiseTerm& t) {
+  if (!std::isfinite(t.value)) return "-";
+  return (t.is_bound ? "<= " : "") + fmt(t.value);
+}
 
 std::string int_or_dash(const std::optional<int>& v) {
   return v ? std::to_string(*v) : "-";

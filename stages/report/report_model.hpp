@@ -16,6 +16,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <driftflow/allan.hpp>
 #include <driftflow/metrics.hpp>
 #include <driftflow/pipeline.hpp>
 
@@ -42,9 +43,13 @@ struct LaneReport {
   double seconds = 0;  // in its stages
   // The Allan figures, when the sample period was known after the prior window.
   bool has_allan = false;
-  AllanDeviation allan_raw, allan_comp;
-  double raw_arw = kNaN, comp_arw = kNaN, raw_bi = kNaN, comp_bi = kNaN;
+  AllanResult allan_raw, allan_comp;  // the exact overlapping estimator, and the noise terms
+  RateUnit unit = RateUnit::other;    // of the lane's rates, where its column's name says it
+  std::string unit_text;              // "deg/s", "rad/s", or the column's name (and scale)
 };
+
+// A noise term as the tables show it: "1.23", "<= 1.23" for a bound, "-" when there is none.
+std::string term_text(const NoiseTerm& t);
 
 struct SourceReport {
   std::string device, where;

@@ -57,8 +57,22 @@ inline constexpr ParamSpec zoom{.name = "zoom",
                                 .max = 1e6,
                                 .default_value = 5,
                                 .doc = "length of the close-up plot after the prior window"};
+inline constexpr ParamSpec allan_max_tau{
+    .name = "allan_max_tau",
+    .type = ParamType::real,
+    .unit = "s",
+    .min = 0.001,
+    .max = 1e9,
+    .default_value = 0,
+    .doc =
+        "the largest cluster time of the Allan analysis (its buffer: 32 bytes per sample of "
+        "it, per lane)",
+    .has_special = true,
+    .special_value = 0,
+    .special_doc =
+        "a file's rows / 9, at most 100,000 samples (8 MiB a lane; octaves to 655 s at 100 Hz)"};
 inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
-                                           &layout, &baseline, &zoom};
+                                           &layout, &baseline, &zoom,     &allan_max_tau};
 }  // namespace report_params
 
 }  // namespace driftflow

@@ -19,6 +19,7 @@
 #include "report/lane_accumulator.hpp"
 #include "report/report_model.hpp"
 #include "report/report_params.hpp"
+#include "source_file/csv.hpp"
 
 namespace driftflow {
 
@@ -45,7 +46,8 @@ class ReportSink final : public Sink {
         svg_(v.text(report_params::svg)),
         by_column_(v.choice_as<ReportLayout>(report_params::layout) == ReportLayout::columns),
         baseline_(v.choice_as<ReportBaseline>(report_params::baseline) == ReportBaseline::ar1),
-        zoom_seconds_(v.number(report_params::zoom)) {}
+        zoom_seconds_(v.number(report_params::zoom)),
+        allan_max_tau_(v.number(report_params::allan_max_tau)) {}
 
   std::vector<std::filesystem::path> outputs_for(const RunInfo& run) const override {
     std::vector<std::filesystem::path> out;
@@ -75,9 +77,20 @@ class ReportSink final : public Sink {
         svg_names_.push_back(std::filesystem::path(name).filename().string());
       }
     }
+    // The Allan analyses' bounds: a file's line count (read once, before the run) and the
+    // largest cluster time given (else LaneAccumulator::kMaxClusterSamples samples).
+    std::vector<std::uint64_t> rows(run.sources.size(), 0);
+    for (std::size_t s = 0; s < run.sources.size(); ++s) {
+      const std::filesystem::path in = run.sources[s]->input_path();
+      std::error_code ec;
+      if (allan_max_tau_ == 0 && !in.empty() && std::filesystem::is_regular_file(in, ec))
+        rows[s] = csv::count_lines(in.string());
+    }
     for (const LaneInfo& l : run.lanes) {
       report::LaneAccumulator a;
       a.info = l;
+      a.expected_rows = rows[l.source];
+      a.allan_max_tau_s = allan_max_tau_;
       lanes_.push_back(std::move(a));
     }
   }
@@ -147,6 +160,7 @@ class ReportSink final : public Sink {
   std::string json_, markdown_, svg_;
   bool by_column_ = false, baseline_ = true;
   double zoom_seconds_ = 5;
+  double allan_max_tau_ = 0;
   RunInfo run_;
   std::vector<report::LaneAccumulator> lanes_;
   std::unique_ptr<AtomicFile> json_file_, md_file_;

@@ -2,6 +2,7 @@
 // of its first seconds with the AR(1) baseline, and the Allan deviation with its reading.
 #include <cmath>
 
+#include "analysis/allan_output.hpp"
 #include "analysis/svg_plot.hpp"
 #include "engine/table.hpp"
 #include "report/report_model.hpp"
@@ -21,35 +22,13 @@ plot::Series band(const Envelope& e, const std::string& label, const std::string
   return b;
 }
 
-plot::Panel allan_panel(const LaneReport& l, const std::string& unit, const char* color) {
-  plot::Panel al;
-  al.title = l.account->info.name + ": Allan deviation";
-  al.x_label = "cluster time (s)";
-  al.y_label = "Allan deviation (" + unit + ")";
-  al.log_x = al.log_y = true;
-  if (l.allan_raw.tau.empty()) return al;
-  al.series.push_back({"raw", l.allan_raw.tau, l.allan_raw.adev, "#777777", true});
-  al.series.push_back({"compensated", l.allan_comp.tau, l.allan_comp.adev, color});
-  const double t0 = l.allan_raw.tau.front(), t1 = l.allan_raw.tau.back();
-  // The slope -1/2 line through the raw ARW point, and the bias-instability floors.
-  if (std::isfinite(l.raw_arw)) {
-    al.series.push_back({"ARW (slope -1/2)",
-                         {t0, t1},
-                         {l.raw_arw / std::sqrt(t0), l.raw_arw / std::sqrt(t1)},
-                         "#333333",
-                         false,
-                         true});
-  }
-  const double k = std::sqrt(2.0 * std::log(2.0) / M_PI);
-  if (std::isfinite(l.raw_bi)) {
-    al.series.push_back(
-        {"bias inst. floor raw", {t0, t1}, {k * l.raw_bi, k * l.raw_bi}, "#777777", false, true});
-  }
-  if (std::isfinite(l.comp_bi)) {
-    al.series.push_back(
-        {"bias inst. floor comp", {t0, t1}, {k * l.comp_bi, k * l.comp_bi}, color, false, true});
-  }
-  return al;
+// The raw and compensated Allan deviations on one chart, with their intervals, and the noise
+// terms of the raw one read off it (allan_output.hpp).
+plot::Panel allan_panel(const LaneReport& l, const char* color) {
+  return allan_output::allan_panel(
+      l.account->info.name + ": Allan deviation",
+      {{"raw", &l.allan_raw, "#777777"}, {"compensated", &l.allan_comp, color}}, l.unit,
+      l.unit_text);
 }
 
 }  // namespace
@@ -88,7 +67,7 @@ std::string render_svg(const RunReport& r, std::size_t s) {
     if (l.has_baseline) zoom.series.push_back({"AR(1) KF", a.zt, a.zbase, "#ff7f0e", true});
     panels.push_back(std::move(zoom));
 
-    panels.push_back(allan_panel(l, unit, color));
+    panels.push_back(allan_panel(l, color));
   }
   return plot::render_svg(r.pipeline + ": " + r.sources[s].device + " (" + r.sources[s].where + ")",
                           panels, 3, 560, 300);

@@ -41,19 +41,22 @@ std::string render_text(const RunReport& r) {
   }
   for (const auto& [kind, names] : meanings) out += "ratio, " + names + ": " + kind + "\n";
   bool any = false;
-  Table al({r.by_column ? "column" : "lane", "dt (s)", "ARW raw", "ARW comp", "bias inst. raw",
-            "bias inst. comp", "angle raw", "angle comp"});
+  Table al({r.by_column ? "column" : "lane", "dt (s)", "N raw", "N comp", "B raw", "B comp",
+            "K raw", "K comp", "angle raw", "angle comp"});
   for (const LaneReport& l : r.lanes) {
     if (!l.has_allan) continue;
     any = true;
     const LaneAccumulator& a = *l.account;
-    al.add({shown_name(r, l), fmt(a.dt), fmt(l.raw_arw), fmt(l.comp_arw), fmt(l.raw_bi),
-            fmt(l.comp_bi), fmt(a.angle_raw), fmt(a.angle_comp)});
+    const NoiseParameters &raw = l.allan_raw.noise, &comp = l.allan_comp.noise;
+    al.add({shown_name(r, l), fmt(a.dt), term_text(raw.arw_N), term_text(comp.arw_N),
+            term_text(raw.bias_instability_B), term_text(comp.bias_instability_B),
+            term_text(raw.rrw_K), term_text(comp.rrw_K), fmt(a.angle_raw), fmt(a.angle_comp)});
   }
   if (any) {
     out +=
-        "\nAllan deviation (ARW in units * s^0.5, bias instability in units) and the angle "
-        "integrated after the prior window, bias = prior mean (units * s)\n" +
+        "\nNoise terms of the exact Allan deviation (N in units * s^0.5, B in units, K in units "
+        "/ s^0.5; '<=' a bound) and the angle integrated after the prior window, bias = prior "
+        "mean (units * s)\n" +
         al.str();
   }
   if (missing + held + skipped > 0) {

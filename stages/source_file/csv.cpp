@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fcntl.h>
+#include <fstream>
 #include <limits>
 #include <poll.h>
 #include <sys/stat.h>
@@ -415,6 +416,18 @@ std::string Reader::where(std::size_t line, std::size_t column) const {
     s += std::to_string(column);
   }
   return s;
+}
+
+std::uint64_t count_lines(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw Error(path + ": cannot be opened");
+  std::vector<char> buf(std::size_t{1} << 20);
+  std::uint64_t n = 1;
+  while (f) {
+    f.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    n += static_cast<std::uint64_t>(std::count(buf.data(), buf.data() + f.gcount(), '\n'));
+  }
+  return n;
 }
 
 }  // namespace driftflow::csv

@@ -38,6 +38,10 @@ struct Row {
   std::string malformed;
 };
 
+// The line ends in a file plus one: an upper bound on its rows (the header, blank and comment
+// lines are among them), read in 1 MiB blocks. Throws driftflow::Error when it cannot be read.
+std::uint64_t count_lines(const std::string& path);
+
 // Splits `row.text` into `row.fields` at `delimiter`. Returns false and sets `error` for an
 // unterminated quote or text after a closing quote.
 bool split(Row& row, std::string& error, char delimiter = ',');
