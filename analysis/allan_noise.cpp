@@ -264,6 +264,15 @@ std::string rate_unit_name(RateUnit unit) {
   return "native";
 }
 
+RateUnit rate_unit_named(std::string_view name) {
+  const auto ends = [&](std::string_view e) {
+    return name.size() >= e.size() && name.substr(name.size() - e.size()) == e;
+  };
+  if (name == "deg/s" || name == "dps" || ends("_dps")) return RateUnit::deg_per_s;
+  if (name == "rad/s" || name == "rads" || ends("_rads")) return RateUnit::rad_per_s;
+  return RateUnit::other;
+}
+
 double to_deg_per_s(RateUnit unit) {
   switch (unit) {
     case RateUnit::deg_per_s:

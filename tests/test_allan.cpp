@@ -410,3 +410,29 @@ TEST_CASE("allan: a constant series gives zero deviations and reads no term") {
   const double tau[] = {0.01, 0.02, 0.04}, adev[] = {0.1, 0.0, 0.05};
   CHECK(identify_noise(tau, adev).arw_N.points <= 2);  // the zero point is left out
 }
+
+TEST_CASE("allan cli: --accel adds the accelerometer's fields to the Kalibr file") {
+  const std::string dir = test::temp_dir("allan-accel");
+  test::Noise noise(21);
+  std::string csv = "t_s,gx_dps,ax\n";
+  for (int i = 0; i < 20000; ++i) {
+    csv += std::to_string(i * 0.005) + "," + std::to_string(0.1 * noise.normal()) + "," +
+           std::to_string(9.81 + 0.02 * noise.normal()) + "\n";
+  }
+  test::write_file(dir + "/imu.csv", csv);
+  const test::Run r =
+      test::driftflow("allan '" + dir + "/imu.csv' --columns gx_dps --accel ax --json '" + dir +
+                      "/a.json' --kalibr '" + dir + "/imu.yaml' --quiet");
+  REQUIRE_MESSAGE(r.status == 0, r.err);
+  const nlohmann::json j = nlohmann::json::parse(test::read_file(dir + "/a.json"));
+  CHECK(j["ax"]["unit"] == "m/s^2");
+  const YAML::Node imu = YAML::LoadFile(dir + "/imu.yaml");
+  CHECK(imu["update_rate"].as<double>() == doctest::Approx(200).scale(0).epsilon(1e-6));
+  CHECK(imu["accelerometer_noise_density"].as<double>() ==
+        doctest::Approx(j["ax"]["noise"]["arw_N"]["value"].get<double>()).scale(0).epsilon(1e-5));
+  CHECK(imu["accelerometer_random_walk"].as<double>() ==
+        doctest::Approx(j["ax"]["noise"]["rrw_K"]["value"].get<double>()).scale(0).epsilon(1e-5));
+  // White noise of 0.02 m/s^2 per sample at 200 Hz: N = 0.02 / sqrt(200).
+  CHECK(imu["accelerometer_noise_density"].as<double>() ==
+        doctest::Approx(0.02 / std::sqrt(200.0)).scale(0).epsilon(0.05));
+}

@@ -29,26 +29,15 @@ namespace driftflow::cli {
 
 namespace {
 
-// The rate's unit: --unit when given, else what the column's name says (_dps deg/s, _rads
-// rad/s), else deg/s when --scale converts counts to deg/s, else the column's own ("native").
+// The rate's unit: --unit when given, else deg/s when --scale converts counts to deg/s, else
+// what the column's name says (_dps, _rads), else the column's own ("native").
 RateUnit unit_of(const std::string& flag, const std::string& column, bool scaled,
                  std::string& text) {
-  auto ends = [&](const char* s) {
-    const std::string e(s);
-    return column.size() >= e.size() && column.compare(column.size() - e.size(), e.size(), e) == 0;
-  };
-  std::string u = flag;
-  if (u.empty()) u = ends("_dps") || scaled ? "deg/s" : ends("_rads") ? "rad/s" : "";
-  if (u == "deg/s" || u == "dps") {
-    text = "deg/s";
-    return RateUnit::deg_per_s;
-  }
-  if (u == "rad/s" || u == "rads") {
-    text = "rad/s";
-    return RateUnit::rad_per_s;
-  }
-  text = u.empty() ? "native" : u;
-  return RateUnit::other;
+  const RateUnit u = !flag.empty() ? rate_unit_named(flag)
+                     : scaled      ? RateUnit::deg_per_s
+                                   : rate_unit_named(column);
+  text = u != RateUnit::other ? rate_unit_name(u) : flag.empty() ? "native" : flag;
+  return u;
 }
 
 TauSpacing spacing_of(const std::string& s, int& per_decade) {
@@ -183,6 +172,9 @@ int AllanCommand::run() {
                 "give --max-tau");
   }
 
+  std::vector<bool> is_gyro(names.size());
+  for (std::size_t k = 0; k < names.size(); ++k)
+    is_gyro[k] = std::find(gyro.begin(), gyro.end(), names[k]) != gyro.end();
   std::vector<allan_output::Column> columns(names.size());
   std::vector<std::optional<AllanAnalysis>> analyses(names.size());
   std::vector<double> values;
@@ -194,18 +186,16 @@ int AllanCommand::run() {
       if (!(base.rate_hz > 0))
         throw Error(file_ + ": no sample rate: it has no time column; give --rate");
       for (std::size_t k = 0; k < names.size(); ++k) {
-        const bool is_gyro = std::find(gyro.begin(), gyro.end(), names[k]) != gyro.end();
         columns[k].name = names[k];
-        columns[k].unit =
-            is_gyro ? unit_of(unit_, names[k], scale_ != 1, columns[k].unit_text) : RateUnit::other;
-        if (!is_gyro) columns[k].unit_text = "m/s^2";
+        columns[k].unit = is_gyro[k] ? unit_of(unit_, names[k], scale_ != 1, columns[k].unit_text)
+                                     : RateUnit::other;
+        if (!is_gyro[k]) columns[k].unit_text = "m/s^2";
         analyses[k].emplace(base);
       }
     }
     for (std::size_t k = 0; k < names.size(); ++k) {
-      const bool is_gyro = std::find(gyro.begin(), gyro.end(), names[k]) != gyro.end();
       values.clear();
-      for (const Sample& s : c.lanes[k]) values.push_back(is_gyro ? s.value / scale_ : s.value);
+      for (const Sample& s : c.lanes[k]) values.push_back(is_gyro[k] ? s.value / scale_ : s.value);
       analyses[k]->add(values);
     }
     rows += c.rows();

@@ -22,6 +22,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <driftflow/export.h>
@@ -140,8 +141,11 @@ NoiseParameters identify_noise(std::span<const double> tau_s, std::span<const do
 
 // Units. A rate in deg/s or rad/s converts to the units gyro data sheets and Kalibr use.
 enum class RateUnit { deg_per_s, rad_per_s, other };
-// "deg/s", "rad/s" or the text given for another unit.
+// "deg/s", "rad/s", or "native" for another unit.
 std::string rate_unit_name(RateUnit unit);
+// The unit a name says: "deg/s" or "dps", "rad/s" or "rads", or a column name ending in _dps or
+// _rads; RateUnit::other for any other name.
+RateUnit rate_unit_named(std::string_view name);
 // The factor from the rate unit to deg/s (1, 180/pi; NaN for another unit).
 double to_deg_per_s(RateUnit unit);
 // N (U sqrt(s)) in deg/sqrt(h): N_deg * 60, as sqrt(1 h) = 60 sqrt(s).

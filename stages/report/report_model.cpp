@@ -96,18 +96,10 @@ LaneReport lane_report(const LaneAccumulator& a, const LaneModel* m, const RunIn
     // The lane's unit: the column's name says deg/s or rad/s (_dps, _rads) when no scale
     // changed it; else the column's unit, divided by the scale.
     const std::string& c = a.info.column;
-    const auto ends = [&](const std::string& e) {
-      return c.size() >= e.size() && c.compare(c.size() - e.size(), e.size(), e) == 0;
-    };
-    if (r.scale == 1.0 && ends("_dps")) {
-      r.unit = RateUnit::deg_per_s;
-      r.unit_text = "deg/s";
-    } else if (r.scale == 1.0 && ends("_rads")) {
-      r.unit = RateUnit::rad_per_s;
-      r.unit_text = "rad/s";
-    } else {
-      r.unit_text = r.scale == 1.0 ? c : c + " / " + fmt(r.scale, 6);
-    }
+    r.unit = r.scale == 1.0 ? rate_unit_named(c) : RateUnit::other;
+    r.unit_text = r.unit != RateUnit::other ? rate_unit_name(r.unit)
+                  : r.scale == 1.0          ? c
+                                            : c + " / " + fmt(r.scale, 6);
   }
   return r;
 }
