@@ -369,6 +369,11 @@ TEST_CASE("allan cli: a spacing it does not know is an error naming the flag") {
       "allan '" + test::repo("pipelines/data/mpu6050_static_test.csv") + "' --taus weekly");
   CHECK(r.status == 2);
   CHECK(r.err.find("--taus weekly: octave, decade, decade:N or all") != std::string::npos);
+  const test::Run big =
+      test::driftflow("allan '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+                      "' --taus decade:99999999999");
+  CHECK(big.status == 2);
+  CHECK(big.err.find("decade:N needs N, points per decade, from 1 to 1000") != std::string::npos);
 }
 
 TEST_CASE("allan cli: a file without time and without --rate is an error saying so") {

@@ -47,8 +47,9 @@ TauSpacing spacing_of(const std::string& s, int& per_decade) {
     per_decade = 10;
     if (s.size() > 6) {
       const std::string n = s.substr(s.find(':') == 6 ? 7 : s.size());
-      if (n.empty() || n.find_first_not_of("0123456789") != std::string::npos || std::stoi(n) < 1 ||
-          std::stoi(n) > 1000) {
+      // At most four digits before stoi, which throws for a number beyond int.
+      if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoi(n) < 1 || std::stoi(n) > 1000) {
         throw Error("--taus " + s + ": decade:N needs N, points per decade, from 1 to 1000");
       }
       per_decade = std::stoi(n);
