@@ -338,7 +338,10 @@ TEST_CASE("allan cli: the deviations equal an independent numpy computation to 1
     MESSAGE("the shared data set is absent: the shipped recording only");
   }
   const std::string dir = test::temp_dir("allan-numpy");
-  for (const auto& [file, column] : files) {
+  for (const auto& file_column : files) {
+    // Not a structured binding: clang 14 cannot capture one in CAPTURE's lambda.
+    const std::string& file = file_column.first;
+    const std::string& column = file_column.second;
     CAPTURE(file);
     const test::Run r = test::driftflow("allan '" + file + "' --columns " + column +
                                         " --taus decade:5 --quiet --json '" + dir + "/a.json'");
