@@ -127,6 +127,14 @@ add_subdirectory(stages)
 add_subdirectory(analysis)
 add_subdirectory(bindings/c)
 
+# The Python package (bindings/python): on by default when pybind11, Python's headers and an
+# interpreter with numpy are found, and not in a sanitizer build (an instrumented module cannot
+# be imported by an interpreter that is not).
+include(cmake/python.cmake)
+if(DRIFTFLOW_PYTHON)
+  add_subdirectory(bindings/python)
+endif()
+
 # Before the plugins, whose folders add tests of their own.
 if(DRIFTFLOW_BUILD_TESTS)
   enable_testing()

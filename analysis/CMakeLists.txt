@@ -10,4 +10,5 @@ target_sources(driftflow PRIVATE
   allan.cpp
   allan_noise.cpp
   allan_output.cpp
+  prior_estimate.cpp
 )

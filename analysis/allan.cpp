@@ -56,8 +56,13 @@ struct AllanAnalysis::State {
   double offset = 0;
   double last_xh = 0, last_xl = 0;  // x_{points-1}
   double last_sh = 0, last_sl = 0;  // X_{points-1}
+  std::vector<double> pending;      // the rates of the block begun, not yet taken in
 
+  // Buffers the rates into blocks of kBlock, so that the sums do not depend on how the series
+  // was split between calls; flush() takes in a partial block.
   void add(std::span<const double> y);
+  void flush();
+  void take_in(std::span<const double> y);
   void process(std::uint64_t g0, std::uint64_t g1);
 };
 
@@ -129,6 +134,27 @@ double third_run(const double* h, const double* l, std::uint64_t i0, std::uint64
 }  // namespace
 
 void AllanAnalysis::State::add(std::span<const double> y) {
+  while (!y.empty()) {
+    if (pending.empty() && y.size() >= kBlock) {  // whole blocks straight from the caller
+      const std::size_t whole = y.size() / kBlock * kBlock;
+      for (std::size_t b = 0; b < whole; b += kBlock) take_in(y.subspan(b, kBlock));
+      y = y.subspan(whole);
+      continue;
+    }
+    const std::size_t n = std::min(y.size(), kBlock - pending.size());
+    pending.insert(pending.end(), y.begin(), y.begin() + static_cast<std::ptrdiff_t>(n));
+    y = y.subspan(n);
+    if (pending.size() == kBlock) flush();
+  }
+}
+
+void AllanAnalysis::State::flush() {
+  if (pending.empty()) return;
+  take_in(pending);
+  pending.clear();
+}
+
+void AllanAnalysis::State::take_in(std::span<const double> y) {
   const std::uint64_t reach = (o.adev_only ? 2 : 3) * m_max + 1;  // slots read back
   const std::uint64_t room = mask + 1 - reach;                    // new slots between two passes
   while (!y.empty()) {
@@ -195,14 +221,14 @@ void AllanAnalysis::State::process(std::uint64_t g0, std::uint64_t g1) {
 
 AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>()) {
   if (!(o.rate_hz > 0) || !std::isfinite(o.rate_hz))
-    throw Error("allan: the sample rate must be a positive number of Hz");
-  if (!(o.min_clusters >= 2)) throw Error("allan: min_clusters must be at least 2");
+    throw ArgumentError("allan: the sample rate must be a positive number of Hz");
+  if (!(o.min_clusters >= 2)) throw ArgumentError("allan: min_clusters must be at least 2");
   if (o.spacing == TauSpacing::decade && o.per_decade < 1)
-    throw Error("allan: per_decade must be at least 1");
+    throw ArgumentError("allan: per_decade must be at least 1");
   if (!(o.confidence > 0 && o.confidence < 1))
-    throw Error("allan: the confidence must be between 0 and 1");
+    throw ArgumentError("allan: the confidence must be between 0 and 1");
   if (o.expected_samples == 0 && !(o.max_tau_s > 0))
-    throw Error("allan: give the series' length (expected_samples) or max_tau_s");
+    throw ArgumentError("allan: give the series' length (expected_samples) or max_tau_s");
   State& s = *s_;
   s.o = o;
   std::uint64_t m_max = std::numeric_limits<std::uint64_t>::max();
@@ -217,6 +243,7 @@ AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>
   s.m_max = s.levels.back().m;
   const std::uint64_t size = std::bit_ceil((o.adev_only ? 2 : 3) * s.m_max + 1 + kBlock);
   s.mask = size - 1;
+  s.pending.reserve(kBlock);
   for (auto* v : {&s.xh, &s.xl}) v->assign(static_cast<std::size_t>(size), 0.0);
   if (!o.adev_only)
     for (auto* v : {&s.sh, &s.sl}) v->assign(static_cast<std::size_t>(size), 0.0);
@@ -240,7 +267,7 @@ void AllanAnalysis::add(std::span<const double> rates) {
 }
 
 std::uint64_t AllanAnalysis::count() const {
-  return s_->points - 1;
+  return s_->points - 1 + s_->pending.size();
 }
 
 std::size_t AllanAnalysis::buffer_bytes() const {
@@ -248,6 +275,7 @@ std::size_t AllanAnalysis::buffer_bytes() const {
 }
 
 AllanResult AllanAnalysis::result() const {
+  s_->flush();
   const State& s = *s_;
   AllanResult r;
   r.rate_hz = s.o.rate_hz;

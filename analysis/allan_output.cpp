@@ -10,6 +10,35 @@
 
 namespace driftflow::allan_output {
 
+RateUnit unit_of(const std::string& given, const std::string& column, bool scaled,
+                 std::string& text) {
+  const RateUnit u = !given.empty() ? rate_unit_named(given)
+                     : scaled       ? RateUnit::deg_per_s
+                                    : rate_unit_named(column);
+  text = u != RateUnit::other ? rate_unit_name(u) : given.empty() ? "native" : given;
+  return u;
+}
+
+TauSpacing tau_spacing(const std::string& s, int& per_decade, const std::string& name) {
+  if (s == "octave") return TauSpacing::octave;
+  if (s == "all") return TauSpacing::all;
+  if (s.rfind("decade", 0) == 0) {
+    per_decade = 10;
+    if (s.size() > 6) {
+      const std::string n = s.substr(s.find(':') == 6 ? 7 : s.size());
+      // At most four digits before stoi, which throws for a number beyond int.
+      if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != std::string::npos ||
+          std::stoi(n) < 1 || std::stoi(n) > 1000) {
+        throw ArgumentError(name + " " + s +
+                            ": decade:N needs N, points per decade, from 1 to 1000");
+      }
+      per_decade = std::stoi(n);
+    }
+    return TauSpacing::decade;
+  }
+  throw ArgumentError(name + " " + s + ": octave, decade, decade:N or all");
+}
+
 namespace {
 
 nlohmann::json num(double v) {

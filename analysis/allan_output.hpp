@@ -28,6 +28,17 @@ struct Column {
   AllanResult result;
 };
 
+// The rate's unit: `given` when not empty, else deg/s when a scale converts counts to deg/s
+// (`scaled`), else what the column's name says (_dps, _rads), else the column's own; `text` is
+// set to its name ("native" for the column's own unit when none is given).
+RateUnit unit_of(const std::string& given, const std::string& column, bool scaled,
+                 std::string& text);
+
+// The cluster-time spacing a text names: octave, decade (10 a decade), decade:N (N from 1 to
+// 1000, into `per_decade`) or all. An ArgumentError starting with `name` (the flag or keyword
+// that gave it) for any other.
+TauSpacing tau_spacing(const std::string& text, int& per_decade, const std::string& name);
+
 // The unit of a noise term of a rate in `rate_unit` whose coefficient goes as s^power_of_s:
 // ("deg/s", 1) "deg", ("deg/s", 0.5) "deg/sqrt(s)", ("deg/s", -0.5) "deg/s/sqrt(s)", ("deg/s",
 // -1) "deg/s^2"; for another unit U: "U*s", "U*sqrt(s)", "U", "U/sqrt(s)", "U/s".

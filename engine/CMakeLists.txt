@@ -21,4 +21,6 @@ target_sources(driftflow PRIVATE
   builtin.cpp
   text.cpp
   table.cpp
+  stage_docs.cpp
+  source_list.cpp
 )

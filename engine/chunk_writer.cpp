@@ -32,10 +32,11 @@ void ChunkWriter::operator()(const LaneBatch& b) {
       try {
         write(*done.chunk);
       } catch (const Error& e) {
-        run_.failure.set(e.what(), false);
+        run_.failure.set(e.what(), false, ErrorKind::io);
         stopped_[s] = true;
       } catch (const std::exception& e) {
-        run_.failure.set(std::string("writing the outputs failed: ") + e.what(), false);
+        run_.failure.set(std::string("writing the outputs failed: ") + e.what(), false,
+                         error_kind(e) == ErrorKind::io ? ErrorKind::io : ErrorKind::internal);
         stopped_[s] = true;
       }
     }

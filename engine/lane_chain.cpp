@@ -50,9 +50,7 @@ void StageRunner::run(std::span<Sample> batch, std::uint64_t first, LaneModel* m
   } catch (const Interrupted&) {
     throw;
   } catch (const Error& e) {
-    const std::string what = "stage " + name_ + ": " + e.what();
-    if (e.sample()) throw Error(what, *e.sample());
-    throw Error(what);
+    throw_like(e, "stage " + name_ + ": " + e.what());
   }
 }
 

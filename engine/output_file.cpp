@@ -12,6 +12,8 @@
 #include <unistd.h>
 #include <vector>
 
+#include <driftflow/error.hpp>
+
 namespace driftflow {
 
 namespace fs = std::filesystem;
@@ -96,9 +98,9 @@ fs::path output_identity(const fs::path& p) {
 }
 
 AtomicFile::AtomicFile(std::string path, bool direct) : path_(std::move(path)), direct_(direct) {
-  if (path_.empty()) throw std::runtime_error("cannot write an output with an empty name");
+  if (path_.empty()) throw OutputError("cannot write an output with an empty name");
   if (path_.back() == '/') {
-    throw std::runtime_error("cannot write " + path_ + ": the name ends in '/', a folder");
+    throw OutputError("cannot write " + path_ + ": the name ends in '/', a folder");
   }
   if (path_ == "-") {
     // Standard output, written as it comes.
@@ -109,14 +111,14 @@ AtomicFile::AtomicFile(std::string path, bool direct) : path_(std::move(path)), 
     if (!f_) {
       const std::string why = std::strerror(errno);
       if (fd >= 0) ::close(fd);
-      throw std::runtime_error("cannot write to standard output: " + why);
+      throw OutputError("cannot write to standard output: " + why);
     }
     return;
   }
   struct stat st {};
   const bool exists = ::stat(path_.c_str(), &st) == 0;  // follows links
   if (exists && S_ISDIR(st.st_mode)) {
-    throw std::runtime_error("cannot write " + path_ + ": it is a folder");
+    throw OutputError("cannot write " + path_ + ": it is a folder");
   }
   std::error_code ec;
   if (exists && !S_ISREG(st.st_mode)) {
@@ -159,7 +161,7 @@ AtomicFile::AtomicFile(std::string path, bool direct) : path_(std::move(path)), 
     const std::string why = std::strerror(errno);
     if (!direct_ && !tmp_.empty()) ::unlink(tmp_.c_str());
     if (direct_ && created_) ::unlink(final_.c_str());
-    throw std::runtime_error("cannot write " + path_ + ": " + why);
+    throw OutputError("cannot write " + path_ + ": " + why);
   }
 }
 
@@ -191,30 +193,30 @@ void AtomicFile::fail(const std::string& what) {
   std::fclose(f_);
   f_ = nullptr;
   if (!direct_) ::unlink(tmp_.c_str());
-  throw std::runtime_error(what + " " + path_ + ": " + why);
+  throw OutputError(what + " " + path_ + ": " + why);
 }
 
 void AtomicFile::write(const std::string& text) {
-  if (!f_) throw std::runtime_error("cannot write " + path_ + ": the file was closed");
+  if (!f_) throw OutputError("cannot write " + path_ + ": the file was closed");
   if (std::fwrite(text.data(), 1, text.size(), f_) != text.size()) fail("cannot write");
   if (direct_ && std::fflush(f_) != 0) fail("cannot write");
 }
 
 void AtomicFile::commit() {
-  if (!f_) throw std::runtime_error("cannot write " + path_ + ": the file was closed");
+  if (!f_) throw OutputError("cannot write " + path_ + ": the file was closed");
   if (std::fflush(f_) != 0 || std::ferror(f_)) fail("cannot write");
   if (std::fclose(f_) != 0) {
     f_ = nullptr;
     const std::string why = std::strerror(errno);
     if (!direct_) ::unlink(tmp_.c_str());
-    throw std::runtime_error("cannot write " + path_ + ": " + why);
+    throw OutputError("cannot write " + path_ + ": " + why);
   }
   f_ = nullptr;
   if (direct_) return;
   if (std::rename(tmp_.c_str(), final_.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     ::unlink(tmp_.c_str());
-    throw std::runtime_error("cannot rename the finished output to " + path_ + ": " + why);
+    throw OutputError("cannot rename the finished output to " + path_ + ": " + why);
   }
 }
 
@@ -234,12 +236,12 @@ void make_parent_dirs(const std::string& path) {
       std::lock_guard<std::mutex> lock(ledger().mu);
       ledger().made.push_back(p);
     } else if (ec) {
-      throw std::runtime_error("cannot create the folder " + parent.string() + ": " + ec.message());
+      throw OutputError("cannot create the folder " + parent.string() + ": " + ec.message());
     }
   }
   if (!fs::is_directory(parent, ec)) {
-    throw std::runtime_error("cannot create the folder " + parent.string() +
-                             ": a file of that name is in the way");
+    throw OutputError("cannot create the folder " + parent.string() +
+                      ": a file of that name is in the way");
   }
 }
 

@@ -17,6 +17,32 @@ Error::Error(const std::string& message, std::uint64_t sample)
 Error::~Error() = default;
 Interrupted::Interrupted() : Error("interrupted") {}
 Interrupted::~Interrupted() = default;
+ArgumentError::~ArgumentError() = default;
+IoError::~IoError() = default;
+OutputError::~OutputError() = default;
+
+ErrorKind error_kind(const std::exception& e) noexcept {
+  if (dynamic_cast<const ArgumentError*>(&e)) return ErrorKind::argument;
+  if (dynamic_cast<const IoError*>(&e) || dynamic_cast<const OutputError*>(&e)) {
+    return ErrorKind::io;
+  }
+  if (dynamic_cast<const Error*>(&e)) return ErrorKind::data;
+  return ErrorKind::internal;
+}
+
+void throw_like(const Error& e, const std::string& message) {
+  const auto make = [&](auto tag) -> decltype(tag) {
+    return e.sample() ? decltype(tag)(message, *e.sample()) : decltype(tag)(message);
+  };
+  switch (error_kind(e)) {
+    case ErrorKind::argument:
+      throw make(ArgumentError(""));
+    case ErrorKind::io:
+      throw make(IoError(""));
+    default:
+      throw make(Error(""));
+  }
+}
 
 namespace {
 
@@ -112,8 +138,8 @@ void check_param(const ParamSpec& p, double value) {
   } else {
     return;
   }
-  throw Error(std::string(p.name) + " = " + number_text(value) + " " + what + ": expected " +
-              range_text(p));
+  throw ArgumentError(std::string(p.name) + " = " + number_text(value) + " " + what +
+                      ": expected " + range_text(p));
 }
 
 ParamValue parse_param(const ParamSpec& p, std::string_view text) {
@@ -121,10 +147,10 @@ ParamValue parse_param(const ParamSpec& p, std::string_view text) {
     case ParamType::text:
       return std::string(text);
     case ParamType::text_list:
-      throw Error("expected a list of names, [a, b, c]");
+      throw ArgumentError("expected a list of names, [a, b, c]");
     case ParamType::choice: {
       const int i = choice_index(p, text);
-      if (i < 0) throw Error("'" + std::string(text) + "' is not " + range_text(p));
+      if (i < 0) throw ArgumentError("'" + std::string(text) + "' is not " + range_text(p));
       return static_cast<double>(i);
     }
     case ParamType::integer:
@@ -132,7 +158,7 @@ ParamValue parse_param(const ParamSpec& p, std::string_view text) {
       break;
   }
   if (text == "auto") {
-    if (!p.has_special) throw Error("'auto' is not accepted: expected " + range_text(p));
+    if (!p.has_special) throw ArgumentError("'auto' is not accepted: expected " + range_text(p));
     return p.special_value;
   }
   // Decimal notation only (no hex, no leading '+' games): strtod would take "0x1F".
@@ -142,7 +168,7 @@ ParamValue parse_param(const ParamSpec& p, std::string_view text) {
   while (!t.empty() && t.back() == ' ') t.remove_suffix(1);
   const auto [end, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
   if (t.empty() || ec != std::errc() || end != t.data() + t.size()) {
-    throw Error("'" + std::string(text) + "' is not a number: expected " + range_text(p));
+    throw ArgumentError("'" + std::string(text) + "' is not a number: expected " + range_text(p));
   }
   try {
     check_param(p, v);
@@ -150,7 +176,7 @@ ParamValue parse_param(const ParamSpec& p, std::string_view text) {
     // Drop the "name = " prefix: the caller names the parameter.
     const std::string m = e.what();
     const auto at = m.find(" = ");
-    throw Error(at == std::string::npos ? m : m.substr(at + 3));
+    throw ArgumentError(at == std::string::npos ? m : m.substr(at + 3));
   }
   return v;
 }
@@ -192,7 +218,7 @@ bool ParamValues::has(const ParamSpec& p) const {
 
 const ParamValues::Slot& ParamValues::slot(const ParamSpec& p) const {
   const auto it = slots_.find(p.name);
-  if (it == slots_.end()) throw Error("parameter " + std::string(p.name) + " has no value");
+  if (it == slots_.end()) throw ArgumentError("parameter " + std::string(p.name) + " has no value");
   return it->second;
 }
 
@@ -229,48 +255,51 @@ void check_declaration(const ParamSpec& p) {
     });
   };
   if (!p.alias.empty() && (!plain(p.alias) || p.alias == p.name)) {
-    throw Error("parameter " + excerpt(p.name) + ": its alias '" + excerpt(p.alias) +
-                "' is not a plain name different from it");
+    throw ArgumentError("parameter " + excerpt(p.name) + ": its alias '" + excerpt(p.alias) +
+                        "' is not a plain name different from it");
   }
   if (!plain(p.name)) {
-    throw Error("a parameter named '" + excerpt(p.name) +
-                "': a name is letters, digits and '_' (it is a YAML key and a command-line flag)");
+    throw ArgumentError(
+        "a parameter named '" + excerpt(p.name) +
+        "': a name is letters, digits and '_' (it is a YAML key and a command-line flag)");
   }
   const std::string what = "parameter " + std::string(p.name);
   switch (p.type) {
     case ParamType::integer:
     case ParamType::real: {
       if (!std::isfinite(p.min) || !std::isfinite(p.max) || !(p.min <= p.max)) {
-        throw Error(what + ": its bounds [" + number_text(p.min) + ", " + number_text(p.max) +
-                    "] are not finite with min <= max");
+        throw ArgumentError(what + ": its bounds [" + number_text(p.min) + ", " +
+                            number_text(p.max) + "] are not finite with min <= max");
       }
       if (!std::isfinite(p.default_value) || (p.has_special && !std::isfinite(p.special_value))) {
-        throw Error(what + ": its default is not a finite number");
+        throw ArgumentError(what + ": its default is not a finite number");
       }
       const bool inside = p.default_value >= p.min && p.default_value <= p.max;
       // With a special value, that is the default (param_default()).
       const bool special = p.has_special;
       if (!inside && !special && !p.required) {
-        throw Error(what + ": its default " + number_text(p.default_value) + " is outside [" +
-                    number_text(p.min) + ", " + number_text(p.max) + "]");
+        throw ArgumentError(what + ": its default " + number_text(p.default_value) +
+                            " is outside [" + number_text(p.min) + ", " + number_text(p.max) + "]");
       }
       return;
     }
     case ParamType::choice: {
-      if (p.choices.empty()) throw Error(what + ": a choice with no choices");
+      if (p.choices.empty()) throw ArgumentError(what + ": a choice with no choices");
       for (std::size_t i = 0; i < p.choices.size(); ++i) {
-        if (p.choices[i].empty()) throw Error(what + ": choice " + std::to_string(i) + " is empty");
+        if (p.choices[i].empty())
+          throw ArgumentError(what + ": choice " + std::to_string(i) + " is empty");
         for (std::size_t k = 0; k < i; ++k) {
           if (p.choices[k] == p.choices[i]) {
-            throw Error(what + ": the choice '" + excerpt(p.choices[i]) + "' is there twice");
+            throw ArgumentError(what + ": the choice '" + excerpt(p.choices[i]) +
+                                "' is there twice");
           }
         }
       }
       const double d = p.default_value;
       if (!(d >= 0 && d < static_cast<double>(p.choices.size()) && d == std::floor(d))) {
-        throw Error(what + ": its default " + number_text(d) +
-                    " is not the index of a choice (0 to " + std::to_string(p.choices.size() - 1) +
-                    ")");
+        throw ArgumentError(what + ": its default " + number_text(d) +
+                            " is not the index of a choice (0 to " +
+                            std::to_string(p.choices.size() - 1) + ")");
       }
       return;
     }
@@ -278,8 +307,8 @@ void check_declaration(const ParamSpec& p) {
     case ParamType::text_list:
       return;
   }
-  throw Error(what + ": its type (" + std::to_string(static_cast<int>(p.type)) +
-              ") is none of integer, real, choice, text, text_list");
+  throw ArgumentError(what + ": its type (" + std::to_string(static_cast<int>(p.type)) +
+                      ") is none of integer, real, choice, text, text_list");
 }
 
 }  // namespace driftflow

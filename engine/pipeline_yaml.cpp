@@ -1,7 +1,6 @@
 // Reading and validating YAML pipelines.
 #include <algorithm>
 #include <fstream>
-#include <glob.h>
 #include <limits>
 #include <map>
 #include <set>
@@ -13,6 +12,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/plugin.hpp>
 
+#include "engine/source_list.hpp"
 #include "engine/table.hpp"
 #include "engine/text.hpp"
 #include "engine/yaml_document.hpp"
@@ -97,9 +97,13 @@ class Loader {
 
   std::string where(const YAML::Node& at, const std::string& path) const {
     const YAML::Mark m = at.Mark();
+    // Appended piece by piece: GCC 12's -Wrestrict misfires on ":" + std::to_string(...) here.
     std::string w = file_;
-    if (m.line >= 0) w += ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
-    return w + " " + path;
+    if (m.line >= 0) {
+      w.append(":").append(std::to_string(m.line + 1));
+      w.append(":").append(std::to_string(m.column + 1));
+    }
+    return w.append(" ").append(path);
   }
 
   // A value of a parameter from a YAML node; nullopt after a problem.
@@ -340,7 +344,13 @@ class Loader {
           check.before.push_back(type && type.IsScalar() ? type.Scalar() : "");
         }
         if (c && kind == StageKind::source && c->type->name == "file") {
-          expand_glob(n[i], path, std::move(*c), out);
+          std::optional<SourceListProblem> bad;
+          const std::vector<StageConfig> files = expand_file_sources(*c, base_dir_, bad);
+          if (bad) {
+            const std::string at = path + "." + bad->key;
+            problem(n[i][bad->key] ? n[i][bad->key] : n[i], at, bad->message);
+          }
+          out.insert(out.end(), files.begin(), files.end());
         } else if (c) {
           out.push_back(std::move(*c));
         }
@@ -351,39 +361,6 @@ class Loader {
     list("sinks", StageKind::sink, spec.sinks, true);
     if (!problems_.empty()) throw PipelineError(problems_);
     return spec;
-  }
-
-  // A file source whose path holds a glob (`logs/dot_*.csv`) is one source per matching file,
-  // in sorted order, each a device named by its file's stem. No match is an error.
-  void expand_glob(const YAML::Node& n, const std::string& path, StageConfig c,
-                   std::vector<StageConfig>& out) {
-    const std::string pattern = c.values.text(file_params::path);
-    if (pattern.find_first_of("*?[") == std::string::npos) {
-      out.push_back(std::move(c));
-      return;
-    }
-    const YAML::Node at = n["path"] ? n["path"] : n;
-    if (c.values.given(file_params::device)) {
-      problem(n["device"], path + ".device",
-              "a path with a glob is one device per file, named by its stem: leave device out");
-      return;
-    }
-    std::filesystem::path full = pattern;
-    if (full.is_relative() && !base_dir_.empty()) full = base_dir_ / full;
-    glob_t g{};
-    const int rc = ::glob(full.c_str(), 0, nullptr, &g);
-    std::vector<std::string> files(g.gl_pathv, g.gl_pathv + (rc == 0 ? g.gl_pathc : 0));
-    ::globfree(&g);
-    if (files.empty()) {
-      problem(at, path + ".path", "no file matches '" + excerpt(pattern) + "'");
-      return;
-    }
-    for (const std::string& f : files) {  // glob() sorts them
-      StageConfig one = c;
-      one.values.set(file_params::path, f);
-      one.where = c.where + " (" + f + ")";
-      out.push_back(std::move(one));
-    }
   }
 
   // `plugins: [...]`: each is loaded into the pipeline's own copy of the registry, so its
@@ -464,13 +441,13 @@ PipelineError::PipelineError(std::vector<std::string> problems)
     : PipelineError(one_line_each(std::move(problems)), 0) {}
 
 PipelineError::PipelineError(std::vector<std::string> problems, int)
-    : Error(join(problems, "\n")), problems_(std::move(problems)) {}
+    : ArgumentError(join(problems, "\n")), problems_(std::move(problems)) {}
 
 PipelineSpec load_pipeline(const std::filesystem::path& file, const Registry& registry,
                            const std::vector<std::string>& overrides,
                            const std::filesystem::path& out_dir) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw PipelineError({"cannot open " + file.string()});
+  if (!in) throw IoError("cannot open " + file.string());
   std::stringstream ss;
   ss << in.rdbuf();
   std::filesystem::path base = file.parent_path();

@@ -7,16 +7,18 @@
 #include <set>
 #include <thread>
 
+#include "engine/builtin.hpp"
 #include "engine/output_file.hpp"
 
 namespace driftflow::graph {
 
-void Failure::set(std::string message, bool input_error) {
+void Failure::set(std::string message, bool input_error, ErrorKind kind) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (!message_.empty()) return;
     message_ = std::move(message);
     input_error_ = input_error;
+    kind_ = kind;
   }
   stop_.store(true);
 }
@@ -34,6 +36,11 @@ std::string Failure::message() const {
 bool Failure::input_error() const {
   std::lock_guard<std::mutex> lock(mu_);
   return input_error_;
+}
+
+ErrorKind Failure::kind() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return kind_;
 }
 
 std::string lane_message(const LaneState& lane, const Chunk& c, const Error& e) {
@@ -90,8 +97,9 @@ class StopRelay {
   std::thread thread_;
 };
 
-Error in_context(const StageConfig& c, const std::exception& e) {
-  return Error(c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
+// A stage that could not be made: its place in the pipeline added to the message.
+[[noreturn]] void throw_in_context(const StageConfig& c, const Error& e) {
+  throw_like(e, c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
 }
 
 }  // namespace
@@ -119,7 +127,7 @@ void RunState::make_sources() {
     } catch (const Interrupted&) {
       throw;  // stopped before a row was read: not a fault of the source
     } catch (const Error& e) {
-      throw in_context(c, e);
+      throw_in_context(c, e);
     }
   }
 }
@@ -214,7 +222,7 @@ void RunState::make_sinks() {
         if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
       }
     } catch (const Error& e) {
-      throw in_context(c, e);
+      throw_in_context(c, e);
     }
   }
   for (std::size_t k = 0; k < sinks.size(); ++k) {
@@ -223,10 +231,10 @@ void RunState::make_sinks() {
     } catch (const std::exception& e) {
       // Nothing is left of a run that could not start: the sinks' temporaries go with them,
       // then the folders made for them.
-      const bool input = dynamic_cast<const Error*>(&e) != nullptr;
+      const auto* input = dynamic_cast<const Error*>(&e);
       sinks.clear();
       remove_created_folders();
-      if (input) throw in_context(spec.sinks[k], e);
+      if (input) throw_in_context(spec.sinks[k], *input);
       throw;
     }
   }
@@ -238,6 +246,7 @@ RunSummary RunState::finish() {
     summary.status = RunSummary::Status::failed;
     summary.error = failure.message();
     summary.input_error = failure.input_error();
+    summary.error_kind = failure.kind();
   } else if (interrupted) {
     summary.status = RunSummary::Status::interrupted;
   }
@@ -275,6 +284,7 @@ RunSummary RunState::finish() {
         summary.status = RunSummary::Status::failed;
         summary.error = e.what();
         summary.input_error = false;
+        summary.error_kind = error_kind(e);
       }
     }
   }
@@ -287,6 +297,10 @@ RunSummary RunState::finish() {
   for (auto& sink : sinks) {
     for (std::string& o : sink->outputs()) summary.outputs.push_back(std::move(o));
     if (std::string t = sink->summary(); !t.empty()) summary.texts.push_back(std::move(t));
+    if (const auto* r = dynamic_cast<const builtin::JsonReport*>(sink.get());
+        r && summary.report_json.empty()) {
+      summary.report_json = r->report_json();
+    }
   }
   // The stages die with this state; their filters must not be reached through the models.
   for (LaneState& lane : lanes) {

@@ -44,16 +44,20 @@ using LaneBatch = tsan::Message<LaneBatchData>;
 class Failure {
  public:
   explicit Failure(std::atomic<bool>& stop) : stop_(stop) {}
-  void set(std::string message, bool input_error);
+  // The first failure wins. `input_error`: the data's fault (exit 2), not the environment's;
+  // `kind`: what it is about, for the bindings' error classes.
+  void set(std::string message, bool input_error, ErrorKind kind);
   bool failed() const;
   std::string message() const;
   bool input_error() const;
+  ErrorKind kind() const;
 
  private:
   std::atomic<bool>& stop_;
   mutable std::mutex mu_;
   std::string message_;
   bool input_error_ = false;
+  ErrorKind kind_ = ErrorKind::data;
 };
 
 struct LaneState {

@@ -38,10 +38,10 @@ ChunkPtr SourceFeed::read() {
   try {
     if (run_.stop.load() || !source.next(*c)) return nullptr;
   } catch (const Error& e) {
-    run_.failure.set(e.what(), true);
+    run_.failure.set(e.what(), true, error_kind(e));
     return nullptr;
   } catch (const std::exception& e) {
-    run_.failure.set(source.where() + ": " + e.what(), false);
+    run_.failure.set(source.where() + ": " + e.what(), false, ErrorKind::io);
     return nullptr;
   }
   return c;

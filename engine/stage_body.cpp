@@ -18,17 +18,17 @@ LaneBatch StageBody::operator()(LaneBatch b) const {
   } catch (const Interrupted&) {
     b.failed = true;  // the run was asked to stop: not a failure of the lane
   } catch (const Error& e) {
-    failure.set(lane_message(lane, *b.chunk, e), true);
+    failure.set(lane_message(lane, *b.chunk, e), true, error_kind(e));
     b.failed = true;
   } catch (const std::exception& e) {
     failure.set(lane.where + ": lane " + lane.info.name + ": stage " + runner.name() + ": " +
                     e.what() + in_chunk(*b.chunk),
-                false);
+                false, error_kind(e));
     b.failed = true;
   } catch (...) {
     failure.set(lane.where + ": lane " + lane.info.name + ": stage " + runner.name() +
                     ": threw something that is not a std::exception" + in_chunk(*b.chunk),
-                false);
+                false, ErrorKind::internal);
     b.failed = true;
   }
   if (b.failed) lane.failed->store(true);

@@ -12,8 +12,10 @@ packages=(
   ccache
   # the hardening checks: clang with libFuzzer and its sanitizer runtimes, cppcheck
   clang libclang-rt-14-dev cppcheck
-  # the independent numpy check of the Allan estimators (tests/allan_reference.py)
-  python3 python3-numpy
+  # the Python package (bindings/python) and its tests: numpy arrays in and out, pytest, and
+  # Dask distributed for driftflow.dask; numpy is also the independent check of the Allan
+  # estimators (tests/allan_reference.py)
+  python3 python3-numpy python3-dev pybind11-dev python3-pytest python3-distributed python3-dask
 )
 
 missing=()

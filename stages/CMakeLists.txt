@@ -27,6 +27,7 @@ target_sources(driftflow PRIVATE
   report/report_markdown.cpp
   report/report_text.cpp
   report/report_svg.cpp
+  report/report_merge.cpp
 )
 # The C-C kernel's loops are plain array passes; -O3 lets GCC vectorise them all (at -O2 it
 # vectorises only the cheapest, docs/PERFORMANCE.md).

@@ -134,6 +134,15 @@ add_test(NAME "install: a C program via pkg-config and the C API gives the golde
 add_test(NAME "install: the despike plugin built out of tree, tested, and run from YAML"
          COMMAND ${DRIFTFLOW_INSTALL_CHECK} plugin "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix"
                  "${DRIFTFLOW_INSTALL_TEST_DIR}/plugin" "${PROJECT_SOURCE_DIR}")
+if(DRIFTFLOW_PYTHON)
+  add_test(NAME "install: the Python package imported from the prefix gives the golden outputs"
+           COMMAND ${DRIFTFLOW_INSTALL_CHECK} python "${DRIFTFLOW_INSTALL_TEST_DIR}/prefix"
+                   "${Python3_EXECUTABLE}" "${DRIFTFLOW_GOLDEN_DIR}/synthetic_ar1.csv"
+                   "${DRIFTFLOW_GOLDEN_DIR}/akf_paper_synthetic_ar1.csv")
+  set_tests_properties(
+    "install: the Python package imported from the prefix gives the golden outputs"
+    PROPERTIES FIXTURES_REQUIRED driftflow_installed)
+endif()
 set_tests_properties("install: cmake --install into a temporary prefix" PROPERTIES
                      FIXTURES_SETUP driftflow_installed)
 set_tests_properties(
@@ -155,6 +164,14 @@ if(DRIFTFLOW_SANITIZE)
     PROPERTIES DISABLED TRUE)
 endif()
 
+# The Dask scaling script of docs/SCALING.md, on 3 files of 7,000 rows, run once (not timed).
+if(DRIFTFLOW_PYTHON)
+  add_test(NAME "bench: the dask scaling script runs (3 files, not timed)"
+           COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/dask-scaling.sh" 3 7000 1)
+  set_tests_properties("bench: the dask scaling script runs (3 files, not timed)" PROPERTIES
+                       ENVIRONMENT "DRIFTFLOW_BUILD=${PROJECT_BINARY_DIR}")
+endif()
+
 # The scaling script of docs/PERFORMANCE.md, on 4 lanes of 6,000 rows, run once (not timed).
 add_test(NAME "bench: the scaling script runs (4 lanes, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/scaling.sh" 4 6000 1)
@@ -174,3 +191,24 @@ set_tests_properties("bench: the allan-against-numpy script runs (20,000 rows, n
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 add_subdirectory(fuzz)
+
+# The Python package's tests (tests/python), one ctest test per file, run by pytest against the
+# package and the tool of this build.
+if(DRIFTFLOW_PYTHON)
+  execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import pytest" RESULT_VARIABLE _no_pytest
+                  OUTPUT_QUIET ERROR_QUIET)
+  file(GLOB _driftflow_python_tests CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py")
+  foreach(t IN LISTS _driftflow_python_tests)
+    get_filename_component(_name "${t}" NAME_WE)
+    if(_no_pytest)
+      add_test(NAME "python: ${_name}" COMMAND sh -c
+               "echo 'python3-pytest is missing: bash scripts/install-deps.sh installs it'; exit 1")
+    else()
+      add_test(NAME "python: ${_name}"
+               COMMAND "${Python3_EXECUTABLE}" -m pytest -q -p no:cacheprovider -rs "${t}")
+    endif()
+    set_tests_properties("python: ${_name}" PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;DRIFTFLOW_CLI=$<TARGET_FILE:driftflow_cli>;DRIFTFLOW_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+      WORKING_DIRECTORY "${CMAKE_CURRENT_SOURCE_DIR}/python")
+  endforeach()
+endif()

@@ -113,7 +113,10 @@ TEST_CASE("allan: decade and all spacings give the cluster sizes they name") {
   }
 }
 
-TEST_CASE("allan: rates added one at a time or in blocks of any size give the same curve") {
+TEST_CASE(
+    "allan: rates added one at a time or in blocks of any size give the same curve, bit for bit") {
+  // The rates are taken in blocks of 4096 whatever the calls, so the tool (a file's chunks),
+  // the report (one rate at a time) and the Python package (a whole array) agree exactly.
   const std::vector<double> y = drifting(12000, 11);
   AllanOptions o;
   o.rate_hz = 200;
@@ -124,11 +127,11 @@ TEST_CASE("allan: rates added one at a time or in blocks of any size give the sa
     blocks.add(std::span<const double>(y).subspan(i, std::min<std::size_t>(777, y.size() - i)));
   const AllanResult a = one.result(), b = blocks.result(), c = analyse(y, o);
   REQUIRE(a.adev.size() == c.adev.size());
-  for (std::size_t i = 0; i < a.adev.size(); ++i) {
-    CHECK(a.adev[i] == doctest::Approx(c.adev[i]).scale(0).epsilon(1e-11));
-    CHECK(b.adev[i] == doctest::Approx(c.adev[i]).scale(0).epsilon(1e-11));
-    CHECK(b.mdev[i] == doctest::Approx(c.mdev[i]).scale(0).epsilon(1e-11));
-  }
+  CHECK(a.adev == c.adev);
+  CHECK(b.adev == c.adev);
+  CHECK(a.mdev == c.mdev);
+  CHECK(b.mdev == c.mdev);
+  CHECK(b.hdev == c.hdev);
 }
 
 TEST_CASE("allan: a series longer than expected is analysed up to the expected m_max") {

@@ -118,7 +118,7 @@ TEST_CASE("run error: a wrong type") {
 
 TEST_CASE("run error: a missing required value") {
   const std::string dir = setup("run-missing", replace(kGood, "    path: d.csv\n", ""));
-  check_invalid(dir, "", "p.yaml:4:5: sources[0].path: missing: the CSV file");
+  check_invalid(dir, "", "p.yaml:4:5: sources[0]: missing: path, the CSV file");
   const std::string dir2 = setup("run-missing2", replace(kGood, "pipeline: good\n", ""));
   check_invalid(dir2, "", "pipeline: missing");
 }

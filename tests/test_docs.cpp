@@ -169,6 +169,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
       {"bash scripts/allan-bench.sh",
        "ctest: bench: the allan-against-numpy script runs (20,000 rows, not timed)"},
+      {"bash scripts/dask-scaling.sh",
+       "ctest: bench: the dask scaling script runs (3 files, not timed)"},
       // The plugin's README, as the install test builds it (into a prefix of its own).
       {"cmake -S plugins/despike -B build-despike -DCMAKE_PREFIX_PATH=/opt/driftflow",
        "ctest: install: the despike plugin built out of tree, tested, and run from YAML"},

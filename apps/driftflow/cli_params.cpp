@@ -9,6 +9,7 @@
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/error.hpp>
 
+#include "analysis/prior_estimate.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow::cli {
@@ -114,13 +115,8 @@ std::string ParamFlags::rule(const ParamSpec& spec) const {
 }
 
 void check_cc_fits(int n_min, int t_max) {
-  const int need = CcEstimate::kMinSubseriesPoints;
-  if (n_min / t_max >= need) return;
-  throw Error("--t-max " + std::to_string(t_max) + " leaves " + std::to_string(n_min / t_max) +
-              " points per subseries for --n-min " + std::to_string(n_min) +
-              ", and the C-C estimate needs " + std::to_string(need) + ": use --t-max " +
-              std::to_string(n_min / need) + " or less, or --n-min " +
-              std::to_string(need * t_max) + " or more, or give --tau and --m");
+  std::string note;
+  t_max_for(n_min, t_max, Spelling::flags, note);
 }
 
 void check_output_path(const std::string& path, const std::string& flag, const std::string& input) {

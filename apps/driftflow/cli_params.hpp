@@ -12,6 +12,7 @@
 #include <CLI/CLI.hpp>
 
 #include <driftflow/params.hpp>
+#include <driftflow/pipeline.hpp>
 
 #include "source_file/file_source.hpp"
 
@@ -62,12 +63,7 @@ std::string describe(const ParamSpec& spec);
 // Options of the tool itself, declared like the algorithm's parameters so that their checks
 // and messages are the same.
 namespace tool_params {
-inline constexpr ParamSpec threads{.name = "threads",
-                                   .type = ParamType::integer,
-                                   .min = 0,
-                                   .max = 1024,
-                                   .default_value = 0,
-                                   .doc = "worker threads (0 = one per core)"};
+inline constexpr const ParamSpec& threads = run_params::threads;
 // --rate and --max-rows are the file source's rate and max_rows, handed to it as they are.
 inline constexpr const ParamSpec& rate = file_params::rate;
 inline constexpr const ParamSpec& max_rows = file_params::max_rows;

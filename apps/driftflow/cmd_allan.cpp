@@ -27,40 +27,6 @@
 
 namespace driftflow::cli {
 
-namespace {
-
-// The rate's unit: --unit when given, else deg/s when --scale converts counts to deg/s, else
-// what the column's name says (_dps, _rads), else the column's own ("native").
-RateUnit unit_of(const std::string& flag, const std::string& column, bool scaled,
-                 std::string& text) {
-  const RateUnit u = !flag.empty() ? rate_unit_named(flag)
-                     : scaled      ? RateUnit::deg_per_s
-                                   : rate_unit_named(column);
-  text = u != RateUnit::other ? rate_unit_name(u) : flag.empty() ? "native" : flag;
-  return u;
-}
-
-TauSpacing spacing_of(const std::string& s, int& per_decade) {
-  if (s == "octave") return TauSpacing::octave;
-  if (s == "all") return TauSpacing::all;
-  if (s.rfind("decade", 0) == 0) {
-    per_decade = 10;
-    if (s.size() > 6) {
-      const std::string n = s.substr(s.find(':') == 6 ? 7 : s.size());
-      // At most four digits before stoi, which throws for a number beyond int.
-      if (n.empty() || n.size() > 4 || n.find_first_not_of("0123456789") != std::string::npos ||
-          std::stoi(n) < 1 || std::stoi(n) > 1000) {
-        throw Error("--taus " + s + ": decade:N needs N, points per decade, from 1 to 1000");
-      }
-      per_decade = std::stoi(n);
-    }
-    return TauSpacing::decade;
-  }
-  throw Error("--taus " + s + ": octave, decade, decade:N or all");
-}
-
-}  // namespace
-
 void AllanCommand::setup(CLI::App& app) {
   app.description(
       "The noise of a recording at rest, column by column, before anyone compensates it: the "
@@ -128,7 +94,7 @@ int AllanCommand::run() {
   if (rate_ && !(*rate_ > 0)) throw Error("--rate must be a positive number of Hz");
   int per_decade = 10;
   AllanOptions base;
-  base.spacing = spacing_of(taus_, per_decade);
+  base.spacing = allan_output::tau_spacing(taus_, per_decade, "--taus");
   base.per_decade = per_decade;
   base.min_clusters = min_clusters_;
   base.max_tau_s = max_tau_;
@@ -188,8 +154,9 @@ int AllanCommand::run() {
         throw Error(file_ + ": no sample rate: it has no time column; give --rate");
       for (std::size_t k = 0; k < names.size(); ++k) {
         columns[k].name = names[k];
-        columns[k].unit = is_gyro[k] ? unit_of(unit_, names[k], scale_ != 1, columns[k].unit_text)
-                                     : RateUnit::other;
+        columns[k].unit =
+            is_gyro[k] ? allan_output::unit_of(unit_, names[k], scale_ != 1, columns[k].unit_text)
+                       : RateUnit::other;
         if (!is_gyro[k]) columns[k].unit_text = "m/s^2";
         analyses[k].emplace(base);
       }

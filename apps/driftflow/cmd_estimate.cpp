@@ -20,6 +20,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "analysis/prior_estimate.hpp"
 #include "analysis/svg_plot.hpp"
 #include "app_util.hpp"
 #include "commands.hpp"
@@ -96,27 +97,19 @@ void EstimateCommand::setup(CLI::App& app) {
 int EstimateCommand::run() {
   const int n_min = flags_.integer(compensator_params::n_min);
   CcOptions cc;
-  cc.t_max = flags_.integer(cc_params::t_max);
   cc.tau_rule = flags_.choice_as<TauRule>(cc_params::tau_rule);
   cc.m_rule = flags_.choice_as<MRule>(cc_params::m_rule);
   cc.m_max = flags_.integer(cc_params::m_max);
   const double k_sigma = flags_.number(outlier_clip_params::k_sigma);
-  const int threads_wanted = flags_.integer(tool_params::threads);
-  if (flags_.given(cc_params::t_max)) {
-    check_cc_fits(n_min, cc.t_max);  // a t_max given that cannot work is refused
-  } else if (n_min / cc.t_max < CcEstimate::kMinSubseriesPoints) {
-    // The default, lowered to what --n-min allows, and said.
-    cc.t_max = std::max(2, n_min / CcEstimate::kMinSubseriesPoints);
-    std::cerr << "driftflow: note: --t-max " << cc.t_max << " from --n-min " << n_min
-              << " (the default " << static_cast<int>(cc_params::t_max.default_value)
-              << " would leave " << n_min / static_cast<int>(cc_params::t_max.default_value)
-              << " points per C-C subseries, " << CcEstimate::kMinSubseriesPoints
-              << " are needed)\n";
-  }
+  std::string note;
+  cc.t_max = t_max_for(n_min,
+                       flags_.given(cc_params::t_max)
+                           ? std::optional<int>(flags_.integer(cc_params::t_max))
+                           : std::nullopt,
+                       Spelling::flags, note);
+  if (!note.empty()) std::cerr << "driftflow: note: " << note << "\n";
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
 
-  // The first n_min rows of the column, through the file source: a bad cell there is an error
-  // naming file, line and column, as in a pipeline.
   std::vector<double> y =
       read_column(file_, column_, 1.0, static_cast<std::uint64_t>(n_min), "none").values;
   if (y.size() < static_cast<std::size_t>(n_min)) {
@@ -124,32 +117,10 @@ int EstimateCommand::run() {
                 std::to_string(n_min) + "; lower --n-min (at least " +
                 std::to_string(CcEstimate::kMinSamples) + ")");
   }
-  const OutlierClip clip = OutlierClip::fit(y, {k_sigma, ClipApply::prior});
-  const std::size_t clipped = clip.clamp_prior(y);
-  Normaliser norm = [&] {
-    try {
-      return Normaliser::fit(y);
-    } catch (const Error& e) {
-      throw Error(file_ + ": column '" + column_ + "', prior window: " + e.what());
-    }
-  }();
-  for (double& v : y) v = norm.forward(v);
-  std::optional<tbb::global_control> limit;
-  if (threads_wanted > 0) {
-    limit.emplace(tbb::global_control::max_allowed_parallelism,
-                  static_cast<std::size_t>(threads_wanted));
-  }
-  const int threads = static_cast<int>(
-      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
-  CcResult r;
-  const auto start = std::chrono::steady_clock::now();
-  try {
-    r = CcEstimate(cc)(y);
-  } catch (const Error& e) {
-    throw Error(file_ + ": column '" + column_ + "', prior window: " + e.what());
-  }
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const PriorEstimate e =
+      estimate_prior(std::move(y), cc, k_sigma, flags_.integer(tool_params::threads),
+                     file_ + ": column '" + column_ + "'");
+  const CcResult& r = e.cc;
 
   if (!plot_.empty()) {
     std::vector<double> t(r.curves.s_bar.size());
@@ -170,32 +141,9 @@ int EstimateCommand::run() {
   }
 
   if (json_) {
-    nlohmann::json j;
+    nlohmann::json j = to_json(e);
     j["file"] = file_;
     j["column"] = column_;
-    j["n"] = r.n;
-    j["clipped"] = clipped;
-    j["sigma"] = r.sigma;  // of the clipped, normalised prior
-    j["sigma_unit"] = "normalised (the prior mapped onto [-1, 1])";
-    j["t_max"] = cc.t_max;
-    j["tau_rule"] = choice_name(cc_params::tau_rule, cc.tau_rule);
-    j["m_rule"] = choice_name(cc_params::m_rule, cc.m_rule);
-    j["m_max"] = cc.m_max;
-    j["tau"] = r.tau;
-    j["tau_w"] = r.tau_w;
-    j["m"] = r.m;
-    j["m_unclamped"] = r.m_unclamped;
-    j["tau_localmin_ds"] = r.tau_localmin_ds;
-    j["tau_zero_s"] = r.tau_zero_s;
-    std::vector<int> t(r.curves.s_bar.size());
-    for (std::size_t i = 0; i < t.size(); ++i) t[i] = static_cast<int>(i + 1);
-    j["t"] = t;
-    j["s_bar"] = r.curves.s_bar;
-    j["ds_bar"] = r.curves.ds_bar;
-    j["s_cor"] = r.curves.s_cor;
-    j["warnings"] = r.warnings;
-    j["seconds"] = seconds;
-    j["threads"] = threads;
     std::cout << j.dump() << "\n";
     return 0;
   }
@@ -203,9 +151,9 @@ int EstimateCommand::run() {
   const char* rule = cc.tau_rule == TauRule::ds_bar_min ? "first local minimum of dS_bar"
                                                         : "first zero crossing of S_bar";
   std::cout << "C-C estimate: " << file_ << ", column " << column_ << ", first " << r.n << " rows\n"
-            << "  prior: " << clipped << " samples clipped to mean +- " << fmt(k_sigma, 3)
-            << " sigma = [" << fmt(clip.lower(), 6) << ", " << fmt(clip.upper(), 6)
-            << "], normalised from [" << fmt(norm.lo(), 6) << ", " << fmt(norm.hi(), 6)
+            << "  prior: " << e.clipped << " samples clipped to mean +- " << fmt(k_sigma, 3)
+            << " sigma = [" << fmt(e.clip_lower, 6) << ", " << fmt(e.clip_upper, 6)
+            << "], normalised from [" << fmt(e.norm_lo, 6) << ", " << fmt(e.norm_hi, 6)
             << "] to [-1, 1]\n\n"
             << "  tau   = " << r.tau << "   (" << rule << "; local minimum of dS_bar at t = "
             << (r.tau_localmin_ds ? std::to_string(r.tau_localmin_ds) : "none")
@@ -217,8 +165,8 @@ int EstimateCommand::run() {
             << "(" << r.tau_w << " / " << r.tau << ") + 1 = " << r.m_unclamped
             << ", clamped to [2, " << cc.m_max << "])\n";
   for (const std::string& w : r.warnings) std::cout << "  warning: " << w << "\n";
-  std::cout << "  (the statistics took " << fmt(seconds, 3) << " s on " << threads
-            << (threads == 1 ? " thread" : " threads") << ")\n";
+  std::cout << "  (the statistics took " << fmt(e.seconds, 3) << " s on " << e.threads
+            << (e.threads == 1 ? " thread" : " threads") << ")\n";
   std::cout << "\n  dS_bar (*) and S_cor (o) over the lags; | marks tau and tau_w\n"
             << text_chart(r.curves.ds_bar, r.curves.s_cor, 10, {r.tau, r.tau_w});
   return 0;

@@ -121,17 +121,7 @@ int FilterCommand::run() {
   StageConfig csv = config(StageKind::sink, "csv");
   csv.values.set(csv_params::path, output_);
   spec.sinks.push_back(std::move(csv));
-  StageConfig report = config(StageKind::sink, "report");
-  report.values.set(report_params::path, std::string());
-  report.values.set(report_params::json, report_);
-  report.values.set(report_params::markdown, std::string());
-  report.values.set(report_params::svg, plot_);
-  report.values.set(report_params::layout, static_cast<double>(ReportLayout::columns));
-  // The AR(1) baseline beside the paper's filter; none when the AR(1) filter is the method.
-  const ReportBaseline baseline =
-      options.method == Method::akf_psr ? ReportBaseline::ar1 : ReportBaseline::none;
-  report.values.set(report_params::baseline, static_cast<double>(baseline));
-  spec.sinks.push_back(std::move(report));
+  spec.sinks.push_back(filter_report(options.method, report_, plot_));
 
   install_stop_handlers();
   RunOptions run;

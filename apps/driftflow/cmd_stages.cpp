@@ -12,19 +12,11 @@
 
 #include "app_util.hpp"
 #include "commands.hpp"
+#include "engine/stage_docs.hpp"
 
 namespace driftflow::cli {
 
 namespace {
-
-// A parameter's doc line as `stages` and the docs print it: with what auto means, and the
-// older name it still accepts.
-std::string doc_of(const ParamSpec& p) {
-  std::string doc(p.doc);
-  if (p.has_special && p.type != ParamType::choice) doc += "; auto: " + std::string(p.special_doc);
-  if (!p.alias.empty()) doc += "; also accepted as " + std::string(p.alias);
-  return doc;
-}
 
 // The pipeline's YAML section of a kind: "sources", "stages" or "sinks".
 std::string section(StageKind k) {
@@ -43,45 +35,6 @@ std::string wrap(const std::string& text, std::size_t width, const std::string& 
     line += (line.empty() ? "" : " ") + word;
   }
   if (!line.empty()) out += indent + line + "\n";
-  return out;
-}
-
-// A YAML entry with the type's defaults, e.g. "- {type: akf, transition: paper, ...}".
-std::string example(const StageType& t) {
-  std::string s = "- {type: " + t.name;
-  for (const ParamSpec* p : t.params) {
-    if (rule_declaring(*p)) continue;  // valid only with its rule, which is not the default
-    std::string v;
-    if (p->required) {
-      v = p->type == ParamType::text_list ? "[...]" : "...";
-    } else if (p->type == ParamType::text_list) {
-      continue;  // an empty default list is not written
-    } else if (p->type == ParamType::text) {
-      if (p->default_string.empty()) continue;
-      v = "\"" + std::string(p->default_string) + "\"";
-    } else {
-      v = default_text(*p);
-    }
-    s += ", " + std::string(p->name) + ": " + v;
-  }
-  return s + "}";
-}
-
-// The rules a stage with `adaptive` can choose (the akf stage), as "name (origin): summary".
-std::vector<std::string> rules_of(const StageType& t) {
-  std::vector<std::string> out;
-  if (std::none_of(t.params.begin(), t.params.end(),
-                   [](const ParamSpec* p) { return is_rule_choice(*p); }))
-    return out;
-  for (const RuleType* r : rule_types()) {
-    std::string origin = r->origin;
-    if (const auto comma = origin.find(", "); origin != "built-in" && comma != std::string::npos) {
-      // "plugin NAME VERSION, PATH": the file name is what a pipeline names.
-      const std::string file = std::filesystem::path(origin.substr(comma + 2)).filename().string();
-      origin.replace(comma, std::string::npos, ", `" + file + "` under plugins:");
-    }
-    out.push_back(r->name + " (" + origin + "): " + r->summary);
-  }
   return out;
 }
 
@@ -190,6 +143,7 @@ void StagesCommand::setup(CLI::App& app) {
       "its parameters with what they accept, their defaults, units and meaning, and a YAML "
       "line to start from.\n\nExamples:\n  driftflow stages\n  driftflow stages akf\n"
       "  driftflow stages --markdown > docs/PIPELINES.md\n"
+      "  driftflow stages akf --json\n"
       "  driftflow stages despike.median --plugin libdespike.so\n\n"
       "Besides the built-in types it lists those of every plugin in DRIFTFLOW_PLUGIN_PATH "
       "(folders separated by ':') and in the install's plugin folder, each with its origin.");
@@ -197,6 +151,9 @@ void StagesCommand::setup(CLI::App& app) {
   app.add_option("--plugin", plugins_, "also load this plugin (a path or a file name; repeatable)")
       ->type_name("FILE");
   app.add_flag("--markdown", markdown_, "print the whole reference as Markdown");
+  app.add_flag("--json", json_,
+               "print the declarations as JSON: a list of {name, kind, origin, summary, details, "
+               "example, rules, params}, or the one type NAME names");
 }
 
 int StagesCommand::run() {
@@ -210,6 +167,10 @@ int StagesCommand::run() {
   for (const auto& [path, why] : scan.refused) std::cerr << "driftflow: skipped " << why << "\n";
   if (markdown_) {
     std::cout << markdown(r);
+    return 0;
+  }
+  if (json_ && name_.empty()) {
+    std::cout << stages_json(r).dump(1) << "\n";
     return 0;
   }
   if (name_.empty()) {
@@ -231,6 +192,10 @@ int StagesCommand::run() {
   bool found = false;
   for (const StageType* t : r.all()) {
     if (t->name != name_) continue;
+    if (json_) {
+      std::cout << stage_json(*t).dump(1) << "\n";
+      return 0;
+    }
     std::cout << (found ? "\n" : "") << describe(*t);
     found = true;
   }

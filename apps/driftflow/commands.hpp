@@ -89,6 +89,7 @@ class StagesCommand {
  private:
   std::string name_;
   bool markdown_ = false;
+  bool json_ = false;
   std::vector<std::string> plugins_;
 };
 

@@ -1,17 +1,21 @@
 // The compensator's flags of `driftflow filter` and `driftflow motion`.
 #include "compensator_flags.hpp"
 
+#include <algorithm>
+
 #include <driftflow/error.hpp>
 #include <driftflow/registry.hpp>
 
 namespace driftflow::cli {
 
-// The filter's flags, one per field of CompensatorOptions, each from its declaration. The clip's
-// `apply` is --clip-apply here, where it sits beside other stages' parameters; the akf's own
-// parameters follow the phase space's (l), where --help has always listed them.
+// The filter's flags, one per field of CompensatorOptions, each from its declaration and named
+// by option_name() (the clip's `apply` is --clip-apply); the akf's own parameters follow the
+// phase space's (l), where --help has always listed them.
 void add_compensator_flags(ParamFlags& f, CLI::App& app) {
   for (const ParamField<CompensatorOptions>& c : compensator_fields) {
-    f.add(app, *c.spec, c.spec == &outlier_clip_params::apply ? "clip-apply" : "");
+    std::string flag(option_name(*c.spec));
+    std::replace(flag.begin(), flag.end(), '_', '-');
+    f.add(app, *c.spec, flag);
     if (c.spec == &neighbour_params::l) {
       for (const ParamField<AkfParams>& p : akf_fields) f.add(app, *p.spec);
     }

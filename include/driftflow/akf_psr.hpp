@@ -195,6 +195,9 @@ struct AkfParams {
   // What the chosen rule does, asked of the options rather than of the rule's name (each
   // throws driftflow::Error for a rule that is not registered).
   const std::string& rule() const { return adaptive.str(); }
+  // The rule is registered (a plugin's once its plugin is loaded); else an ArgumentError naming
+  // the parameter and the rules there are.
+  void check_rule() const;
   bool lets_motion_through() const;  // and so cannot run behind a stream clip
   bool outputs_rest_level() const;   // rest_level: at rest the output is the rest level
   // check_rule_behind_clip() for the chosen rule.

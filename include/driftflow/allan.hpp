@@ -99,12 +99,16 @@ class AllanAnalysis {
   AllanAnalysis(AllanAnalysis&&) noexcept;
   AllanAnalysis& operator=(AllanAnalysis&&) noexcept;
 
-  // One rate, or many; a non-finite rate throws driftflow::Error naming its index.
+  // One rate, or many; a non-finite rate throws driftflow::Error naming its index. The rates
+  // are taken in blocks of 4096 whatever the pieces they come in, so the figures are the same
+  // bit for bit however a series is split between calls (one rate at a time, a file's chunks,
+  // a whole array).
   void add(double rate);
   void add(std::span<const double> rates);
   std::uint64_t count() const;
   // The deviations at every cluster size with at least min_clusters clusters so far (and
-  // within max_tau_s), their intervals and the noise parameters. May be called at any time.
+  // within max_tau_s), their intervals and the noise parameters. May be called at any time; it
+  // takes in the rates of the block begun (so adding after it goes on from there).
   AllanResult result() const;
   // The bytes the phase buffer takes (the bound documented above).
   std::size_t buffer_bytes() const;

@@ -97,6 +97,11 @@ inline constexpr ParamField<CompensatorOptions> compensator_fields[] = {
     param_field<neighbour_params::search, &CompensatorOptions::search>(),
 };
 
+// An option's name among all of CompensatorOptions: its declaration's, but "clip_apply" for the
+// clip's apply, which sits here beside other stages' parameters. The tool's flags (--clip-apply),
+// set_option() and the Python package's keywords use it.
+std::string_view option_name(const ParamSpec& p);
+
 // The method and its settings in a line, as `driftflow filter` prints them:
 // "akf_psr (transition paper, adaptive none, clip stream)" or "ar1_kf".
 std::string describe_method(const CompensatorOptions& options);

@@ -174,6 +174,12 @@ struct RunSummary {
   double seconds = 0;
   std::vector<std::string> outputs;  // the files the sinks wrote
   std::vector<std::string> texts;    // the sinks' summaries for a terminal
+  // (Last, so that the members before it keep their places for plugins built earlier.)
+  // For failed: what the error is about, as error_kind() tells it of an exception.
+  ErrorKind error_kind = ErrorKind::data;
+  // The report sink's report.json as text, also when it writes no file: what an embedder (the
+  // Python package) reads; empty without a report sink.
+  std::string report_json;
 };
 
 // Progress of a running pipeline, reported about five times a second.
@@ -230,7 +236,7 @@ struct PipelineSpec {
 // A pipeline that failed validation: every problem found, one per line, each as
 // "FILE:LINE:COLUMN: PATH: message" (control bytes in it escaped, at most about 2,000
 // characters).
-class PipelineError : public Error {
+class PipelineError : public ArgumentError {
  public:
   explicit PipelineError(std::vector<std::string> problems);
   const std::vector<std::string>& problems() const { return problems_; }
@@ -255,8 +261,17 @@ PipelineSpec load_pipeline_text(const std::string& text, const std::string& name
                                 const std::vector<std::string>& overrides = {},
                                 const std::filesystem::path& out_dir = {});
 
+namespace run_params {
+inline constexpr ParamSpec threads{.name = "threads",
+                                   .type = ParamType::integer,
+                                   .min = 0,
+                                   .max = 1024,
+                                   .default_value = 0,
+                                   .doc = "worker threads (0 = one per core)"};
+}  // namespace run_params
+
 struct RunOptions {
-  int threads = 0;  // 0: one per core
+  int threads = param_default<int>(run_params::threads);  // 0: one per core
   // Set from outside (a signal handler) to end the run early: sources stop, what is in flight
   // is finished and written, sinks complete their outputs.
   std::atomic<bool>* stop = nullptr;

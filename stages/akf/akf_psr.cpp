@@ -194,8 +194,9 @@ AkfPsr::AkfPsr(std::span<const double> prior, const AkfPsrOptions& options,
   check_phase_space(o.m, o.tau, o.l, o.theiler, prior.size());
   if (o.n_max == 0) o.n_max = static_cast<int>(prior.size());
   if (static_cast<std::size_t>(o.n_max) < prior.size()) {
-    throw Error("n_max = " + std::to_string(o.n_max) + " is smaller than the prior window (" +
-                std::to_string(prior.size()) + " samples); n_max >= n_min");
+    throw ArgumentError("n_max = " + std::to_string(o.n_max) +
+                        " is smaller than the prior window (" + std::to_string(prior.size()) +
+                        " samples); n_max >= n_min");
   }
   check_fields<AkfParams>(akf_fields, o);  // q, r and p0 again below, once defaulted
   const Ar1Fit fit = fit_ar1(prior);       // also rejects non-finite and constant priors
@@ -300,6 +301,14 @@ bool AkfParams::outputs_rest_level() const {
   return adaptive == Adaptive::rest_level;
 }
 
+void AkfParams::check_rule() const {
+  try {
+    rule_type(adaptive.str());
+  } catch (const Error& e) {
+    throw ArgumentError(std::string(akf_params::adaptive.name) + ": " + e.what());
+  }
+}
+
 void AkfParams::check_behind_clip(bool stream_clip, bool in_yaml) const {
   check_rule_behind_clip(adaptive, stream_clip, in_yaml);
 }
@@ -338,8 +347,8 @@ void check_rule_values(const ParamValues& v) {
   const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
   for (const ParamSpec* p : chosen.params) {
     if (!v.has(*p)) {
-      throw Error("adaptive rule " + chosen.name + " comes from " + chosen.origin +
-                  ", which this pipeline does not load: name it under plugins:");
+      throw ArgumentError("adaptive rule " + chosen.name + " comes from " + chosen.origin +
+                          ", which this pipeline does not load: name it under plugins:");
     }
   }
   for (const RuleType* rule : rule_types()) {
@@ -348,8 +357,8 @@ void check_rule_values(const ParamValues& v) {
       const bool its_own =
           std::find(chosen.params.begin(), chosen.params.end(), p) != chosen.params.end();
       if (!its_own && v.has(*p) && v.given(*p)) {
-        throw Error(std::string(p->name) + " is a parameter of adaptive rule " + rule->name +
-                    ", not of " + chosen.name);
+        throw ArgumentError(std::string(p->name) + " is a parameter of adaptive rule " +
+                            rule->name + ", not of " + chosen.name);
       }
     }
   }

@@ -209,7 +209,7 @@ class RestLevelRule final : public AdaptiveRule {
               RestLevelOptions{
                   .noise_var = o.r, .phi = phi, .min_shift = o.min_rate, .gate = o.motion_gate}) {
     if (!(o.min_rate >= 0))
-      throw Error("min_rate must be 0 (half the prior's long-run std) or positive");
+      throw ArgumentError("min_rate must be 0 (half the prior's long-run std) or positive");
   }
   Verdict measure(double z, const Prediction&) override {
     return {.pass = true, .out = rest_.update(z)};
@@ -302,8 +302,9 @@ const RuleType& rule_type(std::string_view name) {
   }
   std::string msg = "unknown adaptive rule '" + std::string(name) + "'";
   if (!nearest.empty()) msg += " (did you mean " + nearest + "?)";
-  throw Error(msg + "; the rules are " + known +
-              " (a plugin's rule is known where its plugin is loaded: a pipeline's plugins:)");
+  throw ArgumentError(
+      msg + "; the rules are " + known +
+      " (a plugin's rule is known where its plugin is loaded: a pipeline's plugins:)");
 }
 
 const RuleType* rule_declaring(const ParamSpec& p) {
@@ -340,11 +341,11 @@ bool lets_motion_through(const RuleName& rule) {
 void check_rule_behind_clip(const RuleName& rule, bool stream_clip, bool in_yaml) {
   if (!stream_clip || !lets_motion_through(rule)) return;
   const std::string is = in_yaml ? ": " : " = ";
-  throw Error("adaptive" + is + rule.str() + " lets motion through, but " +
-              (in_yaml ? "outlier_clip with apply: stream" : "clip_apply = stream") +
-              " caps every sample at k_sigma of the resting prior; use " +
-              (in_yaml ? "apply: prior" : "clip_apply = prior") + " (or adaptive" + is +
-              "none for the paper's experiment)");
+  throw ArgumentError("adaptive" + is + rule.str() + " lets motion through, but " +
+                      (in_yaml ? "outlier_clip with apply: stream" : "clip_apply = stream") +
+                      " caps every sample at k_sigma of the resting prior; use " +
+                      (in_yaml ? "apply: prior" : "clip_apply = prior") + " (or adaptive" + is +
+                      "none for the paper's experiment)");
 }
 
 }  // namespace driftflow

@@ -31,12 +31,12 @@ class OneValue final : public ParamSource {
     if (const auto* d = std::get_if<double>(&v_)) return *d;
     const auto* t = std::get_if<std::string>(&v_);
     const int i = t && p.type == ParamType::choice ? choice_index(p, *t) : -1;
-    if (i < 0) throw Error(name_ + ": " + range_text(p) + " expected");
+    if (i < 0) throw ArgumentError(name_ + ": " + range_text(p) + " expected");
     return i;
   }
   std::string text(const ParamSpec& p) const override {
     if (const auto* t = std::get_if<std::string>(&v_)) return *t;
-    throw Error(name_ + ": " + range_text(p) + " expected, not a number");
+    throw ArgumentError(name_ + ": " + range_text(p) + " expected, not a number");
   }
 
  private:
@@ -48,13 +48,13 @@ template <class T>
 bool set_in(std::span<const ParamField<T>> fields, T& o, std::string_view name,
             const ParamValue& v) {
   for (const ParamField<T>& f : fields) {
-    if (f.spec->name != name && (f.spec->alias.empty() || f.spec->alias != name)) continue;
+    if (option_name(*f.spec) != name && (f.spec->alias.empty() || f.spec->alias != name)) continue;
     T changed = o;
     f.read(changed, OneValue(name, v));
     const double x = f.number(changed);
     if (f.spec->type == ParamType::choice) {
       if (!(x >= 0 && x < static_cast<double>(f.spec->choices.size()) && x == std::floor(x)))
-        throw Error(std::string(name) + ": " + range_text(*f.spec) + " expected");
+        throw ArgumentError(std::string(name) + ": " + range_text(*f.spec) + " expected");
     } else if (f.spec->type != ParamType::text &&
                !(f.spec->has_special && f.spec->special_value < 0 && x < 0)) {
       check_param(*f.spec, x);
@@ -67,31 +67,37 @@ bool set_in(std::span<const ParamField<T>> fields, T& o, std::string_view name,
 
 }  // namespace
 
+std::string_view option_name(const ParamSpec& p) {
+  return &p == &outlier_clip_params::apply ? "clip_apply" : p.name;
+}
+
 void set_option(CompensatorOptions& o, std::string_view name, const ParamValue& v) {
   if (set_in<CompensatorOptions>(compensator_fields, o, name, v)) return;
   if (set_in<AkfParams>(akf_fields, o, name, v)) return;
   std::string nearest;
   std::size_t best = std::string_view::npos;
   const auto consider = [&](const ParamSpec* p) {
-    const std::size_t d = edit_distance(name, p->name);
-    if (d < best) best = d, nearest = p->name;
+    const std::size_t d = edit_distance(name, option_name(*p));
+    if (d < best) best = d, nearest = option_name(*p);
   };
   for (const auto& f : compensator_fields) consider(f.spec);
   for (const auto& f : akf_fields) consider(f.spec);
-  throw Error("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
+  throw ArgumentError("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
 }
 
 void validate(const CompensatorOptions& o) {
   check_fields<CompensatorOptions>(compensator_fields, o);
   check_fields<AkfParams>(akf_fields, o);
+  if (o.method == Method::akf_psr) o.check_rule();
   if (o.method == Method::akf_psr) o.check_behind_clip(o.clip_apply == ClipApply::stream, false);
   if (o.n_max != 0 && o.n_max < o.n_min) {
-    throw Error("n_max = " + std::to_string(o.n_max) +
-                " must be at least n_min = " + std::to_string(o.n_min));
+    throw ArgumentError("n_max = " + std::to_string(o.n_max) +
+                        " must be at least n_min = " + std::to_string(o.n_min));
   }
   if (o.l != 0 && o.m != 0) check_neighbour_count(o.m, o.l);
   if (o.m != 0 && o.m > o.m_max) {
-    throw Error("m = " + std::to_string(o.m) + " is above m_max = " + std::to_string(o.m_max));
+    throw ArgumentError("m = " + std::to_string(o.m) +
+                        " is above m_max = " + std::to_string(o.m_max));
   }
   // The C-C estimate runs when tau or m is to be estimated: each of its subseries needs
   // kMinSubseriesPoints points at t_max, so a prior too short for a t_max chosen by the caller
@@ -100,11 +106,11 @@ void validate(const CompensatorOptions& o) {
   if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) &&
       o.t_max != cc_params::t_max.default_value &&
       o.n_min / o.t_max < CcEstimate::kMinSubseriesPoints) {
-    throw Error("t_max = " + std::to_string(o.t_max) + " leaves " +
-                std::to_string(o.n_min / o.t_max) +
-                " points per C-C subseries for n_min = " + std::to_string(o.n_min) + "; " +
-                std::to_string(CcEstimate::kMinSubseriesPoints) + " are needed: t_max <= " +
-                std::to_string(o.n_min / CcEstimate::kMinSubseriesPoints) + ", or give tau and m");
+    throw ArgumentError(
+        "t_max = " + std::to_string(o.t_max) + " leaves " + std::to_string(o.n_min / o.t_max) +
+        " points per C-C subseries for n_min = " + std::to_string(o.n_min) + "; " +
+        std::to_string(CcEstimate::kMinSubseriesPoints) + " are needed: t_max <= " +
+        std::to_string(o.n_min / CcEstimate::kMinSubseriesPoints) + ", or give tau and m");
   }
 }
 

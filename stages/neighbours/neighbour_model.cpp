@@ -119,14 +119,14 @@ struct NeighbourModel<M>::Index {
 template <int M>
 NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSearch search, int tail)
     : tau_(tau), span_((M - 1) * tau), n_max_(n_max), theiler_(theiler), search_(search) {
-  if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
+  if (tau < 1) throw ArgumentError("tau = " + std::to_string(tau) + " must be at least 1");
   if (static_cast<long long>(n_max) < static_cast<long long>(span_) + 3) {
-    throw Error("n_max = " + std::to_string(n_max) + " is too small for m = " + std::to_string(M) +
-                ", tau = " + std::to_string(tau) +
-                ": the store must hold more than (m-1) tau + 2 values");
+    throw ArgumentError(
+        "n_max = " + std::to_string(n_max) + " is too small for m = " + std::to_string(M) +
+        ", tau = " + std::to_string(tau) + ": the store must hold more than (m-1) tau + 2 values");
   }
-  if (theiler < 0) throw Error("theiler = " + std::to_string(theiler) + " must be >= 0");
-  if (tail < 1) throw Error("tail must be at least 1");
+  if (theiler < 0) throw ArgumentError("theiler = " + std::to_string(theiler) + " must be >= 0");
+  if (tail < 1) throw ArgumentError("tail must be at least 1");
   recent_.assign(static_cast<std::size_t>(span_) + 1, 0.0);
   // The ring starts small and doubles as the store fills, up to bit_ceil(n_max): a large n_max
   // costs memory only once that many values have arrived.
@@ -299,16 +299,16 @@ template class NeighbourModel<5>;
 
 void check_neighbour_count(int m, int l) {
   if (l <= m + 1) {
-    throw Error("l = " + std::to_string(l) + " must be greater than m + 1 = " +
-                std::to_string(m + 1) + " (the paper's condition on the neighbours)");
+    throw ArgumentError("l = " + std::to_string(l) + " must be greater than m + 1 = " +
+                        std::to_string(m + 1) + " (the paper's condition on the neighbours)");
   }
 }
 
 void check_phase_space(int m, int tau, int l, int theiler, std::size_t prior) {
   if (m < 2 || m > 5) {
-    throw Error("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
+    throw ArgumentError("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
   }
-  if (tau < 1) throw Error("tau = " + std::to_string(tau) + " must be at least 1");
+  if (tau < 1) throw ArgumentError("tau = " + std::to_string(tau) + " must be at least 1");
   check_neighbour_count(m, l);
   check_param(neighbour_params::l, l);
   check_param(neighbour_params::theiler, theiler);
@@ -334,7 +334,7 @@ AnyNeighbourModel make_neighbour_model(int m, int tau, int n_max, int theiler,
     case 5:
       return NeighbourModel<5>(tau, n_max, theiler, search);
     default:
-      throw Error("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
+      throw ArgumentError("m = " + std::to_string(m) + " is outside 2..5 (the paper's eq. 12)");
   }
 }
 

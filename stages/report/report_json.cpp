@@ -165,6 +165,14 @@ nlohmann::json render_json(const RunReport& r) {
     if (s.faults) o["faults"] = faults_json(*s.faults);
     j["sources"].push_back(o);
   }
+  // Each source's lanes in their order (the "lanes" object is keyed by name).
+  for (std::size_t s = 0; s < r.sources.size() && s < r.lanes_of_source.size(); ++s) {
+    nlohmann::json names = nlohmann::json::array();
+    for (const std::size_t k : r.lanes_of_source[s]) {
+      if (k < r.lanes.size()) names.push_back(r.lanes[k].account->info.name);
+    }
+    j["sources"][s]["lanes"] = names;
+  }
   j["lanes"] = nlohmann::json::object();
   for (const LaneReport& lane : r.lanes) j["lanes"][lane.account->info.name] = lane_json(lane);
   return j;

@@ -4,10 +4,13 @@
 // Threading and lifetime: constexpr data.
 #pragma once
 
+#include <string>
 #include <string_view>
 
+#include <driftflow/compensator.hpp>
 #include <driftflow/export.h>
 #include <driftflow/params.hpp>
+#include <driftflow/pipeline.hpp>
 
 DRIFTFLOW_INTERNAL_BEGIN
 
@@ -74,6 +77,11 @@ inline constexpr ParamSpec allan_max_tau{
 inline constexpr const ParamSpec* all[] = {&path,   &json,     &markdown, &svg,
                                            &layout, &baseline, &zoom,     &allan_max_tau};
 }  // namespace report_params
+
+// The report sink of `driftflow filter` (and of the Python package's filter()): one object per
+// column, the AR(1) baseline beside the paper's method (none when the AR(1) filter is the
+// method), report.json to `json` and the plot to `svg` when they are not empty.
+StageConfig filter_report(Method method, const std::string& json, const std::string& svg);
 
 }  // namespace driftflow
 

@@ -29,7 +29,7 @@ std::string replace_all(const std::string& s, const std::string& key, const std:
   return expand_path_part(s, key.substr(1, key.size() - 2), value);
 }
 
-class ReportSink final : public Sink {
+class ReportSink final : public Sink, public builtin::JsonReport {
   // The report's folder: {pipeline} replaced, relative to the pipeline's output folder.
   static std::filesystem::path folder(const ParamValues& v, const SinkContext& ctx) {
     std::filesystem::path dir =
@@ -83,8 +83,12 @@ class ReportSink final : public Sink {
     for (std::size_t s = 0; s < run.sources.size(); ++s) {
       const std::filesystem::path in = run.sources[s]->input_path();
       std::error_code ec;
-      if (allan_max_tau_ == 0 && !in.empty() && std::filesystem::is_regular_file(in, ec))
+      if (allan_max_tau_ != 0) continue;
+      if (const auto* known = dynamic_cast<const builtin::KnownRows*>(run.sources[s])) {
+        rows[s] = known->rows_upper_bound();
+      } else if (!in.empty() && std::filesystem::is_regular_file(in, ec)) {
         rows[s] = csv::count_lines(in.string());
+      }
     }
     for (const LaneInfo& l : run.lanes) {
       report::LaneAccumulator a;
@@ -132,7 +136,8 @@ class ReportSink final : public Sink {
         if (error.empty()) error = e.what();
       }
     };
-    if (json_file_) put(json_file_, report::render_json(r).dump(2) + "\n");
+    json_text_ = report::render_json(r).dump(2) + "\n";
+    if (json_file_) put(json_file_, json_text_);
     if (md_file_) put(md_file_, report::render_markdown(r));
     for (std::size_t s = 0; s < svg_files_.size(); ++s)
       put(svg_files_[s], report::render_svg(r, s));
@@ -142,6 +147,7 @@ class ReportSink final : public Sink {
 
   std::vector<std::string> outputs() const override { return outputs_; }
   std::string summary() const override { return summary_; }
+  std::string report_json() const override { return json_text_; }
 
  private:
   std::filesystem::path where(const std::string& name) const {
@@ -168,9 +174,25 @@ class ReportSink final : public Sink {
   std::vector<std::string> svg_names_;  // the plots' file names, for report.md
   std::vector<std::string> outputs_;
   std::string summary_;
+  std::string json_text_;  // report.json, also when no file is written
 };
 
 }  // namespace
+
+StageConfig filter_report(Method method, const std::string& json, const std::string& svg) {
+  StageConfig c;
+  c.type = builtin_stages().find(StageKind::sink, "report");
+  c.values = ParamValues(c.type->params);
+  c.values.set(report_params::path, std::string());
+  c.values.set(report_params::json, json);
+  c.values.set(report_params::markdown, std::string());
+  c.values.set(report_params::svg, svg);
+  c.values.set(report_params::layout, static_cast<double>(ReportLayout::columns));
+  const ReportBaseline baseline =
+      method == Method::akf_psr ? ReportBaseline::ar1 : ReportBaseline::none;
+  c.values.set(report_params::baseline, static_cast<double>(baseline));
+  return c;
+}
 
 void builtin::register_report(Registry& r) {
   StageType t;

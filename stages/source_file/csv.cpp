@@ -160,7 +160,7 @@ Reader::Reader(std::string path, ReaderOptions options)
   // Without waiting for a writer (a FIFO's open would block until one comes, where no stop is
   // seen); reads wait in short steps below instead, so the descriptor blocks again after this.
   fd_ = ::open(path_.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
-  if (fd_ < 0) throw Error("cannot open " + path_ + ": " + std::strerror(errno));
+  if (fd_ < 0) throw IoError("cannot open " + path_ + ": " + std::strerror(errno));
   ::fcntl(fd_, F_SETFL, ::fcntl(fd_, F_GETFL) & ~O_NONBLOCK);
   struct stat st {};
   regular_ = ::fstat(fd_, &st) == 0 && S_ISREG(st.st_mode);
@@ -313,7 +313,7 @@ bool Reader::read_line(std::string& text) {
     } else if (errno == EINTR) {
       if (options_.stop && options_.stop->load()) return false;
     } else {
-      throw Error("reading " + path_ + " failed: " + std::strerror(errno));
+      throw IoError("reading " + path_ + " failed: " + std::strerror(errno));
     }
   }
   if (overlong_ == 0 && !text.empty() && text.back() == '\r') text.pop_back();

@@ -325,6 +325,11 @@ void builtin::register_source_file(Registry& r) {
       "jump by more than 1.5 sample periods are counted and reported.";
   t.params.assign(std::begin(file_params::all), std::end(file_params::all));
   t.check = [](const ParamValues& v, const StageCheck&) {
+    if (v.given(file_params::path) == v.given(file_params::manifest)) {
+      throw ArgumentError(v.given(file_params::path)
+                              ? "give path or manifest, not both"
+                              : "missing: path, the CSV file (or manifest, a list of them)");
+    }
     if (v.given(file_params::device))
       check_plain_name(v.text(file_params::device), "a device name");
   };

@@ -16,10 +16,18 @@ namespace driftflow {
 namespace file_params {
 inline constexpr std::string_view unit_choices[] = {"s", "ns"};
 inline constexpr std::string_view bad_rows_choices[] = {"hold", "skip", "predict", "fail"};
-inline constexpr ParamSpec path{.name = "path",
-                                .type = ParamType::text,
-                                .doc = "the CSV file, relative to the pipeline's folder",
-                                .required = true};
+inline constexpr ParamSpec path{
+    .name = "path",
+    .type = ParamType::text,
+    .doc =
+        "the CSV file, relative to the pipeline's folder; a glob (logs/*.csv) is one source per "
+        "file, in sorted order, each a device named by its stem"};
+inline constexpr ParamSpec manifest{
+    .name = "manifest",
+    .type = ParamType::text,
+    .doc =
+        "instead of path: a text file listing the CSV files, one a line (relative to its "
+        "folder; blank lines and # comments skipped), one source per file in that order"};
 inline constexpr ParamSpec device{
     .name = "device",
     .type = ParamType::text,
@@ -73,9 +81,19 @@ inline constexpr ParamSpec rate{.name = "rate",
                                 .has_special = true,
                                 .special_value = 0,
                                 .special_doc = "from the time column"};
-inline constexpr const ParamSpec* all[] = {&path,     &device,   &columns,   &time,
-                                           &unit,     &scale,    &delimiter, &comment,
-                                           &bad_rows, &max_rows, &rate,      &max_excursion_param};
+inline constexpr const ParamSpec* all[] = {&path,
+                                           &manifest,
+                                           &device,
+                                           &columns,
+                                           &time,
+                                           &unit,
+                                           &scale,
+                                           &delimiter,
+                                           &comment,
+                                           &bad_rows,
+                                           &max_rows,
+                                           &rate,
+                                           &max_excursion_param};
 }  // namespace file_params
 
 }  // namespace driftflow

@@ -169,7 +169,7 @@ class SerialSource final : public Source {
     last_good_.assign(columns_.size(), 0.0);
     guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
     std::string why;
-    if (!open_port(why)) throw Error("cannot open " + port_ + ": " + why);
+    if (!open_port(why)) throw IoError("cannot open " + port_ + ": " + why);
   }
   ~SerialSource() override {
     if (fd_ >= 0) ::close(fd_);

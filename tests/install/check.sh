@@ -6,6 +6,8 @@
 #   check.sh c       PREFIX WORK INPUT GOLDEN  a C program via pkg-config and the C API
 #   check.sh plugin  PREFIX WORK SOURCE_DIR    plugins/despike built out of tree, its tests, and
 #                                              its library used from a YAML pipeline
+#   check.sh python  PREFIX PYTHON INPUT GOLDEN the installed Python package, imported from the
+#                                              prefix alone, gives the golden outputs
 #
 # CXX and CC choose the compilers (default c++ and cc). Nothing here reads the build tree
 # except the install step.
@@ -82,6 +84,16 @@ plugin)
     { echo "the report does not name $work/build/libdespike.so" >&2; exit 1; }
   echo "despike_paper.yaml ran with the plugin built here: $(grep -c . \
     "$work/out/out/despike-paper/mpu0.csv") lines out"
+  ;;
+python)
+  prefix=$1 python=$2 input=$3 golden=$4
+  # The package's folder under the prefix: lib/pythonX.Y/dist-packages (or site-packages).
+  pkg=$(find "$prefix" -path '*-packages/driftflow/__init__.py' -printf '%h\n' | head -n 1)
+  [ -n "$pkg" ] || { echo "missing: the Python package under $prefix" >&2; exit 1; }
+  check=$(cd "$(dirname "$0")" && pwd)/python_app/golden_check.py
+  # From another folder, with nothing of the build tree on the path.
+  cd "$(mktemp -d)"
+  PYTHONPATH="$(dirname "$pkg")" "$python" "$check" "$input" "$golden" | sed "s|$prefix|PREFIX|g"
   ;;
 *)
   echo "unknown step $step" >&2

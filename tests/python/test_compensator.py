@@ -1,0 +1,160 @@
+# driftflow.Compensator: options, outputs, errors and memory.
+import gc
+import math
+import os
+
+import numpy as np
+import pytest
+
+import driftflow
+from conftest import cli, read_columns, MPU
+
+
+def test_the_defaults_are_the_declarations():
+    o = driftflow.Compensator().options
+    declared = {p["name"]: p for s in driftflow.stages() for p in s["params"]}
+    assert o["adaptive"] == declared["adaptive"]["default"] == "rest_level"
+    assert o["k_sigma"] == float(declared["k_sigma"]["default"]) == 3.0
+    assert o["t_max"] == int(declared["t_max"]["default"])
+    assert o["n_min"] == 5000 and o["method"] == "akf_psr"
+
+
+def test_push_returns_the_raw_value_in_the_prior_window_then_compensates(mpu):
+    x = mpu["gx_lsb"]
+    c = driftflow.Compensator(n_min=2000)
+    assert not c.ready and c.tau is None and c.q is None
+    out = [c.push(v) for v in x[:2000]]
+    assert out == list(x[:2000])
+    assert c.ready
+    assert c.tau >= 1 and 2 <= c.m <= 5 and c.l == 2 * c.m + 2
+    y = c.push(x[2000])
+    assert math.isfinite(y) and c.samples == 2001
+
+
+def test_push_many_equals_push_bit_for_bit(mpu):
+    x = mpu["gy_lsb"]
+    a = driftflow.Compensator(n_min=1000)
+    b = driftflow.Compensator(n_min=1000)
+    many = a.push_many(x)
+    one = np.array([b.push(v) for v in x])
+    assert many.dtype == np.float64 and many.shape == x.shape
+    assert np.array_equal(many, one)
+
+
+def test_push_many_takes_other_dtypes_and_strides(mpu):
+    x = mpu["gz_lsb"]
+    ints = x.astype(np.int32)
+    strided = np.repeat(x, 2)[::2]
+    assert not strided.flags["C_CONTIGUOUS"]
+    ref = driftflow.Compensator(n_min=1000).push_many(x)
+    assert np.array_equal(driftflow.Compensator(n_min=1000).push_many(ints), ref)
+    assert np.array_equal(driftflow.Compensator(n_min=1000).push_many(strided), ref)
+
+
+def test_outputs_equal_the_cli_filter_bit_for_bit(mpu, tmp_path):
+    # The tool's filter on one column, with the options given the same way.
+    cli("filter", MPU, "--columns", "gx_lsb", "--output", tmp_path / "o.csv", "--quiet",
+        "--n-min", 3000, "--adaptive", "none", "--transition", "paper")
+    ref = read_columns(tmp_path / "o.csv")["gx_lsb_comp"]
+    c = driftflow.Compensator(n_min=3000, adaptive="none", transition="paper")
+    assert np.array_equal(c.push_many(mpu["gx_lsb"]), ref)
+
+
+def test_model_says_what_was_fitted(mpu):
+    c = driftflow.Compensator(n_min=2000)
+    assert c.model() == {"ready": False, "method": "akf_psr", "samples": 0, "nonfinite": 0}
+    c.push_many(mpu["gx_lsb"][:2100])
+    m = c.model()
+    assert (m["tau"], m["m"], m["l"]) == (c.tau, c.m, c.l)
+    assert m["q"] == c.q and m["r"] == c.r
+    assert m["clip"]["lower"] < m["clip"]["upper"]
+    assert m["cc"]["m"] == c.m
+    assert "ready: tau=" in repr(c)
+
+
+def test_the_ar1_baseline_reports_its_fit(mpu):
+    c = driftflow.Compensator(method="ar1_kf", n_min=1000)
+    c.push_many(mpu["gx_lsb"][:1500])
+    m = c.model()
+    assert c.tau == 0 and 0 < abs(m["ar1"]["phi"]) < 1
+    assert m["q"] == m["ar1"]["w"]
+
+
+def test_error_an_unknown_option_names_the_nearest():
+    with pytest.raises(driftflow.ArgumentError) as e:
+        driftflow.Compensator(n_mni=2000)
+    assert str(e.value) == "unknown option 'n_mni'; the nearest is n_min"
+    assert isinstance(e.value, driftflow.Error) and isinstance(e.value, ValueError)
+
+
+def test_error_an_option_out_of_range_gives_the_cli_message():
+    with pytest.raises(driftflow.ArgumentError) as e:
+        driftflow.Compensator(n_min=10)
+    status, _, err = cli("filter", MPU, "--columns", "gx_lsb", "--output", "/dev/null",
+                         "--n-min", 10, check=False)
+    assert status == 2
+    assert err == f"driftflow: error: --n-min: {e.value}\n"
+    assert str(e.value) == "n_min = 10 is out of range: expected integer in [500, 100000000]"
+
+
+def test_error_an_option_of_the_wrong_kind():
+    with pytest.raises(driftflow.ArgumentError, match="n_min: expected a number or a name"):
+        driftflow.Compensator(n_min=[1, 2])
+    with pytest.raises(driftflow.ArgumentError) as e:
+        driftflow.Compensator(adaptive="sometimes")
+    _, _, err = cli("filter", MPU, "--columns", "gx_lsb", "--output", "/dev/null",
+                    "--adaptive", "sometimes", check=False)
+    # The same words; the rules listed are those registered in each process (this one may
+    # have loaded the installed plugins' through driftflow.stages()).
+    head = "adaptive: unknown adaptive rule 'sometimes'; the rules are "
+    assert str(e.value).startswith(head) and err.startswith(f"driftflow: error: --{head}")
+
+
+def test_error_rules_between_options_are_checked_at_construction():
+    with pytest.raises(driftflow.ArgumentError, match="l = 4 must be greater than m \\+ 1"):
+        driftflow.Compensator(m=3, l=4)
+
+
+def test_error_a_nan_in_the_prior_window_is_data_and_sticks():
+    c = driftflow.Compensator(n_min=500)
+    with pytest.raises(driftflow.DataError) as e:
+        for i in range(500):
+            c.push(float("nan") if i == 7 else math.sin(i))
+    assert e.value.sample == 7
+    with pytest.raises(driftflow.DataError):
+        c.push(1.0)
+
+
+def test_error_a_constant_prior_cannot_be_fitted():
+    c = driftflow.Compensator(n_min=500)
+    with pytest.raises(driftflow.DataError, match="the prior window is constant"):
+        c.push_many(np.ones(600))
+
+
+def test_error_push_many_wants_one_dimension():
+    with pytest.raises(driftflow.ArgumentError, match="1-D"):
+        driftflow.Compensator().push_many(np.zeros((3, 2)))
+
+
+def rss_bytes():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+
+
+def test_no_leak_over_1000_compensators(mpu):
+    x = mpu["gx_lsb"][:600]
+
+    def churn(n):
+        for _ in range(n):
+            c = driftflow.Compensator(n_min=500, tau=1, m=2)
+            c.push_many(x)
+            del c
+        gc.collect()
+
+    churn(100)  # the allocator's pools and oneTBB's threads settle
+    before = rss_bytes()
+    churn(1000)
+    grown = rss_bytes() - before
+    # A fitted compensator holds its store and model (some 100 kB here): 1,000 leaked ones
+    # would be 100 MB.
+    assert grown < 8 * 2**20, f"resident memory grew by {grown / 2**20:.1f} MiB"

@@ -1,0 +1,114 @@
+# driftflow.filter: the pipeline of `driftflow filter` on arrays.
+import json
+
+import numpy as np
+import pytest
+
+import driftflow
+from conftest import MPU, cli, read_columns, shared_file
+
+# Figures that say where or when, not what was computed.
+PLACE = {"seconds", "device", "lane"}
+
+
+def figures(lane):
+    return {k: v for k, v in lane.items() if k not in PLACE}
+
+
+def cli_filter(path, columns, out_dir, *flags):
+    cli("filter", path, "--columns", ",".join(columns), "--output", out_dir / "o.csv",
+        "--report", out_dir / "r.json", "--quiet", *flags)
+    return read_columns(out_dir / "o.csv"), json.loads((out_dir / "r.json").read_text())
+
+
+def test_one_column_equals_the_cli_bit_for_bit(mpu, tmp_path):
+    out, ref = cli_filter(MPU, ["gx_lsb"], tmp_path)
+    y, report = driftflow.filter(mpu["gx_lsb"], columns=["gx_lsb"], time=mpu["t_s"])
+    assert y.shape == mpu["gx_lsb"].shape
+    assert np.array_equal(y, out["gx_lsb_comp"])
+    assert figures(report) == figures(ref["gx_lsb"])
+    assert report["tau"] >= 1 and report["allan"]
+
+
+def test_the_paper_mode_equals_the_cli(mpu, tmp_path):
+    flags = ["--transition", "paper", "--adaptive", "none", "--clip-apply", "stream"]
+    out, ref = cli_filter(MPU, ["gy_lsb"], tmp_path, *flags)
+    y, report = driftflow.filter(mpu["gy_lsb"], columns=["gy_lsb"], time=mpu["t_s"],
+                                 transition="paper", adaptive="none", clip_apply="stream")
+    assert np.array_equal(y, out["gy_lsb_comp"])
+    assert figures(report) == figures(ref["gy_lsb"])
+
+
+def test_a_real_recording_of_the_shared_set_equals_the_cli(tmp_path):
+    path = shared_file("memsense_ansfl_rapidgyrocal/memsense_test_rec00.csv")
+    data = read_columns(path)
+    out, ref = cli_filter(path, ["ch0_dps"], tmp_path, "--time", "t_s")
+    y, report = driftflow.filter(data["ch0_dps"], columns=["ch0_dps"], time=data["t_s"])
+    assert np.array_equal(y, out["ch0_dps_comp"], equal_nan=True)
+    assert figures(report) == figures(ref["ch0_dps"])
+
+
+def test_a_2d_call_equals_separate_calls(mpu):
+    cols = ["gx_lsb", "gy_lsb", "gz_lsb"]
+    x = np.column_stack([mpu[c] for c in cols])
+    y, report = driftflow.filter(x, columns=cols, rate=100, threads=2)
+    assert y.shape == x.shape and set(report) == set(cols)
+    for k, c in enumerate(cols):
+        y1, r1 = driftflow.filter(mpu[c], columns=[c], rate=100)
+        assert np.array_equal(y[:, k], y1)
+        assert figures(report[c]) == figures(r1)
+
+
+def test_a_fortran_ordered_array_is_read_in_place_and_gives_the_same(mpu):
+    x = np.asfortranarray(np.column_stack([mpu["gx_lsb"], mpu["gy_lsb"]]))
+    y, _ = driftflow.filter(x)
+    y0, _ = driftflow.filter(np.ascontiguousarray(x))
+    assert np.array_equal(y, y0)
+
+
+def test_bad_rows_after_the_prior_window_follow_bad_rows(mpu):
+    x = mpu["gx_lsb"].copy()
+    x[6000] = np.nan
+    y, report = driftflow.filter(x, bad_rows="predict")
+    assert np.isnan(y[6000]) and np.isfinite(y[6001])
+    assert report["bad_rows"] == 1 and report["first_bad_rows"] == [6000]
+    held, _ = driftflow.filter(x, bad_rows="hold")
+    assert held[6000] == held[6000]  # a value: the last good one, compensated
+    with pytest.raises(driftflow.DataError, match="row 6000, column 'x': nan"):
+        driftflow.filter(x, bad_rows="fail")
+
+
+def test_error_a_nan_inside_the_prior_window_names_row_and_column(mpu):
+    x = mpu["gx_lsb"].copy()
+    x[10] = np.inf
+    with pytest.raises(driftflow.DataError) as e:
+        driftflow.filter(x, columns=["gx"])
+    assert "row 10, column 'gx': inf is not a finite number inside the prior window" in str(e.value)
+
+
+def test_error_too_few_rows_says_what_to_lower(mpu):
+    with pytest.raises(driftflow.DataError, match="not more than n_min 5000"):
+        driftflow.filter(mpu["gx_lsb"][:4000])
+
+
+def test_error_arguments():
+    with pytest.raises(driftflow.ArgumentError, match="3 dimensions"):
+        driftflow.filter(np.zeros((2, 2, 2)))
+    with pytest.raises(driftflow.ArgumentError, match="bad_rows"):
+        driftflow.filter(np.zeros(6000), bad_rows="ignore")
+    with pytest.raises(driftflow.ArgumentError, match="nearest is n_min"):
+        driftflow.filter(np.zeros(6000), n_mn=1)
+    with pytest.raises(driftflow.ArgumentError, match="time must be a 1-D array of 6000"):
+        driftflow.filter(np.zeros(6000), time=np.zeros(5))
+
+
+def test_error_a_plot_that_cannot_be_written_is_io(mpu, tmp_path):
+    (tmp_path / "f").write_text("")
+    with pytest.raises(driftflow.IOError) as e:
+        driftflow.filter(mpu["gx_lsb"], plot=tmp_path / "f" / "p.svg")
+    assert isinstance(e.value, OSError)
+
+
+def test_max_rows_returns_the_rows_read(mpu):
+    y, report = driftflow.filter(mpu["gx_lsb"], max_rows=7000)
+    assert y.shape == (7000,) and report["truncated"] is True
