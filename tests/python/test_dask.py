@@ -110,7 +110,9 @@ def test_a_manifest_keeps_its_order(client, tmp_path):
 
 
 def test_a_worker_killed_mid_run_loses_and_duplicates_no_row(client, tmp_path):
-    make_fleet(tmp_path, 4, repeat=12)  # some 120,000 rows each: seconds per task
+    # Some 600,000 rows a file: a task takes about a second here, long enough to be caught
+    # running on a machine four times as fast.
+    make_fleet(tmp_path, 4, repeat=60)
     yaml = write_pipeline(tmp_path)
     cli("run", yaml, "--out", tmp_path / "cli", "--quiet")
     pids = client.run(os.getpid)
@@ -121,22 +123,21 @@ def test_a_worker_killed_mid_run_loses_and_duplicates_no_row(client, tmp_path):
 
     t = threading.Thread(target=go)
     t.start()
-    victim = None
+    victim, running = None, []
     deadline = time.monotonic() + 60
     while victim is None and time.monotonic() < deadline:
         for worker, tasks in client.processing().items():
-            if any(str(k).startswith("driftflow-fleet-") for k in tasks) and worker in pids:
+            running = [k for k in tasks if str(k).startswith("driftflow-fleet-")]
+            if running and worker in pids:
                 victim = worker
                 break
-        time.sleep(0.05)
+        else:
+            time.sleep(0.01)
     assert victim is not None, "no task started within a minute"
-    time.sleep(0.3)  # inside the task: it reads, compensates and writes for seconds
-    running = [k for k in client.processing()[victim] if str(k).startswith("driftflow-fleet-")]
-    os.kill(pids[victim], signal.SIGKILL)
+    os.kill(pids[victim], signal.SIGKILL)  # while the scheduler has its task running there
     t.join(timeout=600)
     assert not t.is_alive()
-    assert running, "the worker killed was running no task"
-    # The nanny started a new worker process in its place; the task ran again.
+    # The nanny started a new worker process in its place, and the lost task ran again.
     assert pids[victim] not in client.run(os.getpid).values()
     same_outputs(tmp_path / "cli", tmp_path / "dask")
     rows = [s["rows"] for s in done["report"]["sources"]]
