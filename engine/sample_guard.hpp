@@ -1,8 +1,9 @@
-// Which values a lane's filter can take, decided where the values are read, so that each
-// source's bad_rows policy handles and counts the ones it cannot. Internal to the sources.
+// Which values a lane's filter can take, decided where the values are read, and what a source
+// does with the ones it cannot (its bad_rows), so that each source handles and counts them the
+// same way. Internal to the sources (the file source, the Python package's array source).
 //
-// Threading: one SampleGuard per source, used by its reading thread only. Lifetime: a plain
-// value.
+// Threading: one SampleGuard and one BadRowPolicy per source, used by its reading thread only.
+// Lifetime: plain values.
 #pragma once
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include <driftflow/params.hpp>
+#include <driftflow/pipeline.hpp>
 
 #include "engine/table.hpp"
 #include "engine/text.hpp"
@@ -75,6 +77,48 @@ class SampleGuard {
  private:
   double max_excursion_;
   std::vector<double> lo_, hi_;
+};
+
+// The choices of a source's bad_rows, in the order of their declaration (file_params::bad_rows).
+enum class BadRows { hold, skip, predict, fail };
+
+// A bad value after the prior window, as bad_rows takes it (fail is the caller's: it stops
+// the run with the row's place), and the count of the rows that held one.
+class BadRowPolicy {
+ public:
+  static constexpr std::size_t kFirstFaults = 10;  // the rows named in the report, at most
+
+  BadRowPolicy(std::size_t lanes, BadRows policy) : policy_(policy), last_good_(lanes, 0.0) {}
+  BadRows policy() const { return policy_; }
+
+  // Sample `s` of lane `k` is bad: hold repeats the lane's last good value (flagged), predict
+  // leaves it for the filter to predict (NaN, missing), skip leaves it out of the lane.
+  void replace(std::size_t k, Sample& s) const {
+    if (policy_ == BadRows::hold) {
+      s.raw = s.value = last_good_[k];
+      s.flags = Sample::held;
+    } else {
+      s.raw = s.value = std::numeric_limits<double>::quiet_NaN();
+      s.flags = policy_ == BadRows::predict ? Sample::missing : Sample::skipped;
+    }
+  }
+
+  // A row taken, one sample a lane: a good sample is its lane's last good value, a bad one is
+  // counted with `where` (the row's line in its file, or its index).
+  void taken(const std::vector<Sample>& row, std::uint64_t where, SourceFaults& f) {
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      if (row[k].flags == 0) {
+        last_good_[k] = row[k].raw;
+      } else {
+        ++f.lanes[k].bad_rows;
+        if (f.lanes[k].first_bad.size() < kFirstFaults) f.lanes[k].first_bad.push_back(where);
+      }
+    }
+  }
+
+ private:
+  BadRows policy_;
+  std::vector<double> last_good_;
 };
 
 }  // namespace driftflow

@@ -18,13 +18,6 @@ namespace driftflow {
 
 namespace {
 
-enum class BadRows { hold, skip, predict, fail };
-constexpr std::size_t kFirstFaults = 10;
-
-void note(std::vector<std::uint64_t>& first, std::uint64_t line) {
-  if (first.size() < kFirstFaults) first.push_back(line);
-}
-
 class FileSource final : public Source {
  public:
   FileSource(const ParamValues& v, const SourceContext& ctx)
@@ -32,7 +25,7 @@ class FileSource final : public Source {
         path_(resolve(v.text(file_params::path), ctx.base_dir)),
         reader_(path_.string(), reader_options(v, ctx.stop)),
         scale_(v.number(file_params::scale)),
-        bad_rows_(v.choice_as<BadRows>(file_params::bad_rows)),
+        bad_rows_(0, v.choice_as<BadRows>(file_params::bad_rows)),
         max_rows_(static_cast<std::uint64_t>(v.number(file_params::max_rows))),
         guard_(0, v.number(max_excursion_param)),
         ns_(v.choice(file_params::unit) == 1) {
@@ -68,7 +61,7 @@ class FileSource final : public Source {
     }
     if (columns_.empty()) throw Error(path_.string() + ": there is no column to compensate");
     faults_.lanes.resize(columns_.size());
-    last_good_.assign(columns_.size(), 0.0);
+    bad_rows_ = BadRowPolicy(columns_.size(), bad_rows_.policy());
     guard_ = SampleGuard(columns_.size(), v.number(max_excursion_param));
     std::error_code ec;
     size_ = static_cast<double>(std::filesystem::file_size(path_, ec));
@@ -213,31 +206,17 @@ class FileSource final : public Source {
                          " rows), where every value must be a number",
                      r);
       }
-      if (bad_rows_ == BadRows::fail) {
+      if (bad_rows_.policy() == BadRows::fail) {
         return Error(at + ": column '" + columns_[k] + "': " + why + " (bad_rows: fail)", r);
       }
-      if (bad_rows_ == BadRows::hold) {
-        s.raw = s.value = last_good_[k];
-        s.flags = Sample::held;
-      } else {
-        s.raw = s.value = std::numeric_limits<double>::quiet_NaN();
-        // predict: no measurement, the filter advances on its prediction (output nan);
-        // skip: the sample is left out of the lane altogether (output empty).
-        s.flags = bad_rows_ == BadRows::predict ? Sample::missing : Sample::skipped;
-      }
+      // predict: no measurement, the filter advances on its prediction (output nan);
+      // skip: the sample is left out of the lane altogether (output empty).
+      bad_rows_.replace(k, s);
     }
     // The row is taken.
     ++rows_;
-    for (std::size_t k = 0; k < columns_.size(); ++k) {
-      const Sample& s = samples[k];
-      if (s.flags == 0) {
-        last_good_[k] = s.raw;
-      } else {
-        ++faults_.lanes[k].bad_rows;
-        note(faults_.lanes[k].first_bad, row.line);
-      }
-      chunk.lanes[k].push_back(s);
-    }
+    bad_rows_.taken(samples, row.line, faults_);
+    for (std::size_t k = 0; k < columns_.size(); ++k) chunk.lanes[k].push_back(samples[k]);
     std::string text = row.text;
     if (row.overlong > 0 || !row.malformed.empty()) {
       // Only the line's start was kept, or the line cannot be split (its quotes would break
@@ -288,7 +267,7 @@ class FileSource final : public Source {
   std::filesystem::path path_;
   csv::Reader reader_;
   double scale_;
-  BadRows bad_rows_;
+  BadRowPolicy bad_rows_;
   std::uint64_t max_rows_;
   SampleGuard guard_;  // which values the lanes' filters can take
   bool ns_;
@@ -296,7 +275,6 @@ class FileSource final : public Source {
   int time_index_ = -1;
   std::vector<std::string> columns_;
   std::vector<int> index_;
-  std::vector<double> last_good_;
   std::vector<Sample> row_samples_;
   std::optional<Error> pending_;
   std::uint64_t rows_ = 0;

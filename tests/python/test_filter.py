@@ -92,8 +92,9 @@ def test_error_too_few_rows_says_what_to_lower(mpu):
 
 
 def test_error_arguments():
-    with pytest.raises(driftflow.ArgumentError, match="3 dimensions"):
+    with pytest.raises(driftflow.ArgumentError, match="3 dimensions") as e:
         driftflow.filter(np.zeros((2, 2, 2)))
+    assert e.value.sample is None and e.value.report is None
     with pytest.raises(driftflow.ArgumentError, match="bad_rows"):
         driftflow.filter(np.zeros(6000), bad_rows="ignore")
     with pytest.raises(driftflow.ArgumentError, match="nearest is n_min"):

@@ -17,19 +17,14 @@ namespace driftflow::python {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr std::size_t kFirstFaults = 10;
-
-// The choices of bad_rows, in the order of their declaration (file_params::bad_rows).
-enum class BadRows { hold, skip, predict, fail };
 
 class ArraySource final : public Source, public builtin::KnownRows {
  public:
   ArraySource(const ArrayInput& in, const ParamValues& v, const SourceContext& ctx)
       : in_(in),
         ctx_(ctx),
-        bad_rows_(v.choice_as<BadRows>(file_params::bad_rows)),
-        guard_(in.values.columns, v.number(max_excursion_param)),
-        last_good_(in.values.columns, 0.0) {
+        bad_rows_(in.values.columns, v.choice_as<BadRows>(file_params::bad_rows)),
+        guard_(in.values.columns, v.number(max_excursion_param)) {
     const auto max_rows = static_cast<std::uint64_t>(v.number(file_params::max_rows));
     rows_ = max_rows > 0 ? std::min<std::uint64_t>(max_rows, in.values.rows) : in.values.rows;
     faults_.truncated = rows_ < in.values.rows;
@@ -101,27 +96,12 @@ class ArraySource final : public Source, public builtin::KnownRows {
                          " rows), where every value must be a number",
                      r);
       }
-      if (bad_rows_ == BadRows::fail) return Error(at + " (bad_rows: fail)", r);
-      if (bad_rows_ == BadRows::hold) {
-        s.raw = s.value = last_good_[k];
-        s.flags = Sample::held;
-      } else {
-        s.raw = s.value = kNaN;
-        s.flags = bad_rows_ == BadRows::predict ? Sample::missing : Sample::skipped;
-      }
+      if (bad_rows_.policy() == BadRows::fail) return Error(at + " (bad_rows: fail)", r);
+      bad_rows_.replace(k, s);
     }
     ++next_;
-    for (std::size_t k = 0; k < columns; ++k) {
-      const Sample& s = samples_[k];
-      if (s.flags == 0) {
-        last_good_[k] = s.raw;
-      } else {
-        ++faults_.lanes[k].bad_rows;
-        if (faults_.lanes[k].first_bad.size() < kFirstFaults)
-          faults_.lanes[k].first_bad.push_back(r);
-      }
-      chunk.lanes[k].push_back(s);
-    }
+    bad_rows_.taken(samples_, r, faults_);
+    for (std::size_t k = 0; k < columns; ++k) chunk.lanes[k].push_back(samples_[k]);
     chunk.lines.emplace_back();  // no text: the array sink writes numbers
     chunk.line_numbers.push_back(0);
     if (in_.time) {
@@ -134,9 +114,8 @@ class ArraySource final : public Source, public builtin::KnownRows {
 
   const ArrayInput& in_;
   SourceContext ctx_;
-  BadRows bad_rows_;
+  BadRowPolicy bad_rows_;
   SampleGuard guard_;
-  std::vector<double> last_good_;
   std::vector<Sample> samples_;
   std::optional<Error> pending_;
   std::uint64_t rows_ = 0, next_ = 0;

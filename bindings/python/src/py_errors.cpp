@@ -13,9 +13,10 @@ PyObject* g_data = nullptr;
 PyObject* g_argument = nullptr;
 PyObject* g_io = nullptr;
 
-PyObject* make_class(py::module_& m, const char* name, const char* doc, py::tuple bases) {
+PyObject* make_class(py::module_& m, const char* name, const char* doc, py::tuple bases,
+                     py::dict attributes = py::dict()) {
   const std::string qualified = std::string("driftflow.") + name;
-  PyObject* c = PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), nullptr);
+  PyObject* c = PyErr_NewExceptionWithDoc(qualified.c_str(), doc, bases.ptr(), attributes.ptr());
   if (!c) throw py::error_already_set();
   m.attr(name) = py::handle(c);
   return c;
@@ -63,7 +64,9 @@ void register_errors(py::module_& m) {
                        "command-line tool prints; .sample is the lane's sample it happened at "
                        "(or None), .report the run's report when a run failed part way (or "
                        "None).",
-                       py::make_tuple(py::handle(PyExc_Exception)));
+                       py::make_tuple(py::handle(PyExc_Exception)),
+                       // For an error raised without them (by the package's Python code).
+                       py::dict(py::arg("sample") = py::none(), py::arg("report") = py::none()));
   const py::handle base(g_error);
   g_data = make_class(m, "DataError",
                       "Data the method cannot use: a non-finite sample inside the prior window, "
