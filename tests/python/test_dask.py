@@ -3,7 +3,10 @@ import json
 import logging
 import os
 import re
+import shlex
 import signal
+import socket
+import subprocess
 import threading
 import time
 
@@ -12,7 +15,7 @@ import pytest
 
 import driftflow
 import driftflow.dask
-from conftest import MPU, cli
+from conftest import MPU, SOURCE, cli
 
 distributed = pytest.importorskip(
     "distributed", reason="python3-distributed is missing: bash scripts/install-deps.sh")
@@ -166,3 +169,34 @@ def test_a_live_source_is_refused(client, tmp_path):
                     "columns: [gx]}]\nsinks: [{type: csv, path: o.csv}]\n")
     with pytest.raises(driftflow.ArgumentError, match="live device"):
         driftflow.dask.run(yaml, client, out=tmp_path)
+
+
+def test_the_cluster_commands_of_scaling_md_serve_a_run(tmp_path):
+    """docs/SCALING.md's `dask scheduler` and `dask worker` lines as printed, SCHEDULER being
+    this machine (and their port another, free one when 8786 is taken), then a run on them."""
+    text = (SOURCE / "docs" / "SCALING.md").read_text()
+    lines = [l.split("#")[0].strip() for l in text.split("\n") if l.startswith("dask ")]
+    assert [l.split()[1] for l in lines] == ["scheduler", "worker"]
+    port = 8786
+    with socket.socket() as s:
+        if s.connect_ex(("127.0.0.1", port)) == 0:
+            s2 = socket.socket()
+            s2.bind(("127.0.0.1", 0))
+            port = s2.getsockname()[1]
+            s2.close()
+    commands = [l.replace("SCHEDULER", "127.0.0.1").replace("8786", str(port)) for l in lines]
+    procs = [subprocess.Popen(shlex.split(c), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.DEVNULL) for c in commands]
+    try:
+        make_fleet(tmp_path, 2)
+        yaml = write_pipeline(tmp_path)
+        cli("run", yaml, "--out", tmp_path / "cli", "--quiet")
+        with distributed.Client(f"tcp://127.0.0.1:{port}", timeout=60) as c:
+            c.wait_for_workers(1, timeout=60)
+            driftflow.dask.run(yaml, c, out=tmp_path / "dask", threads=1)
+        same_outputs(tmp_path / "cli", tmp_path / "dask")
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=60)
