@@ -68,8 +68,9 @@ class OutputError : public std::runtime_error {
   ~OutputError() override;
 };
 
-// What an exception is about, by its dynamic type: `internal` for one that is not an Error
-// (a bug, or memory).
+// What an exception is about, by its dynamic type: `io` for an IoError or an OutputError,
+// `argument` for an ArgumentError, `data` for any other Error, `internal` for the rest (a bug,
+// or memory).
 enum class ErrorKind { data, argument, io, internal };
 ErrorKind error_kind(const std::exception& e) noexcept;
 
