@@ -1,6 +1,5 @@
 // driftflow estimate: the clip, normalisation and C-C method on the prior window of one column.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <iostream>
@@ -9,8 +8,6 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <tbb/global_control.h>
-#include <tbb/info.h>
 
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/compensator.hpp>
