@@ -122,6 +122,9 @@ add_library(driftflow_internal INTERFACE)
 target_include_directories(driftflow_internal INTERFACE "${PROJECT_SOURCE_DIR}/stages"
                            "${PROJECT_SOURCE_DIR}")
 target_link_libraries(driftflow_internal INTERFACE driftflow)
+# The mqtt source and sink, when libmosquitto is found (cmake/mqtt.cmake). libdriftflow links
+# it privately: an application of the library needs nothing more.
+include(cmake/mqtt.cmake)
 add_subdirectory(engine)
 add_subdirectory(stages)
 add_subdirectory(analysis)

@@ -14,6 +14,9 @@ Registry builtin_registry() {
   builtin::register_ar1_kf(r);
   builtin::register_sink_csv(r);
   builtin::register_report(r);
+#ifdef DRIFTFLOW_HAVE_MQTT
+  builtin::register_mqtt(r);
+#endif
   return r;
 }
 

@@ -3,9 +3,12 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <driftflow/export.h>
+#include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
 namespace driftflow::builtin {
@@ -20,6 +23,8 @@ void register_akf(Registry& r);
 void register_ar1_kf(Registry& r);
 void register_sink_csv(Registry& r);
 void register_report(Registry& r);
+// Built when libmosquitto is found (DRIFTFLOW_MQTT); empty otherwise.
+void register_mqtt(Registry& r);
 
 }  // namespace driftflow::builtin
 
@@ -46,6 +51,23 @@ class KnownRows {
   virtual ~KnownRows() = default;
   // At least the rows next() will give, as csv::count_lines() is for a file.
   virtual std::uint64_t rows_upper_bound() const = 0;
+};
+
+// A source that stands for several devices found when it starts (the mqtt source: one device
+// per matching topic). The engine takes its devices in its place, each a source of its own, by
+// dynamic_cast as for the mix-ins above.
+class SourceSet {
+ public:
+  virtual ~SourceSet() = default;
+  // The devices, in a fixed order (by name); called once.
+  virtual std::vector<std::unique_ptr<Source>> take_devices() = 0;
+};
+
+// A source that came from a message bus: the topic its rows arrived on, for a sink's {topic}.
+class TopicOf {
+ public:
+  virtual ~TopicOf() = default;
+  virtual std::string topic() const = 0;
 };
 
 }  // namespace driftflow::builtin

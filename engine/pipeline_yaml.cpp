@@ -193,9 +193,10 @@ class Loader {
     c.where = where(n, path);
     bool ok = true;
     std::map<std::string, std::string> seen;  // a parameter's name -> the key it was given as
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string key = it->first.Scalar();
-      const std::string kpath = path + "." + key;
+    for (const Entry& e : entries(n, *t, path)) {
+      const Entry* it = &e;
+      const std::string& key = e.key;
+      const std::string& kpath = e.path;
       const auto by_alias =
           std::find_if(t->params.begin(), t->params.end(),
                        [&](const ParamSpec* p) { return !p->alias.empty() && p->alias == key; });
@@ -252,6 +253,37 @@ class Loader {
     }
     if (!ok) return std::nullopt;
     return c;
+  }
+
+  // One key of an entry with its value. A map under a key that is no parameter, where the
+  // type has parameters named <key>_<name>, stands for those: `tls: {ca: x}` is `tls_ca: x`.
+  struct Entry {
+    YAML::Node first, second;
+    std::string key, path;
+  };
+  static std::vector<Entry> entries(const YAML::Node& n, const StageType& t,
+                                    const std::string& path) {
+    auto is_param = [&](const std::string& k) {
+      return std::any_of(t.params.begin(), t.params.end(),
+                         [&](const ParamSpec* p) { return p->name == k || p->alias == k; });
+    };
+    std::vector<Entry> out;
+    for (auto it = n.begin(); it != n.end(); ++it) {
+      const std::string key = it->first.Scalar();
+      const bool group = it->second.IsMap() && !is_param(key) &&
+                         std::any_of(t.params.begin(), t.params.end(), [&](const ParamSpec* p) {
+                           return p->name.substr(0, key.size() + 1) == key + "_";
+                         });
+      if (!group) {
+        out.push_back({it->first, it->second, key, path + "." + key});
+        continue;
+      }
+      for (auto sub = it->second.begin(); sub != it->second.end(); ++sub) {
+        const std::string k = key + "_" + sub->first.Scalar();
+        out.push_back({sub->first, sub->second, k, path + "." + key + "." + sub->first.Scalar()});
+      }
+    }
+    return out;
   }
 
   static std::string names_of(const StageType& t) {

@@ -123,7 +123,18 @@ void RunState::make_sources() {
   context.stop = &stop;
   for (const StageConfig& c : spec.sources) {
     try {
-      sources.push_back(c.type->make_source(c.values, context));
+      std::unique_ptr<Source> made = c.type->make_source(c.values, context);
+      // A source that stands for several devices (the mqtt source's topics) gives them in its
+      // place, each a source of the run.
+      if (auto* set = dynamic_cast<builtin::SourceSet*>(made.get())) {
+        for (std::unique_ptr<Source>& d : set->take_devices()) {
+          sources.push_back(std::move(d));
+          source_where.push_back(c.where);
+        }
+        continue;
+      }
+      sources.push_back(std::move(made));
+      source_where.push_back(c.where);
     } catch (const Interrupted&) {
       throw;  // stopped before a row was read: not a fault of the source
     } catch (const Error& e) {
@@ -170,7 +181,7 @@ void RunState::make_lanes() {
       lane.info = {sources[s]->device() + "." + cols[k], sources[s]->device(), cols[k], s, k};
       lane.where = sources[s]->where();
       if (!names.insert(lane.info.name).second) {
-        throw Error(spec.sources[s].where + ": lane " + lane.info.name +
+        throw Error(source_where[s] + ": lane " + lane.info.name +
                     " exists twice: give each source its own device name");
       }
       lane.prior = std::make_unique<PriorWindow>(lane.info.name, spec.n_min);

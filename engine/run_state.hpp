@@ -96,6 +96,7 @@ struct RunState {
   std::atomic<bool> stop;  // the sources stop reading: the user's signal, or a failure
   Failure failure{stop};
   std::vector<std::unique_ptr<Source>> sources;
+  std::vector<std::string> source_where;  // per source, the place of its YAML entry
   RunInfo info;
   std::vector<LaneState> lanes;
   std::vector<std::unique_ptr<Sink>> sinks;

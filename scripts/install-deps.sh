@@ -16,6 +16,9 @@ packages=(
   # Dask distributed for driftflow.dask; numpy is also the independent check of the Allan
   # estimators (tests/allan_reference.py)
   python3 python3-numpy python3-dev pybind11-dev python3-pytest python3-distributed python3-dask
+  # the MQTT plugin (plugins/mqtt) and its tests: libmosquitto, a real broker on loopback, the
+  # mosquitto_pub/mosquitto_sub clients, and openssl for the TLS test's certificates
+  libmosquitto-dev mosquitto mosquitto-clients openssl
 )
 
 missing=()

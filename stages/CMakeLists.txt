@@ -29,6 +29,16 @@ target_sources(driftflow PRIVATE
   report/report_svg.cpp
   report/report_merge.cpp
 )
+if(DRIFTFLOW_MQTT)
+  target_sources(driftflow PRIVATE
+    mqtt/mqtt_client.cpp
+    mqtt/mqtt_payload.cpp
+    mqtt/mqtt_source.cpp
+    mqtt/mqtt_sink.cpp
+  )
+  target_link_libraries(driftflow PRIVATE PkgConfig::MOSQUITTO)
+  target_compile_definitions(driftflow PRIVATE DRIFTFLOW_HAVE_MQTT=1)
+endif()
 # The C-C kernel's loops are plain array passes; -O3 lets GCC vectorise them all (at -O2 it
 # vectorises only the cheapest, docs/PERFORMANCE.md).
 # (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are

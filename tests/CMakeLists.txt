@@ -35,6 +35,11 @@ add_executable(driftflow_tests
   test_new_source.cpp
   test_allan.cpp
 )
+# The mqtt source and sink, against a real broker (tests/mqtt_peer.cpp starts one).
+if(DRIFTFLOW_MQTT)
+  target_sources(driftflow_tests PRIVATE mqtt_peer.cpp test_mqtt.cpp)
+  target_link_libraries(driftflow_tests PRIVATE PkgConfig::MOSQUITTO)
+endif()
 target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout

@@ -169,6 +169,9 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
       {"bash scripts/allan-bench.sh",
        "ctest: bench: the allan-against-numpy script runs (20,000 rows, not timed)"},
+      // It needs a broker: the test starts one and runs the command with its port set.
+      {"driftflow run pipelines/mqtt_example.yaml",
+       "ctest: mqtt: pipelines/mqtt_example.yaml runs against a broker, as the README says"},
       {"bash scripts/dask-scaling.sh",
        "ctest: bench: the dask scaling script runs (3 files, not timed)"},
       // The plugin's README, as the install test builds it (into a prefix of its own).
@@ -285,7 +288,7 @@ TEST_CASE("docs: every command in README, docs and the example pipelines runs as
         ++synopses;
         continue;
       }
-      if (tool) {
+      if (tool && run_elsewhere().count(c.text) == 0) {
         const auto cmd = with_shared(c.text);
         if (!cmd) {
           MESSAGE("not run, the shared data set is absent: " << c.text);

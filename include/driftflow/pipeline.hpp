@@ -79,6 +79,15 @@ struct SourceFaults {
   std::uint64_t dropped_lines = 0;
   // How long a device was away in all, in seconds: from each loss to its reopening.
   double away_s = 0;
+  // A bus (the mqtt source): connections to the broker after the first, one per loss.
+  std::uint64_t reconnects = 0;
+  // Samples missing by the time stamps: a step of k sample periods (k >= 2) counts k - 1.
+  // Without time stamps in the data, each time away divided by the sample period.
+  std::uint64_t lost_samples = 0;
+  // Messages dropped because the source's queue was full (a run slower than its data).
+  std::uint64_t overflow = 0;
+  // Messages on topics that match the subscription but name no device of the run.
+  std::uint64_t other_topics = 0;
 };
 
 // Where a source or sink runs: the pipeline's name and folder, the prior window, the stop flag.

@@ -31,6 +31,10 @@ nlohmann::json faults_json(const SourceFaults& f) {
   o["dropped_lines"] = f.dropped_lines;
   o["reopens"] = f.reopens;
   o["away_s"] = f.away_s;
+  o["reconnects"] = f.reconnects;
+  o["lost_samples"] = f.lost_samples;
+  o["overflow"] = f.overflow;
+  o["other_topics"] = f.other_topics;
   o["truncated"] = f.truncated;
   return o;
 }

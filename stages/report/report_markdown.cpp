@@ -100,6 +100,15 @@ void inputs(std::ostringstream& o, const RunReport& r) {
       std::snprintf(away, sizeof away, "%.3g", f.away_s);
       o << "; reopened " << f.reopens << " times (away " << away << " s in all)";
     }
+    if (f.reconnects) {
+      char away[32];
+      std::snprintf(away, sizeof away, "%.3g", f.away_s);
+      o << "; reconnected to the broker " << f.reconnects << " times (away " << away
+        << " s in all)";
+    }
+    if (f.lost_samples) o << "; " << f.lost_samples << " samples lost (by the time stamps)";
+    if (f.overflow) o << "; " << f.overflow << " messages dropped (queue full)";
+    if (f.other_topics) o << "; " << f.other_topics << " messages on topics of no device";
     o << "\n";
   }
 }

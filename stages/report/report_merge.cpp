@@ -49,6 +49,10 @@ SourceFaults faults_of(const json& f) {
   o.dropped_lines = f.value("dropped_lines", std::uint64_t{0});
   o.reopens = f.value("reopens", std::uint64_t{0});
   o.away_s = f.value("away_s", 0.0);
+  o.reconnects = f.value("reconnects", std::uint64_t{0});
+  o.lost_samples = f.value("lost_samples", std::uint64_t{0});
+  o.overflow = f.value("overflow", std::uint64_t{0});
+  o.other_topics = f.value("other_topics", std::uint64_t{0});
   o.truncated = f.value("truncated", false);
   return o;
 }

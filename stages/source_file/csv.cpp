@@ -320,6 +320,16 @@ bool Reader::read_line(std::string& text) {
   return true;
 }
 
+bool Reader::ready(int timeout_ms) {
+  if (regular_ || eof_) return true;
+  if (std::memchr(buf_.data() + begin_, '\n', end_ - begin_) ||
+      std::memchr(buf_.data() + begin_, '\r', end_ - begin_)) {
+    return true;
+  }
+  pollfd p{fd_, POLLIN, 0};
+  return ::poll(&p, 1, std::max(0, timeout_ms)) > 0;
+}
+
 bool Reader::skippable(const std::string& text) {
   if (trim(text).empty()) {
     ++blank_;

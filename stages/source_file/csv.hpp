@@ -100,6 +100,11 @@ class Reader {
   // Lines end in LF, CR LF or CR alone (old Mac files), whichever the header line ends in.
   bool next(Row& row);
 
+  // Whether next() can give a row without waiting longer than `timeout_ms`: true for a regular
+  // file, and for a stream (a pipe, a FIFO, a terminal) with a line read, at its end, or when
+  // bytes come within that time. A stream's rows then go on as they come.
+  bool ready(int timeout_ms);
+  bool regular() const { return regular_; }
   std::uint64_t blank_lines() const { return blank_; }
   std::uint64_t comment_lines() const { return comments_; }
   // May be read from another thread while the reader reads (for progress).

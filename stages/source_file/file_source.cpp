@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
@@ -96,8 +97,17 @@ class FileSource final : public Source {
     chunk.lanes.resize(columns_.size());
     csv::Row row;
     const std::size_t rows = ctx_.rows_per_chunk(columns_.size());
+    std::chrono::steady_clock::time_point first_row;
     while (chunk.rows() < rows) {
       if (ctx_.stop && ctx_.stop->load(std::memory_order_relaxed)) break;
+      if (!reader_.regular() && chunk.rows() > 0) {
+        // A pipe's rows go on at most 100 ms after the first of the chunk, or as soon as the
+        // writer pauses, so that `... | driftflow filter - --output -` follows its input.
+        using ms = std::chrono::milliseconds;
+        const auto left =
+            ms(100) - std::chrono::duration_cast<ms>(std::chrono::steady_clock::now() - first_row);
+        if (left.count() <= 0 || !reader_.ready(static_cast<int>(left.count()))) break;
+      }
       if (max_rows_ > 0 && rows_ >= max_rows_) {
         if (!checked_rest_) {  // is the file longer than what was read?
           checked_rest_ = true;
@@ -114,6 +124,7 @@ class FileSource final : public Source {
         throw;
       }
       if (!more) break;
+      if (chunk.rows() == 0) first_row = std::chrono::steady_clock::now();
       if (auto error = take(row, chunk)) {
         if (chunk.rows() == 0) throw *error;
         pending_ = std::move(*error);  // after the rows before it

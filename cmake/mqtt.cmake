@@ -1,0 +1,21 @@
+# Finds libmosquitto and sets DRIFTFLOW_MQTT: ON when it is found (the mqtt source and sink are
+# then built into the library); given -DDRIFTFLOW_MQTT=ON, a missing libmosquitto is an error,
+# and OFF leaves them out. scripts/install-deps.sh installs libmosquitto-dev.
+if(DEFINED DRIFTFLOW_MQTT AND NOT DRIFTFLOW_MQTT)
+  message(STATUS "driftflow: the mqtt source and sink are off (DRIFTFLOW_MQTT=OFF)")
+  return()
+endif()
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(MOSQUITTO IMPORTED_TARGET libmosquitto>=2.0)
+endif()
+if(MOSQUITTO_FOUND)
+  set(DRIFTFLOW_MQTT ON)
+  message(STATUS "driftflow: the mqtt source and sink are built (libmosquitto ${MOSQUITTO_VERSION})")
+else()
+  if(DRIFTFLOW_MQTT)
+    message(FATAL_ERROR "DRIFTFLOW_MQTT is ON, but libmosquitto (libmosquitto-dev) is missing")
+  endif()
+  set(DRIFTFLOW_MQTT OFF)
+  message(STATUS "driftflow: no libmosquitto (libmosquitto-dev): the mqtt source and sink are left out")
+endif()
