@@ -4,6 +4,7 @@
 target_sources(driftflow PRIVATE
   params.cpp
   lane_chain.cpp
+  saved_model.cpp
   attachments.cpp
   registry.cpp
   output_file.cpp

@@ -1,5 +1,7 @@
 #include "engine/chunk_writer.hpp"
 
+#include "engine/saved_model.hpp"
+
 namespace driftflow::graph {
 
 ChunkWriter::ChunkWriter(RunState& run, const tsan::GraphMarks& marks,
@@ -15,7 +17,19 @@ void ChunkWriter::operator()(const LaneBatch& b) {
   const tsan::BodyScope body(marks_, this);
   const tsan::Held lane_data(&b.chunk->lanes[b.k]);
   const std::size_t s = b.chunk->source;
-  if (b.model) run_.lanes[b.lane].model = b.model;
+  if (b.model) {
+    run_.lanes[b.lane].model = b.model;
+    // Fitted by every stage: saved once, as it will be loaded (engine/saved_model.hpp).
+    if (!run_.spec.model_save.empty() && !b.failed) {
+      try {
+        const std::string& lane = run_.lanes[b.lane].info.name;
+        save_model(model_file(run_.spec.model_save, lane), *b.model, lane, run_.model_options_text);
+        run_.saved_models.push_back(model_file(run_.spec.model_save, lane).string());
+      } catch (const std::exception& e) {
+        run_.failure.set(std::string("saving a model: ") + e.what(), false, ErrorKind::io);
+      }
+    }
+  }
   Pending& p = pending_[s][b.chunk->seq];
   p.chunk = b.chunk;
   p.failed = p.failed || b.failed;

@@ -6,6 +6,8 @@
 #include <driftflow/error.hpp>
 #include <driftflow/stage.hpp>
 
+#include "engine/saved_model.hpp"
+
 namespace driftflow {
 
 StageRunner::StageRunner(std::string name, std::unique_ptr<LaneStage> stage)
@@ -106,6 +108,7 @@ std::shared_ptr<LaneModel> PriorWindow::mark(std::span<Sample> batch, std::uint6
       model = std::make_shared<LaneModel>();
       model->lane = lane_;
       model->n_min = n_min_;
+      if (keep_raw_) model->put(PriorRaw{values_});
       model->prior = std::move(values_);
       values_ = {};
     }
@@ -123,6 +126,11 @@ double output_of(const Sample& s, const LaneModel* model) {
 
 LaneChain::LaneChain(std::string lane, std::uint64_t n_min, std::vector<StageRunner> stages)
     : prior_(std::move(lane), n_min), stages_(std::move(stages)) {}
+
+void LaneChain::fit_on(const std::vector<double>& window) {
+  if (count_ > 0 || model_) throw Error("a saved model is loaded before the first sample");
+  model_ = fit_saved(prior_, stages_, window);
+}
 
 void LaneChain::push(std::span<Sample> batch) {
   const std::uint64_t first = count_;

@@ -193,8 +193,8 @@ class Loader {
     c.where = where(n, path);
     bool ok = true;
     std::map<std::string, std::string> seen;  // a parameter's name -> the key it was given as
-    for (const Entry& e : entries(n, *t, path)) {
-      const Entry* it = &e;
+    for (const YamlEntry& e : yaml_entries(n, *t, path)) {
+      const YamlEntry* it = &e;
       const std::string& key = e.key;
       const std::string& kpath = e.path;
       const auto by_alias =
@@ -255,37 +255,6 @@ class Loader {
     return c;
   }
 
-  // One key of an entry with its value. A map under a key that is no parameter, where the
-  // type has parameters named <key>_<name>, stands for those: `tls: {ca: x}` is `tls_ca: x`.
-  struct Entry {
-    YAML::Node first, second;
-    std::string key, path;
-  };
-  static std::vector<Entry> entries(const YAML::Node& n, const StageType& t,
-                                    const std::string& path) {
-    auto is_param = [&](const std::string& k) {
-      return std::any_of(t.params.begin(), t.params.end(),
-                         [&](const ParamSpec* p) { return p->name == k || p->alias == k; });
-    };
-    std::vector<Entry> out;
-    for (auto it = n.begin(); it != n.end(); ++it) {
-      const std::string key = it->first.Scalar();
-      const bool group = it->second.IsMap() && !is_param(key) &&
-                         std::any_of(t.params.begin(), t.params.end(), [&](const ParamSpec* p) {
-                           return p->name.substr(0, key.size() + 1) == key + "_";
-                         });
-      if (!group) {
-        out.push_back({it->first, it->second, key, path + "." + key});
-        continue;
-      }
-      for (auto sub = it->second.begin(); sub != it->second.end(); ++sub) {
-        const std::string k = key + "_" + sub->first.Scalar();
-        out.push_back({sub->first, sub->second, k, path + "." + key + "." + sub->first.Scalar()});
-      }
-    }
-    return out;
-  }
-
   static std::string names_of(const StageType& t) {
     std::vector<std::string> n;
     for (const ParamSpec* p : t.params) n.emplace_back(p->name);
@@ -299,9 +268,9 @@ class Loader {
               "a pipeline is a map with the keys pipeline, prior, sources, stages, sinks");
       throw PipelineError(problems_);
     }
-    static const std::vector<std::string> keys = {"pipeline",      "prior",     "sources",
-                                                  "stages",        "sinks",     "chunk_rows",
-                                                  "chunk_samples", "in_flight", "plugins"};
+    static const std::vector<std::string> keys = {
+        "pipeline",   "prior",         "sources",   "stages",  "sinks",
+        "chunk_rows", "chunk_samples", "in_flight", "plugins", "model"};
     std::set<std::string> seen;
     for (auto it = root.begin(); it != root.end(); ++it) {
       const std::string key = it->first.Scalar();
@@ -391,8 +360,23 @@ class Loader {
     list("sources", StageKind::source, spec.sources, true);
     list("stages", StageKind::lane, spec.stages, false);
     list("sinks", StageKind::sink, spec.sinks, true);
+    model_key(root["model"], spec);
     if (!problems_.empty()) throw PipelineError(problems_);
     return spec;
+  }
+
+  // `model: {load: DIR, save: DIR}`: saved models (engine/saved_model.hpp).
+  void model_key(const YAML::Node& n, PipelineSpec& spec) {
+    if (!n) return;
+    if (!n.IsMap()) problem(n, "model", "expected a map like {load: DIR, save: DIR}");
+    for (auto it = n.begin(); n.IsMap() && it != n.end(); ++it) {
+      const std::string k = it->first.Scalar();
+      if ((k != "load" && k != "save") || !it->second.IsScalar() || it->second.Scalar().empty()) {
+        problem(it->first, "model." + k, "expected load: DIR or save: DIR, each a folder");
+      } else {
+        (k == "load" ? spec.model_load : spec.model_save) = it->second.Scalar();
+      }
+    }
   }
 
   // `plugins: [...]`: each is loaded into the pipeline's own copy of the registry, so its
@@ -455,6 +439,11 @@ PipelineSpec load(const std::string& text, const std::string& name,
   PipelineSpec spec = loader.load(root);
   spec.base_dir = base_dir;
   spec.out_dir = out_dir.empty() ? base_dir : out_dir;
+  // A model is read like an input, written like an output.
+  if (spec.model_load.is_relative() && !spec.model_load.empty())
+    spec.model_load = base_dir / spec.model_load;
+  if (spec.model_save.is_relative() && !spec.model_save.empty())
+    spec.model_save = spec.out_dir / spec.model_save;
   return spec;
 }
 

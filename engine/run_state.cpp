@@ -9,6 +9,7 @@
 
 #include "engine/builtin.hpp"
 #include "engine/output_file.hpp"
+#include "engine/saved_model.hpp"
 
 namespace driftflow::graph {
 
@@ -171,6 +172,7 @@ void RunState::make_lanes() {
   for (const StageConfig& c : spec.stages) info.stages.push_back(c.type->name);
   for (const PluginInfo& p : spec.plugins) info.plugins.push_back(p.origin());
   const std::optional<Branch> branch = lane_branch();
+  model_options_text = model_options(spec.stages, spec.n_min);
   std::set<std::string> names;
   info.lanes_of_source.resize(sources.size());
   for (std::size_t s = 0; s < sources.size(); ++s) {
@@ -202,12 +204,24 @@ void RunState::make_lanes() {
         if (!stage) throw Error(c.where + ": stage " + name + ": its factory made nothing");
         lane.runners.emplace_back(std::move(name), std::move(stage));
       }
+      if (!spec.model_save.empty()) lane.prior->keep_raw();
+      if (!spec.model_load.empty()) load_model_of(lane);
       lane.seconds.assign(lane.runners.size(), 0.0);
       info.lanes_of_source[s].push_back(lanes.size());
       info.lanes.push_back(lane.info);
       lanes.push_back(std::move(lane));
     }
   }
+}
+
+// The lane's saved model: its stages fitted on the saved window before the graph exists, so
+// that its first sample is compensated (engine/saved_model.hpp).
+void RunState::load_model_of(LaneState& lane) {
+  const std::filesystem::path file = model_file(spec.model_load, lane.info.name);
+  const SavedModel saved = load_model(file, lane.info.name, model_options_text);
+  lane.model = fit_saved(*lane.prior, lane.runners, saved.prior);
+  lane.model->stop = options.stop;
+  check_refit(saved, *lane.model, file);
 }
 
 void RunState::make_sinks() {
@@ -305,6 +319,7 @@ RunSummary RunState::finish() {
   } else {
     keep_created_folders();
   }
+  for (const std::string& m : saved_models) summary.outputs.push_back(m);
   for (auto& sink : sinks) {
     for (std::string& o : sink->outputs()) summary.outputs.push_back(std::move(o));
     if (std::string t = sink->summary(); !t.empty()) summary.texts.push_back(std::move(t));

@@ -97,6 +97,8 @@ struct RunState {
   Failure failure{stop};
   std::vector<std::unique_ptr<Source>> sources;
   std::vector<std::string> source_where;  // per source, the place of its YAML entry
+  std::string model_options_text;         // what a saved model of this run's lanes holds
+  std::vector<std::string> saved_models;  // the model files written (by the writer node)
   RunInfo info;
   std::vector<LaneState> lanes;
   std::vector<std::unique_ptr<Sink>> sinks;
@@ -111,6 +113,7 @@ struct RunState {
   };
   std::optional<Branch> lane_branch() const;
   void make_sources();
+  void load_model_of(LaneState& lane);
   void make_lanes();
   void make_sinks();
 };

@@ -1,5 +1,6 @@
 #include "engine/yaml_document.hpp"
 
+#include <algorithm>
 #include <sstream>
 
 #include <yaml-cpp/eventhandler.h>
@@ -70,6 +71,31 @@ YAML::Node read_one_document(const std::string& text, const std::string& name) {
                                      : ": not valid YAML: no value could be read from it")});
   }
   return root;
+}
+
+std::vector<YamlEntry> yaml_entries(const YAML::Node& n, const StageType& t,
+                                    const std::string& path) {
+  auto is_param = [&](const std::string& k) {
+    return std::any_of(t.params.begin(), t.params.end(),
+                       [&](const ParamSpec* p) { return p->name == k || p->alias == k; });
+  };
+  std::vector<YamlEntry> out;
+  for (auto it = n.begin(); it != n.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    const bool group = it->second.IsMap() && !is_param(key) &&
+                       std::any_of(t.params.begin(), t.params.end(), [&](const ParamSpec* p) {
+                         return p->name.substr(0, key.size() + 1) == key + "_";
+                       });
+    if (!group) {
+      out.push_back({it->first, it->second, key, path + "." + key});
+      continue;
+    }
+    for (auto sub = it->second.begin(); sub != it->second.end(); ++sub) {
+      const std::string k = key + "_" + sub->first.Scalar();
+      out.push_back({sub->first, sub->second, k, path + "." + key + "." + sub->first.Scalar()});
+    }
+  }
+  return out;
 }
 
 }  // namespace driftflow

@@ -34,6 +34,7 @@ add_executable(driftflow_tests
   test_attachments.cpp
   test_new_source.cpp
   test_allan.cpp
+  test_saved_model.cpp
 )
 # The mqtt source and sink, against a real broker (tests/mqtt_peer.cpp starts one).
 if(DRIFTFLOW_MQTT)

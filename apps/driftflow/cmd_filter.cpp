@@ -75,6 +75,7 @@ void FilterCommand::setup(CLI::App& app) {
   flags_.add(app, tool_params::rate);
   flags_.add(app, tool_params::max_rows);
   flags_.add(app, file_params::bad_rows);
+  add_model_flags(app, save_model_, load_model_);
   flags_.add(app, tool_params::threads);
   app.add_flag("--quiet", quiet_, "print no table and no progress");
   add_compensator_flags(flags_, app);
@@ -122,6 +123,8 @@ int FilterCommand::run() {
   csv.values.set(csv_params::path, output_);
   spec.sinks.push_back(std::move(csv));
   spec.sinks.push_back(filter_report(options.method, report_, plot_));
+  spec.model_save = save_model_;
+  spec.model_load = load_model_;
 
   install_stop_handlers();
   RunOptions run;
@@ -159,8 +162,10 @@ int FilterCommand::run() {
   if (!quiet_) {
     print_lane_warnings(r);
     out << file_ << ": " << describe_method(options) << "; n_min " << options.n_min << ", "
-        << (rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
-                              : "the prior window did not complete")
+        << (!load_model_.empty()
+                ? std::to_string(rows) + " rows evaluated (the model of " + load_model_ + ")"
+            : rows > spec.n_min ? std::to_string(rows - spec.n_min) + " rows evaluated"
+                                : "the prior window did not complete")
         << (!r.faults.empty() && r.faults[0].truncated ? " (stopped at --max-rows)" : "") << "\n\n";
     for (const std::string& t : r.texts) out << t;
     out << "\n";

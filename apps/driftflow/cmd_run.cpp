@@ -25,6 +25,7 @@ void RunCommand::setup(CLI::App& app) {
       "cleanly: what was computed is written.\n\nExamples:\n"
       "  driftflow run pipelines/mpu6050_paper.yaml\n"
       "  driftflow run pipelines/multi_device.yaml --threads 2 --set prior=2000 --out /tmp/out\n"
+      "  driftflow run pipelines/mpu6050_paper.yaml --save-model /tmp/models\n"
       "  driftflow stages            (the stage types and their parameters)");
   app.add_option("pipeline", file_, "the pipeline's YAML file")
       ->required()
@@ -36,8 +37,20 @@ void RunCommand::setup(CLI::App& app) {
   app.add_option("--out", out_dir_,
                  "resolve relative output paths here instead of the YAML's folder")
       ->type_name("DIR");
+  add_model_flags(app, save_model_, load_model_);
   flags_.add(app, tool_params::threads);
   app.add_flag("--quiet", quiet_, "print no summary and no progress");
+}
+
+void add_model_flags(CLI::App& app, std::string& save, std::string& load) {
+  app.add_option("--save-model", save,
+                 "write each lane's fitted model to DIR/<lane>.model.json once its prior "
+                 "window completes (docs/MODELS.md)")
+      ->type_name("DIR");
+  app.add_option("--load-model", load,
+                 "start each lane from its model saved in DIR: compensated from the first "
+                 "sample, as if its saved prior window had come first")
+      ->type_name("DIR");
 }
 
 int RunCommand::run() {
@@ -45,6 +58,8 @@ int RunCommand::run() {
   PipelineSpec spec;
   try {
     spec = load_pipeline(file_, builtin_stages(), sets_, out_dir_);
+    if (!save_model_.empty()) spec.model_save = save_model_;
+    if (!load_model_.empty()) spec.model_load = load_model_;
   } catch (const PipelineError& e) {
     for (const std::string& p : e.problems()) std::cerr << "driftflow: error: " << p << "\n";
     return 2;

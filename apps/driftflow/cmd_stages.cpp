@@ -93,7 +93,12 @@ std::string markdown(const Registry& r) {
     << "| `in_flight` | chunks per source in the graph at a time, which bounds memory (default 4) "
        "|\n"
     << "| `plugins` | plugins whose stages the pipeline uses: paths (relative to the YAML file) or "
-       "file names looked up in `DRIFTFLOW_PLUGIN_PATH`, then the install's plugin folder |\n\n"
+       "file names looked up in `DRIFTFLOW_PLUGIN_PATH`, then the install's plugin folder |\n"
+    << "| `model` | saved models, `{load: DIR, save: DIR}`: each lane starts from its model in "
+       "`load`, and writes its model to `save` once its prior window completes "
+       "(docs/MODELS.md) |\n\n"
+    << "A key whose value is a map stands for the parameters named `<key>_<name>`: `tls: {ca: "
+       "x}` is `tls_ca: x`.\n\n"
     << "Each entry of `sources`, `stages` and `sinks` is a map with `type` and the parameters "
        "below. A parameter marked auto accepts the word `auto` (or leaving it out) for the "
        "meaning given. Relative paths resolve against the YAML file's folder.\n";

@@ -43,6 +43,9 @@ class EstimateCommand {
   bool json_ = false;
 };
 
+// --save-model DIR and --load-model DIR (engine/saved_model.hpp), for filter and run.
+void add_model_flags(CLI::App& app, std::string& save, std::string& load);
+
 class FilterCommand {
  public:
   void setup(CLI::App& app);
@@ -51,6 +54,7 @@ class FilterCommand {
  private:
   ParamFlags flags_;
   std::string file_, columns_, output_, report_, plot_, time_, delimiter_;
+  std::string save_model_, load_model_;
   CLI::Option* columns_option_ = nullptr;
   bool quiet_ = false;
 };
@@ -76,7 +80,7 @@ class RunCommand {
 
  private:
   ParamFlags flags_;
-  std::string file_, out_dir_;
+  std::string file_, out_dir_, save_model_, load_model_;
   std::vector<std::string> sets_;
   bool quiet_ = false;
 };

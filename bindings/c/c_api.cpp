@@ -241,6 +241,8 @@ const char* driftflow_status_text(driftflow_status s) noexcept {
       return "out of memory";
     case DRIFTFLOW_INTERNAL:
       return "internal error";
+    case DRIFTFLOW_IO_ERROR:
+      return "a file cannot be read or written";
   }
   return "unknown status";
 }
@@ -313,6 +315,38 @@ driftflow_status driftflow_compensator_push_many(driftflow_compensator* c, const
   });
   if (done) *done = i;
   return s;
+}
+
+driftflow_status driftflow_compensator_save(const driftflow_compensator* c, const char* path,
+                                            const char* lane) noexcept {
+  if (!c || !path)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_save: a NULL argument", c);
+  if (!c->compensator.ready())
+    return fail(DRIFTFLOW_NOT_READY, "driftflow_compensator_save: the prior window is not complete",
+                c);
+  try {
+    c->compensator.save(path, lane ? lane : "compensator");
+    return DRIFTFLOW_OK;
+  } catch (const driftflow::Error& e) {
+    return fail(DRIFTFLOW_IO_ERROR, e.what(), c);
+  } catch (const std::exception& e) {
+    return fail(DRIFTFLOW_INTERNAL, e.what(), c);
+  }
+}
+
+driftflow_status driftflow_compensator_load(driftflow_compensator* c, const char* path,
+                                            const char* lane) noexcept {
+  if (!c || !path)
+    return fail(DRIFTFLOW_INVALID_ARGUMENT, "driftflow_compensator_load: a NULL argument", c);
+  try {
+    c->compensator.load(path, lane ? lane : "compensator");
+    return DRIFTFLOW_OK;
+  } catch (const driftflow::Error& e) {
+    const bool io = driftflow::error_kind(e) == driftflow::ErrorKind::io;
+    return fail(io ? DRIFTFLOW_IO_ERROR : DRIFTFLOW_BAD_DATA, e.what(), c);
+  } catch (const std::exception& e) {
+    return fail(DRIFTFLOW_INTERNAL, e.what(), c);
+  }
 }
 
 int driftflow_compensator_ready(const driftflow_compensator* c) noexcept {

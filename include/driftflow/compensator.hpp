@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <span>
@@ -155,6 +156,16 @@ class Compensator {
   const Ar1Kalman* ar1() const;
   // Everything the lane's stages learnt on the prior window; nullptr before ready().
   const LaneModel* model() const;
+
+  // Saved models (docs/MODELS.md). save() writes the fitted model to `file` atomically (under
+  // a temporary name, renamed when complete); it throws Error before ready(). load(), before
+  // the first push(), fits the stages on the saved window: the next push() is compensated,
+  // bit for bit as this compensator would compensate it after pushing that window itself.
+  // It throws Error, saying which, for a model of another driftflow version, another lane
+  // name or other options, and for one whose fitted values this build does not reproduce.
+  // `lane` is the name the model is saved under.
+  void save(const std::filesystem::path& file, const std::string& lane = "compensator") const;
+  void load(const std::filesystem::path& file, const std::string& lane = "compensator");
 
  private:
   CompensatorOptions options_;

@@ -44,7 +44,8 @@ typedef enum driftflow_status {
   DRIFTFLOW_BAD_DATA = 2,  /* a sample or prior window the method cannot use; sticky once fit */
   DRIFTFLOW_NOT_READY = 3, /* the model is asked for before the prior window is complete */
   DRIFTFLOW_OUT_OF_MEMORY = 4,
-  DRIFTFLOW_INTERNAL = 5 /* anything else; the message says what */
+  DRIFTFLOW_INTERNAL = 5, /* anything else; the message says what */
+  DRIFTFLOW_IO_ERROR = 6  /* a file that cannot be read or written (a saved model) */
 } driftflow_status;
 
 typedef enum driftflow_method { DRIFTFLOW_AKF_PSR = 0, DRIFTFLOW_AR1_KF = 1 } driftflow_method;
@@ -162,6 +163,15 @@ int driftflow_compensator_ready(const driftflow_compensator* c) DRIFTFLOW_NOEXCE
 uint64_t driftflow_compensator_samples(const driftflow_compensator* c) DRIFTFLOW_NOEXCEPT;
 driftflow_status driftflow_compensator_model(const driftflow_compensator* c,
                                              driftflow_model* out) DRIFTFLOW_NOEXCEPT;
+/* Saved models (docs/MODELS.md). save: writes the fitted model to `path` atomically, under the
+   name `lane` (NULL: "compensator"); DRIFTFLOW_NOT_READY before the prior window is complete.
+   load: before the first push, fits on the saved window, so that the first push is compensated
+   as if the window had been pushed; DRIFTFLOW_BAD_DATA, with the reason, for a model of another
+   version, lane or options. DRIFTFLOW_IO_ERROR for a file that cannot be read or written. */
+driftflow_status driftflow_compensator_save(const driftflow_compensator* c, const char* path,
+                                            const char* lane) DRIFTFLOW_NOEXCEPT;
+driftflow_status driftflow_compensator_load(driftflow_compensator* c, const char* path,
+                                            const char* lane) DRIFTFLOW_NOEXCEPT;
 /* The compensator's own last failure; "" when none. */
 const char* driftflow_compensator_error(const driftflow_compensator* c) DRIFTFLOW_NOEXCEPT;
 

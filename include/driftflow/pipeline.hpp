@@ -240,6 +240,10 @@ struct PipelineSpec {
   // theirs), which the StageConfig types point into; null when the YAML names no plugin.
   std::vector<PluginInfo> plugins;
   std::shared_ptr<const Registry> registry;
+  // Saved models (YAML `model: {load, save}`, the tool's --load-model and --save-model): each
+  // lane's model is read from `model_load` and fitted on its saved window before the first
+  // sample, and written to `model_save` once its prior window completes; empty for none.
+  std::filesystem::path model_load, model_save;
 };
 
 // A pipeline that failed validation: every problem found, one per line, each as

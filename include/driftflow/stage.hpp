@@ -143,12 +143,15 @@ class PriorWindow {
   std::shared_ptr<LaneModel> mark(std::span<Sample> batch, std::uint64_t first);
   bool complete() const { return done_; }
   std::uint64_t n_min() const { return n_min_; }
+  // Keep the window as read beside the model it makes (for a saved model, which holds it).
+  void keep_raw() { keep_raw_ = true; }
 
  private:
   std::string lane_;
   std::uint64_t n_min_;
   std::vector<double> values_;
   bool done_ = false;
+  bool keep_raw_ = false;
 };
 
 // The output of a sample in input units: the raw value inside the prior window, NaN for a
@@ -164,6 +167,11 @@ class LaneChain {
   void push(std::span<Sample> batch);
   bool fitted() const { return model_ != nullptr; }
   const LaneModel* model() const { return model_.get(); }
+  // Fits the stages on a window of raw values, before the first push(), as if those values
+  // had been pushed; the samples pushed after it are counted from 0. (A saved model's window.)
+  void fit_on(const std::vector<double>& window);
+  // Keep the prior window as read, for saving (PriorWindow::keep_raw).
+  void keep_raw() { prior_.keep_raw(); }
   std::uint64_t samples() const { return count_; }
 
  private:

@@ -10,6 +10,8 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "engine/saved_model.hpp"
+
 namespace driftflow {
 
 std::string describe_method(const CompensatorOptions& o) {
@@ -163,6 +165,27 @@ Compensator::Compensator(const CompensatorOptions& options) : options_(options) 
   }
   chain_ = std::make_unique<LaneChain>("", static_cast<std::uint64_t>(options_.n_min),
                                        std::move(runners));
+  chain_->keep_raw();  // for save(): n_min doubles
+}
+
+void Compensator::save(const std::filesystem::path& file, const std::string& lane) const {
+  if (!chain_->fitted()) {
+    throw ArgumentError("cannot save a model before the prior window is complete (" +
+                        std::to_string(pushed_) + " of " + std::to_string(options_.n_min) +
+                        " samples)");
+  }
+  save_model(
+      file, *chain_->model(), lane,
+      model_options(compensator_stages(options_), static_cast<std::uint64_t>(options_.n_min)));
+}
+
+void Compensator::load(const std::filesystem::path& file, const std::string& lane) {
+  if (pushed_ > 0) throw ArgumentError("load() a model before the first push()");
+  const SavedModel saved = load_model(
+      file, lane,
+      model_options(compensator_stages(options_), static_cast<std::uint64_t>(options_.n_min)));
+  chain_->fit_on(saved.prior);
+  check_refit(saved, *chain_->model(), file);
 }
 
 Compensator::~Compensator() = default;

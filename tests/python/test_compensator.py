@@ -158,3 +158,20 @@ def test_no_leak_over_1000_compensators(mpu):
     # A fitted compensator holds its store and model (some 100 kB here): 1,000 leaked ones
     # would be 100 MB.
     assert grown < 8 * 2**20, f"resident memory grew by {grown / 2**20:.1f} MiB"
+
+
+def test_a_saved_model_loaded_gives_the_outputs_of_the_compensator_that_went_on(mpu, tmp_path):
+    x = mpu["gx_lsb"]
+    a = driftflow.Compensator(n_min=2000)
+    with pytest.raises(driftflow.ArgumentError):
+        a.save(str(tmp_path / "early.json"))
+    first = a.push_many(x[:2000])
+    assert np.array_equal(first, x[:2000])
+    a.save(str(tmp_path / "gx.json"), lane="gx")
+    rest = a.push_many(x[2000:])
+    b = driftflow.Compensator(n_min=2000)
+    b.load(str(tmp_path / "gx.json"), lane="gx")
+    assert b.ready
+    assert np.array_equal(b.push_many(x[2000:]), rest)
+    with pytest.raises(driftflow.DataError, match="fitted with other options"):
+        driftflow.Compensator(n_min=2000, adaptive="none").load(str(tmp_path / "gx.json"), lane="gx")

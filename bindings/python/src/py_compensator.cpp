@@ -46,6 +46,16 @@ class PyCompensator {
     return out;
   }
 
+  // Saved models (docs/MODELS.md); errors become driftflow.Error subclasses by their kind.
+  void save(const std::string& file, const std::string& lane) {
+    Busy busy(*this);
+    c_.save(file, lane);
+  }
+  void load(const std::string& file, const std::string& lane) {
+    Busy busy(*this);
+    c_.load(file, lane);
+  }
+
   const Compensator& get() const { return c_; }
 
  private:
@@ -177,6 +187,13 @@ A Compensator is used by one thread at a time; separate compensators share nothi
           "What the compensator fitted on its prior window: tau, m, l, q, r, the clip, the "
           "normaliser, the C-C estimate, the AR(1) fit and the stages' figures (only ready, "
           "method, samples and nonfinite before ready).")
+      .def("save", &PyCompensator::save, py::arg("path"), py::arg("lane") = "compensator",
+           "Writes the fitted model to path, atomically (docs/MODELS.md); raises "
+           "ArgumentError before the prior window is complete.")
+      .def("load", &PyCompensator::load, py::arg("path"), py::arg("lane") = "compensator",
+           "Before the first push: fits on the saved window, so that the first push is "
+           "compensated as if that window had been pushed. Raises DataError for a model of "
+           "another version, lane or options, saying which.")
       .def("__repr__", [](const PyCompensator& c) { return repr(c.get()); });
 }
 
