@@ -124,23 +124,9 @@ inline constexpr ParamSpec fields{
     .name = "fields",
     .type = ParamType::text_list,
     .doc = "the names of a CSV payload's values in order; default: time, then columns"};
-inline constexpr std::string_view time_unit_choices[] = {"s", "ms", "us", "ns"};
-inline constexpr ParamSpec time_unit{
-    .name = "time_unit",
-    .type = ParamType::choice,
-    .default_value = 0,
-    .choices = time_unit_choices,
-    .doc = "unit of the time field (ms, us, ns: counted from the first)"};
-inline constexpr ParamSpec rate{.name = "rate",
-                                .type = ParamType::real,
-                                .unit = "Hz",
-                                .min = 1e-6,
-                                .max = 1e9,
-                                .default_value = 0,
-                                .doc = "the devices' sample rate",
-                                .has_special = true,
-                                .special_value = 0,
-                                .special_doc = "from the time stamps"};
+inline constexpr const ParamSpec& time_unit = source_params::time_unit;
+inline constexpr const ParamSpec& rate = source_params::rate;
+inline constexpr const ParamSpec& latency = source_params::latency;
 inline constexpr ParamSpec idle_timeout{
     .name = "idle_timeout_s",
     .type = ParamType::real,
@@ -160,13 +146,6 @@ inline constexpr ParamSpec queue_limit{
     .max = 1e8,
     .default_value = 65536,
     .doc = "messages waiting per device at most; more are dropped and counted (overflow)"};
-inline constexpr ParamSpec latency{.name = "latency",
-                                   .type = ParamType::real,
-                                   .unit = "ms",
-                                   .min = 1,
-                                   .max = 60000,
-                                   .default_value = 100,
-                                   .doc = "a chunk goes on at least this often while data come"};
 inline constexpr const ParamSpec* all[] = {&mqtt_params::broker,
                                            &topic,
                                            &device,

@@ -49,30 +49,16 @@ inline constexpr ParamSpec columns{
     .type = ParamType::text_list,
     .doc = "names of the comma-separated fields of each line, in order (the time field too)",
     .required = true};
-inline constexpr std::string_view time_unit_choices[] = {"s", "ms", "us", "ns"};
 inline constexpr ParamSpec time{
     .name = "time",
     .type = ParamType::text,
     .doc =
         "the field holding the device's time stamp, one of columns (not a lane); none: each "
         "line gets its receive time, a column t_rx_s"};
-inline constexpr ParamSpec time_unit{
-    .name = "time_unit",
-    .type = ParamType::choice,
-    .default_value = 0,
-    .choices = time_unit_choices,
-    .doc = "unit of the time field (ms, us, ns: counted from the first)"};
 inline constexpr const ParamSpec& scale = source_params::scale;
-inline constexpr ParamSpec rate{.name = "rate",
-                                .type = ParamType::real,
-                                .unit = "Hz",
-                                .min = 1e-6,
-                                .max = 1e9,
-                                .default_value = 0,
-                                .doc = "the device's sample rate, for the Allan deviation",
-                                .has_special = true,
-                                .special_value = 0,
-                                .special_doc = "from the time stamps"};
+inline constexpr const ParamSpec& time_unit = source_params::time_unit;
+inline constexpr const ParamSpec& rate = source_params::rate;
+inline constexpr const ParamSpec& latency = source_params::latency;
 inline constexpr ParamSpec max_samples{.name = "max_samples",
                                        .type = ParamType::integer,
                                        .unit = "samples",
@@ -101,13 +87,6 @@ inline constexpr ParamSpec line_max{.name = "line_max",
                                     .max = 1e7,
                                     .default_value = 4096,
                                     .doc = "longer lines are garbage"};
-inline constexpr ParamSpec latency{.name = "latency",
-                                   .type = ParamType::real,
-                                   .unit = "ms",
-                                   .min = 1,
-                                   .max = 60000,
-                                   .default_value = 100,
-                                   .doc = "a chunk goes on at least this often while data come"};
 inline constexpr const ParamSpec* all[] = {
     &port, &device,      &baud,           &columns,  &time,    &time_unit,          &scale,
     &rate, &max_samples, &reopen_timeout, &line_max, &latency, &max_excursion_param};
