@@ -113,16 +113,25 @@ std::string first_difference(const json& a, const json& b, const std::string& at
   return a == b ? "" : (at.empty() ? "(the whole)" : at);
 }
 
+// The value at a path of first_difference(): keys joined by '.', array elements as "[i]".
 const json* find_path(const json& j, const std::string& path) {
   const json* at = &j;
-  std::size_t from = 0;
-  while (at && from <= path.size()) {
-    const std::size_t dot = path.find('.', from);
-    const std::string key = path.substr(from, dot == std::string::npos ? dot : dot - from);
+  std::size_t i = 0;
+  while (at && i < path.size()) {
+    if (path[i] == '.') ++i;
+    if (path[i] == '[') {
+      const std::size_t close = path.find(']', i);
+      const std::size_t k = std::stoul(path.substr(i + 1, close - i - 1));
+      if (!at->is_array() || k >= at->size()) return nullptr;
+      at = &(*at)[k];
+      i = close + 1;
+      continue;
+    }
+    const std::size_t end = path.find_first_of(".[", i);
+    const std::string key = path.substr(i, end == std::string::npos ? end : end - i);
     if (!at->is_object() || !at->contains(key)) return nullptr;
     at = &(*at)[key];
-    if (dot == std::string::npos) break;
-    from = dot + 1;
+    i = end == std::string::npos ? path.size() : end;
   }
   return at;
 }

@@ -84,7 +84,9 @@ TEST_CASE("saved model: a model of other options, another lane or another versio
         test::driftflow("filter '" + file + "' " + kColumns + " --adaptive none" + load);
     CHECK(r.status != 0);
     CHECK(r.err.find("fitted with other options") != std::string::npos);
-    CHECK(r.err.find("adaptive") != std::string::npos);
+    CHECK_MESSAGE(
+        r.err.find(".adaptive was \"rest_level\", this run has \"none\"") != std::string::npos,
+        r.err);
   }
   SUBCASE("another lane: the model's file under another lane's name") {
     fs::copy_file(dir + "/models/mpu6050_static_test.gx_lsb.model.json",
