@@ -10,6 +10,7 @@
 
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/error.hpp>
+#include <driftflow/neighbour_model.hpp>
 #include <driftflow/normaliser.hpp>
 #include <driftflow/outlier_clip.hpp>
 #include <driftflow/version.hpp>
@@ -152,7 +153,12 @@ std::string model_options(const std::vector<StageConfig>& stages, std::uint64_t 
   for (const StageConfig& c : stages) {
     json s;
     s["type"] = c.type->name;
-    for (const ParamSpec* p : c.type->params) s[std::string(p->name)] = c.values.describe(*p);
+    for (const ParamSpec* p : c.type->params) {
+      // The search changes no output (every search returns the same neighbours): a model
+      // saved with one loads with another.
+      if (p == &neighbour_params::search) continue;
+      s[std::string(p->name)] = c.values.describe(*p);
+    }
     list.push_back(s);
   }
   o["stages"] = list;

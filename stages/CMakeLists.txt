@@ -10,6 +10,7 @@ target_sources(driftflow PRIVATE
   normalise/normaliser.cpp
   cc_estimate/cc_estimate.cpp
   neighbours/neighbour_model.cpp
+  neighbours/scan_search.cpp
   akf/akf_psr.cpp
   akf/rest_level.cpp
   akf/rules.cpp
@@ -43,7 +44,8 @@ endif()
 # vectorises only the cheapest, docs/PERFORMANCE.md).
 # (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are
 # those of the folder whose target compiles it.)
-set_source_files_properties(cc_estimate/cc_estimate.cpp TARGET_DIRECTORY driftflow
+set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
+                            neighbours/scan_search.cpp TARGET_DIRECTORY driftflow
                             PROPERTIES COMPILE_OPTIONS -O3)
 # The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not
 # instrumented for libFuzzer's coverage: no fuzz target reaches them, and the counters on their

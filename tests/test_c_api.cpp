@@ -194,7 +194,7 @@ TEST_CASE("c api error: a configuration that cannot run is refused by new, not b
     REQUIRE(driftflow_compensator_push(c, n.normal(), &y) == DRIFTFLOW_OK);
   CHECK(driftflow_compensator_ready(c) == 1);
   driftflow_compensator_free(c);
-  o.search = 3;
+  o.search = 5;  // one past DRIFTFLOW_SEARCH_AUTO
   CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
 }
 

@@ -2,7 +2,9 @@
 // library point returns, ties and evictions included.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
+#include <limits>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -46,7 +48,7 @@ std::vector<Neighbour> reference(const std::deque<std::pair<std::uint64_t, doubl
 
 template <int M>
 void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, bool quantised,
-               std::uint64_t seed, int samples, int tail) {
+               std::uint64_t seed, int samples, int tail, double offset = 0, double scale = 1) {
   test::Noise noise(seed);
   NeighbourModel<M> model(tau, n_max, theiler, search, tail);
   std::deque<std::pair<std::uint64_t, double>> store;
@@ -54,7 +56,8 @@ void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, b
   int checked = 0;
   for (int k = 0; k < samples; ++k) {
     // Quantised: few distinct values, so many exactly equal distances.
-    const double v = quantised ? std::round(noise.normal() * 1.5) * 0.25 : noise.normal();
+    const double v =
+        offset + scale * (quantised ? std::round(noise.normal() * 1.5) * 0.25 : noise.normal());
     model.push(v);
     store.emplace_back(k, v);
     if (store.size() > static_cast<std::size_t>(n_max)) store.pop_front();
@@ -78,7 +81,8 @@ void check_one(NeighbourSearch search, int tau, int n_max, int theiler, int l, b
 template <int M>
 void check_against_reference(int tau, int n_max, int theiler, int l, bool quantised,
                              std::uint64_t seed, int samples, int tail = 8) {
-  for (NeighbourSearch search : {NeighbourSearch::kdtree, NeighbourSearch::nanoflann}) {
+  for (NeighbourSearch search :
+       {NeighbourSearch::kdtree, NeighbourSearch::nanoflann, NeighbourSearch::scan}) {
     CAPTURE(static_cast<int>(search));
     check_one<M>(search, tau, n_max, theiler, l, quantised, seed, samples, tail);
   }
@@ -104,6 +108,59 @@ TEST_CASE("KD-tree neighbours equal a brute-force scan on quantised data full of
   check_against_reference<2>(1, 300, 0, 6, true, 21, 2000);
   check_against_reference<3>(2, 333, 0, 8, true, 22, 2000);
   check_against_reference<5>(1, 200, 0, 30, true, 23, 1200);
+}
+
+TEST_CASE("the scan's float32 pass keeps every neighbour of values far from zero") {
+  // 7 digits of float32 hold 1e4 + 1e-3 noise to about 1e-3 of a unit: neighbours differ in
+  // the last digits float32 keeps, and the bound must widen to keep them all.
+  check_one<2>(NeighbourSearch::scan, 1, 400, 0, 6, false, 41, 1500, 8, 1e4, 1e-3);
+  check_one<5>(NeighbourSearch::scan, 2, 400, 0, 12, true, 42, 1500, 8, -3e5, 1e-2);
+  // Tiny values, where float32's subnormals begin (2^-126 = 1.2e-38).
+  check_one<3>(NeighbourSearch::scan, 1, 300, 0, 8, false, 43, 1200, 8, 0, 1e-36);
+}
+
+TEST_CASE("the scan gives the float64 scan's neighbours when the store holds NaN, inf or 1e200") {
+  // Such values reach the store only from a filter gone wrong, but the search must not change
+  // its answer on them: the scan either passes over them as the float64 scan does, or falls
+  // back to it (a query beyond float32's range).
+  test::Noise noise(44);
+  NeighbourModel<3> scan(1, 600, 0, NeighbourSearch::scan);
+  int checked = 0;
+  for (int k = 0; k < 3000; ++k) {
+    double v = noise.normal();
+    if (k % 97 == 0) v = std::numeric_limits<double>::quiet_NaN();
+    if (k % 151 == 0) v = std::numeric_limits<double>::infinity();
+    if (k % 211 == 0) v = 1e200;
+    if (k % 307 == 0) v = -1e39;  // beyond float32's range, finite in float64
+    scan.push(v);
+    if (k < 100) continue;
+    const auto got = scan.nearest(8);
+    const std::vector<Neighbour> a(got.begin(), got.end());
+    const auto want = scan.nearest_brute_force(8);
+    REQUIRE(a.size() == want.size());
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      REQUIRE(a[i].index == want[i].index);
+      // NaN == NaN is false: compare the bits (a NaN distance is never returned anyway).
+      REQUIRE(std::memcmp(&a[i].dist2, &want[i].dist2, sizeof(double)) == 0);
+    }
+    ++checked;
+  }
+  CHECK(checked == 2900);
+}
+
+TEST_CASE("search auto is the scan for small stores and many dimensions, the KD-tree beyond") {
+  // choose_search's rule, as documented; explicit choices are kept.
+  CHECK(choose_search(NeighbourSearch::kdtree, 5, 5000) == NeighbourSearch::kdtree);
+  CHECK(choose_search(NeighbourSearch::brute_force, 2, 500) == NeighbourSearch::brute_force);
+  const NeighbourSearch small5 = choose_search(NeighbourSearch::automatic, 5, 5000);
+  const NeighbourSearch large2 = choose_search(NeighbourSearch::automatic, 2, 50000);
+  CHECK(large2 == NeighbourSearch::kdtree);
+  // Without AVX2 and FMA the scan is not vectorised and auto always takes the KD-tree.
+  CHECK((small5 == NeighbourSearch::scan || small5 == NeighbourSearch::kdtree));
+  CHECK(choose_search(NeighbourSearch::automatic, 3, 15000) == small5);
+  CHECK(choose_search(NeighbourSearch::automatic, 3, 15001) == NeighbourSearch::kdtree);
+  NeighbourModel<5> model(2, 5000);
+  CHECK(model.search() == small5);
 }
 
 TEST_CASE("the Theiler window excludes the points closest in time") {

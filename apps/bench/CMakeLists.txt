@@ -10,7 +10,9 @@ target_link_libraries(driftflow_bench PRIVATE driftflow driftflow_internal TBB::
                       driftflow_nanoflann driftflow_warnings driftflow_fp)
 # The library's own KD-tree header (stages/neighbours/kd_tree.hpp) for the single-tree floor.
 target_compile_definitions(driftflow_bench PRIVATE
-  DRIFTFLOW_BENCH_DATA="${PROJECT_SOURCE_DIR}/tests/data/synthetic_ar1.csv")
+  DRIFTFLOW_BENCH_DATA="${PROJECT_SOURCE_DIR}/tests/data/synthetic_ar1.csv"
+  DRIFTFLOW_BENCH_REAL="${PROJECT_SOURCE_DIR}/pipelines/data/mpu6050_static_test.csv"
+  DRIFTFLOW_BENCH_SHARED="${PROJECT_SOURCE_DIR}/../shared")
 if(DRIFTFLOW_BUILD_TESTS)
   add_test(NAME "bench: the benchmarks run (short mode, not timed)"
            COMMAND driftflow_bench --short)

@@ -20,7 +20,9 @@
 #include <malloc.h>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <unistd.h>
+#include <variant>
 #include <vector>
 
 #include <nanoflann.hpp>
@@ -29,6 +31,7 @@
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/cc_estimate.hpp>
+#include <driftflow/compensator.hpp>
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
@@ -201,6 +204,150 @@ void BM_AkfPsr(benchmark::State& st) {
   st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
+// The real recordings: the shipped MPU-6050 file and, when the shared data set is beside the
+// checkout (or at $DRIFTFLOW_SHARED), its static recordings. A recording absent is not
+// registered, and main() says so.
+struct Recording {
+  std::string name, path;
+  std::vector<std::string> columns;
+};
+
+std::vector<Recording> recordings() {
+  std::vector<Recording> all = {{"mpu6050", DRIFTFLOW_BENCH_REAL, {"gx_lsb", "gy_lsb", "gz_lsb"}}};
+  const char* env = std::getenv("DRIFTFLOW_SHARED");
+  const std::string shared = env ? env : DRIFTFLOW_BENCH_SHARED;
+  const std::string adis = shared + "/data/adis16405_smac_imudata/";
+  const std::vector<Recording> more = {
+      {"adis16405_imu1",
+       adis + "adis16405_imu1_static_first320000.csv",
+       {"gx_dps", "gy_dps", "gz_dps"}},
+      {"adis16405_imu2",
+       adis + "adis16405_imu2_static_first320000.csv",
+       {"gx_dps", "gy_dps", "gz_dps"}},
+      {"memsense_rec00",
+       shared + "/data/memsense_ansfl_rapidgyrocal/memsense_test_rec00.csv",
+       {"ch0_dps", "ch1_dps", "ch2_dps"}}};
+  for (const Recording& r : more) {
+    if (std::filesystem::exists(r.path)) {
+      all.push_back(r);
+    } else {
+      std::fprintf(stderr, "driftflow_bench: %s not found: its BM_RealStep rows are skipped\n",
+                   r.path.c_str());
+    }
+  }
+  return all;
+}
+
+// One column of a CSV with a header line, by name.
+std::vector<double> read_column(const std::string& path, const std::string& column) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);
+  std::size_t index = 0, at = 0;
+  for (std::size_t start = 0;; ++at) {
+    const std::size_t end = line.find(',', start);
+    if (line.substr(start, end - start) == column) {
+      index = at;
+      break;
+    }
+    if (end == std::string::npos) {
+      std::fprintf(stderr, "driftflow_bench: %s has no column %s\n", path.c_str(), column.c_str());
+      std::exit(1);
+    }
+    start = end + 1;
+  }
+  std::vector<double> y;
+  while (std::getline(f, line)) {
+    std::size_t start = 0;
+    for (std::size_t k = 0; k < index; ++k) start = line.find(',', start) + 1;
+    y.push_back(std::strtod(line.c_str() + start, nullptr));
+  }
+  return y;
+}
+
+// One sample of a real lane, the whole chain of a Compensator: the prior (5,000 samples) clipped
+// and normalised, tau and m by the C-C method, then AKF-PSR on the rest of the recording
+// (repeated), in the paper's filter (transition paper, adaptive none: every sample searches).
+// search: 0 the KD-tree (0.1.0's search), 3 the scan, 4 auto (the default). The label gives the
+// lane and the tau and m chosen; the outputs of the first 1,000 samples must equal the
+// KD-tree's, or the row fails.
+void BM_RealStep(benchmark::State& st, Recording rec, std::string column) {
+  const std::vector<double> y = read_column(rec.path, column);
+  driftflow::CompensatorOptions o;
+  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
+  o.search = static_cast<driftflow::NeighbourSearch>(st.range(0));
+  auto fitted = [&](driftflow::NeighbourSearch search) {
+    driftflow::CompensatorOptions oo = o;
+    oo.search = search;
+    driftflow::Compensator c(oo);
+    for (int i = 0; i < oo.n_min; ++i) c.push(y[static_cast<std::size_t>(i)]);
+    return c;
+  };
+  const auto n_min = static_cast<std::size_t>(o.n_min);
+  if (y.size() < n_min + 1000) {
+    st.SkipWithError("recording too short");
+    return;
+  }
+  driftflow::Compensator c = fitted(o.search);
+  {
+    driftflow::Compensator ref = fitted(driftflow::NeighbourSearch::kdtree);
+    driftflow::Compensator same = fitted(o.search);
+    for (std::size_t i = n_min; i < n_min + 1000; ++i) {
+      if (same.push(y[i]) != ref.push(y[i])) {
+        st.SkipWithError("outputs differ from the KD-tree's");
+        return;
+      }
+    }
+  }
+  std::size_t k = n_min;
+  for (auto _ : st) {
+    benchmark::DoNotOptimize(c.push(y[k]));
+    if (++k == y.size()) k = n_min;
+  }
+  st.SetItemsProcessed(st.iterations());
+  st.SetLabel(rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
+              std::to_string(c.m()) + " " +
+              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+}
+
+// The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
+// floor in docs/PERFORMANCE.md: m, n_max, search as BM_AkfPsr.
+void BM_Search(benchmark::State& st) {
+  const int m = static_cast<int>(st.range(0));
+  const int n_max = static_cast<int>(st.range(1));
+  const auto search = static_cast<driftflow::NeighbourSearch>(st.range(2));
+  const std::vector<double> y = series(static_cast<std::size_t>(n_max) + 20000);
+  driftflow::AnyNeighbourModel model = driftflow::make_neighbour_model(m, 2, n_max, 0, search);
+  std::visit(
+      [&](auto& nm) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
+          for (int i = 0; i < n_max; ++i) nm.push(y[static_cast<std::size_t>(i)]);
+          std::size_t k = static_cast<std::size_t>(n_max);
+          for (auto _ : st) {
+            nm.push(y[k]);
+            benchmark::DoNotOptimize(nm.nearest(2 * m + 2).data());
+            if (++k == y.size()) k = static_cast<std::size_t>(n_max);
+          }
+        }
+      },
+      model);
+  st.SetItemsProcessed(st.iterations());
+  st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
+}
+
+// The core's clock: a chain of dependent integer additions runs at one per cycle on every x86
+// core of the last decade, so additions per second are cycles per second. The counter GHz
+// turns the floor's cycles into seconds on the machine at hand (a KVM guest shows no turbo).
+void BM_CpuClock(benchmark::State& st) {
+  std::uint64_t x = 0;
+  for (auto _ : st) {
+    for (int i = 0; i < 100000; ++i) asm volatile("add $1, %0" : "+r"(x));
+  }
+  benchmark::DoNotOptimize(x);
+  st.counters["GHz"] = benchmark::Counter(1e5 * 1e-9 * static_cast<double>(st.iterations()),
+                                          benchmark::Counter::kIsRate);
+}
+
 // 2-D points for nanoflann's adaptor interface.
 struct Cloud {
   std::vector<std::array<double, 2>> pts;
@@ -355,9 +502,13 @@ void register_all() {
       ->Args({n, g_short ? 20 : 200})
       ->Unit(benchmark::kMillisecond)
       ->Iterations(1);
-  for (int m : {2, 3, 5}) {
-    for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
-      for (int search : {0, 1, 2}) {
+  for (int m : {2, 3, 4, 5}) {
+    for (long n_max :
+         g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 10000, 20000, 50000}) {
+      for (int search : {0, 1, 2, 3}) {
+        // nanoflann's tree and the scan of every point only where they are cheap enough to show.
+        if (search == 1 && n_max > 20000) continue;
+        if (search == 2 && (n_max > 20000 || m == 4)) continue;
         benchmark::RegisterBenchmark("BM_AkfPsr", BM_AkfPsr)
             ->Args({m, n_max, search})
             ->Unit(benchmark::kMicrosecond)
@@ -366,6 +517,32 @@ void register_all() {
     }
   }
   benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
+  for (const Recording& rec : recordings()) {
+    for (const std::string& column : rec.columns) {
+      for (int search : {0, 3, 4}) {
+        benchmark::RegisterBenchmark(("BM_RealStep/" + rec.name + "/" + column).c_str(),
+                                     BM_RealStep, rec, column)
+            ->Arg(search)
+            ->ArgName("search")
+            ->Unit(benchmark::kMicrosecond);
+      }
+      if (g_short) break;
+    }
+    if (g_short) break;
+  }
+  for (int m : {2, 3, 4, 5}) {
+    for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
+      for (int search : {0, 3}) {
+        benchmark::RegisterBenchmark("BM_Search", BM_Search)
+            ->Args({m, n_max, search})
+            ->ArgNames({"m", "n_max", "search"})
+            ->Unit(benchmark::kMicrosecond);
+      }
+    }
+  }
+#if defined(__x86_64__)
+  benchmark::RegisterBenchmark("BM_CpuClock", BM_CpuClock)->Unit(benchmark::kMicrosecond);
+#endif
   for (long n : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
     for (int nano : {0, 1}) {
       benchmark::RegisterBenchmark("BM_TreeQuery", BM_TreeQuery)

@@ -76,9 +76,11 @@ typedef enum driftflow_m_rule {
 } driftflow_m_rule;
 
 typedef enum driftflow_search {
-  DRIFTFLOW_SEARCH_KDTREE = 0,    /* driftflow's own exact KD-tree (the default) */
-  DRIFTFLOW_SEARCH_NANOFLANN = 1, /* nanoflann's exact KD-tree */
-  DRIFTFLOW_SEARCH_BRUTE_FORCE = 2
+  DRIFTFLOW_SEARCH_KDTREE = 0,      /* driftflow's own exact KD-tree */
+  DRIFTFLOW_SEARCH_NANOFLANN = 1,   /* nanoflann's exact KD-tree */
+  DRIFTFLOW_SEARCH_BRUTE_FORCE = 2, /* a float64 scan of every point */
+  DRIFTFLOW_SEARCH_SCAN = 3,        /* a vectorised float32 scan with an exact float64 check */
+  DRIFTFLOW_SEARCH_AUTO = 4         /* scan or KD-tree by m and n_max (the default) */
 } driftflow_search;
 
 /* The options of driftflow::CompensatorOptions that embedders set; fill with

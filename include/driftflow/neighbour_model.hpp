@@ -47,12 +47,22 @@ struct Neighbour {
 
 // kdtree: the incremental index over driftflow's own KD-tree (leaves stored dimension by
 // dimension). nanoflann: the same incremental index over nanoflann's KD-tree. brute_force: the
-// paper's "subtract all and take the l smallest" scan of every library point. All three
-// return the same neighbours; the last two are there for checks and benchmarks.
-enum class NeighbourSearch { kdtree, nanoflann, brute_force };
+// paper's "subtract all and take the l smallest" scan of every library point, in float64.
+// scan: every library point too, but vectorised in float32 with an exact float64 check of the
+// few candidates (stages/neighbours/scan_search.hpp). automatic ("auto", the default): scan or
+// kdtree, whichever choose_search() names for the lane's m and n_max. All return the same
+// neighbours; nanoflann and brute_force are there for checks and benchmarks.
+enum class NeighbourSearch { kdtree, nanoflann, brute_force, scan, automatic };
+
+// The search `automatic` stands for, from the measured crossover of the two exact searches
+// (docs/PERFORMANCE.md, "Which search"): the scan while n_max is at most 10,000 (m = 2),
+// 15,000 (m = 3), 30,000 (m = 4) or 60,000 (m = 5), the KD-tree beyond; the KD-tree on CPUs
+// without AVX2 and FMA, where the scan is not vectorised. Any other search is returned as it is.
+NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max);
 
 namespace neighbour_params {
-inline constexpr std::string_view search_choices[] = {"kdtree", "nanoflann", "brute_force"};
+inline constexpr std::string_view search_choices[] = {"kdtree", "nanoflann", "brute_force", "scan",
+                                                      "auto"};
 inline constexpr ParamSpec tau{.name = "tau",
                                .type = ParamType::integer,
                                .unit = "samples",
@@ -102,9 +112,11 @@ inline constexpr ParamSpec theiler{.name = "theiler",
 inline constexpr ParamSpec search{
     .name = "search",
     .type = ParamType::choice,
-    .default_value = 0,
+    .default_value = 4,
     .choices = search_choices,
-    .doc = "neighbour search: incremental KD-tree (ours or nanoflann's) or a scan of every point"};
+    .doc =
+        "neighbour search, all exact: auto (scan or kdtree by m and n_max), scan (vectorised "
+        "float32 scan, float64 check), kdtree (incremental KD-tree), nanoflann, brute_force"};
 inline constexpr const ParamSpec* all[] = {&tau, &m, &n_max, &l, &theiler, &search};
 }  // namespace neighbour_params
 
@@ -120,7 +132,7 @@ class NeighbourModel {
 
   // tau >= 1; n_max > (m-1) tau + 1 so that a library can exist; theiler >= 0.
   NeighbourModel(int tau, int n_max, int theiler = 0,
-                 NeighbourSearch search = NeighbourSearch::kdtree, int tail = kDefaultTail);
+                 NeighbourSearch search = NeighbourSearch::automatic, int tail = kDefaultTail);
   ~NeighbourModel();
   NeighbourModel(NeighbourModel&&) noexcept;
   NeighbourModel& operator=(NeighbourModel&&) noexcept;
@@ -132,6 +144,7 @@ class NeighbourModel {
 
   int tau() const { return tau_; }
   int theiler() const { return theiler_; }
+  // The search in use (automatic resolved by choose_search()).
   NeighbourSearch search() const { return search_; }
   int span() const { return span_; }
   int n_max() const { return n_max_; }
@@ -154,6 +167,7 @@ class NeighbourModel {
   std::span<const Neighbour> nearest_brute_force(int l);
 
  private:
+  std::span<const Neighbour> nearest_scan(int l);
   struct Index;
   void grow();
   int tau_, span_, n_max_, theiler_;
@@ -189,7 +203,7 @@ using AnyNeighbourModel = std::variant<std::monostate, NeighbourModel<2>, Neighb
 // An empty model of dimension m; throws driftflow::Error for m outside 2..5 and as the
 // constructor does.
 AnyNeighbourModel make_neighbour_model(int m, int tau, int n_max, int theiler = 0,
-                                       NeighbourSearch search = NeighbourSearch::kdtree);
+                                       NeighbourSearch search = NeighbourSearch::automatic);
 // The dimension of a model, 0 when empty.
 int dimension_of(const AnyNeighbourModel& model);
 

@@ -11,6 +11,7 @@
 #include <driftflow/neighbour_model.hpp>
 
 #include "kd_tree.hpp"
+#include "scan_search.hpp"
 
 namespace driftflow {
 
@@ -91,7 +92,9 @@ struct NeighbourModel<M>::Index {
   std::deque<std::unique_ptr<Node>> blocks;  // oldest first; contiguous, adjacent index ranges
   std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
   std::vector<std::pair<std::uint64_t, const Node*>> order;  // nearest(): (live points, block)
-  std::uint64_t tail_begin = 0;  // first library point not yet in a block
+  detail::ScanIndex scan;                 // search = scan: the float32 copy and its buffers
+  std::vector<std::uint32_t> candidates;  // search = scan: the points the float32 pass kept
+  std::uint64_t tail_begin = 0;           // first library point not yet in a block
   int tail = NeighbourModel<M>::kDefaultTail;
   std::size_t max_block = 0;  // merges stop at this size
 
@@ -118,7 +121,11 @@ struct NeighbourModel<M>::Index {
 
 template <int M>
 NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSearch search, int tail)
-    : tau_(tau), span_((M - 1) * tau), n_max_(n_max), theiler_(theiler), search_(search) {
+    : tau_(tau),
+      span_((M - 1) * tau),
+      n_max_(n_max),
+      theiler_(theiler),
+      search_(choose_search(search, M, n_max)) {
   if (tau < 1) throw ArgumentError("tau = " + std::to_string(tau) + " must be at least 1");
   if (static_cast<long long>(n_max) < static_cast<long long>(span_) + 3) {
     throw ArgumentError(
@@ -134,6 +141,7 @@ NeighbourModel<M>::NeighbourModel(int tau, int n_max, int theiler, NeighbourSear
   mask_ = points_.size() - 1;
   index_ = std::make_unique<Index>();
   index_->tail = tail;
+  if (search_ == NeighbourSearch::scan) index_->scan.reset(M, tau, static_cast<std::size_t>(n_max));
   index_->max_block =
       std::max<std::size_t>(static_cast<std::size_t>(tail), static_cast<std::size_t>(n_max) / 2);
 }
@@ -165,6 +173,7 @@ void NeighbourModel<M>::push(double y) {
   const std::uint64_t k = pushed_++;
   recent_[k % recent_.size()] = y;
   if (pushed_ > static_cast<std::uint64_t>(n_max_)) ++oldest_;  // the oldest value leaves
+  if (search_ == NeighbourSearch::scan) index_->scan.push(y);
   if (!has_state()) return;
   // The new phase point P_{k - span} = [y_{k-span}, y_{k-span+tau}, ..., y_k].
   const std::uint64_t i = k - static_cast<std::uint64_t>(span_);
@@ -182,7 +191,7 @@ void NeighbourModel<M>::push(double y) {
     ix.blocks.pop_front();
   }
   if (ix.tail_begin < oldest_) ix.tail_begin = oldest_;
-  if (search_ == NeighbourSearch::brute_force) return;
+  if (search_ == NeighbourSearch::brute_force || search_ == NeighbourSearch::scan) return;
   // Library points are i' < state_index() (before the Theiler window, which the search
   // applies): flush the tail into a tree when it is full.
   const std::uint64_t lib_end = i;
@@ -256,8 +265,38 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
 }
 
 template <int M>
+std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
+  const std::uint64_t lo = library_begin(), hi = library_end();
+  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
+    throw Error("the library holds " + std::to_string(hi - lo) +
+                " phase points, fewer than l = " + std::to_string(l));
+  }
+  result_.resize(static_cast<std::size_t>(l));
+  KnnSet set(result_.data(), l, lo, hi);
+  const double* q = points_[state_index() & mask_].data();
+  Index& ix = *index_;
+  // Every point whose float64 distance can be among the l smallest (scan_search.hpp), in
+  // index order, gets its float64 distance and goes to the set, which decides exactly.
+  auto& cand = ix.candidates;
+  cand.clear();
+  // Room for every point: a query with more candidates than any before allocates nothing.
+  if (cand.capacity() < hi - lo) cand.reserve(static_cast<std::size_t>(hi - lo));
+  if (!ix.scan.candidates(q, lo, static_cast<std::size_t>(hi - lo), l, cand)) {
+    scan<M>(points_, mask_, q, lo, hi, set);  // a query beyond float32's range: float64 only
+    return {result_.data(), static_cast<std::size_t>(set.size())};
+  }
+  for (std::uint32_t j : cand) {
+    const std::uint64_t i = lo + j;
+    const double d2 = distance2<M>(q, points_[i & mask_].data());
+    if (d2 <= set.bound()) set.offer(d2, i);
+  }
+  return {result_.data(), static_cast<std::size_t>(set.size())};
+}
+
+template <int M>
 std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
   if (search_ == NeighbourSearch::brute_force) return nearest_brute_force(l);
+  if (search_ == NeighbourSearch::scan) return nearest_scan(l);
   const std::uint64_t lo = library_begin(), hi = library_end();
   if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
     throw Error("the library holds " + std::to_string(hi - lo) +
@@ -296,6 +335,16 @@ template class NeighbourModel<2>;
 template class NeighbourModel<3>;
 template class NeighbourModel<4>;
 template class NeighbourModel<5>;
+
+NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
+  if (search != NeighbourSearch::automatic) return search;
+  if (!detail::ScanIndex::vectorised()) return NeighbourSearch::kdtree;
+  // The largest n_max at which the scan's step was faster, per m (driftflow_bench BM_AkfPsr,
+  // docs/PERFORMANCE.md): its cost grows with n_max, the KD-tree's with log n_max, and the
+  // KD-tree prunes the less the more dimensions.
+  constexpr int kScanUpTo[] = {0, 0, 10000, 15000, 30000, 60000};
+  return n_max <= kScanUpTo[std::clamp(m, 2, 5)] ? NeighbourSearch::scan : NeighbourSearch::kdtree;
+}
 
 void check_neighbour_count(int m, int l) {
   if (l <= m + 1) {

@@ -12,7 +12,7 @@ struct NeighboursOptions {
   int n_max = 0;  // 0: the prior window's length
   int l = 0;      // 0: 2m + 2
   int theiler = 0;
-  NeighbourSearch search = NeighbourSearch::kdtree;
+  NeighbourSearch search = NeighbourSearch::automatic;
 };
 
 // fit: settles tau, m, n_max and l (attached as a PhaseSpace), builds the phase-space store and

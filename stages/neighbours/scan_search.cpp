@@ -1,0 +1,335 @@
+#include "scan_search.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define DRIFTFLOW_SCAN_X86 1
+#endif
+
+namespace driftflow::detail {
+
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr std::size_t kRun = ScanIndex::kRun;
+// A query or a first bound beyond this falls back to the float64 scan: below it no float32
+// difference, square or sum of a possible neighbour can overflow (docs/PERFORMANCE.md).
+constexpr double kMaxQuery = 1e30;
+
+// One point's float32 distance: sum_d (Q_d - Y_d)^2 in component order.
+template <int M>
+inline float distance_plain(const float* v, int tau, std::size_t j, const float* q) {
+  float s = 0;
+  for (int d = 0; d < M; ++d) {
+    const float diff = q[d] - v[j + static_cast<std::size_t>(d * tau)];
+    s += diff * diff;
+  }
+  return s;
+}
+
+// lanes[8r + c]: the smallest distance of the points j of run r (j / kRun = r) with j % 8 = c,
+// +inf for none. NaN is passed over (a NaN distance is never a candidate, as its float64 one
+// is never a neighbour).
+template <int M>
+void lane_minima_plain(const float* v, int tau, std::size_t from, std::size_t n, const float* q,
+                       float* lanes) {
+  for (std::size_t j = from; j < n; ++j) {
+    float& low = lanes[8 * (j / kRun) + j % 8];
+    const float f = distance_plain<M>(v, tau, j, q);
+    if (f < low) low = f;
+  }
+}
+
+template <int M>
+void run_candidates_plain(const float* v, int tau, std::size_t from, std::size_t to, const float* q,
+                          float limit, std::vector<std::uint32_t>& out) {
+  for (std::size_t j = from; j < to; ++j) {
+    if (distance_plain<M>(v, tau, j, q) <= limit) out.push_back(static_cast<std::uint32_t>(j));
+  }
+}
+
+#ifdef DRIFTFLOW_SCAN_X86
+__attribute__((target("avx2"))) inline float horizontal_min(__m256 v) {
+  __m128 m = _mm_min_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+  m = _mm_min_ss(m, _mm_shuffle_ps(m, m, 1));
+  return _mm_cvtss_f32(m);
+}
+
+// The distances of the 8 points from r: M unaligned loads (dimension d is the value array
+// shifted by d tau), M differences and M (multiply-)adds, in component order. The differences
+// and the minimum go to the two add units and the squares to the two multiply units; the
+// values of a lane (4 bytes each) stay in L1.
+template <int M>
+__attribute__((target("avx2,fma"))) inline __m256 block_avx2(const float* v, int tau, std::size_t r,
+                                                             const __m256* q) {
+  __m256 diff = _mm256_sub_ps(q[0], _mm256_loadu_ps(v + r));
+  __m256 s = _mm256_mul_ps(diff, diff);
+  for (int d = 1; d < M; ++d) {
+    diff = _mm256_sub_ps(q[d], _mm256_loadu_ps(v + r + static_cast<std::size_t>(d * tau)));
+    s = _mm256_fmadd_ps(diff, diff, s);
+  }
+  return s;
+}
+
+// The first pass: every point, 8 at a time, into the lane minima of its run. Nothing is stored
+// per point: the second pass computes the few runs it needs again, which costs less than
+// writing and reading back a distance per point (the values alone stay in L1).
+template <int M>
+__attribute__((target("avx2,fma"))) void lane_minima_avx2(const float* v, int tau, std::size_t n,
+                                                          const float* q, float* lanes,
+                                                          float* runs) {
+  __m256 qv[M];
+  for (int d = 0; d < M; ++d) qv[d] = _mm256_set1_ps(q[d]);
+  const std::size_t n8 = n / 8 * 8;
+  for (std::size_t j = 0; j < n8; j += kRun) {
+    __m256 low = _mm256_set1_ps(kInf);
+    // The new distances are the first operand, so a NaN one is passed over (minps returns the
+    // second operand when either is NaN).
+    if (j + kRun <= n8) {  // a whole run: a fixed count, unrolled, no branch per block
+      for (std::size_t r = j; r < j + kRun; r += 8)
+        low = _mm256_min_ps(block_avx2<M>(v, tau, r, qv), low);
+    } else {
+      for (std::size_t r = j; r < n8; r += 8)
+        low = _mm256_min_ps(block_avx2<M>(v, tau, r, qv), low);
+    }
+    _mm256_storeu_ps(lanes + 8 * (j / kRun), low);
+  }
+  if (n8 < n) {  // the last few points, into lanes begun above or new
+    if (n8 % kRun == 0) std::fill_n(lanes + 8 * (n8 / kRun), 8, kInf);
+    lane_minima_plain<M>(v, tau, n8, n, q, lanes);
+  }
+  // Each run's minimum, after the pass: a reduction at the end of each run held up the next.
+  for (std::size_t r = 0; r < (n + kRun - 1) / kRun; ++r)
+    runs[r] = horizontal_min(_mm256_loadu_ps(lanes + 8 * r));
+}
+
+// The second pass over one whole run: the indices whose distance is within the limit.
+template <int M>
+__attribute__((target("avx2,fma"))) void run_candidates_avx2(const float* v, int tau,
+                                                             std::size_t from, const float* q,
+                                                             float limit,
+                                                             std::vector<std::uint32_t>& out) {
+  __m256 qv[M];
+  for (int d = 0; d < M; ++d) qv[d] = _mm256_set1_ps(q[d]);
+  const __m256 lv = _mm256_set1_ps(limit);
+  std::uint64_t bits = 0;
+  for (std::size_t r = 0; r < kRun; r += 8) {
+    const __m256 le = _mm256_cmp_ps(block_avx2<M>(v, tau, from + r, qv), lv, _CMP_LE_OQ);
+    bits |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm256_movemask_ps(le))) << r;
+  }
+  while (bits != 0) {
+    out.push_back(
+        static_cast<std::uint32_t>(from + static_cast<std::size_t>(std::countr_zero(bits))));
+    bits &= bits - 1;
+  }
+}
+
+// How many of x[0, n) (n a multiple of 8) are below t.
+__attribute__((target("avx2"))) int count_below_avx2(const float* x, std::size_t n, float t) {
+  const __m256 tv = _mm256_set1_ps(t);
+  __m256i count = _mm256_setzero_si256();
+  for (std::size_t j = 0; j < n; j += 8) {  // a compare gives -1 per lane below: subtract it
+    count = _mm256_sub_epi32(
+        count, _mm256_castps_si256(_mm256_cmp_ps(_mm256_loadu_ps(x + j), tv, _CMP_LT_OQ)));
+  }
+  alignas(32) int lanes[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), count);
+  return lanes[0] + lanes[1] + lanes[2] + lanes[3] + lanes[4] + lanes[5] + lanes[6] + lanes[7];
+}
+
+bool has_avx2_fma() {
+  static const bool yes = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return yes;
+}
+#endif
+
+// The lane minima (8 per run) and each run's minimum.
+template <int M>
+void minima(const float* v, int tau, std::size_t n, const float* q, float* lanes, float* runs) {
+#ifdef DRIFTFLOW_SCAN_X86
+  if (has_avx2_fma()) return lane_minima_avx2<M>(v, tau, n, q, lanes, runs);
+#endif
+  const std::size_t count = (n + kRun - 1) / kRun;
+  std::fill_n(lanes, 8 * count, kInf);
+  lane_minima_plain<M>(v, tau, 0, n, q, lanes);
+  for (std::size_t r = 0; r < count; ++r)
+    runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
+}
+
+template <int M>
+void run_candidates(const float* v, int tau, std::size_t from, std::size_t to, const float* q,
+                    float limit, std::vector<std::uint32_t>& out) {
+#ifdef DRIFTFLOW_SCAN_X86
+  if (to - from == kRun && has_avx2_fma())
+    return run_candidates_avx2<M>(v, tau, from, q, limit, out);
+#endif
+  run_candidates_plain<M>(v, tau, from, to, q, limit, out);
+}
+
+int count_below(const float* x, std::size_t n, float t) {
+#ifdef DRIFTFLOW_SCAN_X86
+  if (has_avx2_fma()) return count_below_avx2(x, n, t);
+#endif
+  int below = 0;
+  for (std::size_t j = 0; j < n; ++j) below += x[j] < t;
+  return below;
+}
+
+}  // namespace
+
+bool ScanIndex::vectorised() {
+#ifdef DRIFTFLOW_SCAN_X86
+  return has_avx2_fma();
+#else
+  return false;
+#endif
+}
+
+void ScanIndex::reset(int m, int tau, std::size_t keep) {
+  m_ = m;
+  tau_ = tau;
+  span_ = (m - 1) * tau;
+  keep_ = keep + static_cast<std::size_t>(span_) + 1;
+  // Up to twice what is kept, so that a compaction (one copy of keep_ values) comes every
+  // keep_ values pushed; grown as values arrive, so a large n_max costs memory only once that
+  // many values are stored (as the model's own store).
+  values_.assign(std::min<std::size_t>(2 * keep_, 4096), 0.0f);
+  base_ = end_ = 0;
+}
+
+void ScanIndex::push(double y) {
+  if (end_ - base_ == values_.size()) {
+    if (values_.size() < 2 * keep_) {
+      values_.resize(std::min(2 * values_.size(), 2 * keep_));
+    } else {
+      compact();
+    }
+  }
+  values_[end_ - base_] = static_cast<float>(y);
+  ++end_;
+}
+
+void ScanIndex::compact() {
+  const std::size_t held = end_ - base_;
+  const std::size_t drop = held - std::min(held, keep_);
+  std::memmove(values_.data(), values_.data() + drop, (held - drop) * sizeof(float));
+  base_ += drop;
+}
+
+float ScanIndex::kth_smallest(const float* x, std::size_t count, int l) {
+  // Any value no less than the l-th smallest serves; the nearer, the fewer candidates.
+  // Non-negative floats order as their bit patterns do: the pattern is built bit by bit from
+  // the top, each bit kept while fewer than l values lie below, and after the exponent and 5
+  // bits of the fraction the l-th smallest lies in [r, r + 2^18), within 3 % of r. A few counts
+  // with no branch on the data (nth_element here took a third of the search).
+  constexpr int kLastBit = 18;
+  const std::size_t padded = (count + 7) / 8 * 8;
+  picked_.assign(x, x + count);
+  picked_.resize(padded, kInf);
+  std::uint32_t r = 0;
+  for (int bit = 30; bit >= kLastBit; --bit) {
+    const std::uint32_t trial = r | (std::uint32_t{1} << bit);
+    if (count_below(picked_.data(), padded, std::bit_cast<float>(trial)) < l) r = trial;
+  }
+  // Fewer than l finite values leave r at +inf's pattern or beyond (NaN compares false).
+  const std::uint32_t up = r + (std::uint32_t{1} << kLastBit);
+  return up >= std::bit_cast<std::uint32_t>(kInf) ? kInf : std::bit_cast<float>(up);
+}
+
+double ScanIndex::limit(double g, double qq, int m) {
+  // Notation: q, y the float64 coordinates of the query and a point, Q, Y their float32
+  // roundings (|Q - q| <= u|q|, u = 2^-24), A = |Q_d|, C = |Y_d|; X = sum (Q - Y)^2 exactly, x =
+  // sum (q - y)^2 exactly, f the kernels' float32 value, d the float64 value of distance2().
+  //  (1) f is m differences, each rounded, squared and summed (a multiply-add, or a product and
+  //      a sum): at most 3m roundings, all on non-negative terms after the differences, so
+  //      |f - X| <= K X with K = gamma_3m (1 + small), gamma_k = ku / (1 - ku).
+  //  (2) |x - X|: sqrt(x) and sqrt(X) differ by at most the norm of the roundings of the
+  //      coordinates, u / (1 - u) sqrt(S) with S = sum (A + C)^2 <= 8 qq + 2X (A + C <= 2A +
+  //      |Q - Y|). This is where the magnitudes enter: float32 holds a value to 7 digits.
+  //  (3) d is x with 3m roundings in float64: within 3m 2^-53 (1 + small) of x.
+  // A point with f <= g then has X <= g / (1 - K) by (1), x by (2), d by (3): U. The l points of
+  // smallest f all have d <= U, so every point among the l nearest has d <= U, and running the
+  // steps back, (3), (2), (1), gives the f such a point can have at most. Subnormal results add
+  // at most 2^-149 per operation: the last term, far above it.
+  constexpr double u = 0x1p-24, u64 = 0x1p-53, margin = 1.01;
+  const double md = m;
+  const double k = 3 * md * u / (1 - 3 * md * u) * margin;
+  const double e = u / (1 - u) * margin;
+  const double x_g = g / (1 - k);
+  const double x_up = std::pow(std::sqrt(x_g) + e * std::sqrt(8 * qq + 2 * x_g), 2);
+  const double d_up = x_up * (1 + 3 * md * u64 * margin);
+  const double x_back = d_up * (1 + 3 * md * u64 * margin);
+  // sqrt(X) <= sqrt(x) + e sqrt(8 qq + 2X) <= sqrt(x) + e (sqrt(8 qq) + sqrt(2) sqrt(X))
+  const double x_f =
+      std::pow((std::sqrt(x_back) + e * std::sqrt(8 * qq)) / (1 - e * std::sqrt(2.0)), 2);
+  return x_f * (1 + k) * (1 + 1e-9) + 1e-37;
+}
+
+template <int M>
+void ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l,
+                        std::vector<std::uint32_t>& out) {
+  const float* v = values_.data() + (lo - base_);
+  const std::size_t runs = (n + kRun - 1) / kRun;
+  if (lanes_.size() < 8 * runs) lanes_.resize(8 * runs);
+  if (runs_.size() < runs) runs_.resize(runs);
+  minima<M>(v, tau_, n, q32, lanes_.data(), runs_.data());
+  // G, a value no less than t (the l-th smallest float32 distance): the l-th smallest of
+  // minima of disjoint sets of points (l points lie no farther). The runs' minima when there
+  // are many runs for l (the l nearest then mostly lie in different runs, and G is t or near
+  // it), else the lanes' (8 per run), so that a small library still gets a tight G.
+  float g;
+  if (runs >= 4 * static_cast<std::size_t>(l)) {
+    g = kth_smallest(runs_.data(), runs, l);
+  } else {
+    g = kth_smallest(lanes_.data(), 8 * runs, l);
+  }
+  // A bound beyond the covered range (fewer than l finite distances, or huge ones): every
+  // point is a candidate, NaN ones included: their float64 distances decide.
+  if (!(static_cast<double>(g) <= kMaxQuery)) {
+    for (std::size_t j = 0; j < n; ++j) out.push_back(static_cast<std::uint32_t>(j));
+    return;
+  }
+  // A float32 distance f is within the float64 bound exactly when f <= the bound rounded up to
+  // float32 (f is a float itself).
+  const double bound = limit(static_cast<double>(g), qq, M);
+  float lim = static_cast<float>(bound);
+  if (static_cast<double>(lim) < bound) lim = std::nextafter(lim, kInf);
+  for (std::size_t r = 0; r < runs; ++r) {
+    if (runs_[r] <= lim)
+      run_candidates<M>(v, tau_, r * kRun, std::min(n, r * kRun + kRun), q32, lim, out);
+  }
+}
+
+bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int l,
+                           std::vector<std::uint32_t>& out) {
+  float q32[5] = {};
+  double qq = 0;  // exact: a product of floats fits a double, and the few sums round far below
+  for (int d = 0; d < m_; ++d) {
+    q32[d] = static_cast<float>(q[d]);
+    qq += static_cast<double>(q32[d]) * static_cast<double>(q32[d]);
+  }
+  if (!(qq <= kMaxQuery)) return false;  // also NaN
+  switch (m_) {
+    case 2:
+      collect<2>(q32, qq, lo, n, l, out);
+      break;
+    case 3:
+      collect<3>(q32, qq, lo, n, l, out);
+      break;
+    case 4:
+      collect<4>(q32, qq, lo, n, l, out);
+      break;
+    default:
+      collect<5>(q32, qq, lo, n, l, out);
+      break;
+  }
+  return true;
+}
+
+}  // namespace driftflow::detail

@@ -1,0 +1,74 @@
+// Internals of NeighbourModel (include/driftflow/neighbour_model.hpp): search = scan, an exact
+// l-nearest-neighbour search by a vectorised scan of every library point.
+//
+// Why a scan beside the KD-trees: in m = 4..5 dimensions the l nearest of a few thousand phase
+// points lie in a ball so wide that a KD-tree query visits a large part of every tree (the
+// known weakness of KD-trees as the dimension grows), and the incremental index adds the trees'
+// builds. A scan touches every point, but in straight vector code with no branch per point and
+// no index to maintain: one value in, one value out per sample.
+//
+// How it stays exact (docs/PERFORMANCE.md, "The scan"): a first pass computes every library
+// point's squared distance in float32, 8 at a time (AVX2 with FMA when the CPU has them, chosen
+// at run time; a plain loop elsewhere), from a float32 copy of the stored values (coordinate d
+// of P_i is the value i + d tau, so one array serves every dimension), and keeps only minima:
+// per run of 64 points, one per lane of 8. The l-th smallest of disjoint sets' minima, G, is no
+// less than t, the l-th smallest float32 distance. limit() bounds, from G and the query's own
+// magnitude, how far float32 can be from float64: every point whose float64 distance can be
+// among the l smallest has a float32 distance within it. A second pass computes again the few
+// runs with a minimum within it and keeps those points (about l + 2 on real recordings), whose
+// float64 distances from distance2(), the same code and order as every other search, go to the
+// same KnnSet: the result is the full float64 scan's, bit for bit, ties included. A query too
+// large for float32's range falls back to that float64 scan.
+//
+// Threading: none; a NeighbourModel owns one ScanIndex and uses it from one thread at a time.
+// Lifetime: owns float32 copies of the values.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+namespace driftflow::detail {
+
+class ScanIndex {
+ public:
+  // Points per run: the first pass keeps, per run, the minimum of each of its 8 lanes.
+  static constexpr std::size_t kRun = 64;
+
+  // Whether this CPU runs the vectorised kernels (AVX2 and FMA); else plain loops, slower
+  // than the KD-tree.
+  static bool vectorised();
+
+  // m, tau: the phase space; keep: the values the model stores (n_max).
+  void reset(int m, int tau, std::size_t keep);
+  // Appends the value with the next sample index (the model's push order).
+  void push(double y);
+
+  // Appends to `out`, in increasing order, every j < n for which the phase point P_{lo+j} may
+  // be among the l nearest of the query q (its m coordinates, a stored phase point), and no
+  // point that is not within limit() of it in float32. Returns false, appending nothing, when
+  // q is beyond the range the bound covers: the caller then scans in float64.
+  bool candidates(const double* q, std::uint64_t lo, std::size_t n, int l,
+                  std::vector<std::uint32_t>& out);
+
+  // The float32 distance below which every point lies whose float64 distance is no greater
+  // than that of some point with float32 distance g, for a query whose float32 coordinates
+  // have squared norm qq, in m dimensions (the derivation is in the .cpp and in
+  // docs/PERFORMANCE.md).
+  static double limit(double g, double qq, int m);
+
+ private:
+  void compact();
+  float kth_smallest(const float* x, std::size_t count, int l);
+  template <int M>
+  void collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l,
+               std::vector<std::uint32_t>& out);
+  int m_ = 2, tau_ = 1, span_ = 1;
+  std::vector<float> values_;  // values [base_, end_), contiguous
+  std::uint64_t base_ = 0, end_ = 0;
+  std::size_t keep_ = 0;
+  std::vector<float> lanes_;   // a query's lane minima, 8 per run
+  std::vector<float> runs_;    // a query's minimum per run
+  std::vector<float> picked_;  // the minima the bound is selected from, padded to whole vectors
+};
+
+}  // namespace driftflow::detail
