@@ -130,17 +130,37 @@ __attribute__((target("avx2,fma"))) void run_candidates_avx2(const float* v, int
   }
 }
 
-// How many of x[0, n) (n a multiple of 8) are below t.
-__attribute__((target("avx2"))) int count_below_avx2(const float* x, std::size_t n, float t) {
-  const __m256 tv = _mm256_set1_ps(t);
-  __m256i count = _mm256_setzero_si256();
-  for (std::size_t j = 0; j < n; j += 8) {  // a compare gives -1 per lane below: subtract it
-    count = _mm256_sub_epi32(
-        count, _mm256_castps_si256(_mm256_cmp_ps(_mm256_loadu_ps(x + j), tv, _CMP_LT_OQ)));
+// The l-th smallest of x[0, n) (n a multiple of 8; bit patterns of non-negative floats or
+// +inf, which order as the values do) lies in [r, r + 2^stop) for the r returned. Two bits per
+// step from the highest bit in which the smallest and the largest differ (the bits above are
+// theirs): three counts at once, of the values below r + 1, 2 and 3 times 2^(bit - 1).
+__attribute__((target("avx2"))) inline int sum_lanes(__m256i v) {
+  __m128i s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256(v, 1));
+  s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0x4e));
+  s = _mm_add_epi32(s, _mm_shuffle_epi32(s, 0xb1));
+  return _mm_cvtsi128_si32(s);
+}
+
+__attribute__((target("avx2"))) std::uint32_t select_bits_avx2(const float* x, std::size_t n, int l,
+                                                               int stop, std::uint32_t r, int top) {
+  int bit = top;
+  for (; bit >= stop; bit -= 2) {
+    const int low = bit - 1;
+    const __m256i t1 = _mm256_set1_epi32(static_cast<int>(r | (1u << low)));
+    const __m256i t2 = _mm256_set1_epi32(static_cast<int>(r | (2u << low)));
+    const __m256i t3 = _mm256_set1_epi32(static_cast<int>(r | (3u << low)));
+    __m256i c1 = _mm256_setzero_si256(), c2 = c1, c3 = c1;
+    for (std::size_t j = 0; j < n; j += 8) {  // a compare gives -1 per lane below: subtract it
+      const __m256i v = _mm256_castps_si256(_mm256_loadu_ps(x + j));
+      c1 = _mm256_sub_epi32(c1, _mm256_cmpgt_epi32(t1, v));
+      c2 = _mm256_sub_epi32(c2, _mm256_cmpgt_epi32(t2, v));
+      c3 = _mm256_sub_epi32(c3, _mm256_cmpgt_epi32(t3, v));
+    }
+    const auto k =
+        static_cast<std::uint32_t>((sum_lanes(c1) < l) + (sum_lanes(c2) < l) + (sum_lanes(c3) < l));
+    r |= k << low;
   }
-  alignas(32) int lanes[8];
-  _mm256_store_si256(reinterpret_cast<__m256i*>(lanes), count);
-  return lanes[0] + lanes[1] + lanes[2] + lanes[3] + lanes[4] + lanes[5] + lanes[6] + lanes[7];
+  return r;
 }
 
 bool has_avx2_fma() {
@@ -172,13 +192,33 @@ void run_candidates(const float* v, int tau, std::size_t from, std::size_t to, c
   run_candidates_plain<M>(v, tau, from, to, q, limit, out);
 }
 
-int count_below(const float* x, std::size_t n, float t) {
+// The smallest and largest bit patterns of x[0, n).
+void pattern_range(const float* x, std::size_t n, std::uint32_t& lo, std::uint32_t& hi) {
+  lo = ~0u;
+  hi = 0;
+  for (std::size_t j = 0; j < n; ++j) {
+    const auto b = std::bit_cast<std::uint32_t>(x[j]);
+    lo = std::min(lo, b);
+    hi = std::max(hi, b);
+  }
+}
+
+// As select_bits_avx2, for any CPU: x[0, n) padded to whole vectors of 8 (the caller pads).
+std::uint32_t select_bits(const float* x, std::size_t n, int l, int stop, std::uint32_t lo,
+                          std::uint32_t hi) {
+  if (lo == hi) return lo >> stop << stop;
+  const int top = 31 - std::countl_zero(lo ^ hi);  // the highest bit in which they differ
+  std::uint32_t r = lo & ~((2u << top) - 1);       // the bits above it, common to all
 #ifdef DRIFTFLOW_SCAN_X86
-  if (has_avx2_fma()) return count_below_avx2(x, n, t);
+  if (has_avx2_fma()) return select_bits_avx2(x, n, l, stop, r, top);
 #endif
-  int below = 0;
-  for (std::size_t j = 0; j < n; ++j) below += x[j] < t;
-  return below;
+  for (int bit = top; bit >= stop; --bit) {
+    const std::uint32_t trial = r | (1u << bit);
+    const auto below = std::count_if(
+        x, x + n, [trial](float v) { return std::bit_cast<std::uint32_t>(v) < trial; });
+    if (below < l) r = trial;
+  }
+  return r;
 }
 
 }  // namespace
@@ -222,23 +262,21 @@ void ScanIndex::compact() {
   base_ += drop;
 }
 
-float ScanIndex::kth_smallest(const float* x, std::size_t count, int l) {
-  // Any value no less than the l-th smallest serves; the nearer, the fewer candidates.
-  // Non-negative floats order as their bit patterns do: the pattern is built bit by bit from
-  // the top, each bit kept while fewer than l values lie below, and after the exponent and 5
-  // bits of the fraction the l-th smallest lies in [r, r + 2^18), within 3 % of r. A few counts
-  // with no branch on the data (nth_element here took a third of the search).
-  constexpr int kLastBit = 18;
+float ScanIndex::kth_smallest(float* x, std::size_t count, int l) {
+  // Any value no less than the l-th smallest serves; the nearer, the fewer candidates. On the
+  // bit patterns, to the exponent and 5 bits of the fraction: the l-th smallest then lies in
+  // [r, r + 2^18), within 3 % of r. A few counts with no branch on the data (nth_element
+  // here took a third of the search; one bit per count, twice the time of two).
+  constexpr int kStop = 17;  // two bits per step end on an odd bit: bits 18 and 17 last
+  if (count < static_cast<std::size_t>(l)) return kInf;  // no l-th value: no bound
+  std::uint32_t lo, hi;
+  pattern_range(x, count, lo, hi);
+  // Padding with the largest value changes no count that decides a bit: below it, the copies
+  // are not counted; above it, all `count` >= l values are.
   const std::size_t padded = (count + 7) / 8 * 8;
-  picked_.assign(x, x + count);
-  picked_.resize(padded, kInf);
-  std::uint32_t r = 0;
-  for (int bit = 30; bit >= kLastBit; --bit) {
-    const std::uint32_t trial = r | (std::uint32_t{1} << bit);
-    if (count_below(picked_.data(), padded, std::bit_cast<float>(trial)) < l) r = trial;
-  }
-  // Fewer than l finite values leave r at +inf's pattern or beyond (NaN compares false).
-  const std::uint32_t up = r + (std::uint32_t{1} << kLastBit);
+  std::fill(x + count, x + padded, std::bit_cast<float>(hi));
+  const std::uint32_t up = select_bits(x, padded, l, kStop, lo, hi) + (1u << kStop);
+  // Fewer than l finite values: +inf.
   return up >= std::bit_cast<std::uint32_t>(kInf) ? kInf : std::bit_cast<float>(up);
 }
 
@@ -262,12 +300,12 @@ double ScanIndex::limit(double g, double qq, int m) {
   const double k = 3 * md * u / (1 - 3 * md * u) * margin;
   const double e = u / (1 - u) * margin;
   const double x_g = g / (1 - k);
-  const double x_up = std::pow(std::sqrt(x_g) + e * std::sqrt(8 * qq + 2 * x_g), 2);
+  auto square = [](double a) { return a * a; };
+  const double x_up = square(std::sqrt(x_g) + e * std::sqrt(8 * qq + 2 * x_g));
   const double d_up = x_up * (1 + 3 * md * u64 * margin);
   const double x_back = d_up * (1 + 3 * md * u64 * margin);
   // sqrt(X) <= sqrt(x) + e sqrt(8 qq + 2X) <= sqrt(x) + e (sqrt(8 qq) + sqrt(2) sqrt(X))
-  const double x_f =
-      std::pow((std::sqrt(x_back) + e * std::sqrt(8 * qq)) / (1 - e * std::sqrt(2.0)), 2);
+  const double x_f = square((std::sqrt(x_back) + e * std::sqrt(8 * qq)) / (1 - e * std::sqrt(2.0)));
   return x_f * (1 + k) * (1 + 1e-9) + 1e-37;
 }
 
@@ -276,8 +314,9 @@ void ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size
                         std::vector<std::uint32_t>& out) {
   const float* v = values_.data() + (lo - base_);
   const std::size_t runs = (n + kRun - 1) / kRun;
-  if (lanes_.size() < 8 * runs) lanes_.resize(8 * runs);
-  if (runs_.size() < runs) runs_.resize(runs);
+  // Room for 8 more: kth_smallest pads to whole vectors in place.
+  if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
+  if (runs_.size() < runs + 8) runs_.resize(runs + 8);
   minima<M>(v, tau_, n, q32, lanes_.data(), runs_.data());
   // G, a value no less than t (the l-th smallest float32 distance): the l-th smallest of
   // minima of disjoint sets of points (l points lie no farther). The runs' minima when there

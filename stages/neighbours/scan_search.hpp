@@ -58,7 +58,9 @@ class ScanIndex {
 
  private:
   void compact();
-  float kth_smallest(const float* x, std::size_t count, int l);
+  // A value no less than the l-th smallest of x[0, count) (non-negative or +inf); pads x to
+  // a whole number of vectors of 8, so x must have room for 7 more.
+  static float kth_smallest(float* x, std::size_t count, int l);
   template <int M>
   void collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l,
                std::vector<std::uint32_t>& out);
@@ -66,9 +68,8 @@ class ScanIndex {
   std::vector<float> values_;  // values [base_, end_), contiguous
   std::uint64_t base_ = 0, end_ = 0;
   std::size_t keep_ = 0;
-  std::vector<float> lanes_;   // a query's lane minima, 8 per run
-  std::vector<float> runs_;    // a query's minimum per run
-  std::vector<float> picked_;  // the minima the bound is selected from, padded to whole vectors
+  std::vector<float> lanes_;  // a query's lane minima, 8 per run
+  std::vector<float> runs_;   // a query's minimum per run
 };
 
 }  // namespace driftflow::detail
