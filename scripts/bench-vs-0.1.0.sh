@@ -13,6 +13,9 @@
 # bit for bit (they must be for the paper's filter; the motion rule has changed since).
 #
 #   bash scripts/bench-vs-0.1.0.sh [REPS=3] [ROWS]   (ROWS: the first ROWS rows of each file)
+#
+# DRIFTFLOW_OLD_TOOL names another tool to stand for 0.1.0's (the suite runs the script so,
+# against its own tool, so that it cannot rot without building 0.1.0).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # shellcheck source=scripts/tool-at.sh
@@ -21,8 +24,12 @@ reps=${1:-3}
 rows=${2:-}
 new=${DRIFTFLOW_TOOL:-build/driftflow}
 [ -x "$new" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
-tool_at a2315d3
-old=$old_tool
+if [ -n "${DRIFTFLOW_OLD_TOOL:-}" ]; then
+  old=$DRIFTFLOW_OLD_TOOL
+else
+  tool_at a2315d3
+  old=$old_tool
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 shared=${DRIFTFLOW_SHARED:-../shared}

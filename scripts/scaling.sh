@@ -40,7 +40,7 @@ stages:
   - {type: normalise}
   - {type: cc_estimate, t_max: 200}
   - {type: neighbours}
-  - {type: akf, transition: paper}
+  - {type: akf, transition: paper, adaptive: none}   # the paper's filter: a search per sample
 sinks: [{type: csv, path: "out/{device}.csv"}]
 YAML
 

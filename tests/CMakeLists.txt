@@ -183,6 +183,18 @@ add_test(NAME "bench: the scaling script runs (4 lanes, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/scaling.sh" 4 6000 1)
 set_tests_properties("bench: the scaling script runs (4 lanes, not timed)" PROPERTIES
                      ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
+# The script beside 0.1.0, on 6,000 rows once (the prior is 5,000), with this build's tool
+# standing for 0.1.0's, so that the suite builds no other release (not timed).
+add_test(NAME "bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-vs-0.1.0.sh" 1 6000)
+set_tests_properties("bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"
+                     PROPERTIES ENVIRONMENT
+                     "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>;DRIFTFLOW_OLD_TOOL=$<TARGET_FILE:driftflow_cli>")
+# The 30 real lanes, once (it says so and passes when the shared data set is absent).
+add_test(NAME "bench: the real-lanes script runs (once, not timed)"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/lanes-real.sh" 1)
+set_tests_properties("bench: the real-lanes script runs (once, not timed)" PROPERTIES
+                     ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
 # The end-to-end benchmark script, on a small file, so that it cannot rot (not timed).
 add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)

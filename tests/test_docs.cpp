@@ -160,6 +160,9 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: bench: the benchmarks run (short mode, not timed)"},
       {"build/apps/bench/driftflow_bench --short",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
+      {"build/apps/bench/driftflow_bench --benchmark_filter='BM_RealStep|BM_Search|BM_CpuClock' "
+       "--benchmark_repetitions=3 --benchmark_report_aggregates_only=true",
+       "ctest: bench: the benchmarks run (short mode, not timed)"},
       {"build/apps/bench/driftflow_bench --benchmark_filter=BM_CcStatistics "
        "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
@@ -167,6 +170,14 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: bench: the end-to-end script runs (20,000 rows, not "
        "timed)"},
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
+      // Builds release 0.1.0 (minutes) and runs both tools on the real recordings.
+      {"bash scripts/bench-vs-0.1.0.sh",
+       "ctest: bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"},
+      {"bash scripts/bench-vs-0.1.0.sh 3",
+       "ctest: bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"},
+      {"bash scripts/lanes-real.sh", "ctest: bench: the real-lanes script runs (once, not timed)"},
+      {"bash scripts/lanes-real.sh 3",
+       "ctest: bench: the real-lanes script runs (once, not timed)"},
       {"bash scripts/allan-bench.sh",
        "ctest: bench: the allan-against-numpy script runs (20,000 rows, not timed)"},
       // It needs a broker: the test starts one and runs the command with its port set.

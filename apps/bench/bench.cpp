@@ -335,6 +335,7 @@ void BM_Search(benchmark::State& st) {
   st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
+#if defined(__x86_64__)
 // The core's clock: a chain of dependent integer additions runs at one per cycle on every x86
 // core of the last decade, so additions per second are cycles per second. The counter GHz
 // turns the floor's cycles into seconds on the machine at hand (a KVM guest shows no turbo).
@@ -347,6 +348,7 @@ void BM_CpuClock(benchmark::State& st) {
   st.counters["GHz"] = benchmark::Counter(1e5 * 1e-9 * static_cast<double>(st.iterations()),
                                           benchmark::Counter::kIsRate);
 }
+#endif
 
 // 2-D points for nanoflann's adaptor interface.
 struct Cloud {
@@ -469,7 +471,7 @@ void BM_Lanes(benchmark::State& st) {
   const std::string yaml =
       "pipeline: lanes\nprior: 500\nsources: [{type: file, path: lanes.csv}]\n"
       "stages: [{type: outlier_clip}, {type: normalise}, {type: neighbours, tau: 2, m: 2}, "
-      "{type: akf, transition: paper}]\nsinks: [{type: csv, path: out.csv}]\n";
+      "{type: akf, transition: paper, adaptive: none}]\nsinks: [{type: csv, path: out.csv}]\n";
   const driftflow::PipelineSpec spec = driftflow::load_pipeline_text(
       yaml, (dir / "p.yaml").string(), dir, driftflow::builtin_stages());
   driftflow::RunOptions o;
