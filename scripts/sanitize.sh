@@ -56,5 +56,11 @@ export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$here/t
 if [ "$kind" = thread ]; then
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
 else
-  ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" "$@"
+  # Left to the release suite (scripts/test.sh runs them): the checks of text and builds, which
+  # run none of the library's code under the sanitizers (formatting, the house targets, a
+  # plugin configured and built out of tree), and the documents' printed outputs, which run the
+  # tool over the real recordings again as the other tests do, and took about 165 s of the
+  # release suite's 230 s alone: several times that under AddressSanitizer.
+  ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" \
+    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output)' "$@"
 fi
