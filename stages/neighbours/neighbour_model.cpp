@@ -31,6 +31,17 @@ void scan(const std::vector<std::array<double, M>>& points, std::uint64_t mask, 
   }
 }
 
+// The result set of a query for the l nearest of the library points [lo, hi), in `result`
+// (sized for them); throws when the library holds fewer than l.
+KnnSet query_set(std::vector<Neighbour>& result, int l, std::uint64_t lo, std::uint64_t hi) {
+  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
+    throw Error("the library holds " + std::to_string(hi - lo) +
+                " phase points, fewer than l = " + std::to_string(l));
+  }
+  result.resize(static_cast<std::size_t>(l));
+  return KnnSet(result.data(), l, lo, hi);
+}
+
 }  // namespace
 
 template <int M>
@@ -253,12 +264,7 @@ void NeighbourModel<M>::grow() {
 template <int M>
 std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
   const std::uint64_t lo = library_begin(), hi = library_end();
-  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
-    throw Error("the library holds " + std::to_string(hi - lo) +
-                " phase points, fewer than l = " + std::to_string(l));
-  }
-  result_.resize(static_cast<std::size_t>(l));
-  KnnSet set(result_.data(), l, lo, hi);
+  KnnSet set = query_set(result_, l, lo, hi);
   const double* q = points_[state_index() & mask_].data();
   scan<M>(points_, mask_, q, lo, hi, set);
   return {result_.data(), static_cast<std::size_t>(set.size())};
@@ -267,12 +273,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_brute_force(int l) {
 template <int M>
 std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
   const std::uint64_t lo = library_begin(), hi = library_end();
-  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
-    throw Error("the library holds " + std::to_string(hi - lo) +
-                " phase points, fewer than l = " + std::to_string(l));
-  }
-  result_.resize(static_cast<std::size_t>(l));
-  KnnSet set(result_.data(), l, lo, hi);
+  KnnSet set = query_set(result_, l, lo, hi);
   const double* q = points_[state_index() & mask_].data();
   Index& ix = *index_;
   // Every point whose float64 distance can be among the l smallest (scan_search.hpp), in
@@ -298,12 +299,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest(int l) {
   if (search_ == NeighbourSearch::brute_force) return nearest_brute_force(l);
   if (search_ == NeighbourSearch::scan) return nearest_scan(l);
   const std::uint64_t lo = library_begin(), hi = library_end();
-  if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
-    throw Error("the library holds " + std::to_string(hi - lo) +
-                " phase points, fewer than l = " + std::to_string(l));
-  }
-  result_.resize(static_cast<std::size_t>(l));
-  KnnSet set(result_.data(), l, lo, hi);
+  KnnSet set = query_set(result_, l, lo, hi);
   const double* q = points_[state_index() & mask_].data();
   Index& ix = *index_;
   // The trees with the most live points first, so the bound is tight early and prunes the

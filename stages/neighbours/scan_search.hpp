@@ -15,7 +15,7 @@
 // less than t, the l-th smallest float32 distance. limit() bounds, from G and the query's own
 // magnitude, how far float32 can be from float64: every point whose float64 distance can be
 // among the l smallest has a float32 distance within it. A second pass computes again the few
-// runs with a minimum within it and keeps those points (about l + 2 on real recordings), whose
+// runs with a minimum within it and keeps those points (about l + 1 on real recordings), whose
 // float64 distances from distance2(), the same code and order as every other search, go to the
 // same KnnSet: the result is the full float64 scan's, bit for bit, ties included. A query too
 // large for float32's range falls back to that float64 scan.
