@@ -271,7 +271,7 @@ std::vector<double> read_column(const std::string& path, const std::string& colu
 // search: 0 the KD-tree (0.1.0's search), 3 the scan, 4 auto (the default). The label gives the
 // lane and the tau and m chosen; the outputs of the first 1,000 samples must equal the
 // KD-tree's, or the row fails.
-void BM_RealStep(benchmark::State& st, Recording rec, std::string column) {
+void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& column) {
   const std::vector<double> y = read_column(rec.path, column);
   driftflow::CompensatorOptions o;
   static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
