@@ -60,7 +60,9 @@ else
   # run none of the library's code under the sanitizers (formatting, the house targets, a
   # plugin configured and built out of tree), and the documents' printed outputs, which run the
   # tool over the real recordings again as the other tests do, and took about 165 s of the
-  # release suite's 230 s alone: several times that under AddressSanitizer.
+  # release suite's 230 s alone: several times that under AddressSanitizer. Also the timing
+  # scripts against 0.1.0 and on 30 real lanes, which run the tool over the real recordings
+  # dozens of times (as the pipeline and CLI tests do once): minutes under AddressSanitizer.
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" \
-    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output)' "$@"
+    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|bench: the (real-lanes script|script beside 0.1.0))' "$@"
 fi
