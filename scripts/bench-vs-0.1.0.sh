@@ -18,6 +18,8 @@
 # against its own tool, so that it cannot rot without building 0.1.0).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=scripts/median.sh
+source scripts/median.sh
 # shellcheck source=scripts/tool-at.sh
 source scripts/tool-at.sh
 reps=${1:-3}
@@ -43,8 +45,6 @@ for imu in 1 2; do
   fi
 done
 
-# median SECONDS...: the middle value (the lower middle of an even count)
-median() { printf '%s\n' "$@" | sort -g | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }'; }
 # run TOOL ARGS...: wall seconds of one run, its output in $work/out.csv
 run() {
   local t0 t1

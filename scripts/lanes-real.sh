@@ -11,6 +11,8 @@
 #   bash scripts/lanes-real.sh [RUNS=3] [ADAPTIVE=none]
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=scripts/median.sh
+source scripts/median.sh
 runs=${1:-3}
 adaptive=${2:-none}
 tool=${DRIFTFLOW_TOOL:-build/driftflow}
@@ -51,7 +53,6 @@ pipeline() {
 recs=(rec00 rec01 rec02 rec03 rec04 rec05 rec06 rec07 rec08 rec09)
 pipeline "$work/all.yaml" "${recs[@]}"
 
-median() { printf '%s\n' "$@" | sort -g | awk '{ v[NR] = $1 } END { print v[int((NR + 1) / 2)] }'; }
 # timed YAML THREADS: wall seconds; peak RSS in MB into $work/rss, CPU seconds into $work/cpu
 timed() {
   /usr/bin/time -f '%e %M %U %S' -o "$work/time.txt" "$tool" run "$1" --threads "$2" --quiet \
