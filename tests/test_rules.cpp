@@ -10,6 +10,7 @@
 
 #include <driftflow/adaptive_rule.hpp>
 #include <driftflow/akf_psr.hpp>
+#include <driftflow/compensator.hpp>
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
 #include <driftflow/pipeline.hpp>
@@ -170,6 +171,59 @@ TEST_CASE("rules: a plugin rule's parameter is checked, and refused with another
   CHECK_THROWS_WITH_AS(
       load_pipeline_text(yaml, dir + "/p.yaml", dir, builtin_stages()),
       doctest::Contains("which this pipeline does not load: name it under plugins:"), Error);
+}
+
+// A real walk (shipped) on which the local_linear transition diverges, as it can where the
+// signal leaves the rest its library holds: the run stops at the filter's first output that is
+// not a number or lies beyond any input (1e15 prior half-ranges), and names it; reading only
+// the rows before it, every output is finite.
+TEST_CASE("akf error: a filter that diverges stops at its first runaway output, named") {
+  const std::string dir = test::temp_dir("rules-diverge");
+  const std::string file = test::repo("pipelines/data/ngimu_short_walk_gyro.csv");
+  const std::string args = "filter " + file +
+                           " --columns gz_dps --n-min 2000 --adaptive none --transition "
+                           "local_linear --clip-apply stream --quiet --output " +
+                           dir + "/o.csv";
+  const test::Run r = test::driftflow(args);
+  CHECK(r.status == 2);
+  CAPTURE(r.err);
+  CHECK(r.err.find("lane ngimu_short_walk_gyro.gz_dps: stage akf: the filter's output is ") !=
+        std::string::npos);
+  CHECK(r.err.find(": it diverged (its stored outputs feed its predictions)") != std::string::npos);
+  CHECK(r.err.find("try transition: paper") != std::string::npos);
+  const auto at = r.err.find("(sample ");
+  REQUIRE(at != std::string::npos);
+  const long sample = std::stol(r.err.substr(at + 8));
+  CHECK(sample >= 2000);  // after the prior window
+  CHECK(r.err.find("(sample " + std::to_string(sample) + ", line " + std::to_string(sample + 2) +
+                   ")") != std::string::npos);
+  // The filter is causal: the rows before that sample alone give those outputs, all finite.
+  const test::Run before = test::driftflow(args + " --max-rows " + std::to_string(sample));
+  REQUIRE_MESSAGE(before.status == 0, before.err);
+  const std::vector<double> out = test::read_column(dir + "/o.csv", "gz_dps_comp");
+  CHECK(out.size() == static_cast<std::size_t>(sample));
+  for (double v : out) REQUIRE(std::isfinite(v));
+
+  // The Compensator with the same settings throws at the same sample, and every later push too.
+  CompensatorOptions o;
+  o.n_min = 2000;
+  set_option(o, "adaptive", std::string("none"));
+  set_option(o, "transition", std::string("local_linear"));
+  set_option(o, "clip_apply", std::string("stream"));
+  Compensator c(o);
+  const std::vector<double> x = test::read_column(file, "gz_dps");
+  long thrown = -1;
+  for (std::size_t i = 0; i < x.size() && thrown < 0; ++i) {
+    try {
+      c.push(x[i]);
+    } catch (const Error& e) {
+      thrown = static_cast<long>(i);
+      CHECK(e.sample().value_or(0) == i);
+      CHECK(std::string(e.what()).find("it diverged") != std::string::npos);
+    }
+  }
+  CHECK(thrown == sample);
+  CHECK_THROWS_WITH_AS(c.push(x[0]), doctest::Contains("it diverged"), Error);
 }
 
 // The outputs of `driftflow filter` on the shipped MPU-6050 for each case of a file of sha256

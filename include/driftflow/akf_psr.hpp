@@ -269,7 +269,9 @@ class AkfPsr {
   AkfPsr(AkfPsr&&) noexcept;
   AkfPsr& operator=(AkfPsr&&) noexcept;
 
-  // One normalised measurement z_{k+1} in, the compensated normalised value out.
+  // One normalised measurement z_{k+1} in, the compensated normalised value out. Both throw
+  // driftflow::Error when the output is not a number or lies beyond 1e15 (prior half-ranges
+  // from its middle): the filter diverged.
   double update(double z);
   // A missing measurement: predicts only (X+ = X-, P = P-) and stores the prediction, also as
   // the measurement history, so the lag structure of the phase space stays intact.

@@ -131,7 +131,8 @@ class Compensator {
   // compensated value. A non-finite sample after the prior window returns NaN and advances the
   // filter on its prediction alone (counted in nonfinite()). Throws driftflow::Error, with
   // Error::sample() set, for a non-finite sample inside the prior window, and for a prior the
-  // method cannot use (constant, too short for the phase space). After an error from the fit
+  // method cannot use (constant, too short for the phase space), and for a runaway output (the
+  // filter diverged, AkfPsr::update; Error::sample() is then the lane's sample). After an error
   // every later push() throws the same error: the compensator is failed, not compensating.
   double push(double raw);
 

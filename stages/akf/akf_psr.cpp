@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 #include <type_traits>
@@ -259,15 +260,40 @@ AkfPsr::~AkfPsr() = default;
 AkfPsr::AkfPsr(AkfPsr&&) noexcept = default;
 AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 
+// The filter works in the normalised coordinates of its prior window: its middle 0, its
+// half-range 1. No source lets through a value more than max_excursion (at most 1e12) of those
+// half-ranges from the middle, and a filter's output follows its inputs; one beyond
+// kDivergedAt, a thousand times farther, or not a number, means the filter diverged: its stored
+// outputs feed its next predictions, so an unstable transition grows without bound (to inf and
+// NaN, or to an output that overflows when it is scaled back). Stop at the first such output
+// and say why, rather than hand it on (0.1.0 wrote NaN to the end of the lane; a sink then
+// failed on it, naming itself).
+static constexpr double kDivergedAt = 1e15;
+static double checked_output(double out, const AkfPsrOptions& o) {
+  if (std::fabs(out) <= kDivergedAt) return out;
+  char size[32];
+  std::snprintf(size, sizeof size, "%.3g", std::fabs(out));
+  std::string why = std::isfinite(out) ? std::string("the filter's output is ") + size +
+                                             " half-ranges of the prior window from its middle"
+                                       : std::string("the filter's output is not a finite number");
+  why += ": it diverged (its stored outputs feed its predictions)";
+  if (o.transition == Transition::local_linear) {
+    why +=
+        "; the local_linear transition, a least-squares fit on the neighbours, can be "
+        "unstable on motion the library does not hold: try transition: paper";
+  }
+  throw Error(why);
+}
+
 // Without a filter the rule makes every output (rest_level): its verdicts pass.
 double AkfPsr::update(double z) {
-  if (impl_) return impl_->update(z);
+  if (impl_) return checked_output(impl_->update(z), options_);
   const Verdict v = rule_->measure(z, {});
   if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
   return v.out;
 }
 double AkfPsr::predict_only() {
-  if (impl_) return impl_->predict_only();
+  if (impl_) return checked_output(impl_->predict_only(), options_);
   const Verdict v = rule_->missing();
   if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
   return v.out;

@@ -46,13 +46,18 @@ void AkfStage::fit(LaneModel& model) {
   model.figures["r"] = akf_->r();
 }
 
-void AkfStage::process(std::span<Sample> samples, std::uint64_t) {
-  for (Sample& s : samples) {
-    if (s.flags & Sample::missing) {
-      akf_->predict_only();
-      s.value = std::numeric_limits<double>::quiet_NaN();
-    } else {
-      s.value = akf_->update(s.value);
+void AkfStage::process(std::span<Sample> samples, std::uint64_t first) {
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    Sample& s = samples[i];
+    try {
+      if (s.flags & Sample::missing) {
+        akf_->predict_only();
+        s.value = std::numeric_limits<double>::quiet_NaN();
+      } else {
+        s.value = akf_->update(s.value);
+      }
+    } catch (const Error& e) {
+      throw Error(e.what(), first + i);  // the filter diverged: name the sample
     }
   }
 }

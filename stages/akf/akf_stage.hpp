@@ -14,7 +14,8 @@ struct AkfStageOptions : AkfParams {
 
 // fit: takes the neighbour model built by the neighbours stage and sets up the filter (Q, R,
 // P_0) on the prior window. process: one neighbour search, transition and Kalman update per
-// sample; a missing sample advances on the prediction and stays NaN.
+// sample; a missing sample advances on the prediction and stays NaN. A runaway output (the
+// filter diverged, AkfPsr::update) is an error naming the sample, not a NaN written on.
 class AkfStage final : public LaneStage {
  public:
   explicit AkfStage(const AkfStageOptions& o) : options_(o) {}

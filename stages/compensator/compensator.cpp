@@ -203,7 +203,7 @@ double Compensator::push(double raw) {
   try {
     chain_->push({&s, 1});
   } catch (const Error& e) {
-    if (!was_ready) failure_ = e.what();
+    failure_ = e.what();  // a failed fit, or a diverged filter: nothing later is compensated
     throw;
   }
   if (was_ready && (s.flags & Sample::missing)) ++nonfinite_;
