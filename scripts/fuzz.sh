@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds the fuzz targets with clang as libFuzzer programs (with AddressSanitizer and
-# UndefinedBehaviorSanitizer) and runs each for a bounded time; any crash, sanitizer report or
-# broken invariant fails the run and leaves the input that caused it in build-asan/findings/.
+# UndefinedBehaviorSanitizer) and runs each for a bounded time, one per core at a time; any
+# crash, sanitizer report or broken invariant fails the run and leaves the input that caused it
+# in build-asan/findings/.
 #
 #   bash scripts/fuzz.sh                 # every target, 60 s each
 #   bash scripts/fuzz.sh 300 csv         # one target, 5 minutes
@@ -29,9 +30,10 @@ fi
 export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:halt_on_error=1
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1:suppressions=$here/tests/sanitizers/ubsan.supp
 mkdir -p "$dir/findings"
-status=0
-for t in "${targets[@]}"; do
-  work="$dir/corpus/$t"
+# One target per core at a time: each libFuzzer run is a single process, so on 2 cores two
+# targets fuzz side by side for their full time each and the step takes half as long.
+fuzz_one() {
+  local t=$1 work="$dir/corpus/$1" max_len=4096
   mkdir -p "$work"
   if [ "$t" = csv ] && [ -d ../shared/data ]; then
     # The first 40 lines of each real recording, behind an options byte of 0 (comma, strict off).
@@ -40,19 +42,37 @@ for t in "${targets[@]}"; do
       { printf '\0'; head -n 40 "$f"; } >"$work/shared-$name"
     done
   fi
-  max_len=4096
   if [ "$t" = csv ]; then max_len=16384; fi
-  echo "fuzz: $t for $seconds s"
-  if ! "$dir/tests/fuzz/driftflow_fuzz_$t" "$work" "tests/fuzz/corpus/$t" \
-      -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
-      -artifact_prefix="$dir/findings/$t-" -print_final_stats=1 2>"$dir/fuzz-$t.log"; then
+  "$dir/tests/fuzz/driftflow_fuzz_$t" "$work" "tests/fuzz/corpus/$t" \
+    -max_total_time="$seconds" -max_len="$max_len" -timeout=10 -rss_limit_mb=2048 \
+    -artifact_prefix="$dir/findings/$t-" -print_final_stats=1 2>"$dir/fuzz-$t.log"
+}
+# Prints a finished target's verdict; 1 if it failed.
+verdict() {
+  local t=$1 rc=$2
+  if [ "$rc" -ne 0 ]; then
     echo "fuzz: $t FAILED; the input is in $dir/findings/, the log in $dir/fuzz-$t.log" >&2
     tail -n 40 "$dir/fuzz-$t.log" >&2
-    status=1
-  else
-    grep -E '^stat::number_of_executed_units|^stat::new_units_added' "$dir/fuzz-$t.log" |
-      sed "s/^/fuzz: $t: /"
-    grep -E '^#[0-9]+ +DONE' "$dir/fuzz-$t.log" | sed "s/^/fuzz: $t: /" || true
+    return 1
   fi
+  grep -E '^stat::number_of_executed_units|^stat::new_units_added' "$dir/fuzz-$t.log" |
+    sed "s/^/fuzz: $t: /"
+  grep -E '^#[0-9]+ +DONE' "$dir/fuzz-$t.log" | sed "s/^/fuzz: $t: /" || true
+}
+status=0
+parallel=$(nproc)
+for ((i = 0; i < ${#targets[@]}; i += parallel)); do
+  batch=("${targets[@]:i:parallel}")
+  pids=()
+  for t in "${batch[@]}"; do
+    echo "fuzz: $t for $seconds s"
+    fuzz_one "$t" &
+    pids+=($!)
+  done
+  for k in "${!batch[@]}"; do
+    rc=0
+    wait "${pids[$k]}" || rc=$?
+    verdict "${batch[$k]}" "$rc" || status=1
+  done
 done
 exit $status

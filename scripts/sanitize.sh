@@ -2,7 +2,8 @@
 # Builds driftflow with sanitizers and runs tests under them; any report fails the run.
 #
 #   bash scripts/sanitize.sh address   # clang: AddressSanitizer + UndefinedBehaviorSanitizer,
-#                                      # every test (also the build scripts/fuzz.sh runs)
+#                                      # the suite but for the runs left to the release suite
+#                                      # (below); also the build scripts/fuzz.sh runs
 #   bash scripts/sanitize.sh thread    # g++: ThreadSanitizer, the pipeline, run, file-source and
 #                                      # serial tests and the signal fault test
 #
@@ -56,13 +57,19 @@ export TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions=$here/t
 if [ "$kind" = thread ]; then
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" -R '^(pipeline|run|serial|file|fault: SIGINT)' "$@"
 else
-  # Left to the release suite (scripts/test.sh runs them): the checks of text and builds, which
-  # run none of the library's code under the sanitizers (formatting, the house targets, a
-  # plugin configured and built out of tree), and the documents' printed outputs, which run the
-  # tool over the real recordings again as the other tests do, and took about 165 s of the
-  # release suite's 230 s alone: several times that under AddressSanitizer. Also the timing
-  # scripts against 0.1.0 and on 30 real lanes, which run the tool over the real recordings
-  # dozens of times (as the pipeline and CLI tests do once): minutes under AddressSanitizer.
+  # Left to the release suite (scripts/test.sh runs them), each run there in full:
+  # - the checks of text and builds, which run none of the library's code under the
+  #   sanitizers (formatting, the house targets, a plugin configured and built out of tree);
+  # - the documents' printed outputs (about 115 s of the release suite's 200 s, several times
+  #   that under AddressSanitizer) and every --help example (117 s here): they run the tool
+  #   over the real recordings as the CLI tests do, which run here;
+  # - the benchmarks and timing scripts (bench: ..., 165 s here): the kernels they time run
+  #   here in their own tests (the scan against the brute force, the C-C kernel against the
+  #   golden values) and the scripts run the tool as the CLI tests do;
+  # - the motion harness's long runs: the command's twelve scenarios on the MPU-6050 (140 s
+  #   here) and the ADIS16405 and Memsense recordings' targets and integrated angle (72 s).
+  #   The same harness runs here on the MPU-6050's turns, its integrated angle, the min_rate
+  #   sweep and the markdown report.
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" \
-    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|bench: the (real-lanes script|script beside 0.1.0))' "$@"
+    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|usability: every example of every --help|bench: |cli: motion prints the harness table|motion: the ADIS16405 recording|motion: the integrated angle of the mixed scenario on the ADIS16405)' "$@"
 fi

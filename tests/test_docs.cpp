@@ -148,6 +148,11 @@ const std::map<std::string, std::string>& run_elsewhere() {
       // Builds release 0.1.0 (minutes): the suite compares with the sha256 of its outputs.
       {"bash scripts/same-outputs.sh",
        "ctest: rules: none and sage_husa give 0.1.0's outputs, bit for bit"},
+      {"bash scripts/same-outputs.sh --every",
+       "ctest: rules: none and sage_husa give 0.1.0's outputs, bit for bit"},
+      {"bash scripts/same-outputs.sh --every 287ab42 motion rest_level",
+       "ctest: rules: motion and rest_level give the outputs they had before the rules were "
+       "classes"},
       {"bash scripts/same-outputs.sh dc8e275 motion rest_level",
        "ctest: rules: motion and rest_level give the outputs they had before the rules were "
        "classes"},
