@@ -193,8 +193,8 @@ Compensator::Compensator(Compensator&&) noexcept = default;
 Compensator& Compensator::operator=(Compensator&&) noexcept = default;
 
 double Compensator::push(double raw) {
-  // A compensator whose fit failed stays failed: passing raw values on would look like
-  // compensation.
+  // A compensator whose fit failed, or whose filter diverged, stays failed: passing raw values
+  // on would look like compensation.
   if (failure_) throw Error(*failure_);
   const bool was_ready = chain_->fitted();
   Sample s{raw, raw, 0};

@@ -125,6 +125,18 @@ def test_error_a_nan_in_the_prior_window_is_data_and_sticks():
         c.push(1.0)
 
 
+def test_error_a_diverging_filter_is_data_names_its_sample_and_sticks():
+    # The shipped walk, on which the local_linear transition diverges (tests/test_rules.cpp).
+    walk = read_columns(MPU.parent / "ngimu_short_walk_gyro.csv")["gz_dps"]
+    c = driftflow.Compensator(n_min=2000, adaptive="none", transition="local_linear",
+                              clip_apply="stream")
+    with pytest.raises(driftflow.DataError, match="it diverged") as e:
+        c.push_many(walk)
+    assert e.value.sample is not None and e.value.sample >= 2000
+    with pytest.raises(driftflow.DataError, match="it diverged"):
+        c.push(1.0)
+
+
 def test_error_a_constant_prior_cannot_be_fitted():
     c = driftflow.Compensator(n_min=500)
     with pytest.raises(driftflow.DataError, match="the prior window is constant"):

@@ -148,8 +148,9 @@ A Compensator is used by one thread at a time; separate compensators share nothi
       .def("push", &PyCompensator::push, py::arg("x"),
            "One raw sample in, in the input's units; the raw value during the prior window, "
            "else the compensated one (NaN for a non-finite sample after the prior window). "
-           "Raises driftflow.DataError for a non-finite sample inside the prior window or a "
-           "prior the method cannot use; after that every push raises the same error.")
+           "Raises driftflow.DataError for a non-finite sample inside the prior window, a "
+           "prior the method cannot use, or an output that runs away (the filter diverged); "
+           "after that every push raises the same error.")
       .def("push_many", &PyCompensator::push_many, py::arg("x"),
            "push() for each sample of a 1-D array, in order, without the GIL; returns a new "
            "float64 array of the outputs. A float64 array that is C-contiguous is read in "
