@@ -121,6 +121,28 @@ TEST_CASE("a NaN after the prior window comes out as NaN and is counted") {
   CHECK(std::isfinite(c.push(x[1002])));
 }
 
+TEST_CASE("a measurement no gyro reads (1e20 prior half-ranges) is an error, not a divergence") {
+  // The Compensator takes any finite value; the paper's filter would store an output as far,
+  // so it stops there and names the measurement, not the filter, as the cause.
+  const auto x = synthetic();
+  CompensatorOptions o;
+  o.n_min = 1000;
+  o.tau = 2;
+  o.m = 2;
+  o.adaptive = Adaptive::none;
+  Compensator c(o);
+  for (int i = 0; i < 1000; ++i) c.push(x[i]);
+  CHECK(std::isfinite(c.push(x[1000])));
+  try {
+    c.push(1e20);
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("the measurement is ") != std::string::npos);
+    CHECK(std::string(e.what()).find("no reading of a gyro") != std::string::npos);
+    CHECK(e.sample().value_or(0) == 1001);
+  }
+}
+
 TEST_CASE("a constant prior is an error") {
   CompensatorOptions o;
   o.n_min = 500;

@@ -270,8 +270,8 @@ class AkfPsr {
   AkfPsr& operator=(AkfPsr&&) noexcept;
 
   // One normalised measurement z_{k+1} in, the compensated normalised value out. Both throw
-  // driftflow::Error when the output is not a number or lies beyond 1e15 (prior half-ranges
-  // from its middle): the filter diverged.
+  // driftflow::Error when the filter's own output is not a number or lies beyond 1e15 (prior
+  // half-ranges from its middle): it diverged, or the measurement was as far.
   double update(double z);
   // A missing measurement: predicts only (X+ = X-, P = P-) and stores the prediction, also as
   // the measurement history, so the lag structure of the phase space stays intact.

@@ -29,6 +29,45 @@ struct AkfPsr::Impl {
 
 namespace {
 
+// The value the filter stores, its output, checked. The filter works in the normalised
+// coordinates of its prior window: its middle 0, its half-range 1. No source lets through a
+// value more than max_excursion (at most 1e12) of those half-ranges from the middle, and the
+// filter's estimate follows its inputs; one beyond kDivergedAt, a thousand times farther, or
+// not a number, means the filter diverged: its stored outputs feed its next predictions, so an
+// unstable transition grows without bound (to inf and NaN, or to an output that overflows when
+// it is scaled back). Stop at the first such output and say why, rather than hand it on (0.1.0
+// wrote NaN to the end of the lane; a sink then failed on it, naming itself). A rule's own
+// output (a measurement let through as motion) is not the filter's and is not checked here.
+constexpr double kDivergedAt = 1e15;
+[[noreturn, gnu::cold]] void diverged(double out, double z, const AkfPsrOptions& o) {
+  const auto half_ranges = [](double v) {
+    char text[32];
+    std::snprintf(text, sizeof text, "%.3g", std::fabs(v));
+    return std::string(text) + " half-ranges of the prior window from its middle";
+  };
+  if (std::isfinite(z) && std::fabs(z) > kDivergedAt) {
+    // Not the filter's doing: the measurement itself was that far (the Compensator takes any
+    // finite value; the sources hold such a value as a bad row, max_excursion).
+    throw Error("the measurement is " + half_ranges(z) +
+                ", no reading of a gyro, and so is the filter's output: hold such values out "
+                "(the file and serial sources count them as bad rows, max_excursion)");
+  }
+  std::string why = std::isfinite(out) ? "the filter's output is " + half_ranges(out)
+                                       : std::string("the filter's output is not a finite number");
+  why += ": it diverged (its stored outputs feed its predictions)";
+  if (o.transition == Transition::local_linear) {
+    why +=
+        "; the local_linear transition, a least-squares fit on the neighbours, can be "
+        "unstable on motion the library does not hold: try transition: paper";
+  }
+  throw Error(why);
+}
+// `z`: the measurement of this step, NaN for a missing one.
+double checked_output(double out, double z, const AkfPsrOptions& o) {
+  if (!(std::fabs(out) <= kDivergedAt)) diverged(out, z, o);
+  return out;
+}
+
 template <int M>
 class Filter final : public AkfPsr::Impl {
  public:
@@ -74,7 +113,7 @@ class Filter final : public AkfPsr::Impl {
       return v.out;
     }
     P_ = A * P_ * A.transpose() + Q_;
-    const double out = x_pred(M - 1);
+    const double out = checked_output(x_pred(M - 1), std::numeric_limits<double>::quiet_NaN(), o_);
     push_z(out);
     model_.push(out);
     return rule_.output(out, false);
@@ -101,7 +140,7 @@ class Filter final : public AkfPsr::Impl {
     const Vec x_post = x_pred + K * nu;       // eq. 25
     P_ = (Mat::Identity() - K) * P_pred;      // eq. 27
     P_ = 0.5 * (P_ + P_.transpose()).eval();  // keep it symmetric against drift
-    const double out = x_post(M - 1);
+    const double out = checked_output(x_post(M - 1), z_[(z_count_ - 1) % z_.size()], o_);
     model_.push(out);  // the compensated value is the next a-priori value
     return rule_.output(out, true);
   }
@@ -260,40 +299,15 @@ AkfPsr::~AkfPsr() = default;
 AkfPsr::AkfPsr(AkfPsr&&) noexcept = default;
 AkfPsr& AkfPsr::operator=(AkfPsr&&) noexcept = default;
 
-// The filter works in the normalised coordinates of its prior window: its middle 0, its
-// half-range 1. No source lets through a value more than max_excursion (at most 1e12) of those
-// half-ranges from the middle, and a filter's output follows its inputs; one beyond
-// kDivergedAt, a thousand times farther, or not a number, means the filter diverged: its stored
-// outputs feed its next predictions, so an unstable transition grows without bound (to inf and
-// NaN, or to an output that overflows when it is scaled back). Stop at the first such output
-// and say why, rather than hand it on (0.1.0 wrote NaN to the end of the lane; a sink then
-// failed on it, naming itself).
-static constexpr double kDivergedAt = 1e15;
-static double checked_output(double out, const AkfPsrOptions& o) {
-  if (std::fabs(out) <= kDivergedAt) return out;
-  char size[32];
-  std::snprintf(size, sizeof size, "%.3g", std::fabs(out));
-  std::string why = std::isfinite(out) ? std::string("the filter's output is ") + size +
-                                             " half-ranges of the prior window from its middle"
-                                       : std::string("the filter's output is not a finite number");
-  why += ": it diverged (its stored outputs feed its predictions)";
-  if (o.transition == Transition::local_linear) {
-    why +=
-        "; the local_linear transition, a least-squares fit on the neighbours, can be "
-        "unstable on motion the library does not hold: try transition: paper";
-  }
-  throw Error(why);
-}
-
 // Without a filter the rule makes every output (rest_level): its verdicts pass.
 double AkfPsr::update(double z) {
-  if (impl_) return checked_output(impl_->update(z), options_);
+  if (impl_) return impl_->update(z);
   const Verdict v = rule_->measure(z, {});
   if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
   return v.out;
 }
 double AkfPsr::predict_only() {
-  if (impl_) return checked_output(impl_->predict_only(), options_);
+  if (impl_) return impl_->predict_only();
   const Verdict v = rule_->missing();
   if (!v.pass) throw Error("adaptive rule " + rule_type_->name + " made no output");
   return v.out;
