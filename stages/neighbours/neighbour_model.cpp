@@ -103,9 +103,8 @@ struct NeighbourModel<M>::Index {
   std::deque<std::unique_ptr<Node>> blocks;  // oldest first; contiguous, adjacent index ranges
   std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
   std::vector<std::pair<std::uint64_t, const Node*>> order;  // nearest(): (live points, block)
-  detail::ScanIndex scan;                 // search = scan: the float32 copy and its buffers
-  std::vector<std::uint32_t> candidates;  // search = scan: the points the float32 pass kept
-  std::uint64_t tail_begin = 0;           // first library point not yet in a block
+  detail::ScanIndex scan;        // search = scan: the float32 copy and its buffers
+  std::uint64_t tail_begin = 0;  // first library point not yet in a block
   int tail = NeighbourModel<M>::kDefaultTail;
   std::size_t max_block = 0;  // merges stop at this size
 
@@ -278,10 +277,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
   Index& ix = *index_;
   // Every point whose float64 distance can be among the l smallest (scan_search.hpp), in
   // index order, gets its float64 distance and goes to the set, which decides exactly.
-  auto& cand = ix.candidates;
-  cand.clear();
-  // Room for every point: a query with more candidates than any before allocates nothing.
-  if (cand.capacity() < hi - lo) cand.reserve(static_cast<std::size_t>(hi - lo));
+  std::span<const std::uint32_t> cand;
   if (!ix.scan.candidates(q, lo, static_cast<std::size_t>(hi - lo), l, cand)) {
     scan<M>(points_, mask_, q, lo, hi, set);  // a query beyond float32's range: float64 only
     return {result_.data(), static_cast<std::size_t>(set.size())};

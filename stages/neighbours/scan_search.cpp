@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -46,11 +47,12 @@ void lane_minima_plain(const float* v, int tau, std::size_t from, std::size_t n,
 }
 
 template <int M>
-void run_candidates_plain(const float* v, int tau, std::size_t from, std::size_t to, const float* q,
-                          float limit, std::vector<std::uint32_t>& out) {
+std::uint32_t* run_candidates_plain(const float* v, int tau, std::size_t from, std::size_t to,
+                                    const float* q, float limit, std::uint32_t* out) {
   for (std::size_t j = from; j < to; ++j) {
-    if (distance_plain<M>(v, tau, j, q) <= limit) out.push_back(static_cast<std::uint32_t>(j));
+    if (distance_plain<M>(v, tau, j, q) <= limit) *out++ = static_cast<std::uint32_t>(j);
   }
+  return out;
 }
 
 #ifdef DRIFTFLOW_SCAN_X86
@@ -109,25 +111,50 @@ __attribute__((target("avx2,fma"))) void lane_minima_avx2(const float* v, int ta
     runs[r] = horizontal_min(_mm256_loadu_ps(lanes + 8 * r));
 }
 
-// The second pass over one whole run: the indices whose distance is within the limit.
+// The second pass over the whole runs whose bit is set in `selected` (run r: bit r % 64 of word
+// r / 64): the indices whose distance is within the limit, in increasing order, written from
+// `out` on; returns the end. The runs are picked from the bits, not by a branch per run (which
+// runs hold a candidate is random, and a mispredicted branch per run cost more than the runs'
+// arithmetic), and the indices are written unchecked: `out` has room for every point.
 template <int M>
-__attribute__((target("avx2,fma"))) void run_candidates_avx2(const float* v, int tau,
-                                                             std::size_t from, const float* q,
-                                                             float limit,
-                                                             std::vector<std::uint32_t>& out) {
+__attribute__((target("avx2,fma"))) std::uint32_t* second_pass_avx2(const float* v, int tau,
+                                                                    const std::uint64_t* selected,
+                                                                    std::size_t words,
+                                                                    const float* q, float limit,
+                                                                    std::uint32_t* out) {
   __m256 qv[M];
   for (int d = 0; d < M; ++d) qv[d] = _mm256_set1_ps(q[d]);
   const __m256 lv = _mm256_set1_ps(limit);
-  std::uint64_t bits = 0;
-  for (std::size_t r = 0; r < kRun; r += 8) {
-    const __m256 le = _mm256_cmp_ps(block_avx2<M>(v, tau, from + r, qv), lv, _CMP_LE_OQ);
-    bits |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm256_movemask_ps(le))) << r;
+  for (std::size_t w = 0; w < words; ++w) {
+    for (std::uint64_t runs = selected[w]; runs != 0; runs &= runs - 1) {
+      const std::size_t from = (64 * w + static_cast<std::size_t>(std::countr_zero(runs))) * kRun;
+      std::uint64_t bits = 0;
+      for (std::size_t r = 0; r < kRun; r += 8) {
+        const __m256 le = _mm256_cmp_ps(block_avx2<M>(v, tau, from + r, qv), lv, _CMP_LE_OQ);
+        bits |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm256_movemask_ps(le))) << r;
+      }
+      for (; bits != 0; bits &= bits - 1)
+        *out++ =
+            static_cast<std::uint32_t>(from + static_cast<std::size_t>(std::countr_zero(bits)));
+    }
   }
-  while (bits != 0) {
-    out.push_back(
-        static_cast<std::uint32_t>(from + static_cast<std::size_t>(std::countr_zero(bits))));
-    bits &= bits - 1;
+  return out;
+}
+
+// selected[w], bit i: whether runs[64 w + i] <= limit, for the first `count` runs (a NaN minimum
+// is not selected: no point of its run has a distance within the limit).
+__attribute__((target("avx2"))) void select_runs_avx2(const float* runs, std::size_t count,
+                                                      float limit, std::uint64_t* selected) {
+  const __m256 lv = _mm256_set1_ps(limit);
+  const std::size_t whole = count / 8 * 8;
+  std::fill_n(selected, (count + 63) / 64, std::uint64_t{0});
+  for (std::size_t r = 0; r < whole; r += 8) {
+    const __m256 le = _mm256_cmp_ps(_mm256_loadu_ps(runs + r), lv, _CMP_LE_OQ);
+    selected[r / 64] |= static_cast<std::uint64_t>(static_cast<unsigned>(_mm256_movemask_ps(le)))
+                        << (r % 64);
   }
+  for (std::size_t r = whole; r < count; ++r)
+    selected[r / 64] |= static_cast<std::uint64_t>(runs[r] <= limit) << (r % 64);
 }
 
 // The l-th smallest of x[0, n) (n a multiple of 8; bit patterns of non-negative floats or
@@ -182,14 +209,27 @@ void minima(const float* v, int tau, std::size_t n, const float* q, float* lanes
     runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
 }
 
+// The second pass: every point of the runs whose minimum is within the limit, in increasing
+// order, from `out` on; returns the end. `selected` has room for a bit per run.
 template <int M>
-void run_candidates(const float* v, int tau, std::size_t from, std::size_t to, const float* q,
-                    float limit, std::vector<std::uint32_t>& out) {
+std::uint32_t* second_pass(const float* v, int tau, std::size_t n, const float* runs,
+                           const float* q, float limit, std::uint64_t* selected,
+                           std::uint32_t* out) {
+  const std::size_t count = (n + kRun - 1) / kRun, whole = n / kRun;
 #ifdef DRIFTFLOW_SCAN_X86
-  if (to - from == kRun && has_avx2_fma())
-    return run_candidates_avx2<M>(v, tau, from, q, limit, out);
+  if (has_avx2_fma()) {
+    select_runs_avx2(runs, whole, limit, selected);
+    out = second_pass_avx2<M>(v, tau, selected, (whole + 63) / 64, q, limit, out);
+    if (whole < count && runs[whole] <= limit)  // the last, partial run
+      out = run_candidates_plain<M>(v, tau, whole * kRun, n, q, limit, out);
+    return out;
+  }
 #endif
-  run_candidates_plain<M>(v, tau, from, to, q, limit, out);
+  for (std::size_t r = 0; r < count; ++r) {
+    if (runs[r] <= limit)
+      out = run_candidates_plain<M>(v, tau, r * kRun, std::min(n, r * kRun + kRun), q, limit, out);
+  }
+  return out;
 }
 
 // The smallest and largest bit patterns of x[0, n).
@@ -310,13 +350,14 @@ double ScanIndex::limit(double g, double qq, int m) {
 }
 
 template <int M>
-void ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l,
-                        std::vector<std::uint32_t>& out) {
+std::size_t ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size_t n,
+                               int l) {
   const float* v = values_.data() + (lo - base_);
   const std::size_t runs = (n + kRun - 1) / kRun;
   // Room for 8 more: kth_smallest pads to whole vectors in place.
   if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
   if (runs_.size() < runs + 8) runs_.resize(runs + 8);
+  if (out_.size() < n) out_.resize(n);
   minima<M>(v, tau_, n, q32, lanes_.data(), runs_.data());
   // G, a value no less than t (the l-th smallest float32 distance): the l-th smallest of
   // minima of disjoint sets of points (l points lie no farther). The runs' minima when there
@@ -331,22 +372,22 @@ void ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size
   // A bound beyond the covered range (fewer than l finite distances, or huge ones): every
   // point is a candidate, NaN ones included: their float64 distances decide.
   if (!(static_cast<double>(g) <= kMaxQuery)) {
-    for (std::size_t j = 0; j < n; ++j) out.push_back(static_cast<std::uint32_t>(j));
-    return;
+    std::iota(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(n), std::uint32_t{0});
+    return n;
   }
   // A float32 distance f is within the float64 bound exactly when f <= the bound rounded up to
   // float32 (f is a float itself).
   const double bound = limit(static_cast<double>(g), qq, M);
   float lim = static_cast<float>(bound);
   if (static_cast<double>(lim) < bound) lim = std::nextafter(lim, kInf);
-  for (std::size_t r = 0; r < runs; ++r) {
-    if (runs_[r] <= lim)
-      run_candidates<M>(v, tau_, r * kRun, std::min(n, r * kRun + kRun), q32, lim, out);
-  }
+  if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
+  return static_cast<std::size_t>(
+      second_pass<M>(v, tau_, n, runs_.data(), q32, lim, selected_.data(), out_.data()) -
+      out_.data());
 }
 
 bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int l,
-                           std::vector<std::uint32_t>& out) {
+                           std::span<const std::uint32_t>& out) {
   float q32[5] = {};
   double qq = 0;  // exact: a product of floats fits a double, and the few sums round far below
   for (int d = 0; d < m_; ++d) {
@@ -354,20 +395,22 @@ bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int
     qq += static_cast<double>(q32[d]) * static_cast<double>(q32[d]);
   }
   if (!(qq <= kMaxQuery)) return false;  // also NaN
+  std::size_t count = 0;
   switch (m_) {
     case 2:
-      collect<2>(q32, qq, lo, n, l, out);
+      count = collect<2>(q32, qq, lo, n, l);
       break;
     case 3:
-      collect<3>(q32, qq, lo, n, l, out);
+      count = collect<3>(q32, qq, lo, n, l);
       break;
     case 4:
-      collect<4>(q32, qq, lo, n, l, out);
+      count = collect<4>(q32, qq, lo, n, l);
       break;
     default:
-      collect<5>(q32, qq, lo, n, l, out);
+      count = collect<5>(q32, qq, lo, n, l);
       break;
   }
+  out = {out_.data(), count};
   return true;
 }
 

@@ -25,6 +25,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace driftflow::detail {
@@ -43,12 +44,13 @@ class ScanIndex {
   // Appends the value with the next sample index (the model's push order).
   void push(double y);
 
-  // Appends to `out`, in increasing order, every j < n for which the phase point P_{lo+j} may
-  // be among the l nearest of the query q (its m coordinates, a stored phase point), and no
-  // point that is not within limit() of it in float32. Returns false, appending nothing, when
-  // q is beyond the range the bound covers: the caller then scans in float64.
+  // Sets `out` to, in increasing order, every j < n for which the phase point P_{lo+j} may be
+  // among the l nearest of the query q (its m coordinates, a stored phase point), and no point
+  // that is not within limit() of it in float32; `out` is this index's buffer, valid until the
+  // next call. Returns false, leaving `out` as it was, when q is beyond the range the bound
+  // covers: the caller then scans in float64.
   bool candidates(const double* q, std::uint64_t lo, std::size_t n, int l,
-                  std::vector<std::uint32_t>& out);
+                  std::span<const std::uint32_t>& out);
 
   // The float32 distance below which every point lies whose float64 distance is no greater
   // than that of some point with float32 distance g, for a query whose float32 coordinates
@@ -61,15 +63,17 @@ class ScanIndex {
   // A value no less than the l-th smallest of x[0, count) (non-negative or +inf); pads x to
   // a whole number of vectors of 8, so x must have room for 7 more.
   static float kth_smallest(float* x, std::size_t count, int l);
+  // The candidates into out_; returns their count.
   template <int M>
-  void collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l,
-               std::vector<std::uint32_t>& out);
+  std::size_t collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l);
   int m_ = 2, tau_ = 1, span_ = 1;
   std::vector<float> values_;  // values [base_, end_), contiguous
   std::uint64_t base_ = 0, end_ = 0;
   std::size_t keep_ = 0;
-  std::vector<float> lanes_;  // a query's lane minima, 8 per run
-  std::vector<float> runs_;   // a query's minimum per run
+  std::vector<float> lanes_;             // a query's lane minima, 8 per run
+  std::vector<float> runs_;              // a query's minimum per run
+  std::vector<std::uint64_t> selected_;  // a query's runs to pass again, a bit each
+  std::vector<std::uint32_t> out_;       // a query's candidates, room for every point
 };
 
 }  // namespace driftflow::detail
