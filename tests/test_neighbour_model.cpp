@@ -119,6 +119,37 @@ TEST_CASE("the scan's float32 pass keeps every neighbour of values far from zero
   check_one<3>(NeighbourSearch::scan, 1, 300, 0, 8, false, 43, 1200, 8, 0, 1e-36);
 }
 
+TEST_CASE("the scan ranks tied candidates older first, a few of them or more than it ranks") {
+  // The scan ranks up to 64 candidates itself and hands more to a KnnSet; both must order
+  // equal distances by age, as the definitions do.
+  const auto check = [](auto model, int tau, int n_max, int l, auto value) {
+    constexpr int M = decltype(model)::kDimension;
+    std::deque<std::pair<std::uint64_t, double>> store;
+    for (int k = 0; k < 1200; ++k) {
+      model.push(value(k));
+      store.emplace_back(k, value(k));
+      if (store.size() > static_cast<std::size_t>(n_max)) store.pop_front();
+      if (k < n_max) continue;
+      const auto want = reference<M>(store, tau, 0, l);
+      const auto got = model.nearest(l);
+      REQUIRE(got.size() == want.size());
+      for (std::size_t i = 0; i < want.size(); ++i) {
+        REQUIRE(got[i].index == want[i].index);
+        REQUIRE(got[i].dist2 == want[i].dist2);
+      }
+    }
+  };
+  // Period 37: the query's phase point recurs exactly every 37 samples, so a few candidates
+  // (the 8 recurrences in a store of 300) tie at distance 0 among l = 12.
+  test::Noise noise(45);
+  std::vector<double> period(37);
+  for (double& v : period) v = noise.normal();
+  check(NeighbourModel<5>(2, 300, 0, NeighbourSearch::scan), 2, 300, 12,
+        [&](int k) { return period[static_cast<std::size_t>(k % 37)]; });
+  // A constant: every one of some 290 candidates ties at 0, beyond what the scan ranks.
+  check(NeighbourModel<2>(1, 300, 0, NeighbourSearch::scan), 1, 300, 6, [](int) { return 0.5; });
+}
+
 TEST_CASE("the scan gives the float64 scan's neighbours when the store holds NaN, inf or 1e200") {
   // Such values reach the store only from a filter gone wrong, but the search must not change
   // its answer on them: the scan either passes over them as the float64 scan does, or falls

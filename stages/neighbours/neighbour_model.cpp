@@ -33,6 +33,10 @@ void scan(const std::vector<std::array<double, M>>& points, std::uint64_t mask, 
 
 // The result set of a query for the l nearest of the library points [lo, hi), in `result`
 // (sized for them); throws when the library holds fewer than l.
+// The most candidates the scan's ranking takes (about l + 1 come on real recordings); more,
+// from a wide tie or a small library, go through a KnnSet.
+constexpr std::size_t kRanked = 64;
+
 KnnSet query_set(std::vector<Neighbour>& result, int l, std::uint64_t lo, std::uint64_t hi) {
   if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
     throw Error("the library holds " + std::to_string(hi - lo) +
@@ -282,12 +286,38 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
     scan<M>(points_, mask_, q, lo, hi, set);  // a query beyond float32's range: float64 only
     return {result_.data(), static_cast<std::size_t>(set.size())};
   }
-  for (std::uint32_t j : cand) {
-    const std::uint64_t i = lo + j;
-    const double d2 = distance2<M>(q, points_[i & mask_].data());
-    if (d2 <= set.bound()) set.offer(d2, i);
+  if (cand.size() > kRanked) {
+    for (std::uint32_t j : cand) {
+      const std::uint64_t i = lo + j;
+      const double d2 = distance2<M>(q, points_[i & mask_].data());
+      if (d2 <= set.bound()) set.offer(d2, i);
+    }
+    return {result_.data(), static_cast<std::size_t>(set.size())};
   }
-  return {result_.data(), static_cast<std::size_t>(set.size())};
+  // The l smallest by (distance, index), in that order, as the set would keep them, but without
+  // its insertion sort, whose branches the data decide (about half of this function's time at
+  // m = 5): each candidate's rank among all of them is counted, with no branch, and the first l
+  // go to their places. The candidates come in increasing index, so of two at equal distances
+  // the earlier ranks first, as in the set; a NaN distance, which the set never takes, neither
+  // counts nor is placed.
+  double d[kRanked];
+  const std::size_t c = cand.size();
+  for (std::size_t k = 0; k < c; ++k)
+    d[k] = distance2<M>(q, points_[(lo + cand[k]) & mask_].data());
+  const auto want = static_cast<std::size_t>(l);
+  Neighbour placed[kRanked + 1];
+  std::size_t numbers = 0;
+  for (std::size_t k = 0; k < c; ++k) {
+    std::size_t rank = 0;
+    for (std::size_t j = 0; j < k; ++j) rank += d[j] <= d[k];
+    for (std::size_t j = k + 1; j < c; ++j) rank += d[j] < d[k];
+    const bool number = !std::isnan(d[k]);
+    numbers += number;
+    placed[number ? std::min(rank, want) : kRanked] = {lo + cand[k], d[k]};
+  }
+  const std::size_t count = std::min(numbers, want);
+  std::copy_n(placed, count, result_.begin());
+  return {result_.data(), count};
 }
 
 template <int M>
