@@ -31,12 +31,12 @@ void scan(const std::vector<std::array<double, M>>& points, std::uint64_t mask, 
   }
 }
 
-// The result set of a query for the l nearest of the library points [lo, hi), in `result`
-// (sized for them); throws when the library holds fewer than l.
 // The most candidates the scan's ranking takes (about l + 1 come on real recordings); more,
 // from a wide tie or a small library, go through a KnnSet.
 constexpr std::size_t kRanked = 64;
 
+// The result set of a query for the l nearest of the library points [lo, hi), in `result`
+// (sized for them); throws when the library holds fewer than l.
 KnnSet query_set(std::vector<Neighbour>& result, int l, std::uint64_t lo, std::uint64_t hi) {
   if (l < 1 || hi - lo < static_cast<std::uint64_t>(l)) {
     throw Error("the library holds " + std::to_string(hi - lo) +
@@ -280,7 +280,7 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
   const double* q = points_[state_index() & mask_].data();
   Index& ix = *index_;
   // Every point whose float64 distance can be among the l smallest (scan_search.hpp), in
-  // index order, gets its float64 distance and goes to the set, which decides exactly.
+  // index order, gets its float64 distance; the ranking below (or the set) decides exactly.
   std::span<const std::uint32_t> cand;
   if (!ix.scan.candidates(q, lo, static_cast<std::size_t>(hi - lo), l, cand)) {
     scan<M>(points_, mask_, q, lo, hi, set);  // a query beyond float32's range: float64 only

@@ -16,8 +16,9 @@
 // magnitude, how far float32 can be from float64: every point whose float64 distance can be
 // among the l smallest has a float32 distance within it. A second pass computes again the few
 // runs with a minimum within it and keeps those points (about l + 1 on real recordings), whose
-// float64 distances from distance2(), the same code and order as every other search, go to the
-// same KnnSet: the result is the full float64 scan's, bit for bit, ties included. A query too
+// float64 distances from distance2(), the same code and order as every other search, are ranked
+// by (distance, index) as every search's KnnSet orders them (NeighbourModel::nearest_scan): the
+// result is the full float64 scan's, bit for bit, ties included. A query too
 // large for float32's range falls back to that float64 scan.
 //
 // Threading: none; a NeighbourModel owns one ScanIndex and uses it from one thread at a time.
