@@ -3,8 +3,9 @@
 //
 // Every loop is unrolled (M, N <= 5): the indices are then constants and L, inv, y and the sums
 // live in registers. Rolled, the triangular loops went through the stack, and each value a later
-// step needed came back by a store and a load on the critical path of the Cholesky chain: 220 ns
-// for m = 5 against 80 ns unrolled (the same operations in the same order, so the same bits).
+// step needed came back by a store and a load on the critical path of the Cholesky chain; the
+// step at m = 5 took 14 % less unrolled (BM_RealStep, docs/PERFORMANCE.md). The operations and
+// their order are the same, so the results are the same bits.
 //
 // Why not Eigen's LLT::solve: for a matrix right-hand side it goes through the general blocked
 // triangular solver (triangular_solve_matrix with packing): for m = 2 about 7% of the
