@@ -57,7 +57,7 @@ void AkfStage::process(std::span<Sample> samples, std::uint64_t first) {
         s.value = akf_->update(s.value);
       }
     } catch (const Error& e) {
-      throw Error(e.what(), first + i);  // a runaway output (it diverged): name the sample
+      throw Error(e.what(), first + i);  // a runaway output or measurement: name the sample
     }
   }
 }
