@@ -11,6 +11,7 @@ target_sources(driftflow PRIVATE
   cc_estimate/cc_estimate.cpp
   neighbours/neighbour_model.cpp
   neighbours/scan_search.cpp
+  neighbours/scan_kernels.cpp
   akf/akf_psr.cpp
   akf/rest_level.cpp
   akf/rules.cpp
@@ -45,7 +46,8 @@ endif()
 # (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are
 # those of the folder whose target compiles it.)
 set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
-                            neighbours/scan_search.cpp TARGET_DIRECTORY driftflow
+                            neighbours/scan_search.cpp neighbours/scan_kernels.cpp
+                            TARGET_DIRECTORY driftflow
                             PROPERTIES COMPILE_OPTIONS -O3)
 # The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not
 # instrumented for libFuzzer's coverage: no fuzz target reaches them, and the counters on their

@@ -80,6 +80,16 @@ add_test(NAME "house: the size and parameter targets of docs/DESIGN.md hold"
 # prints "SKIPPED:" and ctest reports it as skipped, not passed.
 doctest_discover_tests(driftflow_tests
   PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+# The scan's narrower kernels, which a CPU with wider ones never runs by itself: the scan's
+# tests and the golden paper-mode outputs again, under each cap of DRIFTFLOW_SIMD (a test case
+# that does not run fails the check below, so a renamed case cannot leave the filter empty).
+foreach(simd IN ITEMS avx2 none)
+  add_test(NAME "the scan's tests again with DRIFTFLOW_SIMD=${simd}"
+           COMMAND driftflow_tests "--test-case=*scan*,golden: AkfPsr in paper mode*")
+  set_tests_properties("the scan's tests again with DRIFTFLOW_SIMD=${simd}" PROPERTIES
+                       ENVIRONMENT "DRIFTFLOW_SIMD=${simd}"
+                       FAIL_REGULAR_EXPRESSION "test cases: +[0-7] [|]")
+endforeach()
 # CTest splits a discovered name at ';', and the two halves then select no test case at all
 # (and pass, having run nothing): no test case may have one in its name.
 add_test(NAME "every test case name can be run by ctest (no ';' in it)"

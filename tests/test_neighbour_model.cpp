@@ -2,9 +2,12 @@
 // library point returns, ties and evictions included.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
+#include <iterator>
 #include <limits>
+#include <string_view>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -183,15 +186,33 @@ TEST_CASE("search auto is the scan for small stores and many dimensions, the KD-
   // choose_search's rule, as documented; explicit choices are kept.
   CHECK(choose_search(NeighbourSearch::kdtree, 5, 5000) == NeighbourSearch::kdtree);
   CHECK(choose_search(NeighbourSearch::brute_force, 2, 500) == NeighbourSearch::brute_force);
-  const NeighbourSearch small5 = choose_search(NeighbourSearch::automatic, 5, 5000);
-  const NeighbourSearch large2 = choose_search(NeighbourSearch::automatic, 2, 50000);
-  CHECK(large2 == NeighbourSearch::kdtree);
-  // Without AVX2 and FMA the scan is not vectorised and auto always takes the KD-tree.
-  CHECK((small5 == NeighbourSearch::scan || small5 == NeighbourSearch::kdtree));
+  // Without a vector kernel (no AVX2 and FMA, or DRIFTFLOW_SIMD=none) auto is always the KD-tree.
+  const NeighbourSearch small5 =
+      scan_kernel() == "none" ? NeighbourSearch::kdtree : NeighbourSearch::scan;
+  CHECK(choose_search(NeighbourSearch::automatic, 5, 5000) == small5);
+  CHECK(choose_search(NeighbourSearch::automatic, 2, 50000) == NeighbourSearch::kdtree);
   CHECK(choose_search(NeighbourSearch::automatic, 3, 15000) == small5);
   CHECK(choose_search(NeighbourSearch::automatic, 3, 15001) == NeighbourSearch::kdtree);
   NeighbourModel<5> model(2, 5000);
   CHECK(model.search() == small5);
+}
+
+TEST_CASE("the scan's kernel is the widest this CPU runs, at most the one DRIFTFLOW_SIMD names") {
+  // The CPU's widest, asked here on its own (GCC's checks, as the library's).
+  int widest = 0;  // none
+#if defined(__x86_64__) || defined(__i386__)
+  if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
+    widest = __builtin_cpu_supports("avx512f") ? 2 : 1;
+  }
+#endif
+  const char* names[] = {"none", "avx2", "avx512"};
+  int want = widest;
+  if (const char* cap = std::getenv("DRIFTFLOW_SIMD"); cap != nullptr && *cap != '\0') {
+    const auto* at = std::find(std::begin(names), std::end(names), std::string_view(cap));
+    REQUIRE_MESSAGE(at != std::end(names), "this test runs with a valid DRIFTFLOW_SIMD only");
+    want = std::min(want, static_cast<int>(at - std::begin(names)));
+  }
+  CHECK(scan_kernel() == names[want]);
 }
 
 TEST_CASE("the Theiler window excludes the points closest in time") {

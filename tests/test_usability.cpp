@@ -281,3 +281,15 @@ TEST_CASE("usability: plots label their axes with the unit and draw the envelope
   // The dashed baseline is drawn after the compensated curve, so it is not hidden under it.
   CHECK(svg.find(">compensated</text>") < svg.find(">AR(1) KF</text>"));
 }
+
+TEST_CASE("usability: an unknown DRIFTFLOW_SIMD is an error before any input is read") {
+  const std::string dir = test::temp_dir("simd-unknown");
+  const test::Run r = test::driftflow("filter '" + test::repo("tests/data/synthetic_ar1.csv") +
+                                          "' --columns x --output '" + dir + "/o.csv'",
+                                      "DRIFTFLOW_SIMD=avx9");
+  CHECK(r.status == 2);
+  CHECK(r.err ==
+        "driftflow: error: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none (the widest "
+        "vector kernels the scan may use; unset, the widest this CPU has)\n");
+  CHECK_FALSE(std::filesystem::exists(dir + "/o.csv"));
+}

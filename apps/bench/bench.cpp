@@ -593,6 +593,8 @@ int main(int argc, char** argv) {
     ++n;
   }
   benchmark::Initialize(&n, args.data());
+  // Which of the scan's kernels ran (DRIFTFLOW_SIMD caps it): in the header of every report.
+  benchmark::AddCustomContext("scan_kernel", std::string(driftflow::scan_kernel()));
   check_naive_equals_fast();
   register_all();
   benchmark::RunSpecifiedBenchmarks();

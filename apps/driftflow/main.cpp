@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include <driftflow/error.hpp>
+#include <driftflow/neighbour_model.hpp>
 #include <driftflow/version.hpp>
 
 #include "commands.hpp"
@@ -57,6 +58,8 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
+    // A bad DRIFTFLOW_SIMD is said before any input is read, not by the first lane to search.
+    driftflow::scan_kernel();
     if (est->parsed()) return estimate.run();
     if (rn->parsed()) return run.run();
     if (stg->parsed()) return stages.run();

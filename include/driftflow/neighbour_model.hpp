@@ -60,6 +60,14 @@ enum class NeighbourSearch { kdtree, nanoflann, brute_force, scan, automatic };
 // without AVX2 and FMA, where the scan is not vectorised. Any other search is returned as it is.
 NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max);
 
+// The vector kernel every scan of this process runs: "avx512" (16 points per instruction),
+// "avx2" (AVX2 with FMA, 8) or "none" (plain loops; `automatic` then takes the KD-tree). The
+// widest this CPU runs, at most the one the environment variable DRIFTFLOW_SIMD names (unset:
+// no cap). All compute the same float32 distances, so the outputs are the same whichever runs.
+// Read once, at the first call (or the first model that searches by scan); throws ArgumentError,
+// then and at every later call, when DRIFTFLOW_SIMD names none of the three.
+std::string_view scan_kernel();
+
 namespace neighbour_params {
 inline constexpr std::string_view search_choices[] = {"kdtree", "nanoflann", "brute_force", "scan",
                                                       "auto"};

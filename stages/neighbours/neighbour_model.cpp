@@ -368,6 +368,10 @@ NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
   return n_max <= kScanUpTo[std::clamp(m, 2, 5)] ? NeighbourSearch::scan : NeighbourSearch::kdtree;
 }
 
+std::string_view scan_kernel() {
+  return detail::ScanIndex::kernel_name(detail::ScanIndex::kernel());
+}
+
 void check_neighbour_count(int m, int l) {
   if (l <= m + 1) {
     throw ArgumentError("l = " + std::to_string(l) + " must be greater than m + 1 = " +

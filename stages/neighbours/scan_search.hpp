@@ -8,11 +8,12 @@
 // no index to maintain: one value in, one value out per sample.
 //
 // How it stays exact (docs/PERFORMANCE.md, "The scan"): a first pass computes every library
-// point's squared distance in float32, 8 at a time (AVX2 with FMA when the CPU has them, chosen
-// at run time; a plain loop elsewhere), from a float32 copy of the stored values (coordinate d
-// of P_i is the value i + d tau, so one array serves every dimension), and keeps only minima:
-// per run of 64 points, one per lane of 8. The l-th smallest of disjoint sets' minima, G, is no
-// less than t, the l-th smallest float32 distance. limit() bounds, from G and the query's own
+// point's squared distance in float32, 16 at a time with AVX-512F or 8 with AVX2 and FMA,
+// whichever the CPU has (chosen at run time, kernel(); a plain loop elsewhere; the kernels are
+// in scan_kernels.cpp and all give the same distances), from a float32 copy of the stored values
+// (coordinate d of P_i is the value i + d tau, so one array serves every dimension), and keeps only
+// minima: per run of 64 points, one per lane of 8. The l-th smallest of disjoint sets' minima, G,
+// is no less than t, the l-th smallest float32 distance. limit() bounds, from G and the query's own
 // magnitude, how far float32 can be from float64: every point whose float64 distance can be
 // among the l smallest has a float32 distance within it. A second pass computes again the few
 // runs with a minimum within it and keeps those points (about l + 1 on real recordings), whose
@@ -31,13 +32,24 @@
 
 namespace driftflow::detail {
 
+// The scan's vector kernels, narrowest first: a plain loop, AVX2 with FMA (8 points per vector),
+// AVX-512F (16). Each computes the same float32 distances in the same order, so the candidates,
+// and every output, are the same whichever runs; only the time differs.
+enum class ScanKernel { plain, avx2, avx512 };
+
 class ScanIndex {
  public:
   // Points per run: the first pass keeps, per run, the minimum of each of its 8 lanes.
   static constexpr std::size_t kRun = 64;
 
-  // Whether this CPU runs the vectorised kernels (AVX2 and FMA); else plain loops, slower
-  // than the KD-tree.
+  // The kernel every scan of this process runs: the widest this CPU has, at most the one the
+  // environment variable DRIFTFLOW_SIMD names (avx512, avx2 or none; for comparing them, or
+  // to keep a CPU that slows its clock for AVX-512 at AVX2). Chosen at the first call; throws
+  // ArgumentError there, and at every later call, for any other value.
+  static ScanKernel kernel();
+  static const char* kernel_name(ScanKernel k);
+  // Whether the kernel is vectorised (AVX2 or wider); else plain loops, slower than the
+  // KD-tree.
   static bool vectorised();
 
   // m, tau: the phase space; keep: the values the model stores (n_max).
