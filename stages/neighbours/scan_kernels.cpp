@@ -190,9 +190,10 @@ __attribute__((target("avx2"))) std::uint32_t select_bits_avx2(const float* x, s
 }
 
 // The same two passes 16 points at a time (AVX-512F): the same float32 distances, computed in
-// the same order, so the same candidates; half the instructions per point, and half the loads,
-// which bound the first pass at m = 5. The 16 lanes of a run fold into the 8 that the selection
-// reads (element e of a vector that starts at a multiple of 16 is lane e % 8).
+// the same order, so the same candidates, with half the instructions and loads per point
+// (docs/PERFORMANCE.md, "AVX-512 kernels": 11-19 % off the step). The 16 lanes of a run fold into
+// the 8 that the selection reads (element e of a vector that starts at a multiple of 16 is lane e %
+// 8).
 //
 // The min and the extracts are the masked forms with every lane set: the plain ones start from
 // an "undefined" vector that GCC 12 warns of as uninitialised. The min still returns its second
@@ -267,8 +268,8 @@ __attribute__((target("avx512f"))) std::uint32_t* second_pass_avx512(const float
   return out;
 }
 
-// The kernel in use. The AVX-512 kernel keeps the AVX2 run selection and G's selection (a few
-// hundred run minima), so AVX2 is "AVX2 or wider".
+// The kernel in use. The AVX-512 kernel keeps the AVX2 run selection and G's selection (one
+// value per run or per lane, not per point), so AVX2 here is "AVX2 or wider".
 bool has_avx2_fma() {
   return ScanIndex::kernel() != ScanKernel::plain;
 }
