@@ -1,5 +1,8 @@
 # driftflow.filter: the pipeline of `driftflow filter` on arrays.
 import json
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -113,3 +116,20 @@ def test_error_a_plot_that_cannot_be_written_is_io(mpu, tmp_path):
 def test_max_rows_returns_the_rows_read(mpu):
     y, report = driftflow.filter(mpu["gx_lsb"], max_rows=7000)
     assert y.shape == (7000,) and report["truncated"] is True
+
+
+def test_an_unknown_DRIFTFLOW_SIMD_is_an_argument_error():
+    # The kernel is chosen once per process, so the bad value goes to a process of its own.
+    code = ("import numpy as np, driftflow\n"
+            "from conftest import MPU, read_columns\n"
+            "x = read_columns(MPU)['gx_lsb']\n"
+            "try:\n"
+            "    driftflow.filter(x, columns=['gx_lsb'])\n"
+            "except driftflow.ArgumentError as e:\n"
+            "    print('ArgumentError:', e)\n")
+    env = dict(os.environ, DRIFTFLOW_SIMD="avx9")
+    env["PYTHONPATH"] = os.pathsep.join([os.path.dirname(__file__), env.get("PYTHONPATH", "")])
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert "ArgumentError:" in p.stdout
+    assert "DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none" in p.stdout
