@@ -268,6 +268,30 @@ __attribute__((target("avx512f"))) std::uint32_t* second_pass_avx512(const float
   return out;
 }
 
+// pattern_range() over the whole vectors of x[0, n): 8 unsigned minima and maxima a step (a
+// scalar loop of two conditional moves per value took a twentieth of the step at m = 2); returns
+// the count of values done.
+__attribute__((target("avx2"))) std::size_t pattern_range_avx2(const float* x, std::size_t n,
+                                                               std::uint32_t& lo,
+                                                               std::uint32_t& hi) {
+  const std::size_t whole = n / 8 * 8;
+  if (whole == 0) return 0;
+  __m256i low = _mm256_castps_si256(_mm256_loadu_ps(x)), high = low;
+  for (std::size_t j = 8; j < whole; j += 8) {
+    const __m256i b = _mm256_castps_si256(_mm256_loadu_ps(x + j));
+    low = _mm256_min_epu32(low, b);
+    high = _mm256_max_epu32(high, b);
+  }
+  alignas(32) std::uint32_t ls[8], hs[8];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(ls), low);
+  _mm256_store_si256(reinterpret_cast<__m256i*>(hs), high);
+  for (int c = 0; c < 8; ++c) {
+    lo = std::min(lo, ls[c]);
+    hi = std::max(hi, hs[c]);
+  }
+  return whole;
+}
+
 // The kernel in use. The AVX-512 kernel keeps the AVX2 run selection and G's selection (one
 // value per run or per lane, not per point), so AVX2 here is "AVX2 or wider".
 bool has_avx2_fma() {
@@ -318,7 +342,11 @@ std::uint32_t* second_pass(const float* v, int tau, std::size_t n, const float* 
 void pattern_range(const float* x, std::size_t n, std::uint32_t& lo, std::uint32_t& hi) {
   lo = ~0u;
   hi = 0;
-  for (std::size_t j = 0; j < n; ++j) {
+  std::size_t j = 0;
+#ifdef DRIFTFLOW_SCAN_X86
+  if (has_avx2_fma()) j = pattern_range_avx2(x, n, lo, hi);
+#endif
+  for (; j < n; ++j) {
     const auto b = std::bit_cast<std::uint32_t>(x[j]);
     lo = std::min(lo, b);
     hi = std::max(hi, b);
