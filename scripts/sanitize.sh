@@ -9,9 +9,10 @@
 #
 # address builds in build-asan with clang and libFuzzer's coverage instrumentation, so that one
 # build serves both the suite and the fuzz targets (scripts/fuzz.sh reuses it). thread builds in
-# build-tsan only the test program and what it runs (the tool, the example programs and the
-# plugins): under ThreadSanitizer the other fault tests take minutes each (the C-C fit runs some
-# 30 times slower) and exercise no thread that those do not.
+# build-tsan only the test program, from the threaded tests' files alone (tests/CMakeLists.txt),
+# and what it runs (the tool, the example programs and the plugins): under ThreadSanitizer the
+# other fault tests take minutes each (the C-C fit runs some 30 times slower) and exercise no
+# thread that those do not.
 #
 # Both are RelWithDebInfo with line tables only (enough for a report's stack, and much quicker
 # to compile than full debug information). Extra arguments go to ctest.

@@ -1,45 +1,46 @@
 find_package(doctest 2.4 REQUIRED)
 include(doctest)
 
-add_executable(driftflow_tests
-  main.cpp
-  support.cpp
-  test_params.cpp
-  test_outlier_clip.cpp
-  test_normaliser.cpp
-  test_cc_estimate.cpp
-  test_neighbour_model.cpp
-  test_akf_psr.cpp
-  test_ar1_kalman.cpp
-  test_metrics.cpp
-  test_compensator.cpp
-  test_csv.cpp
-  test_cli.cpp
-  test_paper_reproduction.cpp
-  test_examples.cpp
-  test_pipeline.cpp
-  test_cli_run.cpp
-  test_serial.cpp
-  test_plugins.cpp
-  test_c_api.cpp
-  test_motion.cpp
-  test_rules.cpp
-  test_spd_solve.cpp
-  test_faults.cpp
-  test_faults_outputs.cpp
-  test_faults_input.cpp
-  test_usability.cpp
-  test_docs.cpp
-  test_rest_level.cpp
-  test_attachments.cpp
-  test_new_source.cpp
-  test_allan.cpp
-  test_saved_model.cpp
-)
-# The mqtt source and sink, against a real broker (tests/mqtt_peer.cpp starts one).
-if(DRIFTFLOW_MQTT)
-  target_sources(driftflow_tests PRIVATE mqtt_peer.cpp test_mqtt.cpp)
-  target_link_libraries(driftflow_tests PRIVATE PkgConfig::MOSQUITTO)
+# The threaded tests' files: the pipeline, run, file-source and serial tests and the signal fault
+# test. They are all the ThreadSanitizer build compiles (scripts/sanitize.sh thread runs only
+# those tests): the other files would add some 200 s of compiling to it and run nothing there.
+add_executable(driftflow_tests main.cpp support.cpp test_pipeline.cpp test_cli_run.cpp
+               test_serial.cpp test_faults.cpp)
+if(NOT DRIFTFLOW_SANITIZE STREQUAL "thread")
+  target_sources(driftflow_tests PRIVATE
+    test_params.cpp
+    test_outlier_clip.cpp
+    test_normaliser.cpp
+    test_cc_estimate.cpp
+    test_neighbour_model.cpp
+    test_akf_psr.cpp
+    test_ar1_kalman.cpp
+    test_metrics.cpp
+    test_compensator.cpp
+    test_csv.cpp
+    test_cli.cpp
+    test_paper_reproduction.cpp
+    test_examples.cpp
+    test_plugins.cpp
+    test_c_api.cpp
+    test_motion.cpp
+    test_rules.cpp
+    test_spd_solve.cpp
+    test_faults_outputs.cpp
+    test_faults_input.cpp
+    test_usability.cpp
+    test_docs.cpp
+    test_rest_level.cpp
+    test_attachments.cpp
+    test_new_source.cpp
+    test_allan.cpp
+    test_saved_model.cpp
+  )
+  # The mqtt source and sink, against a real broker (tests/mqtt_peer.cpp starts one).
+  if(DRIFTFLOW_MQTT)
+    target_sources(driftflow_tests PRIVATE mqtt_peer.cpp test_mqtt.cpp)
+    target_link_libraries(driftflow_tests PRIVATE PkgConfig::MOSQUITTO)
+  endif()
 endif()
 target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
@@ -83,13 +84,16 @@ doctest_discover_tests(driftflow_tests
 # The scan's narrower kernels, which a CPU with wider ones never runs by itself: the scan's
 # tests and the golden paper-mode outputs again, under each cap of DRIFTFLOW_SIMD (a test case
 # that does not run fails the check below, so a renamed case cannot leave the filter empty).
-foreach(simd IN ITEMS avx2 none)
-  add_test(NAME "the scan's tests again with DRIFTFLOW_SIMD=${simd}"
-           COMMAND driftflow_tests "--test-case=*scan*,golden: AkfPsr in paper mode*")
-  set_tests_properties("the scan's tests again with DRIFTFLOW_SIMD=${simd}" PROPERTIES
-                       ENVIRONMENT "DRIFTFLOW_SIMD=${simd}"
-                       FAIL_REGULAR_EXPRESSION "test cases: +[0-7] [|]")
-endforeach()
+# (Not in the ThreadSanitizer build, whose test program has none of those cases.)
+if(NOT DRIFTFLOW_SANITIZE STREQUAL "thread")
+  foreach(simd IN ITEMS avx2 none)
+    add_test(NAME "the scan's tests again with DRIFTFLOW_SIMD=${simd}"
+             COMMAND driftflow_tests "--test-case=*scan*,golden: AkfPsr in paper mode*")
+    set_tests_properties("the scan's tests again with DRIFTFLOW_SIMD=${simd}" PROPERTIES
+                         ENVIRONMENT "DRIFTFLOW_SIMD=${simd}"
+                         FAIL_REGULAR_EXPRESSION "test cases: +[0-7] [|]")
+  endforeach()
+endif()
 # CTest splits a discovered name at ';', and the two halves then select no test case at all
 # (and pass, having run nothing): no test case may have one in its name.
 add_test(NAME "every test case name can be run by ctest (no ';' in it)"

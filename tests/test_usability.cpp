@@ -1,9 +1,12 @@
 // What a new user meets first: the examples of --help run as printed, messages that point the
 // right way, warnings on the terminal, options where they are looked for.
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <regex>
+#include <sstream>
 #include <string>
+#include <sys/wait.h>
 #include <vector>
 
 #include <doctest/doctest.h>
@@ -292,4 +295,27 @@ TEST_CASE("usability: an unknown DRIFTFLOW_SIMD is an error before any input is 
         "driftflow: error: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none (the widest "
         "vector kernels the scan may use; unset, the widest this CPU has)\n");
   CHECK_FALSE(std::filesystem::exists(dir + "/o.csv"));
+}
+
+TEST_CASE("usability: through the C API an unknown DRIFTFLOW_SIMD fails the push that fits") {
+  // The C example (apps/examples/compensate.c) reads one number per line and prints the
+  // message of the first push that fails. The kernel is chosen when the model is first built:
+  // the prior window's last push, which fits; the 1999 samples before it pass unchanged.
+  const std::string dir = test::temp_dir("simd-unknown-c");
+  const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
+  std::ostringstream in;
+  in.precision(17);
+  for (double v : x) in << v << '\n';
+  test::write_file(dir + "/in.txt", in.str());
+  const std::string cmd = "DRIFTFLOW_SIMD=avx9 '" + std::string(DRIFTFLOW_EXAMPLE_COMPENSATE_C) +
+                          "' <'" + dir + "/in.txt' >'" + dir + "/out.txt' 2>'" + dir + "/err.txt'";
+  const int status = std::system(cmd.c_str());
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 2);
+  CHECK(test::read_file(dir + "/err.txt") ==
+        "error: stage neighbours: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none (the "
+        "widest vector kernels the scan may use; unset, the widest this CPU has)\n");
+  const std::vector<std::string> out = test::lines_of(test::read_file(dir + "/out.txt"));
+  REQUIRE(out.size() == 1999);
+  for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(std::stod(out[i]) == x[i]);
 }
