@@ -133,3 +133,28 @@ def test_an_unknown_DRIFTFLOW_SIMD_is_an_argument_error():
     assert p.returncode == 0, p.stderr
     assert "ArgumentError:" in p.stdout
     assert "DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none" in p.stdout
+
+
+def _scan_kernel_in_a_process_of_its_own(simd):
+    code = ("import driftflow\n"
+            "try:\n"
+            "    print(driftflow.scan_kernel())\n"
+            "except driftflow.ArgumentError as e:\n"
+            "    print('ArgumentError:', e)\n")
+    env = dict(os.environ, DRIFTFLOW_SIMD=simd)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    return p.stdout.strip()
+
+
+def test_scan_kernel_names_the_kernel_at_most_the_cap():
+    order = ["none", "avx2", "avx512"]
+    best = _scan_kernel_in_a_process_of_its_own("")  # empty: no cap, the widest this CPU runs
+    assert best in order
+    if not os.environ.get("DRIFTFLOW_SIMD"):
+        assert driftflow.scan_kernel() == best
+    for cap in order:  # the narrower of the cap and the CPU's widest
+        assert _scan_kernel_in_a_process_of_its_own(cap) == order[min(order.index(cap),
+                                                                      order.index(best))]
+    assert _scan_kernel_in_a_process_of_its_own("avx9").startswith(
+        "ArgumentError: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none")

@@ -47,6 +47,7 @@ __all__ = [
     "allan",
     "run",
     "stages",
+    "scan_kernel",
     "Error",
     "DataError",
     "ArgumentError",
@@ -226,3 +227,13 @@ def stages(plugins: Sequence[str] = ()) -> List[Dict[str, Any]]:
     to Compensator and filter() in this process too.
     """
     return _json.loads(_core._stages(list(plugins)))
+
+
+def scan_kernel() -> str:
+    """The vector kernel of the neighbour scan in this process: "avx512", "avx2" or "none".
+
+    The widest this CPU runs, at most the one the environment variable DRIFTFLOW_SIMD names
+    (read once, at the first call or the first search); every kernel gives the same outputs,
+    only the speed differs. Raises ArgumentError when DRIFTFLOW_SIMD holds another value.
+    """
+    return _core._scan_kernel()

@@ -11,6 +11,7 @@
 
 #include <driftflow/allan.hpp>
 #include <driftflow/compensator.hpp>
+#include <driftflow/neighbour_model.hpp>
 #include <driftflow/pipeline.hpp>
 #include <driftflow/plugin.hpp>
 #include <driftflow/registry.hpp>
@@ -379,6 +380,7 @@ void register_functions(py::module_& m) {
   m.def("_merge_reports", &merge_core, py::arg("parts"), py::arg("errors"), py::arg("svg"),
         py::arg("seconds"));
   m.def("_stages", &stages_core, py::arg("plugins"));
+  m.def("_scan_kernel", [] { return std::string(scan_kernel()); });
 }
 
 }  // namespace driftflow::python
