@@ -175,6 +175,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: bench: the end-to-end script runs (20,000 rows, not "
        "timed)"},
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
+      {"bash scripts/crossover.sh 4",
+       "ctest: bench: the crossover script runs (2 sizes, short, not timed)"},
       // Builds release 0.1.0 (minutes) and runs both tools on the real recordings.
       {"bash scripts/bench-vs-0.1.0.sh",
        "ctest: bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"},

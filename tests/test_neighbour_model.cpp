@@ -191,8 +191,15 @@ TEST_CASE("search auto is the scan for small stores and many dimensions, the KD-
       scan_kernel() == "none" ? NeighbourSearch::kdtree : NeighbourSearch::scan;
   CHECK(choose_search(NeighbourSearch::automatic, 5, 5000) == small5);
   CHECK(choose_search(NeighbourSearch::automatic, 2, 50000) == NeighbourSearch::kdtree);
-  CHECK(choose_search(NeighbourSearch::automatic, 3, 15000) == small5);
-  CHECK(choose_search(NeighbourSearch::automatic, 3, 15001) == NeighbourSearch::kdtree);
+  // The documented crossovers, per kernel: the last n_max of the scan for m = 2..5.
+  const int avx512[] = {15000, 25000, 40000, 75000}, avx2[] = {15000, 20000, 30000, 50000};
+  const int* up_to = scan_kernel() == "avx512" ? avx512 : avx2;
+  for (int m = 2; m <= 5; ++m) {
+    CAPTURE(m);
+    CHECK(choose_search(NeighbourSearch::automatic, m, up_to[m - 2]) == small5);
+    CHECK(choose_search(NeighbourSearch::automatic, m, up_to[m - 2] + 1) ==
+          NeighbourSearch::kdtree);
+  }
   NeighbourModel<5> model(2, 5000);
   CHECK(model.search() == small5);
 }

@@ -16,4 +16,10 @@ target_compile_definitions(driftflow_bench PRIVATE
 if(DRIFTFLOW_BUILD_TESTS)
   add_test(NAME "bench: the benchmarks run (short mode, not timed)"
            COMMAND driftflow_bench --short)
+  # The crossover script of docs/PERFORMANCE.md ("Which search"), once on two sizes with a short
+  # time per benchmark, so that it cannot rot (not timed: so short a run measures nothing).
+  add_test(NAME "bench: the crossover script runs (2 sizes, short, not timed)"
+           COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/crossover.sh" 1 10000 20000)
+  set_tests_properties("bench: the crossover script runs (2 sizes, short, not timed)" PROPERTIES
+                       ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;CROSSOVER_MIN_TIME=0.01")
 endif()

@@ -505,12 +505,14 @@ void register_all() {
       ->Unit(benchmark::kMillisecond)
       ->Iterations(1);
   for (int m : {2, 3, 4, 5}) {
-    for (long n_max :
-         g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 10000, 20000, 50000}) {
+    for (long n_max : g_short ? std::vector<long>{1000}
+                              : std::vector<long>{1000, 5000, 10000, 20000, 50000, 100000}) {
       for (int search : {0, 1, 2, 3}) {
-        // nanoflann's tree and the scan of every point only where they are cheap enough to show.
+        // nanoflann's tree and the scan of every point only where they are cheap enough to show;
+        // 100,000 for where auto's crossover lies (m 4 and 5: the KD-tree and the scan).
         if (search == 1 && n_max > 20000) continue;
         if (search == 2 && (n_max > 20000 || m == 4)) continue;
+        if (n_max > 50000 && (m < 4 || search == 1 || search == 2)) continue;
         benchmark::RegisterBenchmark("BM_AkfPsr", BM_AkfPsr)
             ->Args({m, n_max, search})
             ->Unit(benchmark::kMicrosecond)

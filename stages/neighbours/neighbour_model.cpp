@@ -361,11 +361,15 @@ template class NeighbourModel<5>;
 NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
   if (search != NeighbourSearch::automatic) return search;
   if (!detail::ScanIndex::vectorised()) return NeighbourSearch::kdtree;
-  // The largest n_max at which the scan's step was faster, per m (driftflow_bench BM_AkfPsr,
-  // docs/PERFORMANCE.md): its cost grows with n_max, the KD-tree's with log n_max, and the
-  // KD-tree prunes the less the more dimensions.
-  constexpr int kScanUpTo[] = {0, 0, 10000, 15000, 30000, 60000};
-  return n_max <= kScanUpTo[std::clamp(m, 2, 5)] ? NeighbourSearch::scan : NeighbourSearch::kdtree;
+  // Where the scan's step, per kernel and m, was as slow as the KD-tree's, rounded down to a
+  // multiple of 5,000 (scripts/crossover.sh, docs/PERFORMANCE.md, "Which search"): the
+  // scan's cost grows with n_max, the KD-tree's with about log n_max, and the KD-tree prunes the
+  // less the more dimensions.
+  constexpr int kAvx2UpTo[] = {0, 0, 15000, 20000, 30000, 50000};
+  constexpr int kAvx512UpTo[] = {0, 0, 15000, 25000, 40000, 75000};
+  const int* up_to =
+      detail::ScanIndex::kernel() == detail::ScanKernel::avx512 ? kAvx512UpTo : kAvx2UpTo;
+  return n_max <= up_to[std::clamp(m, 2, 5)] ? NeighbourSearch::scan : NeighbourSearch::kdtree;
 }
 
 std::string_view scan_kernel() {
