@@ -10,8 +10,8 @@
 #
 #   bash scripts/crossover.sh [TURNS=2] [N_MAX...=10000 20000 50000 100000]
 #
-# n_max 100,000 is registered for m = 4 and 5 only. CROSSOVER_MIN_TIME (seconds) shortens each
-# benchmark, for a quick check that the script runs (the suite's: not a measurement).
+# n_max 100,000 is registered for m = 4 and 5 only. DRIFTFLOW_BENCH_MIN_TIME (seconds) shortens
+# each benchmark, for a quick check that the script runs (the suite's: not a measurement).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 turns=${1:-2}
@@ -24,7 +24,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 filter="BM_AkfPsr/m:[2-5]/n_max:($(IFS='|'; echo "${sizes[*]}"))/search:[03]\$"
 extra=()
-[ -z "${CROSSOVER_MIN_TIME:-}" ] || extra=("--benchmark_min_time=$CROSSOVER_MIN_TIME")
+[ -z "${DRIFTFLOW_BENCH_MIN_TIME:-}" ] || extra=("--benchmark_min_time=$DRIFTFLOW_BENCH_MIN_TIME")
 for ((t = 0; t < turns; ++t)); do
   order=(avx512 avx2)
   [ $((t % 2)) -eq 0 ] || order=(avx2 avx512)

@@ -177,6 +177,9 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
       {"bash scripts/crossover.sh 4",
        "ctest: bench: the crossover script runs (2 sizes, short, not timed)"},
+      {"bash scripts/bench-ab.sh 29e3182 5 'BM_RealStep/(adis16405_imu1/gx_dps|"
+       "adis16405_imu1/gy_dps|mpu6050/gx_lsb|memsense_rec00/.*)/search:4'",
+       "ctest: bench: the A/B script runs (this build against itself, short, not timed)"},
       // Builds release 0.1.0 (minutes) and runs both tools on the real recordings.
       {"bash scripts/bench-vs-0.1.0.sh",
        "ctest: bench: the script beside 0.1.0 runs (6,000 rows, once, not timed)"},

@@ -21,5 +21,12 @@ if(DRIFTFLOW_BUILD_TESTS)
   add_test(NAME "bench: the crossover script runs (2 sizes, short, not timed)"
            COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/crossover.sh" 1 10000 20000)
   set_tests_properties("bench: the crossover script runs (2 sizes, short, not timed)" PROPERTIES
-                       ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;CROSSOVER_MIN_TIME=0.01")
+                       ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
+  # The A/B script, this build against itself (it builds no other revision here), short.
+  add_test(NAME "bench: the A/B script runs (this build against itself, short, not timed)"
+           COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-ab.sh" HEAD 2
+                   "BM_Search/m:[25]/n_max:1000/search:3")
+  set_tests_properties("bench: the A/B script runs (this build against itself, short, not timed)"
+                       PROPERTIES ENVIRONMENT
+                       "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_OLD_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
 endif()
