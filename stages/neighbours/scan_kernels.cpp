@@ -269,8 +269,8 @@ __attribute__((target("avx512f"))) std::uint32_t* second_pass_avx512(const float
 }
 
 // pattern_range() over the whole vectors of x[0, n): 8 unsigned minima and maxima a step (a
-// scalar loop of two conditional moves per value took a twentieth of the step at m = 2); returns
-// the count of values done.
+// scalar loop of two conditional moves per value took some 8 % of the step at m = 2 in a
+// profile); returns the count of values done.
 __attribute__((target("avx2"))) std::size_t pattern_range_avx2(const float* x, std::size_t n,
                                                                std::uint32_t& lo,
                                                                std::uint32_t& hi) {
