@@ -26,19 +26,15 @@ if [ -z "$old_bench" ]; then
 fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-extra=()
-[ -z "${DRIFTFLOW_BENCH_MIN_TIME:-}" ] || extra=("--benchmark_min_time=$DRIFTFLOW_BENCH_MIN_TIME")
-for ((t = 0; t < turns; ++t)); do
-  order=(old new)
-  [ $((t % 2)) -eq 0 ] || order=(new old)
-  for side in "${order[@]}"; do
-    program=$bench
-    [ "$side" = new ] || program=$old_bench
-    "$program" --benchmark_filter="$filter" --benchmark_repetitions=3 \
-      --benchmark_report_aggregates_only=true --benchmark_format=json "${extra[@]}" \
-      >"$work/$side.$t.json"
-  done
-done
+# shellcheck source=scripts/bench-turns.sh
+source scripts/bench-turns.sh
+bench_side() {
+  local side=$1 program=$bench
+  shift
+  [ "$side" = new ] || program=$old_bench
+  "$program" "$@"
+}
+bench_turns "$turns" "$work" "$filter" old new
 python3 - "$work" "$turns" "$rev" <<'PY'
 import json, statistics, sys
 

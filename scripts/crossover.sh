@@ -23,17 +23,14 @@ bench=${DRIFTFLOW_BENCH:-build/apps/bench/driftflow_bench}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 filter="BM_AkfPsr/m:[2-5]/n_max:($(IFS='|'; echo "${sizes[*]}"))/search:[03]\$"
-extra=()
-[ -z "${DRIFTFLOW_BENCH_MIN_TIME:-}" ] || extra=("--benchmark_min_time=$DRIFTFLOW_BENCH_MIN_TIME")
-for ((t = 0; t < turns; ++t)); do
-  order=(avx512 avx2)
-  [ $((t % 2)) -eq 0 ] || order=(avx2 avx512)
-  for simd in "${order[@]}"; do
-    DRIFTFLOW_SIMD=$simd "$bench" --benchmark_filter="$filter" --benchmark_repetitions=3 \
-      --benchmark_report_aggregates_only=true --benchmark_format=json "${extra[@]}" \
-      >"$work/$simd.$t.json"
-  done
-done
+# shellcheck source=scripts/bench-turns.sh
+source scripts/bench-turns.sh
+bench_side() {
+  local simd=$1
+  shift
+  DRIFTFLOW_SIMD=$simd "$bench" "$@"
+}
+bench_turns "$turns" "$work" "$filter" avx512 avx2
 python3 - "$work" "$turns" <<'EOF'
 import glob, json, statistics, sys
 

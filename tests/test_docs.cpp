@@ -165,7 +165,7 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: bench: the benchmarks run (short mode, not timed)"},
       {"build/apps/bench/driftflow_bench --short",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
-      {"build/apps/bench/driftflow_bench --benchmark_filter='BM_RealStep|BM_Search|BM_CpuClock' "
+      {"build/apps/bench/driftflow_bench --benchmark_filter='BM_Real|BM_Search|BM_CpuClock' "
        "--benchmark_repetitions=3 --benchmark_report_aggregates_only=true",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
       {"build/apps/bench/driftflow_bench --benchmark_filter=BM_CcStatistics "
@@ -177,6 +177,10 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
       {"bash scripts/crossover.sh 4",
        "ctest: bench: the crossover script runs (2 sizes, short, not timed)"},
+      {"bash scripts/step-parts.sh",
+       "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
+      {"bash scripts/step-parts.sh 5",
+       "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
       {"bash scripts/bench-ab.sh 29e3182 5 'BM_RealStep/(adis16405_imu1/gx_dps|"
        "adis16405_imu1/gy_dps|mpu6050/gx_lsb|memsense_rec00/.*)/search:4'",
        "ctest: bench: the A/B script runs (this build against itself, short, not timed)"},

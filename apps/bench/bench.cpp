@@ -310,6 +310,58 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
               std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
 }
 
+// The search of BM_RealStep alone, per sample, on the same lane: BM_RealStep less this is what
+// the step spends outside its search (the filter, the rule, the stores), which is where m = 5
+// and m = 2 differ before any search (scripts/step-parts.sh). The model is the one the step's
+// filter builds (m, tau, n_max, the Theiler window and l as the C-C method and the defaults
+// choose them), fed as the filter feeds its own: the prior window clamped and normalised, then
+// what the filter stores, the lane's outputs normalised (computed by running the Compensator
+// over the lane before timing; the library is the step's up to the rounding of normalising
+// them again). search: as BM_RealStep.
+void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string& column) {
+  const std::vector<double> y = read_column(rec.path, column);
+  driftflow::CompensatorOptions o;
+  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
+  o.search = static_cast<driftflow::NeighbourSearch>(st.range(0));
+  driftflow::Compensator c(o);
+  const auto n_min = static_cast<std::size_t>(o.n_min);
+  if (y.size() < n_min + 1000) {
+    st.SkipWithError("recording too short");
+    return;
+  }
+  std::vector<double> stored;
+  for (std::size_t i = 0; i < y.size(); ++i) {
+    const double out = c.push(y[i]);
+    if (i + 1 == n_min) {
+      for (std::size_t k = 0; k < n_min; ++k)
+        stored.push_back(c.normaliser()->forward(c.clip()->clamp(y[k])));
+    } else if (i >= n_min) {
+      stored.push_back(c.normaliser()->forward(out));
+    }
+  }
+  const driftflow::AkfPsrOptions& ao = c.akf()->options();
+  const std::size_t first = n_min - std::min(n_min, static_cast<std::size_t>(ao.n_max));
+  driftflow::AnyNeighbourModel model =
+      driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
+  std::visit(
+      [&](auto& nm) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
+          for (std::size_t i = first; i < n_min; ++i) nm.push(stored[i]);
+          std::size_t k = n_min;
+          for (auto _ : st) {
+            nm.push(stored[k]);
+            benchmark::DoNotOptimize(nm.nearest(ao.l).data());
+            if (++k == stored.size()) k = n_min;
+          }
+        }
+      },
+      model);
+  st.SetItemsProcessed(st.iterations());
+  st.SetLabel(rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
+              std::to_string(c.m()) + " " +
+              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+}
+
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
 // floor in docs/PERFORMANCE.md: m, n_max, search as BM_AkfPsr.
 void BM_Search(benchmark::State& st) {
@@ -530,6 +582,11 @@ void register_all() {
             ->ArgName("search")
             ->Unit(benchmark::kMicrosecond);
       }
+      benchmark::RegisterBenchmark(("BM_RealSearch/" + rec.name + "/" + column).c_str(),
+                                   BM_RealSearch, rec, column)
+          ->Arg(4)
+          ->ArgName("search")
+          ->Unit(benchmark::kMicrosecond);
       if (g_short) break;
     }
     if (g_short) break;
