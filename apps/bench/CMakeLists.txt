@@ -4,16 +4,6 @@ find_package(benchmark QUIET)
 if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found: no driftflow_bench")
   return()
-  # The step's parts (docs/PERFORMANCE.md, "The step less its search"), on an m = 5 lane that
-  # ships with the repo and, when the shared data set is there, an m = 2 lane of it, short.
-  # It must print the shipped lane's row and then either the ratios or why there are none.
-  add_test(NAME "bench: the step-parts script runs (2 lanes, short, not timed)"
-           COMMAND bash -c "out=$(bash '${PROJECT_SOURCE_DIR}/scripts/step-parts.sh' 1 \
-'mpu6050/gx_lsb|adis16405_imu1/gy_dps') && printf '%s\\n' \"$out\" && \
-grep -q '| mpu6050/gx_lsb | 2, 5 |' <<<\"$out\" && \
-grep -Eq 'leaves its search|no lane at m = 2' <<<\"$out\"")
-  set_tests_properties("bench: the step-parts script runs (2 lanes, short, not timed)" PROPERTIES
-                       ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
 endif()
 add_executable(driftflow_bench bench.cpp)
 target_link_libraries(driftflow_bench PRIVATE driftflow driftflow_internal TBB::tbb benchmark::benchmark
