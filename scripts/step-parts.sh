@@ -13,9 +13,13 @@
 # LANES, a regular expression on recording/column (adis16405_imu1/gx_dps), picks the lanes.
 # The real lanes: the shipped MPU-6050 file, and the ADIS16405 and Memsense recordings of the
 # shared data set when it is there (driftflow_bench says which it skips). What it cannot show:
-# the rest is a difference of two timings, each with the clock's noise; BM_RealSearch's model is
-# fed the lane's outputs computed before timing, so its library is the step's up to the rounding
-# of normalising them again. DRIFTFLOW_BENCH_MIN_TIME (seconds) shortens each benchmark.
+# the rest is a difference of two timings, each with the clock's noise; it holds what does not
+# depend on m too (the Compensator's push, the stages' dispatch, the normaliser); the search
+# timed alone runs with its caches and branch history warm, as it is not between the filter's
+# steps, so the rest may be overstated; BM_RealSearch's model is fed the lane's outputs computed
+# before timing, so its library is the step's up to the rounding of normalising them again.
+# DRIFTFLOW_BENCH_MIN_TIME (seconds) shortens each benchmark. One side only: the turns helper
+# is used for its flags, nothing alternates.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 turns=${1:-5}
@@ -35,7 +39,7 @@ python3 - "$work" "$turns" <<'PY'
 import json, re, statistics, sys
 
 work, turns = sys.argv[1], int(sys.argv[2])
-lanes = {}  # lane -> {"m", "tau", "step": [...], "search": [...]}
+lanes = {}  # lane -> {"m", "tau", "Step": {run: us}, "Search": {run: us}}
 for t in range(turns):
     for b in json.load(open(f"{work}/run.{t}.json"))["benchmarks"]:
         if b.get("aggregate_name") != "median":
@@ -44,6 +48,12 @@ for t in range(turns):
         tau, m = re.search(r"tau (\d+) m (\d+)", b["label"]).groups()
         rec = lanes.setdefault(lane, {"m": int(m), "tau": int(tau), "Step": {}, "Search": {}})
         rec[kind][t] = b["real_time"]  # microseconds (the benchmarks' unit)
+# Only lanes with both timings in every run: a benchmark that stopped with an error (its
+# message is on driftflow_bench's stderr) has no median, and its lane is left out, said so.
+for lane in [k for k, r in lanes.items()
+             if any(t not in r["Step"] or t not in r["Search"] for t in range(turns))]:
+    print(f"{lane}: left out, not both timed in every run")
+    del lanes[lane]
 
 
 def med(xs):
@@ -53,8 +63,7 @@ def med(xs):
 print("| lane | tau, m | step | search | the rest (step - search) |")
 print("|---|---|---|---|---|")
 for lane, r in lanes.items():
-    both = sorted(set(r["Step"]) & set(r["Search"]))
-    rest = [r["Step"][t] - r["Search"][t] for t in both]
+    rest = [r["Step"][t] - r["Search"][t] for t in range(turns)]
     print(f"| {lane} | {r['tau']}, {r['m']} | {med(r['Step'].values())} us | "
           f"{med(r['Search'].values())} us | {med(rest)} us |")
 
@@ -70,7 +79,6 @@ room = []
 for t in range(turns):
     mean = {}
     for m, rs in by_m.items():
-        rs = [r for r in rs if t in r["Step"] and t in r["Search"]]
         step = statistics.mean(r["Step"][t] for r in rs)
         search = statistics.mean(r["Search"][t] for r in rs)
         mean[m] = (step, search, step - search)

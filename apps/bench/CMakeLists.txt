@@ -31,12 +31,16 @@ if(DRIFTFLOW_BUILD_TESTS)
                        "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_OLD_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
   # The step's parts (docs/PERFORMANCE.md, "The step less its search"), on an m = 5 lane that
   # ships with the repo and, when the shared data set is there, an m = 2 lane of it, short.
-  # It must print the shipped lane's row and then either the ratios or why there are none.
+  # It must print the shipped lane's row and then the ratios when the shared data set's lane
+  # was there, else the message that there is no m = 2 lane; the output is printed either way.
+  # (No semicolon in the command: CMake would split the argument there.)
   add_test(NAME "bench: the step-parts script runs (2 lanes, short, not timed)"
            COMMAND bash -c "out=$(bash '${PROJECT_SOURCE_DIR}/scripts/step-parts.sh' 1 \
-'mpu6050/gx_lsb|adis16405_imu1/gy_dps') && printf '%s\\n' \"$out\" && \
-grep -q '| mpu6050/gx_lsb | 2, 5 |' <<<\"$out\" && \
-grep -Eq 'leaves its search|no lane at m = 2' <<<\"$out\"")
+'mpu6050/gx_lsb|adis16405_imu1/gy_dps') && rc=0 || rc=$? \n printf '%s\\n' \"$out\" && \
+[ $rc -eq 0 ] && grep -q '| mpu6050/gx_lsb | 2, 5 |' <<<\"$out\" && \
+( grep -q '| adis16405_imu1/gy_dps |' <<<\"$out\" && grep -q 'leaves its search' <<<\"$out\" \
+|| ( ! grep -q '| adis16405_imu1/gy_dps |' <<<\"$out\" && grep -q 'no lane at m = 2' \
+<<<\"$out\" ) )")
   set_tests_properties("bench: the step-parts script runs (2 lanes, short, not timed)" PROPERTIES
                        ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
 endif()

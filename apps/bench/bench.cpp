@@ -231,7 +231,9 @@ std::vector<Recording> recordings() {
     if (std::filesystem::exists(r.path)) {
       all.push_back(r);
     } else {
-      std::fprintf(stderr, "driftflow_bench: %s not found: its BM_RealStep rows are skipped\n",
+      std::fprintf(stderr,
+                   "driftflow_bench: %s not found: its BM_RealStep and BM_RealSearch rows are "
+                   "skipped\n",
                    r.path.c_str());
     }
   }
@@ -331,6 +333,11 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
   }
   std::vector<double> stored;
   for (std::size_t i = 0; i < y.size(); ++i) {
+    // A missing sample would make the filter store its prediction, not the NaN push() returns.
+    if (!std::isfinite(y[i])) {
+      st.SkipWithError("the lane holds a non-finite sample: its stored values are not its outputs");
+      return;
+    }
     const double out = c.push(y[i]);
     if (i + 1 == n_min) {
       for (std::size_t k = 0; k < n_min; ++k)
@@ -340,13 +347,13 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
     }
   }
   const driftflow::AkfPsrOptions& ao = c.akf()->options();
-  const std::size_t first = n_min - std::min(n_min, static_cast<std::size_t>(ao.n_max));
   driftflow::AnyNeighbourModel model =
       driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
   std::visit(
       [&](auto& nm) {
         if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
-          for (std::size_t i = first; i < n_min; ++i) nm.push(stored[i]);
+          // The whole prior: n_max >= n_min (the Compensator's options require it).
+          for (std::size_t i = 0; i < n_min; ++i) nm.push(stored[i]);
           std::size_t k = n_min;
           for (auto _ : st) {
             nm.push(stored[k]);
