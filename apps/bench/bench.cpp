@@ -267,6 +267,42 @@ std::vector<double> read_column(const std::string& path, const std::string& colu
   return y;
 }
 
+// The options of BM_RealStep and BM_RealSearch: the paper's filter, st.range(0) the search.
+driftflow::CompensatorOptions real_options(const benchmark::State& st) {
+  driftflow::CompensatorOptions o;
+  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
+  o.search = static_cast<driftflow::NeighbourSearch>(st.range(0));
+  return o;
+}
+
+// Their label: the lane, the tau and m the C-C method chose, the search.
+std::string real_label(const benchmark::State& st, const Recording& rec, const std::string& column,
+                       const driftflow::Compensator& c) {
+  return rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
+         std::to_string(c.m()) + " " +
+         std::string(driftflow::neighbour_params::search_choices[st.range(0)]);
+}
+
+// Times one push of y[k] and one query of its l nearest per iteration, after the first `prefix`
+// values of y are pushed untimed; k runs from prefix to the end of y, then starts there again.
+void time_queries(benchmark::State& st, driftflow::AnyNeighbourModel& model,
+                  const std::vector<double>& y, std::size_t prefix, int l) {
+  std::visit(
+      [&](auto& nm) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
+          for (std::size_t i = 0; i < prefix; ++i) nm.push(y[i]);
+          std::size_t k = prefix;
+          for (auto _ : st) {
+            nm.push(y[k]);
+            benchmark::DoNotOptimize(nm.nearest(l).data());
+            if (++k == y.size()) k = prefix;
+          }
+        }
+      },
+      model);
+  st.SetItemsProcessed(st.iterations());
+}
+
 // One sample of a real lane, the whole chain of a Compensator: the prior (5,000 samples) clipped
 // and normalised, tau and m by the C-C method, then AKF-PSR on the rest of the recording
 // (repeated), in the paper's filter (transition paper, adaptive none: every sample searches).
@@ -275,9 +311,7 @@ std::vector<double> read_column(const std::string& path, const std::string& colu
 // KD-tree's, or the row fails.
 void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& column) {
   const std::vector<double> y = read_column(rec.path, column);
-  driftflow::CompensatorOptions o;
-  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
-  o.search = static_cast<driftflow::NeighbourSearch>(st.range(0));
+  const driftflow::CompensatorOptions o = real_options(st);
   auto fitted = [&](driftflow::NeighbourSearch search) {
     driftflow::CompensatorOptions oo = o;
     oo.search = search;
@@ -307,9 +341,7 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
     if (++k == y.size()) k = n_min;
   }
   st.SetItemsProcessed(st.iterations());
-  st.SetLabel(rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
-              std::to_string(c.m()) + " " +
-              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+  st.SetLabel(real_label(st, rec, column, c));
 }
 
 // The search of BM_RealStep alone, per sample, on the same lane: BM_RealStep less this is what
@@ -322,9 +354,7 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
 // them again). search: as BM_RealStep.
 void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string& column) {
   const std::vector<double> y = read_column(rec.path, column);
-  driftflow::CompensatorOptions o;
-  static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
-  o.search = static_cast<driftflow::NeighbourSearch>(st.range(0));
+  const driftflow::CompensatorOptions o = real_options(st);
   driftflow::Compensator c(o);
   const auto n_min = static_cast<std::size_t>(o.n_min);
   if (y.size() < n_min + 1000) {
@@ -349,24 +379,9 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
   const driftflow::AkfPsrOptions& ao = c.akf()->options();
   driftflow::AnyNeighbourModel model =
       driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
-  std::visit(
-      [&](auto& nm) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
-          // The whole prior: n_max >= n_min (the Compensator's options require it).
-          for (std::size_t i = 0; i < n_min; ++i) nm.push(stored[i]);
-          std::size_t k = n_min;
-          for (auto _ : st) {
-            nm.push(stored[k]);
-            benchmark::DoNotOptimize(nm.nearest(ao.l).data());
-            if (++k == stored.size()) k = n_min;
-          }
-        }
-      },
-      model);
-  st.SetItemsProcessed(st.iterations());
-  st.SetLabel(rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
-              std::to_string(c.m()) + " " +
-              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+  // The whole prior first: n_max >= n_min (the Compensator's options require it).
+  time_queries(st, model, stored, n_min, ao.l);
+  st.SetLabel(real_label(st, rec, column, c));
 }
 
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
@@ -377,20 +392,7 @@ void BM_Search(benchmark::State& st) {
   const auto search = static_cast<driftflow::NeighbourSearch>(st.range(2));
   const std::vector<double> y = series(static_cast<std::size_t>(n_max) + 20000);
   driftflow::AnyNeighbourModel model = driftflow::make_neighbour_model(m, 2, n_max, 0, search);
-  std::visit(
-      [&](auto& nm) {
-        if constexpr (!std::is_same_v<std::decay_t<decltype(nm)>, std::monostate>) {
-          for (int i = 0; i < n_max; ++i) nm.push(y[static_cast<std::size_t>(i)]);
-          std::size_t k = static_cast<std::size_t>(n_max);
-          for (auto _ : st) {
-            nm.push(y[k]);
-            benchmark::DoNotOptimize(nm.nearest(2 * m + 2).data());
-            if (++k == y.size()) k = static_cast<std::size_t>(n_max);
-          }
-        }
-      },
-      model);
-  st.SetItemsProcessed(st.iterations());
+  time_queries(st, model, y, static_cast<std::size_t>(n_max), 2 * m + 2);
   st.SetLabel(std::string(driftflow::neighbour_params::search_choices[st.range(2)]));
 }
 
