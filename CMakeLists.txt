@@ -125,6 +125,8 @@ target_link_libraries(driftflow_internal INTERFACE driftflow)
 # The mqtt source and sink, when libmosquitto is found (cmake/mqtt.cmake). libdriftflow links
 # it privately: an application of the library needs nothing more.
 include(cmake/mqtt.cmake)
+include(cmake/pch.cmake)
+driftflow_precompile(driftflow <Eigen/Core> <driftflow/error.hpp> <driftflow/pipeline.hpp>)
 add_subdirectory(engine)
 add_subdirectory(stages)
 add_subdirectory(analysis)

@@ -11,7 +11,9 @@ launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 fi
-export CCACHE_BASEDIR=$(pwd)
+# What ccache needs to cache compilations that use a precompiled header (cmake/pch.cmake).
+export CCACHE_SLOPPINESS=pch_defines,time_macros,include_file_mtime,include_file_ctime
+export CCACHE_BASEDIR=$PWD
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" \
   "${launcher[@]}"
 # As many compilers as cores: more only makes them fight for the two cores and for memory.

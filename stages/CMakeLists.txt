@@ -49,6 +49,11 @@ set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbou
                             neighbours/scan_search.cpp neighbours/scan_kernels.cpp
                             TARGET_DIRECTORY driftflow
                             PROPERTIES COMPILE_OPTIONS -O3)
+# Nor do they use the library's precompiled header (cmake/pch.cmake): their options differ from
+# the target's, and a compiler may refuse a header precompiled with other options.
+set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
+                            neighbours/scan_search.cpp neighbours/scan_kernels.cpp akf/rules.cpp
+                            TARGET_DIRECTORY driftflow PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not
 # instrumented for libFuzzer's coverage: no fuzz target reaches them, and the counters on their
 # inner loops made the C-C fit some 400 times slower than in the release build, most of the

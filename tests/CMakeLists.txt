@@ -42,6 +42,11 @@ if(NOT DRIFTFLOW_SANITIZE STREQUAL "thread")
     target_link_libraries(driftflow_tests PRIVATE PkgConfig::MOSQUITTO)
   endif()
 endif()
+# main.cpp includes doctest with its implementation switched on, which a header compiled
+# without it would hide.
+driftflow_precompile(driftflow_tests <Eigen/Core> <doctest/doctest.h> <nlohmann/json.hpp>
+                     "${CMAKE_CURRENT_SOURCE_DIR}/support.hpp")
+set_source_files_properties(main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout

@@ -14,5 +14,7 @@ add_executable(driftflow_cli
 )
 set_target_properties(driftflow_cli PROPERTIES OUTPUT_NAME driftflow
                       RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}")
+driftflow_precompile(driftflow_cli <fstream> <iostream> <mutex> <thread> <CLI/CLI.hpp>
+                     <driftflow/compensator.hpp> <driftflow/pipeline.hpp>)
 target_link_libraries(driftflow_cli PRIVATE driftflow driftflow_internal TBB::tbb CLI11::CLI11
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
