@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <malloc.h>
+#include <map>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -352,36 +353,62 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
 // what the filter stores, the lane's outputs normalised (computed by running the Compensator
 // over the lane before timing; the library is the step's up to the rounding of normalising
 // them again). search: as BM_RealStep.
-void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string& column) {
+// What BM_RealSearch feeds its model, computed once per lane and search: Google Benchmark calls
+// a benchmark several times per repetition, and the run over the lane (0.3-0.5 s) is not timed.
+struct SearchInput {
+  std::vector<double> stored;  // the values the step's filter stores, in order
+  driftflow::AkfPsrOptions akf;
+  std::string label;
+  std::string error;  // why the lane cannot be timed, or empty
+};
+
+SearchInput search_input(const benchmark::State& st, const Recording& rec,
+                         const std::string& column) {
+  SearchInput in;
   const std::vector<double> y = read_column(rec.path, column);
   const driftflow::CompensatorOptions o = real_options(st);
   driftflow::Compensator c(o);
   const auto n_min = static_cast<std::size_t>(o.n_min);
   if (y.size() < n_min + 1000) {
-    st.SkipWithError("recording too short");
-    return;
+    in.error = "recording too short";
+    return in;
   }
-  std::vector<double> stored;
   for (std::size_t i = 0; i < y.size(); ++i) {
     // A missing sample would make the filter store its prediction, not the NaN push() returns.
     if (!std::isfinite(y[i])) {
-      st.SkipWithError("the lane holds a non-finite sample: its stored values are not its outputs");
-      return;
+      in.error = "the lane holds a non-finite sample: its stored values are not its outputs";
+      return in;
     }
     const double out = c.push(y[i]);
     if (i + 1 == n_min) {
       for (std::size_t k = 0; k < n_min; ++k)
-        stored.push_back(c.normaliser()->forward(c.clip()->clamp(y[k])));
+        in.stored.push_back(c.normaliser()->forward(c.clip()->clamp(y[k])));
     } else if (i >= n_min) {
-      stored.push_back(c.normaliser()->forward(out));
+      in.stored.push_back(c.normaliser()->forward(out));
     }
   }
-  const driftflow::AkfPsrOptions& ao = c.akf()->options();
+  in.akf = c.akf()->options();
+  in.label = real_label(st, rec, column, c);
+  return in;
+}
+
+void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string& column) {
+  // One thread calls the benchmarks, one at a time.
+  static std::map<std::string, SearchInput> cache;
+  const std::string key = rec.path + "\n" + column + "\n" + std::to_string(st.range(0));
+  auto it = cache.find(key);
+  if (it == cache.end()) it = cache.emplace(key, search_input(st, rec, column)).first;
+  const SearchInput& in = it->second;
+  if (!in.error.empty()) {
+    st.SkipWithError(in.error.c_str());
+    return;
+  }
+  const driftflow::AkfPsrOptions& ao = in.akf;
   driftflow::AnyNeighbourModel model =
       driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
   // The whole prior first: n_max >= n_min (the Compensator's options require it).
-  time_queries(st, model, stored, n_min, ao.l);
-  st.SetLabel(real_label(st, rec, column, c));
+  time_queries(st, model, in.stored, static_cast<std::size_t>(real_options(st).n_min), ao.l);
+  st.SetLabel(in.label);
 }
 
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
