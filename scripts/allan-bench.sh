@@ -34,7 +34,7 @@ np.savetxt(out, np.column_stack((t, y)), delimiter=",", fmt=["%.4f", "%.6f", "%.
            header="t_s,gx_dps,gy_dps,gz_dps", comments="")
 PY
 echo "allan-bench: $rows rows x 3 columns at 400 Hz ($(du -h "$work/log.csv" | cut -f1))"
-for i in $(seq "$repeat"); do
+for _ in $(seq "$repeat"); do
   /usr/bin/time -f "driftflow allan: %e s, peak %M KB" "$tool" allan "$work/log.csv" --quiet \
     --json "$work/a.json"
   /usr/bin/time -f "numpy (total): %e s, peak %M KB" "$python" scripts/allan_numpy.py \

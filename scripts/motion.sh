@@ -39,8 +39,10 @@ fi
 for c in gx_dps gy_dps gz_dps; do
   echo
   echo "## Real motion: x-io NGIMU foot-mounted walk, $c (400 Hz, prior 2.5 s)"
+  plot=()
+  if [ "$c" = gy_dps ]; then plot=(--plot "$out/ngimu-gy.svg"); fi
   "$tool" motion pipelines/data/ngimu_short_walk_gyro.csv --column "$c" --moving --n-min 1000 \
-    --t-max 100 --json "$json/ngimu-$c.json" $([ "$c" = gy_dps ] && echo --plot "$out/ngimu-gy.svg")
+    --t-max 100 --json "$json/ngimu-$c.json" "${plot[@]}"
 done
 for c in gx_dps gy_dps gz_dps; do
   echo
