@@ -1,7 +1,8 @@
 # Precompiled headers for the three large targets (the library, the tool and the test program).
 # Most of their sources include the same standard headers, Eigen/Core and the pipeline's headers,
-# which take 2-3 s to compile before a line of the source itself: about a third of each of
-# CI's three builds (docs/RELIABILITY.md). Each target compiles them once instead.
+# which take 2-3 s to compile before a line of the source itself. Each target compiles them
+# once instead: a fifth to a quarter less compiler time in each of CI's three builds
+# (docs/RELIABILITY.md).
 #
 # A precompiled header is read before each source, so a source that relies on it for a header
 # it does not include still compiles; a build with -DDRIFTFLOW_PCH=OFF shows such a source.

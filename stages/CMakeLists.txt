@@ -45,23 +45,22 @@ endif()
 # vectorises only the cheapest, docs/PERFORMANCE.md).
 # (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are
 # those of the folder whose target compiles it.)
-set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
-                            neighbours/scan_search.cpp neighbours/scan_kernels.cpp
-                            TARGET_DIRECTORY driftflow
+set(_driftflow_o3 cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
+    neighbours/scan_search.cpp neighbours/scan_kernels.cpp)
+set_source_files_properties(${_driftflow_o3} TARGET_DIRECTORY driftflow
                             PROPERTIES COMPILE_OPTIONS -O3)
-# Nor do they use the library's precompiled header (cmake/pch.cmake): their options differ from
-# the target's, and a compiler may refuse a header precompiled with other options.
-set_source_files_properties(cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
-                            neighbours/scan_search.cpp neighbours/scan_kernels.cpp akf/rules.cpp
-                            TARGET_DIRECTORY driftflow PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not
 # instrumented for libFuzzer's coverage: no fuzz target reaches them, and the counters on their
 # inner loops made the C-C fit some 400 times slower than in the release build, most of the
 # sanitizer suite's time. AddressSanitizer and UBSan still check them.
+set(_driftflow_uncovered cc_estimate/cc_estimate.cpp neighbours/neighbour_model.cpp
+    akf/akf_psr.cpp akf/rules.cpp)
 if(DRIFTFLOW_FUZZ)
-  set_property(SOURCE cc_estimate/cc_estimate.cpp neighbours/neighbour_model.cpp akf/akf_psr.cpp
-               akf/rules.cpp
-               TARGET_DIRECTORY driftflow APPEND PROPERTY COMPILE_OPTIONS
-               -fno-sanitize=fuzzer-no-link)
+  set_property(SOURCE ${_driftflow_uncovered} TARGET_DIRECTORY driftflow APPEND
+               PROPERTY COMPILE_OPTIONS -fno-sanitize=fuzzer-no-link)
 endif()
+# Neither set uses the library's precompiled header (cmake/pch.cmake): their options differ
+# from the target's, and a compiler may refuse a header precompiled with other options.
+set_source_files_properties(${_driftflow_o3} ${_driftflow_uncovered} TARGET_DIRECTORY driftflow
+                            PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 

@@ -357,6 +357,7 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
 // a benchmark several times per repetition, and the run over the lane (0.3-0.5 s) is not timed.
 struct SearchInput {
   std::vector<double> stored;  // the values the step's filter stores, in order
+  std::size_t n_min = 0;       // the prior window's length, pushed before timing
   driftflow::AkfPsrOptions akf;
   std::string label;
   std::string error;  // why the lane cannot be timed, or empty
@@ -387,6 +388,7 @@ SearchInput search_input(const benchmark::State& st, const Recording& rec,
       in.stored.push_back(c.normaliser()->forward(out));
     }
   }
+  in.n_min = n_min;
   in.akf = c.akf()->options();
   in.label = real_label(st, rec, column, c);
   return in;
@@ -407,7 +409,7 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
   driftflow::AnyNeighbourModel model =
       driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
   // The whole prior first: n_max >= n_min (the Compensator's options require it).
-  time_queries(st, model, in.stored, static_cast<std::size_t>(real_options(st).n_min), ao.l);
+  time_queries(st, model, in.stored, in.n_min, ao.l);
   st.SetLabel(in.label);
 }
 
