@@ -345,14 +345,6 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
   st.SetLabel(real_label(st, rec, column, c));
 }
 
-// The search of BM_RealStep alone, per sample, on the same lane: BM_RealStep less this is what
-// the step spends outside its search (the filter, the rule, the stores), which is where m = 5
-// and m = 2 differ before any search (scripts/step-parts.sh). The model is the one the step's
-// filter builds (m, tau, n_max, the Theiler window and l as the C-C method and the defaults
-// choose them), fed as the filter feeds its own: the prior window clamped and normalised, then
-// what the filter stores, the lane's outputs normalised (computed by running the Compensator
-// over the lane before timing; the library is the step's up to the rounding of normalising
-// them again). search: as BM_RealStep.
 // What BM_RealSearch feeds its model, computed once per lane and search: Google Benchmark calls
 // a benchmark several times per repetition, and the run over the lane (0.3-0.5 s) is not timed.
 struct SearchInput {
@@ -394,6 +386,14 @@ SearchInput search_input(const benchmark::State& st, const Recording& rec,
   return in;
 }
 
+// The search of BM_RealStep alone, per sample, on the same lane: BM_RealStep less this is what
+// the step spends outside its search (the filter, the rule, the stores), which is where m = 5
+// and m = 2 differ before any search (scripts/step-parts.sh). The model is the one the step's
+// filter builds (m, tau, n_max, the Theiler window and l as the C-C method and the defaults
+// choose them), fed as the filter feeds its own: the prior window clamped and normalised, then
+// what the filter stores, the lane's outputs normalised (computed by running the Compensator
+// over the lane before timing; the library is the step's up to the rounding of normalising
+// them again). search: as BM_RealStep.
 void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string& column) {
   // One thread calls the benchmarks, one at a time.
   static std::map<std::string, SearchInput> cache;
