@@ -4,7 +4,7 @@ include(doctest)
 # The threaded tests' files: the pipeline, run, file-source and serial tests and the signal fault
 # test. They are all the ThreadSanitizer build compiles (scripts/sanitize.sh thread runs only
 # those tests): the other files would add some 200 s of compiling to it and run nothing there.
-add_executable(driftflow_tests main.cpp support.cpp test_pipeline.cpp test_cli_run.cpp
+add_executable(driftflow_tests main.cpp support.cpp paths.cpp test_pipeline.cpp test_cli_run.cpp
                test_serial.cpp test_faults.cpp)
 if(NOT DRIFTFLOW_SANITIZE STREQUAL "thread")
   target_sources(driftflow_tests PRIVATE
@@ -46,12 +46,14 @@ endif()
 # without it would hide.
 driftflow_precompile(driftflow_tests <Eigen/Core> <doctest/doctest.h> <nlohmann/json.hpp>
                      "${CMAKE_CURRENT_SOURCE_DIR}/support.hpp")
-set_source_files_properties(main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# paths.cpp is compiled with definitions no other source has (below).
+set_source_files_properties(main.cpp paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout
-# (DRIFTFLOW_SHARED in the environment overrides the last).
-target_compile_definitions(driftflow_tests PRIVATE
+# (DRIFTFLOW_SHARED in the environment overrides the last). Only tests/paths.cpp is compiled
+# with them; it says why.
+set_property(SOURCE paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   DRIFTFLOW_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DRIFTFLOW_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
   DRIFTFLOW_CLI="$<TARGET_FILE:driftflow_cli>"
@@ -127,9 +129,8 @@ foreach(p IN ITEMS alpha beta no_factory null_factory bad_abi no_entry)
                          $<$<BOOL:${DRIFTFLOW_WARNINGS_AS_ERRORS}>:-Werror>)
   add_dependencies(driftflow_tests test_plugin_${p})
 endforeach()
-target_compile_definitions(driftflow_tests PRIVATE
+set_property(SOURCE paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   DRIFTFLOW_TEST_PLUGIN_DIR="${DRIFTFLOW_TEST_PLUGIN_DIR}"
-  DRIFTFLOW_DESPIKE_PLUGIN="$<TARGET_FILE:despike>"
   DRIFTFLOW_FIXED_GAIN_PLUGIN="$<TARGET_FILE:fixed_gain>")
 # The tests run the shipped pipelines, which load the despike and fixed_gain plugins: building
 # the test program alone (as the ThreadSanitizer check does) builds what it runs.

@@ -20,19 +20,19 @@ namespace test {
 namespace fs = std::filesystem;
 
 std::string repo(const std::string& relative) {
-  return std::string(DRIFTFLOW_SOURCE_DIR) + "/" + relative;
+  return std::string(built::source_dir) + "/" + relative;
 }
 
 std::optional<std::string> shared_dir() {
   const char* env = std::getenv("DRIFTFLOW_SHARED");
-  const std::string dir = env && *env ? env : DRIFTFLOW_SHARED_DIR;
+  const std::string dir = env && *env ? env : built::shared_dir;
   if (fs::is_directory(dir + "/data") && fs::is_directory(dir + "/golden")) return dir;
   return std::nullopt;
 }
 
 bool need_shared(const std::string& what) {
   if (shared_dir()) return true;
-  std::cout << "SKIPPED: " << what << " needs the shared data set at " << DRIFTFLOW_SHARED_DIR
+  std::cout << "SKIPPED: " << what << " needs the shared data set at " << built::shared_dir
             << " (or $DRIFTFLOW_SHARED), which is absent\n";
   return false;
 }
@@ -140,7 +140,7 @@ double Noise::normal() {
 
 std::string cli() {
   const char* other = std::getenv("DRIFTFLOW_TEST_CLI");
-  return other && *other ? other : DRIFTFLOW_CLI;
+  return other && *other ? other : built::cli;
 }
 
 Run driftflow(const std::string& args, const std::string& env) {

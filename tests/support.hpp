@@ -8,6 +8,21 @@
 
 namespace test {
 
+// Where the build put the repository, the shared data set beside it, the tool, the example
+// programs and the plugins the tests load (defined in tests/paths.cpp, which says why they are
+// not macros).
+namespace built {
+extern const char* const source_dir;
+extern const char* const shared_dir;
+extern const char* const cli;
+extern const char* const example_compensate;
+extern const char* const example_compensate_c;
+extern const char* const example_bias_plugin;
+extern const char* const library;
+extern const char* const test_plugin_dir;
+extern const char* const fixed_gain_plugin;
+}  // namespace built
+
 // A file of the repository, by its path from the top.
 std::string repo(const std::string& relative);
 // The shared data set beside the checkout (or $DRIFTFLOW_SHARED), or nullopt when absent.

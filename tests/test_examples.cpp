@@ -44,7 +44,7 @@ TEST_CASE("the README shows the embedding example exactly as it is built") {
 TEST_CASE("the embedding example compensates a series read from standard input") {
   const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
   std::string err;
-  const std::vector<double> y = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE, x, err);
+  const std::vector<double> y = run_example(test::built::example_compensate, x, err);
   REQUIRE(y.size() == x.size());
   for (std::size_t i = 0; i < 2000; ++i) REQUIRE(y[i] == x[i]);  // the prior window, unchanged
   const std::vector<double> raw(x.begin() + 2000, x.end()), comp(y.begin() + 2000, y.end());
@@ -75,8 +75,8 @@ TEST_CASE("the README's CMake lines are those of the outside app the install tes
 TEST_CASE("the C example gives the C++ example's outputs bit for bit") {
   const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
   std::string err_cpp, err_c;
-  const std::vector<double> cpp = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE, x, err_cpp);
-  const std::vector<double> c = run_example(DRIFTFLOW_EXAMPLE_COMPENSATE_C, x, err_c);
+  const std::vector<double> cpp = run_example(test::built::example_compensate, x, err_cpp);
+  const std::vector<double> c = run_example(test::built::example_compensate_c, x, err_c);
   REQUIRE(cpp.size() == x.size());
   CHECK(cpp == c);
   CHECK(err_c.find("tau ") == 0);
@@ -86,7 +86,7 @@ TEST_CASE("the plugin example removes the prior window's mean from a real record
   const std::string dir = test::temp_dir("example-bias");
   test::write_file(dir + "/p.yaml",
                    "pipeline: bias\nprior: 1000\nplugins: [\"" +
-                       std::string(DRIFTFLOW_EXAMPLE_BIAS_PLUGIN) +
+                       std::string(test::built::example_bias_plugin) +
                        "\"]\nsources: [{type: file, path: \"" +
                        test::repo("pipelines/data/mpu6050_static_test.csv") +
                        "\", device: mpu, columns: [gx_lsb]}]\n"
@@ -138,7 +138,7 @@ TEST_CASE("the README's demo command is the one scripts/demo.sh runs, and it run
 TEST_CASE("library: it exports the public API and the marked internal headers, nothing else") {
   // nm lists the library's dynamic symbols (binutils comes with the compiler).
   const std::string dir = test::temp_dir("exports");
-  const std::string cmd = std::string("nm -DC --defined-only '") + DRIFTFLOW_LIBRARY + "' > '" +
+  const std::string cmd = std::string("nm -DC --defined-only '") + test::built::library + "' > '" +
                           dir + "/symbols' 2>/dev/null";
   if (std::system(cmd.c_str()) != 0) {
     MESSAGE("skipped: nm could not read the library");

@@ -378,7 +378,7 @@ TEST_CASE("fault: a stage that throws on one lane stops the run, naming lane, st
   // its value is above 100: at sample 3000.
   test::write_file(dir + "/p.yaml",
                    "pipeline: p\nprior: 500\nchunk_samples: 1000\nplugins: [\"" +
-                       std::string(DRIFTFLOW_TEST_PLUGIN_DIR) +
+                       std::string(test::built::test_plugin_dir) +
                        "/libtest_plugin_alpha.so\"]\n"
                        "sources: [{type: file, path: d.csv, device: dev}]\n"
                        "stages: [{type: test.throws_alpha, at: 3000, above: 100}]\n"

@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string plugin_dir = DRIFTFLOW_TEST_PLUGIN_DIR;
+const std::string plugin_dir = test::built::test_plugin_dir;
 std::string test_plugin(const std::string& name) {
   return plugin_dir + "/libtest_plugin_" + name + ".so";
 }

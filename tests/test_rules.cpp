@@ -54,7 +54,8 @@ double std_of(const std::vector<double>& x) {
 
 std::string problems_of(const std::string& yaml_tail) {
   const std::string dir = test::temp_dir("rules-check");
-  const std::string yaml = "pipeline: p\nprior: 2000\nplugins: [\"" DRIFTFLOW_FIXED_GAIN_PLUGIN
+  const std::string yaml = std::string("pipeline: p\nprior: 2000\nplugins: [\"") +
+                           test::built::fixed_gain_plugin +
                            "\"]\n"
                            "sources: [{type: file, path: \"" +
                            test::repo("pipelines/data/mpu6050_static_test.csv") +

@@ -307,7 +307,7 @@ TEST_CASE("usability: through the C API an unknown DRIFTFLOW_SIMD fails the push
   in.precision(17);
   for (double v : x) in << v << '\n';
   test::write_file(dir + "/in.txt", in.str());
-  const std::string cmd = "DRIFTFLOW_SIMD=avx9 '" + std::string(DRIFTFLOW_EXAMPLE_COMPENSATE_C) +
+  const std::string cmd = "DRIFTFLOW_SIMD=avx9 '" + std::string(test::built::example_compensate_c) +
                           "' <'" + dir + "/in.txt' >'" + dir + "/out.txt' 2>'" + dir + "/err.txt'";
   const int status = std::system(cmd.c_str());
   REQUIRE(WIFEXITED(status));

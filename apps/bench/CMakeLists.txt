@@ -5,11 +5,13 @@ if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found: no driftflow_bench")
   return()
 endif()
-add_executable(driftflow_bench bench.cpp)
+add_executable(driftflow_bench bench.cpp paths.cpp)
+# driftflow_internal: the library's own KD-tree header (stages/neighbours/kd_tree.hpp) for the
+# single-tree floor.
 target_link_libraries(driftflow_bench PRIVATE driftflow driftflow_internal TBB::tbb benchmark::benchmark
                       driftflow_nanoflann driftflow_warnings driftflow_fp)
-# The library's own KD-tree header (stages/neighbours/kd_tree.hpp) for the single-tree floor.
-target_compile_definitions(driftflow_bench PRIVATE
+# Only paths.cpp is compiled with the paths (it says why).
+set_property(SOURCE paths.cpp APPEND PROPERTY COMPILE_DEFINITIONS
   DRIFTFLOW_BENCH_DATA="${PROJECT_SOURCE_DIR}/tests/data/synthetic_ar1.csv"
   DRIFTFLOW_BENCH_REAL="${PROJECT_SOURCE_DIR}/pipelines/data/mpu6050_static_test.csv"
   DRIFTFLOW_BENCH_SHARED="${PROJECT_SOURCE_DIR}/../shared")

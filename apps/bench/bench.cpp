@@ -38,6 +38,13 @@
 
 #include "neighbours/kd_tree.hpp"
 
+// The golden synthetic series, the MPU-6050 recording and the shared data set (paths.cpp).
+namespace bench_paths {
+extern const char* const synthetic;
+extern const char* const mpu6050;
+extern const char* const shared;
+}  // namespace bench_paths
+
 namespace {
 
 bool g_short = false;
@@ -46,13 +53,13 @@ bool g_short = false;
 // C-C method sees it; repeated to `n` values when n is larger.
 std::vector<double> series(std::size_t n) {
   static std::vector<double> base = [] {
-    std::ifstream f(DRIFTFLOW_BENCH_DATA);
+    std::ifstream f(bench_paths::synthetic);
     std::string line;
     std::getline(f, line);
     std::vector<double> x;
     while (std::getline(f, line)) x.push_back(std::stod(line.substr(line.find(',') + 1)));
     if (x.empty()) {
-      std::fprintf(stderr, "cannot read %s\n", DRIFTFLOW_BENCH_DATA);
+      std::fprintf(stderr, "cannot read %s\n", bench_paths::synthetic);
       std::exit(1);
     }
     const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
@@ -214,9 +221,9 @@ struct Recording {
 };
 
 std::vector<Recording> recordings() {
-  std::vector<Recording> all = {{"mpu6050", DRIFTFLOW_BENCH_REAL, {"gx_lsb", "gy_lsb", "gz_lsb"}}};
+  std::vector<Recording> all = {{"mpu6050", bench_paths::mpu6050, {"gx_lsb", "gy_lsb", "gz_lsb"}}};
   const char* env = std::getenv("DRIFTFLOW_SHARED");
-  const std::string shared = env ? env : DRIFTFLOW_BENCH_SHARED;
+  const std::string shared = env ? env : bench_paths::shared;
   const std::string adis = shared + "/data/adis16405_smac_imudata/";
   const std::vector<Recording> more = {
       {"adis16405_imu1",

@@ -146,8 +146,10 @@ TEST_CASE("despike: the plugin in a pipeline removes glitches put into a real MP
     std::ofstream f(dir / "glitchy.csv");
     for (const std::string& l : in) f << l << "\n";
   }
-  const std::string yaml = "pipeline: despike\nprior: 1000\nplugins: [\"" +
-                           std::string(DESPIKE_PLUGIN_FILE) +
+  // Through a path, not std::string(DESPIKE_PLUGIN_FILE): a literal of known length joined to
+  // other strings can draw GCC 12's false -Warray-bounds at some lengths of the path.
+  const std::string plugin = fs::path(DESPIKE_PLUGIN_FILE).string();
+  const std::string yaml = "pipeline: despike\nprior: 1000\nplugins: [\"" + plugin +
                            "\"]\nsources: [{type: file, path: glitchy.csv, device: mpu, "
                            "columns: [gx_lsb]}]\nstages: [{type: despike.median}]\n"
                            "sinks: [{type: csv, path: out.csv}]\n";
