@@ -17,12 +17,14 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <malloc.h>
 #include <map>
 #include <sstream>
 #include <string>
 #include <type_traits>
 #include <unistd.h>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -37,6 +39,12 @@
 #include <driftflow/registry.hpp>
 
 #include "neighbours/kd_tree.hpp"
+#include "neighbours/scan_kernels.hpp"
+#include "neighbours/scan_search.hpp"
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 // The golden synthetic series, the MPU-6050 recording and the shared data set (paths.cpp).
 namespace bench_paths {
@@ -433,6 +441,82 @@ void BM_Search(benchmark::State& st) {
 }
 
 #if defined(__x86_64__)
+// An experiment for docs/PERFORMANCE.md ("A first pass whose cost does not grow with m"), not a
+// search the library has: the scan's first pass as it would be if each query's float32
+// distances were kept and updated from those of the query tau samples before, which shares
+// m - 1 coordinates with it. Stored at position p = i - t (point i, query t), the distance of
+// point i to query t sits where that of point i - tau to query t - tau did:
+//
+//   D_t(i) = D_{t-tau}(i - tau) - (v_{i-tau} - v_{t-tau})^2 + (v_{i+(m-1)tau} - v_{t+(m-1)tau})^2
+//
+// so the update is in place and aligned: per 16 points a load and a store of D, two unaligned
+// loads of the values, two differences, a negated multiply-add and a multiply-add, whatever m.
+// Then the same lane and run minima as the first pass. What it leaves out, so what it times is
+// a floor of such a pass: the tau newest points computed directly, a full pass now and then to
+// bound the float32 error that the updates accumulate, and keeping one D per residue of t mod
+// tau (here one, updated again and again).
+__attribute__((target("avx512f"))) void sliding_minima(const float* v, int tau, int m,
+                                                       std::size_t n, float* d, float a, float b,
+                                                       float* lanes, float* runs) {
+  const __m512 av = _mm512_set1_ps(a), bv = _mm512_set1_ps(b);
+  const auto back = static_cast<std::size_t>(tau);
+  const auto span = static_cast<std::size_t>((m - 1) * tau);
+  constexpr std::size_t kRun = 64;  // ScanIndex::kRun
+  for (std::size_t j = 0; j < n; j += kRun) {
+    __m512 low = _mm512_set1_ps(std::numeric_limits<float>::infinity());
+    for (std::size_t r = j; r < j + kRun; r += 16) {
+      const __m512 x = _mm512_sub_ps(_mm512_loadu_ps(v + r - back), av);
+      const __m512 y = _mm512_sub_ps(_mm512_loadu_ps(v + r + span), bv);
+      const __m512 s = _mm512_fmadd_ps(y, y, _mm512_fnmadd_ps(x, x, _mm512_load_ps(d + r)));
+      _mm512_store_ps(d + r, s);
+      low = _mm512_mask_min_ps(low, 0xffff, s, low);
+    }
+    const __m512d both = _mm512_castps_pd(low);
+    const __m256 folded = _mm256_min_ps(
+        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 0)),
+        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 1)));
+    _mm256_storeu_ps(lanes + 8 * (j / kRun), folded);
+  }
+  for (std::size_t r = 0; r < n / kRun; ++r)
+    runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
+}
+
+// The first pass alone on n float32 values (the golden series, normalised), tau 3: st.range(0)
+// 0 for the library's (detail::minima, the kernel it chooses) at m = st.range(1), 1 for the
+// update above. n is a whole number of runs (4,992 for "5,000"), so neither has a tail.
+void BM_FirstPass(benchmark::State& st) {
+  const bool sliding = st.range(0) != 0;
+  const int m = static_cast<int>(st.range(1)), tau = 3;
+  const auto n = static_cast<std::size_t>(st.range(2)) / 64 * 64;
+  const std::vector<double> y = series(n + 64);
+  // v[-tau] is the first value: the update reads v_{i - tau} for i = 0.
+  std::vector<float> store(n + 64 + 16);
+  for (std::size_t i = 0; i < n + 64; ++i) store[i] = static_cast<float>(y[i]);
+  const float* v = store.data() + tau;
+  alignas(64) static float d[100000];
+  std::vector<float> lanes(8 * (n / 64 + 1)), runs(n / 64 + 1);
+  const float q[5] = {0.1f, -0.2f, 0.3f, -0.1f, 0.05f};
+  for (std::size_t i = 0; i < n; ++i) d[i] = 1.0f;
+  // The same values at every call, so each kept distance moves by the same amount per call: over
+  // a run's calls they stay finite and far from subnormal, whose arithmetic would be slow.
+  for (auto _ : st) {
+    if (sliding) {
+      sliding_minima(v, tau, m, n, d, 0.1f, 0.1f, lanes.data(), runs.data());
+    } else if (m == 2) {
+      driftflow::detail::minima<2>(v, tau, n, q, lanes.data(), runs.data());
+    } else if (m == 3) {
+      driftflow::detail::minima<3>(v, tau, n, q, lanes.data(), runs.data());
+    } else if (m == 4) {
+      driftflow::detail::minima<4>(v, tau, n, q, lanes.data(), runs.data());
+    } else {
+      driftflow::detail::minima<5>(v, tau, n, q, lanes.data(), runs.data());
+    }
+    benchmark::DoNotOptimize(runs.data());
+    benchmark::ClobberMemory();
+  }
+  st.SetLabel(sliding ? "update" : "direct");
+}
+
 // The core's clock: a chain of dependent integer additions runs at one per cycle on every x86
 // core of the last decade, so additions per second are cycles per second. The counter GHz
 // turns the floor's cycles into seconds on the machine at hand (a KVM guest shows no turbo).
@@ -648,6 +732,17 @@ void register_all() {
   }
 #if defined(__x86_64__)
   benchmark::RegisterBenchmark("BM_CpuClock", BM_CpuClock)->Unit(benchmark::kMicrosecond);
+  // Only where the library's pass is its AVX-512 kernel too: the update is written for it alone.
+  const bool avx512 =
+      driftflow::detail::ScanIndex::kernel() == driftflow::detail::ScanKernel::avx512;
+  for (const auto& [sliding, m] :
+       std::vector<std::pair<int, int>>{{0, 2}, {0, 3}, {0, 5}, {1, 5}}) {
+    if (!avx512) break;
+    benchmark::RegisterBenchmark("BM_FirstPass", BM_FirstPass)
+        ->Args({sliding, m, g_short ? 1000 : 5000})
+        ->ArgNames({"update", "m", "n"})
+        ->Unit(benchmark::kMicrosecond);
+  }
 #endif
   for (long n : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {
     for (int nano : {0, 1}) {
