@@ -171,6 +171,11 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"build/apps/bench/driftflow_bench --benchmark_filter=BM_CcStatistics "
        "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
+      // BM_FirstPass runs in the short mode where the CPU has AVX-512F (it is registered only
+      // there).
+      {"build/apps/bench/driftflow_bench --benchmark_filter=BM_FirstPass "
+       "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true",
+       "ctest: bench: the benchmarks run (short mode, not timed)"},
       {"bash scripts/bench-e2e.sh",
        "ctest: bench: the end-to-end script runs (20,000 rows, not "
        "timed)"},
