@@ -481,11 +481,61 @@ __attribute__((target("avx512f"))) void sliding_minima(const float* v, int tau, 
     runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
 }
 
+// A second experiment for docs/PERFORMANCE.md ("An integer first pass"), not a search the
+// library has: the first pass on the values rounded to integers of at most 13 bits, where a
+// point's squared distance |Y|^2 - 2 Q.Y + |Q|^2 is exact in int32 (no rounding, so no
+// cancellation error: the one error is the rounding of the values, at most sqrt(m) grid steps
+// on the distance itself). w[i] packs the pair (y_i, y_{i+tau}) into one 32-bit word, so
+// coordinates 2p and 2p + 1 of P_i are w[i + 2p tau] and one VNNI multiply-add (vpdpwssd) takes
+// two coordinates of 16 points; s[i] = |Y_i|^2, which a library would keep per point as it
+// enters; qw[p] the pair (-2 Q_2p, -2 Q_2p+1) (0 past the last coordinate); qn = |Q|^2. Then
+// the same lane and run minima as the first pass (non-negative integers order as their bit
+// patterns do, as the float32 distances do). Permute: the pairs of w[i + 2p tau], p > 0, are
+// taken from the two aligned vectors at i and i + 16 by a permute (2 (P - 1) tau < 16), not by
+// a load that crosses a cache line (at a 64-byte vector, every load off a multiple of 16 does).
+template <int P, bool Permute>
+__attribute__((target("avx512f,avx512vnni,avx2"))) void integer_minima(
+    const std::int32_t* w, const std::int32_t* s, int tau, std::size_t n, const std::int32_t* qw,
+    std::int32_t qn, std::int32_t* lanes, std::int32_t* runs) {
+  __m512i q[P], shift[P];
+  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
+  for (int p = 0; p < P; ++p) {
+    q[p] = _mm512_set1_epi32(qw[p]);
+    shift[p] = _mm512_add_epi32(lane, _mm512_set1_epi32(2 * p * tau));
+  }
+  const __m512i qnv = _mm512_set1_epi32(qn);
+  constexpr std::size_t kRun = 64;  // ScanIndex::kRun
+  for (std::size_t j = 0; j < n; j += kRun) {
+    __m512i low = _mm512_set1_epi32(std::numeric_limits<std::int32_t>::max());
+    for (std::size_t r = j; r < j + kRun; r += 16) {
+      __m512i acc = _mm512_add_epi32(_mm512_load_si512(s + r), qnv);
+      if constexpr (Permute) {
+        const __m512i a = _mm512_load_si512(w + r), b = _mm512_load_si512(w + r + 16);
+        acc = _mm512_dpwssd_epi32(acc, a, q[0]);
+        for (int p = 1; p < P; ++p)
+          acc = _mm512_dpwssd_epi32(acc, _mm512_permutex2var_epi32(a, shift[p], b), q[p]);
+      } else {
+        for (int p = 0; p < P; ++p) {
+          acc = _mm512_dpwssd_epi32(
+              acc, _mm512_loadu_si512(w + r + static_cast<std::size_t>(2 * p * tau)), q[p]);
+        }
+      }
+      low = _mm512_mask_min_epi32(low, 0xffff, acc, low);  // masked: see sliding_minima
+    }
+    const __m256i folded =
+        _mm256_min_epi32(_mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xf, low, 0),
+                         _mm512_mask_extracti64x4_epi64(_mm256_setzero_si256(), 0xf, low, 1));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(lanes + 8 * (j / kRun)), folded);
+  }
+  for (std::size_t r = 0; r < n / kRun; ++r)
+    runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
+}
+
 // The first pass alone on n float32 values (the golden series, normalised), tau 3: st.range(0)
 // 0 for the library's (detail::minima, the kernel it chooses) at m = st.range(1), 1 for the
 // update above. n is a whole number of runs (4,992 for "5,000"), so neither has a tail.
 void BM_FirstPass(benchmark::State& st) {
-  const bool sliding = st.range(0) != 0;
+  const bool sliding = st.range(0) == 1, integer = st.range(0) >= 2, permute = st.range(0) == 3;
   const int m = static_cast<int>(st.range(1)), tau = 3;
   const auto n = static_cast<std::size_t>(st.range(2)) / 64 * 64;
   const std::vector<double> y = series(n + 64);
@@ -496,11 +546,71 @@ void BM_FirstPass(benchmark::State& st) {
   alignas(64) static float d[100000];
   std::vector<float> lanes(8 * (n / 64 + 1)), runs(n / 64 + 1);
   const float q[5] = {0.1f, -0.2f, 0.3f, -0.1f, 0.05f};
+  // The integer experiment's inputs: the values on a grid of 4,095 steps per unit (the series
+  // is normalised to [-1, 1]), the pairs, the norms, the query.
+  alignas(64) static std::int32_t w[100000], norms[100000];
+  std::int32_t qw[3] = {0, 0, 0}, qn = 0;
+  std::vector<std::int32_t> ilanes(lanes.size()), iruns(runs.size());
+  if (integer) {
+    const auto grid = [](double x) { return static_cast<std::int32_t>(std::lround(x * 4095)); };
+    for (std::size_t i = 0; i < n + 16; ++i) {  // w[n, n + 16): the last vector's neighbour
+      const auto lo = static_cast<std::uint16_t>(grid(y[i]));
+      const auto hi = static_cast<std::uint16_t>(grid(y[i + tau]));
+      w[i] = static_cast<std::int32_t>(static_cast<std::uint32_t>(lo) |
+                                       (static_cast<std::uint32_t>(hi) << 16));
+      norms[i] = 0;
+      for (int k = 0; k < m; ++k) {
+        const std::int32_t c = grid(y[i + static_cast<std::size_t>(k * tau)]);
+        norms[i] += c * c;
+      }
+    }
+    for (int k = 0; k < m; ++k) {
+      const std::int32_t c = grid(q[k]);
+      qn += c * c;
+      const auto half = static_cast<std::uint32_t>(static_cast<std::uint16_t>(-2 * c));
+      qw[k / 2] |= static_cast<std::int32_t>(k % 2 == 0 ? half : half << 16);
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) d[i] = 1.0f;
   // The same values at every call, so each kept distance moves by the same amount per call: over
   // a run's calls they stay finite and far from subnormal, whose arithmetic would be slow.
+  const auto integer_pass = [&] {
+    std::int32_t* const l = ilanes.data();
+    std::int32_t* const r = iruns.data();
+    if (m <= 2) {
+      integer_minima<1, false>(w, norms, tau, n, qw, qn, l, r);
+    } else if (m <= 4) {
+      permute ? integer_minima<2, true>(w, norms, tau, n, qw, qn, l, r)
+              : integer_minima<2, false>(w, norms, tau, n, qw, qn, l, r);
+    } else {
+      permute ? integer_minima<3, true>(w, norms, tau, n, qw, qn, l, r)
+              : integer_minima<3, false>(w, norms, tau, n, qw, qn, l, r);
+    }
+  };
+  if (integer) {  // what it times is the work: each run's minimum, against the definition
+    integer_pass();
+    const auto grid = [](double x) { return std::lround(x * 4095); };
+    for (std::size_t run = 0; run < n / 64; ++run) {
+      long low = std::numeric_limits<long>::max();
+      for (std::size_t i = 64 * run; i < 64 * run + 64; ++i) {
+        long sum = 0;
+        for (int k = 0; k < m; ++k) {
+          const long diff = grid(q[k]) - grid(y[i + static_cast<std::size_t>(k * tau)]);
+          sum += diff * diff;
+        }
+        low = std::min(low, sum);
+      }
+      if (low != iruns[run]) {
+        st.SkipWithError("the integer pass's minima are not the distances' minima");
+        return;
+      }
+    }
+  }
   for (auto _ : st) {
-    if (sliding) {
+    if (integer) {
+      integer_pass();
+      benchmark::DoNotOptimize(iruns.data());
+    } else if (sliding) {
       sliding_minima(v, tau, m, n, d, 0.1f, 0.1f, lanes.data(), runs.data());
     } else if (m == 2) {
       driftflow::detail::minima<2>(v, tau, n, q, lanes.data(), runs.data());
@@ -514,7 +624,7 @@ void BM_FirstPass(benchmark::State& st) {
     benchmark::DoNotOptimize(runs.data());
     benchmark::ClobberMemory();
   }
-  st.SetLabel(sliding ? "update" : "direct");
+  st.SetLabel(permute ? "integer, permutes" : integer ? "integer" : sliding ? "update" : "direct");
 }
 
 // The core's clock: a chain of dependent integer additions runs at one per cycle on every x86
@@ -735,12 +845,13 @@ void register_all() {
   // Only where the library's pass is its AVX-512 kernel too: the update is written for it alone.
   const bool avx512 =
       driftflow::detail::ScanIndex::kernel() == driftflow::detail::ScanKernel::avx512;
-  for (const auto& [sliding, m] :
-       std::vector<std::pair<int, int>>{{0, 2}, {0, 3}, {0, 5}, {1, 5}}) {
+  for (const auto& [kind, m] : std::vector<std::pair<int, int>>{
+           {0, 2}, {0, 3}, {0, 5}, {1, 5}, {2, 2}, {2, 3}, {2, 5}, {3, 3}, {3, 5}}) {
     if (!avx512) break;
+    if (kind >= 2 && !__builtin_cpu_supports("avx512vnni")) continue;
     benchmark::RegisterBenchmark("BM_FirstPass", BM_FirstPass)
-        ->Args({sliding, m, g_short ? 1000 : 5000})
-        ->ArgNames({"update", "m", "n"})
+        ->Args({kind, m, g_short ? 1000 : 5000})
+        ->ArgNames({"kind", "m", "n"})
         ->Unit(benchmark::kMicrosecond);
   }
 #endif
