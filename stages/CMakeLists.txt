@@ -12,6 +12,7 @@ target_sources(driftflow PRIVATE
   neighbours/neighbour_model.cpp
   neighbours/scan_search.cpp
   neighbours/scan_kernels.cpp
+  neighbours/scan_kernels_int.cpp
   akf/akf_psr.cpp
   akf/rest_level.cpp
   akf/rules.cpp
@@ -46,7 +47,8 @@ endif()
 # (TARGET_DIRECTORY: the library is made in the top folder, and a source's properties are
 # those of the folder whose target compiles it.)
 set(_driftflow_o3 cc_estimate/cc_estimate.cpp akf/akf_psr.cpp neighbours/neighbour_model.cpp
-    neighbours/scan_search.cpp neighbours/scan_kernels.cpp)
+    neighbours/scan_search.cpp neighbours/scan_kernels.cpp
+    neighbours/scan_kernels_int.cpp)
 set_source_files_properties(${_driftflow_o3} TARGET_DIRECTORY driftflow
                             PROPERTIES COMPILE_OPTIONS -O3)
 # The numeric kernels (the C-C pair counts, the neighbour search, the filter step) are not

@@ -93,7 +93,7 @@ doctest_discover_tests(driftflow_tests
 # that does not run fails the check below, so a renamed case cannot leave the filter empty).
 # (Not in the ThreadSanitizer build, whose test program has none of those cases.)
 if(NOT DRIFTFLOW_SANITIZE STREQUAL "thread")
-  foreach(simd IN ITEMS avx2 none)
+  foreach(simd IN ITEMS avx512 avx2 none)
     add_test(NAME "the scan's tests again with DRIFTFLOW_SIMD=${simd}"
              COMMAND driftflow_tests "--test-case=*scan*,golden: AkfPsr in paper mode*")
     set_tests_properties("the scan's tests again with DRIFTFLOW_SIMD=${simd}" PROPERTIES

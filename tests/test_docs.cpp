@@ -186,6 +186,10 @@ const std::map<std::string, std::string>& run_elsewhere() {
        "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
       {"bash scripts/step-parts.sh 5",
        "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
+      {"bash scripts/step-parts.sh 3",
+       "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
+      {"bash scripts/bench-ab.sh d41d0c4 3",
+       "ctest: bench: the A/B script runs (this build against itself, short, not timed)"},
       {"bash scripts/bench-ab.sh 29e3182 5 'BM_RealStep/(adis16405_imu1/gx_dps|"
        "adis16405_imu1/gy_dps|mpu6050/gx_lsb|memsense_rec00/.*)/search:4'",
        "ctest: bench: the A/B script runs (this build against itself, short, not timed)"},

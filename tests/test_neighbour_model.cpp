@@ -122,6 +122,70 @@ TEST_CASE("the scan's float32 pass keeps every neighbour of values far from zero
   check_one<3>(NeighbourSearch::scan, 1, 300, 0, 8, false, 43, 1200, 8, 0, 1e-36);
 }
 
+// The scan against the definitions over `samples` values value(k), every third query.
+template <int M>
+void check_values(int tau, int n_max, int l, int samples, const auto& value) {
+  NeighbourModel<M> model(tau, n_max, 0, NeighbourSearch::scan);
+  std::deque<std::pair<std::uint64_t, double>> store;
+  int checked = 0;
+  for (int k = 0; k < samples; ++k) {
+    model.push(value(k));
+    store.emplace_back(k, value(k));
+    if (store.size() > static_cast<std::size_t>(n_max)) store.pop_front();
+    if (k < n_max || k % 3 != 0) continue;
+    const auto want = reference<M>(store, tau, 0, l);
+    const auto got = model.nearest(l);
+    REQUIRE(got.size() == want.size());
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      CAPTURE(k);
+      REQUIRE(got[i].index == want[i].index);
+      REQUIRE(got[i].dist2 == want[i].dist2);
+    }
+    ++checked;
+  }
+  CHECK(checked > (samples - n_max) / 4);
+}
+
+TEST_CASE("the scan's integer pass: values that leave its grid and come back") {
+  // The avx512vnni kernel rounds values within 4 of 0 to its grid and falls back to float32
+  // while any value a query reaches lies beyond: bursts of 4.5 and -7 pass through the store,
+  // so queries go from the one pass to the other and back (on other kernels: float32 throughout).
+  test::Noise noise(46);
+  std::vector<double> y(4000);
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    y[k] = 0.6 * noise.normal();
+    if (k % 900 > 870) y[k] = k % 2 ? 4.5 : -7.0;
+    if (k % 1300 == 5) y[k] = 4.0;  // on the grid's edge: on it
+  }
+  const auto value = [&](int k) { return y[static_cast<std::size_t>(k)]; };
+  check_values<5>(3, 300, 12, 4000, value);
+  check_values<2>(1, 400, 6, 4000, value);
+}
+
+TEST_CASE("the scan's integer pass: pairs of coordinates beyond one vector, every tau") {
+  // Coordinate pair p of P_j is word j + 2p tau: within the 16 words of j's vector for small
+  // tau, beyond it (two vectors, or a whole one further) for larger.
+  test::Noise noise(47);
+  std::vector<double> y(2500);
+  for (double& v : y) v = 0.4 * noise.normal();
+  const auto value = [&](int k) { return y[static_cast<std::size_t>(k)]; };
+  check_values<5>(4, 400, 12, 2500, value);  // words j + 8 and j + 16
+  check_values<5>(5, 400, 12, 2500, value);  // j + 10 and j + 20
+  check_values<4>(9, 350, 10, 2500, value);  // j + 18
+  check_values<3>(8, 300, 8, 2500, value);   // j + 16, a whole vector on
+}
+
+TEST_CASE("the scan's integer pass: values closer together than its grid's step") {
+  // All on one grid value (the step is some 5e-4 here): every grid distance is 0, every point a
+  // candidate, and float64 alone decides, ties older first.
+  test::Noise noise(48);
+  std::vector<double> y(1500);
+  for (double& v : y) v = 0.25 + 1e-7 * noise.normal();
+  const auto value = [&](int k) { return y[static_cast<std::size_t>(k)]; };
+  check_values<5>(2, 300, 12, 1500, value);
+  check_values<3>(1, 200, 8, 1500, value);
+}
+
 TEST_CASE("the scan ranks tied candidates older first, a few of them or more than it ranks") {
   // The scan ranks up to 64 candidates itself and hands more to a KnnSet; both must order
   // equal distances by age, as the definitions do.
@@ -193,7 +257,7 @@ TEST_CASE("search auto is the scan for small stores and many dimensions, the KD-
   CHECK(choose_search(NeighbourSearch::automatic, 2, 50000) == NeighbourSearch::kdtree);
   // The documented crossovers, per kernel: the last n_max of the scan for m = 2..5.
   const int avx512[] = {15000, 25000, 40000, 75000}, avx2[] = {15000, 20000, 30000, 50000};
-  const int* up_to = scan_kernel() == "avx512" ? avx512 : avx2;
+  const int* up_to = scan_kernel().starts_with("avx512") ? avx512 : avx2;
   for (int m = 2; m <= 5; ++m) {
     CAPTURE(m);
     CHECK(choose_search(NeighbourSearch::automatic, m, up_to[m - 2]) == small5);
@@ -210,9 +274,10 @@ TEST_CASE("the scan's kernel is the widest this CPU runs, at most the one DRIFTF
 #if defined(__x86_64__) || defined(__i386__)
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
     widest = __builtin_cpu_supports("avx512f") ? 2 : 1;
+    if (widest == 2 && __builtin_cpu_supports("avx512vnni")) widest = 3;
   }
 #endif
-  const char* names[] = {"none", "avx2", "avx512"};
+  const char* names[] = {"none", "avx2", "avx512", "avx512vnni"};
   int want = widest;
   if (const char* cap = std::getenv("DRIFTFLOW_SIMD"); cap != nullptr && *cap != '\0') {
     const auto* at = std::find(std::begin(names), std::end(names), std::string_view(cap));

@@ -292,8 +292,8 @@ TEST_CASE("usability: an unknown DRIFTFLOW_SIMD is an error before any input is 
                                       "DRIFTFLOW_SIMD=avx9");
   CHECK(r.status == 2);
   CHECK(r.err ==
-        "driftflow: error: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none (the widest "
-        "vector kernels the scan may use; unset, the widest this CPU has)\n");
+        "driftflow: error: DRIFTFLOW_SIMD is 'avx9': expected avx512vnni, avx512, avx2 or none "
+        "(the widest vector kernels the scan may use; unset, the widest this CPU has)\n");
   CHECK_FALSE(std::filesystem::exists(dir + "/o.csv"));
 }
 
@@ -313,8 +313,8 @@ TEST_CASE("usability: through the C API an unknown DRIFTFLOW_SIMD fails the push
   REQUIRE(WIFEXITED(status));
   CHECK(WEXITSTATUS(status) == 2);
   CHECK(test::read_file(dir + "/err.txt") ==
-        "error: stage neighbours: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none (the "
-        "widest vector kernels the scan may use; unset, the widest this CPU has)\n");
+        "error: stage neighbours: DRIFTFLOW_SIMD is 'avx9': expected avx512vnni, avx512, avx2 or "
+        "none (the widest vector kernels the scan may use; unset, the widest this CPU has)\n");
   const std::vector<std::string> out = test::lines_of(test::read_file(dir + "/out.txt"));
   REQUIRE(out.size() == 1999);
   for (std::size_t i = 0; i < out.size(); ++i) REQUIRE(std::stod(out[i]) == x[i]);

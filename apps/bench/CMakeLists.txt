@@ -8,6 +8,7 @@ endif()
 # The scan's kernels are compiled in as well (with the library's -O3): BM_FirstPass calls its
 # first pass, which the library does not export.
 set(_bench_scan "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_kernels.cpp"
+    "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_kernels_int.cpp"
     "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_search.cpp")
 add_executable(driftflow_bench bench.cpp paths.cpp ${_bench_scan})
 set_source_files_properties(${_bench_scan} PROPERTIES COMPILE_OPTIONS -O3)

@@ -844,7 +844,7 @@ void register_all() {
   benchmark::RegisterBenchmark("BM_CpuClock", BM_CpuClock)->Unit(benchmark::kMicrosecond);
   // Only where the library's pass is its AVX-512 kernel too: the update is written for it alone.
   const bool avx512 =
-      driftflow::detail::ScanIndex::kernel() == driftflow::detail::ScanKernel::avx512;
+      driftflow::detail::ScanIndex::kernel() >= driftflow::detail::ScanKernel::avx512;
   for (const auto& [kind, m] : std::vector<std::pair<int, int>>{
            {0, 2}, {0, 3}, {0, 5}, {1, 5}, {2, 2}, {2, 3}, {2, 5}, {3, 3}, {3, 5}}) {
     if (!avx512) break;

@@ -61,12 +61,15 @@ enum class NeighbourSearch { kdtree, nanoflann, brute_force, scan, automatic };
 // scan is not vectorised (scan_kernel()). Any other search is returned as it is.
 NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max);
 
-// The vector kernel every scan of this process runs: "avx512" (16 points per instruction),
-// "avx2" (AVX2 with FMA, 8) or "none" (plain loops; `automatic` then takes the KD-tree). The
-// widest this CPU runs, at most the one the environment variable DRIFTFLOW_SIMD names (unset:
-// no cap). All compute the same float32 distances, so the outputs are the same whichever runs.
-// Read once, at the first call (or the first model that searches by scan); throws ArgumentError,
-// then and at every later call, when DRIFTFLOW_SIMD names none of the three.
+// The vector kernel every scan of this process runs: "avx512vnni" (AVX-512 with VNNI: exact
+// integer distances on a grid of the values, 16 points per instruction, while the values the
+// query reaches lie within 4 of 0, else as "avx512"), "avx512" (float32, 16 points per
+// instruction), "avx2" (AVX2 with FMA, 8) or "none" (plain loops; `automatic` then takes the
+// KD-tree). The widest this CPU runs, at most the one the environment variable DRIFTFLOW_SIMD
+// names (unset: no cap). Each keeps every point that can be among the neighbours and decides in
+// float64, so the outputs are the same whichever runs. Read once, at the first call (or the
+// first model that searches by scan); throws ArgumentError, then and at every later call, when
+// DRIFTFLOW_SIMD names none of the four.
 std::string_view scan_kernel();
 
 namespace neighbour_params {

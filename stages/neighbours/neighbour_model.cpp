@@ -368,7 +368,7 @@ NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
   constexpr int kAvx2UpTo[] = {0, 0, 15000, 20000, 30000, 50000};
   constexpr int kAvx512UpTo[] = {0, 0, 15000, 25000, 40000, 75000};
   const int* up_to =
-      detail::ScanIndex::kernel() == detail::ScanKernel::avx512 ? kAvx512UpTo : kAvx2UpTo;
+      detail::ScanIndex::kernel() >= detail::ScanKernel::avx512 ? kAvx512UpTo : kAvx2UpTo;
   return n_max <= up_to[std::clamp(m, 2, 5)] ? NeighbourSearch::scan : NeighbourSearch::kdtree;
 }
 

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstdint>
 #include <limits>
 
@@ -292,13 +293,18 @@ __attribute__((target("avx2"))) std::size_t pattern_range_avx2(const float* x, s
   return whole;
 }
 
+__attribute__((target("avx2"))) void run_minima_avx2(const float* lanes, std::size_t count,
+                                                     float* runs) {
+  for (std::size_t r = 0; r < count; ++r) runs[r] = horizontal_min(_mm256_loadu_ps(lanes + 8 * r));
+}
+
 // The kernel in use. The AVX-512 kernel keeps the AVX2 run selection and G's selection (one
 // value per run or per lane, not per point), so AVX2 here is "AVX2 or wider".
 bool has_avx2_fma() {
   return ScanIndex::kernel() != ScanKernel::plain;
 }
 bool has_avx512() {
-  return ScanIndex::kernel() == ScanKernel::avx512;
+  return ScanIndex::kernel() >= ScanKernel::avx512;  // the float32 pass of avx512vnni too
 }
 #endif
 
@@ -337,6 +343,26 @@ std::uint32_t* second_pass(const float* v, int tau, std::size_t n, const float* 
       out = run_candidates_plain<M>(v, tau, r * kRun, std::min(n, r * kRun + kRun), q, limit, out);
   }
   return out;
+}
+
+void run_minima(const float* lanes, std::size_t count, float* runs) {
+#ifdef DRIFTFLOW_SCAN_X86
+  if (has_avx2_fma()) {
+    run_minima_avx2(lanes, count, runs);
+    return;
+  }
+#endif
+  for (std::size_t r = 0; r < count; ++r)
+    runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
+}
+
+void select_runs(const float* runs, std::size_t count, float limit, std::uint64_t* selected) {
+#ifdef DRIFTFLOW_SCAN_X86
+  if (has_avx2_fma()) return select_runs_avx2(runs, count, limit, selected);
+#endif
+  std::fill_n(selected, (count + 63) / 64, std::uint64_t{0});
+  for (std::size_t r = 0; r < count; ++r)
+    selected[r / 64] |= static_cast<std::uint64_t>(runs[r] <= limit) << (r % 64);
 }
 
 void pattern_range(const float* x, std::size_t n, std::uint32_t& lo, std::uint32_t& hi) {

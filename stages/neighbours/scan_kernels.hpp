@@ -27,6 +27,35 @@ std::uint32_t* second_pass(const float* v, int tau, std::size_t n, const float* 
                            const float* q, float limit, std::uint64_t* selected,
                            std::uint32_t* out);
 
+// The integer pass, both passes on the values rounded to a grid (ScanIndex, "The integer pass"):
+// w[i] packs the grid values of i and i + tau into one word (i in the low half), s[i] = |Y_i|^2
+// on the grid, q the query's M grid coordinates. The squared distances are exact integers (at
+// most 2^30), so every kernel gives the same. It runs where the CPU has AVX-512F and VNNI
+// (integer_kernel(): one multiply-add takes two coordinates of 16 points); elsewhere plain loops
+// (ScanIndex does not use them). w must hold 16 words past the last point's pairs.
+//
+// The points are j = skip .. n - 1 (skip < 16: w and s start at the multiple of 16 words at or
+// below the first point, so that the loads are aligned where the arrays are). lanes and runs as
+// minima() over j = 0 .. n - 1, each minimum as a float32 rounded up (so no less than the
+// integer; +inf for none, and for every j < skip): G's selection and the choice of runs are
+// then the float32 pass's own. The second pass keeps the points with a distance <= limit, and
+// writes them as j - skip.
+bool integer_kernel();
+template <int M>
+void minima_int(const std::int32_t* w, const std::int32_t* s, int tau, std::size_t n,
+                std::size_t skip, const std::int32_t* q, float* lanes, float* runs);
+template <int M>
+std::uint32_t* second_pass_int(const std::int32_t* w, const std::int32_t* s, int tau, std::size_t n,
+                               std::size_t skip, const float* runs, const std::int32_t* q,
+                               std::uint32_t limit, std::uint64_t* selected, std::uint32_t* out);
+
+// runs[r], r < count: the smallest of lanes[8r, 8r + 8).
+void run_minima(const float* lanes, std::size_t count, float* runs);
+
+// selected[w], bit i: whether runs[64 w + i] <= limit, for the first `count` runs (a NaN minimum
+// is not selected).
+void select_runs(const float* runs, std::size_t count, float limit, std::uint64_t* selected);
+
 // The smallest and largest bit patterns of x[0, n).
 void pattern_range(const float* x, std::size_t n, std::uint32_t& lo, std::uint32_t& hi);
 

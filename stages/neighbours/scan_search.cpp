@@ -25,6 +25,8 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // A query or a first bound beyond this falls back to the float64 scan: below it no float32
 // difference, square or sum of a possible neighbour can overflow (docs/PERFORMANCE.md).
 constexpr double kMaxQuery = 1e30;
+// Words past the values held: the integer pass's permute reads the 16 words after a point's.
+constexpr std::size_t kWordPad = 32;
 
 // The widest kernel this CPU runs (the CPU's flags, and the OS's saving of the wider registers,
 // which GCC's check includes), capped by DRIFTFLOW_SIMD.
@@ -33,17 +35,21 @@ ScanKernel choose_kernel() {
 #ifdef DRIFTFLOW_SCAN_X86
   if (__builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) {
     best = __builtin_cpu_supports("avx512f") ? ScanKernel::avx512 : ScanKernel::avx2;
+    if (best == ScanKernel::avx512 && __builtin_cpu_supports("avx512vnni"))
+      best = ScanKernel::avx512vnni;
   }
 #endif
   const char* cap = std::getenv("DRIFTFLOW_SIMD");
   if (cap == nullptr || *cap == '\0') return best;
   const std::string_view want(cap);
-  for (const ScanKernel k : {ScanKernel::plain, ScanKernel::avx2, ScanKernel::avx512}) {
+  for (const ScanKernel k :
+       {ScanKernel::plain, ScanKernel::avx2, ScanKernel::avx512, ScanKernel::avx512vnni}) {
     if (want == ScanIndex::kernel_name(k)) return std::min(best, k);
   }
-  throw ArgumentError("DRIFTFLOW_SIMD is '" + std::string(want) +
-                      "': expected avx512, avx2 or none (the widest vector kernels the scan "
-                      "may use; unset, the widest this CPU has)");
+  throw ArgumentError(
+      "DRIFTFLOW_SIMD is '" + std::string(want) +
+      "': expected avx512vnni, avx512, avx2 or none (the widest vector kernels the scan "
+      "may use; unset, the widest this CPU has)");
 }
 
 }  // namespace
@@ -57,6 +63,8 @@ ScanKernel ScanIndex::kernel() {
 
 const char* ScanIndex::kernel_name(ScanKernel k) {
   switch (k) {
+    case ScanKernel::avx512vnni:
+      return "avx512vnni";
     case ScanKernel::avx512:
       return "avx512";
     case ScanKernel::avx2:
@@ -80,17 +88,66 @@ void ScanIndex::reset(int m, int tau, std::size_t keep) {
   // many values are stored (as the model's own store).
   values_.assign(std::min<std::size_t>(2 * keep_, 4096), 0.0f);
   base_ = end_ = 0;
+  integer_ = integer_kernel() && m <= 5;
+  grid_max_ = grid_max(m);
+  scale_ = grid_max_ / kGridRange;
+  off_grid_end_ = 0;
+  words_.assign(integer_ ? values_.size() + kWordPad : 0, 0);
+  norms_.assign(words_.size(), 0);
+}
+
+std::int32_t ScanIndex::grid_max(int m) {
+  // Every grid distance sum (Q - Y)^2 <= m (2 grid_max)^2 <= 2^30 (and each partial sum of the
+  // kernels' |Y|^2 + |Q|^2 - 2 Q.Y within +-2^30): int32 holds them all, and they stay below
+  // the "none" of an empty lane, 0x7fffffff. So that -2 Q_d fits int16 as well: at most 11,585.
+  return static_cast<std::int32_t>(std::floor(std::sqrt(0x1p30 / (4.0 * m))));
+}
+
+// The value y, the index's value number `at` (from base_), on the grid: its pair word and, once
+// it completes one, a point's norm. A value off the grid (beyond kGridRange, or not a number)
+// holds 0 there and keeps the integer pass off every query whose values reach back to it.
+void ScanIndex::push_grid(double y, std::size_t at) {
+  const double t = y * scale_;
+  std::int32_t g = 0;
+  if (std::fabs(t) <= grid_max_) {
+    g = static_cast<std::int32_t>(std::lround(t));  // half away from 0, whatever the mode
+  } else {
+    off_grid_end_ = end_ + 1;
+  }
+  const auto half = static_cast<std::uint32_t>(static_cast<std::uint16_t>(g));
+  words_[at] = static_cast<std::int32_t>(half);  // its high half comes tau values later
+  const auto tau = static_cast<std::size_t>(tau_), span = static_cast<std::size_t>(span_);
+  if (at >= tau) {
+    const auto low = static_cast<std::uint32_t>(words_[at - tau]) & 0xffffu;
+    words_[at - tau] = static_cast<std::int32_t>(low | (half << 16));
+  }
+  if (at >= span) {
+    std::int32_t norm = 0;
+    for (std::size_t k = at - span; k <= at; k += tau) {
+      const auto c = static_cast<std::int16_t>(
+          static_cast<std::uint16_t>(static_cast<std::uint32_t>(words_[k]) & 0xffffu));
+      norm += c * c;
+    }
+    norms_[at - span] = norm;
+  }
 }
 
 void ScanIndex::push(double y) {
   if (end_ - base_ == values_.size()) {
     if (values_.size() < 2 * keep_) {
       values_.resize(std::min(2 * values_.size(), 2 * keep_));
+      if (integer_) {  // exactly as many: a resize alone may double the capacity
+        words_.reserve(values_.size() + kWordPad);
+        norms_.reserve(values_.size() + kWordPad);
+        words_.resize(values_.size() + kWordPad);
+        norms_.resize(values_.size() + kWordPad);
+      }
     } else {
       compact();
     }
   }
   values_[end_ - base_] = static_cast<float>(y);
+  if (integer_) push_grid(y, end_ - base_);
   ++end_;
 }
 
@@ -98,6 +155,10 @@ void ScanIndex::compact() {
   const std::size_t held = end_ - base_;
   const std::size_t drop = held - std::min(held, keep_);
   std::memmove(values_.data(), values_.data() + drop, (held - drop) * sizeof(float));
+  if (integer_) {
+    std::memmove(words_.data(), words_.data() + drop, (held - drop) * sizeof(std::int32_t));
+    std::memmove(norms_.data(), norms_.data() + drop, (held - drop) * sizeof(std::int32_t));
+  }
   base_ += drop;
 }
 
@@ -148,6 +209,58 @@ double ScanIndex::limit(double g, double qq, int m) {
   return x_f * (1 + k) * (1 + 1e-9) + 1e-37;
 }
 
+std::uint32_t ScanIndex::limit_int(std::uint32_t g, double scale, int m) {
+  // Notation: s the scale (grid steps per unit), q, y the float64 coordinates of the query and
+  // a point, Q, Y their grid values: Q_d = lround(fl(s q_d)), within h = 1/2 + 1e-9 of s q_d
+  // (the rounding to an integer, and fl's of a product below 2^14, at most 2^-39, in any rounding
+  // mode); D = sum (Q - Y)^2, the kernels' exact integer; x = sum (q - y)^2 exactly; d the
+  // float64 value of distance2(), within gamma = 3m 2^-53 (1 + small) of x.
+  //  (1) Each coordinate of (Q - Y) - s (q - y) is within 2h, so by the triangle inequality
+  //      |sqrt(D) - s sqrt(x)| <= 2h sqrt(m) = e: the grid's one error, in the square-root
+  //      domain, whatever the magnitudes (no rounding in D itself).
+  //  (2) A point with D <= g has s sqrt(x) <= sqrt(g) + e, so x <= ((sqrt(g) + e) / s)^2, and d
+  //      <= that (1 + gamma): U. The l points of smallest D all have d <= U, so every point
+  //      among the l nearest has d <= U, x <= U / (1 - gamma), and by (1) sqrt(D) <= s sqrt(x)
+  //      + e: the limit, rounded up.
+  constexpr double u64 = 0x1p-53, margin = 1.01;
+  const double md = m;
+  const double e = 2 * (0.5 + 1e-9) * std::sqrt(md);
+  const double gamma = 3 * md * u64 * margin;
+  auto square = [](double a) { return a * a; };
+  const double x_up = square((std::sqrt(static_cast<double>(g)) + e) / scale);
+  const double x_back = x_up * (1 + gamma) / (1 - gamma);
+  const double f = square(scale * std::sqrt(x_back) + e) * (1 + 1e-9) + 1;
+  return f >= 0x7ffffffe ? 0x7ffffffeu : static_cast<std::uint32_t>(f);
+}
+
+template <int M>
+std::size_t ScanIndex::collect_int(const std::int32_t* q, std::uint64_t lo, std::size_t n, int l) {
+  // From the multiple of 16 words at or below the first point, so that the kernels' loads are
+  // aligned (the arrays are): a 64-byte load off that crosses a cache line and costs two.
+  const std::size_t first = lo - base_, skip = first % 16;
+  const std::int32_t* w = words_.data() + (first - skip);
+  const std::int32_t* s = norms_.data() + (first - skip);
+  const std::size_t span = n + skip, runs = (span + kRun - 1) / kRun;
+  if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
+  if (runs_.size() < runs + 8) runs_.resize(runs + 8);
+  if (out_.size() < n) out_.resize(n);
+  minima_int<M>(w, s, tau_, span, skip, q, lanes_.data(), runs_.data());
+  // G as in collect(), on the minima rounded up to float32: no less than the l-th smallest
+  // integer distance.
+  const float g = runs >= 4 * static_cast<std::size_t>(l)
+                      ? kth_smallest(runs_.data(), runs, l)
+                      : kth_smallest(lanes_.data(), 8 * runs, l);
+  if (!(g <= 0x1p30f)) {  // fewer than l points: every point is a candidate
+    std::iota(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(n), std::uint32_t{0});
+    return n;
+  }
+  const std::uint32_t lim = limit_int(static_cast<std::uint32_t>(std::ceil(g)), scale_, M);
+  if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
+  return static_cast<std::size_t>(second_pass_int<M>(w, s, tau_, span, skip, runs_.data(), q, lim,
+                                                     selected_.data(), out_.data()) -
+                                  out_.data());
+}
+
 template <int M>
 std::size_t ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, std::size_t n,
                                int l) {
@@ -195,6 +308,32 @@ bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int
   }
   if (!(qq <= kMaxQuery)) return false;  // also NaN
   std::size_t count = 0;
+  // The integer pass when every value the query reaches, its own too, is on the grid.
+  std::int32_t qg[5] = {};
+  bool on_grid = integer_ && off_grid_end_ <= lo;
+  for (int d = 0; d < m_ && on_grid; ++d) {
+    const double t = q[d] * scale_;
+    on_grid = std::fabs(t) <= grid_max_;
+    if (on_grid) qg[d] = static_cast<std::int32_t>(std::lround(t));
+  }
+  if (on_grid) {
+    switch (m_) {
+      case 2:
+        count = collect_int<2>(qg, lo, n, l);
+        break;
+      case 3:
+        count = collect_int<3>(qg, lo, n, l);
+        break;
+      case 4:
+        count = collect_int<4>(qg, lo, n, l);
+        break;
+      default:
+        count = collect_int<5>(qg, lo, n, l);
+        break;
+    }
+    out = {out_.data(), count};
+    return true;
+  }
   switch (m_) {
     case 2:
       count = collect<2>(q32, qq, lo, n, l);

@@ -22,20 +22,49 @@
 // result is the full float64 scan's, bit for bit, ties included. A query too
 // large for float32's range falls back to that float64 scan.
 //
+// The integer pass (kernel avx512vnni, a CPU with AVX-512 VNNI; docs/PERFORMANCE.md, "The
+// integer pass"): while every value a query reaches, its own too, lies within kGridRange of 0
+// (the model's values are normalised: its prior window spans -1 to 1), both passes run on the
+// values rounded to a grid instead, grid_max(m) / kGridRange steps per unit. There a squared
+// distance is an exact integer, |Y|^2 - 2 Q.Y + |Q|^2, from one VNNI multiply-add per pair of
+// coordinates, with each point's |Y|^2 kept as it enters: at m = 5, 3 multiply-adds and an add
+// per 16 points where float32 takes 5 differences and 5 (multiply-)adds. Its one error is the
+// rounding of the values to the grid, at most sqrt(m) steps on the distance (limit_int()); G,
+// the runs and the float64 check are as above, so the result is the same, bit for bit.
+//
 // Threading: none; a NeighbourModel owns one ScanIndex and uses it from one thread at a time.
-// Lifetime: owns float32 copies of the values.
+// Lifetime: owns float32 copies of the values and, for the integer pass, their grid values in
+// pairs and each point's |Y|^2 on the grid (8 bytes more per value held).
 #pragma once
 
 #include <cstdint>
+#include <new>
 #include <span>
 #include <vector>
 
 namespace driftflow::detail {
 
 // The scan's vector kernels, narrowest first: a plain loop, AVX2 with FMA (8 points per vector),
-// AVX-512F (16). Each computes the same float32 distances in the same order, so the candidates,
-// and every output, are the same whichever runs; only the time differs.
-enum class ScanKernel { plain, avx2, avx512 };
+// AVX-512F (16), AVX-512F with VNNI (16; the integer pass where the values are on its grid, else
+// AVX-512F). The float32 ones compute the same distances in the same order; the integer pass
+// others, exact on its grid, so its candidates may differ by a few. Each keeps every point that
+// can be among the neighbours and float64 decides, so every output is the same whichever runs;
+// only the time differs.
+enum class ScanKernel { plain, avx2, avx512, avx512vnni };
+
+// Storage on 64-byte boundaries: the integer pass loads its arrays a cache line at a time.
+template <class T>
+struct LineAligned {
+  using value_type = T;
+  LineAligned() = default;
+  template <class U>
+  explicit LineAligned(const LineAligned<U>&) {}
+  T* allocate(std::size_t n) {
+    return static_cast<T*>(::operator new (n * sizeof(T), std::align_val_t{64}));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete (p, std::align_val_t{64}); }
+  friend bool operator==(const LineAligned&, const LineAligned&) { return true; }
+};
 
 class ScanIndex {
  public:
@@ -43,9 +72,9 @@ class ScanIndex {
   static constexpr std::size_t kRun = 64;
 
   // The kernel every scan of this process runs: the widest this CPU has, at most the one the
-  // environment variable DRIFTFLOW_SIMD names (avx512, avx2 or none; for comparing them, or
-  // to keep a CPU that slows its clock for AVX-512 at AVX2). Chosen at the first call; throws
-  // ArgumentError there, and at every later call, for any other value.
+  // environment variable DRIFTFLOW_SIMD names (avx512vnni, avx512, avx2 or none; for comparing
+  // them, or to keep a CPU that slows its clock for AVX-512 at AVX2). Chosen at the first call;
+  // throws ArgumentError there, and at every later call, for any other value.
   static ScanKernel kernel();
   static const char* kernel_name(ScanKernel k);
   // Whether the kernel is vectorised (AVX2 or wider); else plain loops, slower than the
@@ -71,6 +100,17 @@ class ScanIndex {
   // docs/PERFORMANCE.md).
   static double limit(double g, double qq, int m);
 
+  // The integer pass's counterpart of limit(): the grid distance below which every point lies
+  // whose float64 distance is no greater than that of some point with grid distance g, on a grid
+  // of `scale` steps per unit, in m dimensions (derived in the .cpp and in docs/PERFORMANCE.md).
+  static std::uint32_t limit_int(std::uint32_t g, double scale, int m);
+  // The integer pass's grid for m dimensions: values within kGridRange of 0 are on it, at
+  // grid_max(m) / kGridRange steps per unit, so that every grid distance is below 2^30.
+  static constexpr double kGridRange = 4;
+  static std::int32_t grid_max(int m);
+  // Whether this index runs the integer pass (its CPU has AVX-512 VNNI); else float32.
+  bool integer() const { return integer_; }
+
  private:
   void compact();
   // A value no less than the l-th smallest of x[0, count) (non-negative or +inf); pads x to
@@ -79,6 +119,9 @@ class ScanIndex {
   // The candidates into out_; returns their count.
   template <int M>
   std::size_t collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l);
+  template <int M>
+  std::size_t collect_int(const std::int32_t* q, std::uint64_t lo, std::size_t n, int l);
+  void push_grid(double y, std::size_t at);
   int m_ = 2, tau_ = 1, span_ = 1;
   std::vector<float> values_;  // values [base_, end_), contiguous
   std::uint64_t base_ = 0, end_ = 0;
@@ -87,6 +130,14 @@ class ScanIndex {
   std::vector<float> runs_;              // a query's minimum per run
   std::vector<std::uint64_t> selected_;  // a query's runs to pass again, a bit each
   std::vector<std::uint32_t> out_;       // a query's candidates, room for every point
+  // The integer pass (.cpp, "The integer pass"), beside values_ and compacted with it:
+  bool integer_ = false;
+  std::int32_t grid_max_ = 0;
+  double scale_ = 0;  // grid steps per unit of value
+  // (grid value i, grid value i + tau), i in the low half; |Y_i|^2 on the grid, once P_i's last
+  // value is in
+  std::vector<std::int32_t, LineAligned<std::int32_t>> words_, norms_;
+  std::uint64_t off_grid_end_ = 0;  // one past the newest value off the grid; 0: none
 };
 
 }  // namespace driftflow::detail

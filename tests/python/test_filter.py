@@ -132,7 +132,7 @@ def test_an_unknown_DRIFTFLOW_SIMD_is_an_argument_error():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert p.returncode == 0, p.stderr
     assert "ArgumentError:" in p.stdout
-    assert "DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none" in p.stdout
+    assert "DRIFTFLOW_SIMD is 'avx9': expected avx512vnni, avx512, avx2 or none" in p.stdout
 
 
 def _scan_kernel_in_a_process_of_its_own(simd):
@@ -148,7 +148,7 @@ def _scan_kernel_in_a_process_of_its_own(simd):
 
 
 def test_scan_kernel_names_the_kernel_at_most_the_cap():
-    order = ["none", "avx2", "avx512"]
+    order = ["none", "avx2", "avx512", "avx512vnni"]
     best = _scan_kernel_in_a_process_of_its_own("")  # empty: no cap, the widest this CPU runs
     assert best in order
     if not os.environ.get("DRIFTFLOW_SIMD"):
@@ -157,4 +157,4 @@ def test_scan_kernel_names_the_kernel_at_most_the_cap():
         assert _scan_kernel_in_a_process_of_its_own(cap) == order[min(order.index(cap),
                                                                       order.index(best))]
     assert _scan_kernel_in_a_process_of_its_own("avx9").startswith(
-        "ArgumentError: DRIFTFLOW_SIMD is 'avx9': expected avx512, avx2 or none")
+        "ArgumentError: DRIFTFLOW_SIMD is 'avx9': expected avx512vnni, avx512, avx2 or none")

@@ -230,7 +230,7 @@ def stages(plugins: Sequence[str] = ()) -> List[Dict[str, Any]]:
 
 
 def scan_kernel() -> str:
-    """The vector kernel of the neighbour scan in this process: "avx512", "avx2" or "none".
+    """The neighbour scan's kernel in this process: "avx512vnni", "avx512", "avx2" or "none".
 
     The widest this CPU runs, at most the one the environment variable DRIFTFLOW_SIMD names
     (read once, at the first call or the first search); every kernel gives the same outputs,
