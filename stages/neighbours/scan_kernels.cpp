@@ -10,9 +10,8 @@
 
 #include "scan_search.hpp"
 
-#if defined(__x86_64__) || defined(__i386__)
+#ifdef DRIFTFLOW_SCAN_X86
 #include <immintrin.h>
-#define DRIFTFLOW_SCAN_X86 1
 #endif
 
 namespace driftflow::detail {

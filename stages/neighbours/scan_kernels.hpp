@@ -9,6 +9,11 @@
 #include <cstddef>
 #include <cstdint>
 
+// The x86 kernels' sources (scan_kernels.cpp, scan_kernels_int.cpp) and their caller.
+#if defined(__x86_64__) || defined(__i386__)
+#define DRIFTFLOW_SCAN_X86 1
+#endif
+
 namespace driftflow::detail {
 
 // v: the float32 values, point j's coordinate d at v[j + d tau]; n points; q: the query's M

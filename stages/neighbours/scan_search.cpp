@@ -13,10 +13,6 @@
 #include "driftflow/error.hpp"
 #include "scan_kernels.hpp"
 
-#if defined(__x86_64__) || defined(__i386__)
-#define DRIFTFLOW_SCAN_X86 1
-#endif
-
 namespace driftflow::detail {
 
 namespace {
@@ -106,14 +102,16 @@ std::int32_t ScanIndex::grid_max(int m) {
 // The value y, the index's value number `at` (from base_), on the grid: its pair word and, once
 // it completes one, a point's norm. A value off the grid (beyond kGridRange, or not a number)
 // holds 0 there and keeps the integer pass off every query whose values reach back to it.
-void ScanIndex::push_grid(double y, std::size_t at) {
+bool ScanIndex::on_grid(double y, std::int32_t& g) const {
   const double t = y * scale_;
+  if (!(std::fabs(t) <= grid_max_)) return false;  // also NaN
+  g = static_cast<std::int32_t>(std::lround(t));   // half away from 0, whatever the mode
+  return true;
+}
+
+void ScanIndex::push_grid(double y, std::size_t at) {
   std::int32_t g = 0;
-  if (std::fabs(t) <= grid_max_) {
-    g = static_cast<std::int32_t>(std::lround(t));  // half away from 0, whatever the mode
-  } else {
-    off_grid_end_ = end_ + 1;
-  }
+  if (!on_grid(y, g)) off_grid_end_ = end_ + 1;
   const auto half = static_cast<std::uint32_t>(static_cast<std::uint16_t>(g));
   words_[at] = static_cast<std::int32_t>(half);  // its high half comes tau values later
   const auto tau = static_cast<std::size_t>(tau_), span = static_cast<std::size_t>(span_);
@@ -240,11 +238,11 @@ std::size_t ScanIndex::collect_int(const std::int32_t* q, std::uint64_t lo, std:
   const std::size_t first = lo - base_, skip = first % 16;
   const std::int32_t* w = words_.data() + (first - skip);
   const std::int32_t* s = norms_.data() + (first - skip);
-  const std::size_t span = n + skip, runs = (span + kRun - 1) / kRun;
+  const std::size_t points = n + skip, runs = (points + kRun - 1) / kRun;
   if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
   if (runs_.size() < runs + 8) runs_.resize(runs + 8);
   if (out_.size() < n) out_.resize(n);
-  minima_int<M>(w, s, tau_, span, skip, q, lanes_.data(), runs_.data());
+  minima_int<M>(w, s, tau_, points, skip, q, lanes_.data(), runs_.data());
   // G as in collect(), on the minima rounded up to float32: no less than the l-th smallest
   // integer distance.
   const float g = runs >= 4 * static_cast<std::size_t>(l)
@@ -256,7 +254,7 @@ std::size_t ScanIndex::collect_int(const std::int32_t* q, std::uint64_t lo, std:
   }
   const std::uint32_t lim = limit_int(static_cast<std::uint32_t>(std::ceil(g)), scale_, M);
   if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
-  return static_cast<std::size_t>(second_pass_int<M>(w, s, tau_, span, skip, runs_.data(), q, lim,
+  return static_cast<std::size_t>(second_pass_int<M>(w, s, tau_, points, skip, runs_.data(), q, lim,
                                                      selected_.data(), out_.data()) -
                                   out_.data());
 }
@@ -310,13 +308,9 @@ bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int
   std::size_t count = 0;
   // The integer pass when every value the query reaches, its own too, is on the grid.
   std::int32_t qg[5] = {};
-  bool on_grid = integer_ && off_grid_end_ <= lo;
-  for (int d = 0; d < m_ && on_grid; ++d) {
-    const double t = q[d] * scale_;
-    on_grid = std::fabs(t) <= grid_max_;
-    if (on_grid) qg[d] = static_cast<std::int32_t>(std::lround(t));
-  }
-  if (on_grid) {
+  bool integer = integer_ && off_grid_end_ <= lo;
+  for (int d = 0; d < m_ && integer; ++d) integer = on_grid(q[d], qg[d]);
+  if (integer) {
     switch (m_) {
       case 2:
         count = collect_int<2>(qg, lo, n, l);

@@ -108,8 +108,6 @@ class ScanIndex {
   // grid_max(m) / kGridRange steps per unit, so that every grid distance is below 2^30.
   static constexpr double kGridRange = 4;
   static std::int32_t grid_max(int m);
-  // Whether this index runs the integer pass (its CPU has AVX-512 VNNI); else float32.
-  bool integer() const { return integer_; }
 
  private:
   void compact();
@@ -122,6 +120,8 @@ class ScanIndex {
   template <int M>
   std::size_t collect_int(const std::int32_t* q, std::uint64_t lo, std::size_t n, int l);
   void push_grid(double y, std::size_t at);
+  // Whether y is on the grid; then g is its grid value.
+  bool on_grid(double y, std::int32_t& g) const;
   int m_ = 2, tau_ = 1, span_ = 1;
   std::vector<float> values_;  // values [base_, end_), contiguous
   std::uint64_t base_ = 0, end_ = 0;
