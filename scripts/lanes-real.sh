@@ -18,11 +18,14 @@ adaptive=${2:-none}
 tool=${DRIFTFLOW_TOOL:-build/driftflow}
 [ -x "$tool" ] || bash scripts/build.sh --target driftflow_cli >/dev/null
 command -v /usr/bin/time >/dev/null || { echo "lanes-real: needs GNU time (apt-get install time)" >&2; exit 1; }
-dir=$(cd "${DRIFTFLOW_SHARED:-../shared}" 2>/dev/null && pwd)/data/memsense_ansfl_rapidgyrocal
+# (Not through `cd` in a command substitution: under set -e its failure, when the data set is
+# absent, ended the script before it could say so.)
+dir=${DRIFTFLOW_SHARED:-../shared}/data/memsense_ansfl_rapidgyrocal
 if [ ! -f "$dir/memsense_test_rec00.csv" ]; then
   echo "lanes-real: $dir not found: skipped (the shared data set is not beside the checkout)"
   exit 0
 fi
+dir=$(cd "$dir" && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 # The paper's filter clips every sample (its experiment); a rule that lets motion through

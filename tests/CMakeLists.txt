@@ -215,6 +215,12 @@ add_test(NAME "bench: the real-lanes script runs (once, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/lanes-real.sh" 1)
 set_tests_properties("bench: the real-lanes script runs (once, not timed)" PROPERTIES
                      ENVIRONMENT "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>")
+add_test(NAME "bench: the real-lanes script says it skips without the shared data set"
+         COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/lanes-real.sh" 1)
+set_tests_properties("bench: the real-lanes script says it skips without the shared data set"
+                     PROPERTIES ENVIRONMENT
+                     "DRIFTFLOW_TOOL=$<TARGET_FILE:driftflow_cli>;DRIFTFLOW_SHARED=/nonexistent"
+                     PASS_REGULAR_EXPRESSION "lanes-real: .* not found: skipped")
 # The end-to-end benchmark script, on a small file, so that it cannot rot (not timed).
 add_test(NAME "bench: the end-to-end script runs (20,000 rows, not timed)"
          COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/bench-e2e.sh" 20000)
