@@ -5,15 +5,10 @@ if(NOT benchmark_FOUND)
   message(STATUS "Google Benchmark not found: no driftflow_bench")
   return()
 endif()
-# The scan's kernels are compiled in as well (with the library's -O3): BM_FirstPass calls its
-# first pass, which the library does not export.
-set(_bench_scan "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_kernels.cpp"
-    "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_kernels_int.cpp"
-    "${PROJECT_SOURCE_DIR}/stages/neighbours/scan_search.cpp")
-add_executable(driftflow_bench bench.cpp paths.cpp ${_bench_scan})
-set_source_files_properties(${_bench_scan} PROPERTIES COMPILE_OPTIONS -O3)
+add_executable(driftflow_bench bench.cpp paths.cpp)
 # driftflow_internal: the library's own KD-tree header (stages/neighbours/kd_tree.hpp) for the
-# single-tree floor.
+# single-tree floor, and the scan's first passes, which the library exports for BM_FirstPass
+# (stages/neighbours/scan_kernels.hpp).
 target_link_libraries(driftflow_bench PRIVATE driftflow driftflow_internal TBB::tbb benchmark::benchmark
                       driftflow_nanoflann driftflow_warnings driftflow_fp)
 # Only paths.cpp is compiled with the paths (it says why).

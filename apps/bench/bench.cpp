@@ -40,7 +40,6 @@
 
 #include "neighbours/kd_tree.hpp"
 #include "neighbours/scan_kernels.hpp"
-#include "neighbours/scan_search.hpp"
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -481,44 +480,33 @@ __attribute__((target("avx512f"))) void sliding_minima(const float* v, int tau, 
     runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
 }
 
-// A second experiment for docs/PERFORMANCE.md ("An integer first pass"), not a search the
-// library has: the first pass on the values rounded to integers of at most 13 bits, where a
-// point's squared distance |Y|^2 - 2 Q.Y + |Q|^2 is exact in int32 (no rounding, so no
-// cancellation error: the one error is the rounding of the values, at most sqrt(m) grid steps
-// on the distance itself). w[i] packs the pair (y_i, y_{i+tau}) into one 32-bit word, so
-// coordinates 2p and 2p + 1 of P_i are w[i + 2p tau] and one VNNI multiply-add (vpdpwssd) takes
-// two coordinates of 16 points; s[i] = |Y_i|^2, which a library would keep per point as it
-// enters; qw[p] the pair (-2 Q_2p, -2 Q_2p+1) (0 past the last coordinate); qn = |Q|^2. Then
+// A second experiment for docs/PERFORMANCE.md ("An integer first pass"): the first pass on the
+// values rounded to integers of at most 13 bits, where a point's squared distance |Y|^2 - 2 Q.Y
+// + |Q|^2 is exact in int32 (no rounding, so no cancellation error: the one error is the
+// rounding of the values, at most sqrt(m) grid steps on the distance itself). w[i] packs the
+// pair (y_i, y_{i+tau}) into one 32-bit word, so coordinates 2p and 2p + 1 of P_i are
+// w[i + 2p tau] and one VNNI multiply-add (vpdpwssd) takes two coordinates of 16 points; s[i] =
+// |Y_i|^2; qw[p] the pair (-2 Q_2p, -2 Q_2p+1) (0 past the last coordinate); qn = |Q|^2. Then
 // the same lane and run minima as the first pass (non-negative integers order as their bit
-// patterns do, as the float32 distances do). Permute: the pairs of w[i + 2p tau], p > 0, are
-// taken from the two aligned vectors at i and i + 16 by a permute (2 (P - 1) tau < 16), not by
-// a load that crosses a cache line (at a 64-byte vector, every load off a multiple of 16 does).
-template <int P, bool Permute>
-__attribute__((target("avx512f,avx512vnni,avx2"))) void integer_minima(
+// patterns do, as the float32 distances do). This one loads the pairs of w[i + 2p tau] from
+// where they start, a load that crosses a cache line at every start off a multiple of 16
+// words; the library's integer pass (detail::minima_int, BM_FirstPass kind 3) takes them by
+// permutes from aligned vectors instead.
+template <int P>
+__attribute__((target("avx512f,avx512vnni,avx2"))) void unaligned_integer_minima(
     const std::int32_t* w, const std::int32_t* s, int tau, std::size_t n, const std::int32_t* qw,
     std::int32_t qn, std::int32_t* lanes, std::int32_t* runs) {
-  __m512i q[P], shift[P];
-  const __m512i lane = _mm512_set_epi32(15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1, 0);
-  for (int p = 0; p < P; ++p) {
-    q[p] = _mm512_set1_epi32(qw[p]);
-    shift[p] = _mm512_add_epi32(lane, _mm512_set1_epi32(2 * p * tau));
-  }
+  __m512i q[P];
+  for (int p = 0; p < P; ++p) q[p] = _mm512_set1_epi32(qw[p]);
   const __m512i qnv = _mm512_set1_epi32(qn);
   constexpr std::size_t kRun = 64;  // ScanIndex::kRun
   for (std::size_t j = 0; j < n; j += kRun) {
     __m512i low = _mm512_set1_epi32(std::numeric_limits<std::int32_t>::max());
     for (std::size_t r = j; r < j + kRun; r += 16) {
       __m512i acc = _mm512_add_epi32(_mm512_load_si512(s + r), qnv);
-      if constexpr (Permute) {
-        const __m512i a = _mm512_load_si512(w + r), b = _mm512_load_si512(w + r + 16);
-        acc = _mm512_dpwssd_epi32(acc, a, q[0]);
-        for (int p = 1; p < P; ++p)
-          acc = _mm512_dpwssd_epi32(acc, _mm512_permutex2var_epi32(a, shift[p], b), q[p]);
-      } else {
-        for (int p = 0; p < P; ++p) {
-          acc = _mm512_dpwssd_epi32(
-              acc, _mm512_loadu_si512(w + r + static_cast<std::size_t>(2 * p * tau)), q[p]);
-        }
+      for (int p = 0; p < P; ++p) {
+        acc = _mm512_dpwssd_epi32(
+            acc, _mm512_loadu_si512(w + r + static_cast<std::size_t>(2 * p * tau)), q[p]);
       }
       low = _mm512_mask_min_epi32(low, 0xffff, acc, low);  // masked: see sliding_minima
     }
@@ -531,11 +519,13 @@ __attribute__((target("avx512f,avx512vnni,avx2"))) void integer_minima(
     runs[r] = *std::min_element(lanes + 8 * r, lanes + 8 * r + 8);
 }
 
-// The first pass alone on n float32 values (the golden series, normalised), tau 3: st.range(0)
-// 0 for the library's (detail::minima, the kernel it chooses) at m = st.range(1), 1 for the
-// update above. n is a whole number of runs (4,992 for "5,000"), so neither has a tail.
+// The first pass alone on n float32 values (the golden series, normalised), tau 3, at m =
+// st.range(1). st.range(0), the kind: 0 the library's float32 pass (detail::minima, the kernel
+// it chooses); 1 the update above; 2 the integer pass above, with unaligned loads; 3 the
+// library's integer pass (detail::minima_int). n is a whole number of runs (4,992 for "5,000"),
+// so none has a tail.
 void BM_FirstPass(benchmark::State& st) {
-  const bool sliding = st.range(0) == 1, integer = st.range(0) >= 2, permute = st.range(0) == 3;
+  const bool sliding = st.range(0) == 1, integer = st.range(0) >= 2, library_int = st.range(0) == 3;
   const int m = static_cast<int>(st.range(1)), tau = 3;
   const auto n = static_cast<std::size_t>(st.range(2)) / 64 * 64;
   const std::vector<double> y = series(n + 64);
@@ -546,10 +536,11 @@ void BM_FirstPass(benchmark::State& st) {
   alignas(64) static float d[100000];
   std::vector<float> lanes(8 * (n / 64 + 1)), runs(n / 64 + 1);
   const float q[5] = {0.1f, -0.2f, 0.3f, -0.1f, 0.05f};
-  // The integer experiment's inputs: the values on a grid of 4,095 steps per unit (the series
-  // is normalised to [-1, 1]), the pairs, the norms, the query.
+  // The integer passes' inputs: the values on a grid of 4,095 steps per unit (the series is
+  // normalised to [-1, 1]), the pairs, the norms, the query (its grid coordinates for the
+  // library's, its pairs and |Q|^2 for the experiment).
   alignas(64) static std::int32_t w[100000], norms[100000];
-  std::int32_t qw[3] = {0, 0, 0}, qn = 0;
+  std::int32_t qw[3] = {0, 0, 0}, qn = 0, qgrid[5] = {};
   std::vector<std::int32_t> ilanes(lanes.size()), iruns(runs.size());
   if (integer) {
     const auto grid = [](double x) { return static_cast<std::int32_t>(std::lround(x * 4095)); };
@@ -566,6 +557,7 @@ void BM_FirstPass(benchmark::State& st) {
     }
     for (int k = 0; k < m; ++k) {
       const std::int32_t c = grid(q[k]);
+      qgrid[k] = c;
       qn += c * c;
       const auto half = static_cast<std::uint32_t>(static_cast<std::uint16_t>(-2 * c));
       qw[k / 2] |= static_cast<std::int32_t>(k % 2 == 0 ? half : half << 16);
@@ -575,16 +567,22 @@ void BM_FirstPass(benchmark::State& st) {
   // The same values at every call, so each kept distance moves by the same amount per call: over
   // a run's calls they stay finite and far from subnormal, whose arithmetic would be slow.
   const auto integer_pass = [&] {
+    namespace detail = driftflow::detail;
+    float* const fl = lanes.data();
+    float* const fr = runs.data();
     std::int32_t* const l = ilanes.data();
     std::int32_t* const r = iruns.data();
-    if (m <= 2) {
-      integer_minima<1, false>(w, norms, tau, n, qw, qn, l, r);
+    if (library_int) {
+      if (m == 2) detail::minima_int<2>(w, norms, tau, n, 0, qgrid, fl, fr);
+      if (m == 3) detail::minima_int<3>(w, norms, tau, n, 0, qgrid, fl, fr);
+      if (m == 4) detail::minima_int<4>(w, norms, tau, n, 0, qgrid, fl, fr);
+      if (m == 5) detail::minima_int<5>(w, norms, tau, n, 0, qgrid, fl, fr);
+    } else if (m <= 2) {
+      unaligned_integer_minima<1>(w, norms, tau, n, qw, qn, l, r);
     } else if (m <= 4) {
-      permute ? integer_minima<2, true>(w, norms, tau, n, qw, qn, l, r)
-              : integer_minima<2, false>(w, norms, tau, n, qw, qn, l, r);
+      unaligned_integer_minima<2>(w, norms, tau, n, qw, qn, l, r);
     } else {
-      permute ? integer_minima<3, true>(w, norms, tau, n, qw, qn, l, r)
-              : integer_minima<3, false>(w, norms, tau, n, qw, qn, l, r);
+      unaligned_integer_minima<3>(w, norms, tau, n, qw, qn, l, r);
     }
   };
   if (integer) {  // what it times is the work: each run's minimum, against the definition
@@ -600,7 +598,11 @@ void BM_FirstPass(benchmark::State& st) {
         }
         low = std::min(low, sum);
       }
-      if (low != iruns[run]) {
+      // The library's minima are float32s rounded up: the least float32 no less than low.
+      auto up = static_cast<float>(low);
+      if (static_cast<double>(up) < static_cast<double>(low))
+        up = std::nextafter(up, std::numeric_limits<float>::infinity());
+      if (library_int ? runs[run] != up : low != iruns[run]) {
         st.SkipWithError("the integer pass's minima are not the distances' minima");
         return;
       }
@@ -610,6 +612,7 @@ void BM_FirstPass(benchmark::State& st) {
     if (integer) {
       integer_pass();
       benchmark::DoNotOptimize(iruns.data());
+      benchmark::DoNotOptimize(runs.data());
     } else if (sliding) {
       sliding_minima(v, tau, m, n, d, 0.1f, 0.1f, lanes.data(), runs.data());
     } else if (m == 2) {
@@ -624,7 +627,10 @@ void BM_FirstPass(benchmark::State& st) {
     benchmark::DoNotOptimize(runs.data());
     benchmark::ClobberMemory();
   }
-  st.SetLabel(permute ? "integer, permutes" : integer ? "integer" : sliding ? "update" : "direct");
+  st.SetLabel(library_int ? "integer, the library's"
+              : integer   ? "integer, unaligned loads"
+              : sliding   ? "update"
+                          : "direct");
 }
 
 // The core's clock: a chain of dependent integer additions runs at one per cycle on every x86
@@ -843,12 +849,14 @@ void register_all() {
 #if defined(__x86_64__)
   benchmark::RegisterBenchmark("BM_CpuClock", BM_CpuClock)->Unit(benchmark::kMicrosecond);
   // Only where the library's pass is its AVX-512 kernel too: the update is written for it alone.
-  const bool avx512 =
-      driftflow::detail::ScanIndex::kernel() >= driftflow::detail::ScanKernel::avx512;
+  // The integer kinds where its kernel is avx512vnni: elsewhere the library's integer pass is
+  // plain loops, and the experiment's instructions may be missing.
+  const std::string_view kernel = driftflow::scan_kernel();
+  const bool avx512 = kernel == "avx512" || kernel == "avx512vnni";
   for (const auto& [kind, m] : std::vector<std::pair<int, int>>{
            {0, 2}, {0, 3}, {0, 5}, {1, 5}, {2, 2}, {2, 3}, {2, 5}, {3, 3}, {3, 5}}) {
     if (!avx512) break;
-    if (kind >= 2 && !__builtin_cpu_supports("avx512vnni")) continue;
+    if (kind >= 2 && kernel != "avx512vnni") continue;
     benchmark::RegisterBenchmark("BM_FirstPass", BM_FirstPass)
         ->Args({kind, m, g_short ? 1000 : 5000})
         ->ArgNames({"kind", "m", "n"})

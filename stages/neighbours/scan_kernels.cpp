@@ -8,6 +8,9 @@
 #include <cstdint>
 #include <limits>
 
+#include <driftflow/export.h>
+
+#include "scan_avx512.hpp"
 #include "scan_search.hpp"
 
 #ifdef DRIFTFLOW_SCAN_X86
@@ -192,12 +195,11 @@ __attribute__((target("avx2"))) std::uint32_t select_bits_avx2(const float* x, s
 // The same two passes 16 points at a time (AVX-512F): the same float32 distances, computed in
 // the same order, so the same candidates, with half the instructions and loads per point
 // (docs/PERFORMANCE.md, "AVX-512 kernels": 11-19 % off the step). The 16 lanes of a run fold into
-// the 8 that the selection reads (element e of a vector that starts at a multiple of 16 is lane e %
-// 8).
+// the 8 that the selection reads (store_folded_avx512, scan_avx512.hpp).
 //
-// The min and the extracts are the masked forms with every lane set: the plain ones start from
-// an "undefined" vector that GCC 12 warns of as uninitialised. The min still returns its second
-// operand, the run's minimum so far, when a distance is NaN.
+// The min is the masked form with every lane set, as are the fold's extracts: the plain ones
+// start from an "undefined" vector that GCC 12 warns of as uninitialised. The min still returns
+// its second operand, the run's minimum so far, when a distance is NaN.
 template <int M>
 __attribute__((target("avx512f"))) inline __m512 block_avx512(const float* v, int tau,
                                                               std::size_t r, const __m512* q) {
@@ -227,11 +229,7 @@ __attribute__((target("avx512f"))) void lane_minima_avx512(const float* v, int t
       for (std::size_t r = j; r < n16; r += 16)
         low = _mm512_mask_min_ps(low, 0xffff, block_avx512<M>(v, tau, r, qv), low);
     }
-    const __m512d both = _mm512_castps_pd(low);
-    const __m256 folded = _mm256_min_ps(
-        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 0)),
-        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 1)));
-    _mm256_storeu_ps(lanes + 8 * (j / kRun), folded);
+    store_folded_avx512(low, lanes + 8 * (j / kRun));
   }
   if (n16 < n) {
     if (n16 % kRun == 0) std::fill_n(lanes + 8 * (n16 / kRun), 8, kInf);
@@ -395,9 +393,12 @@ std::uint32_t select_bits(const float* x, std::size_t n, int l, int stop, std::u
   return r;
 }
 
-#define DRIFTFLOW_SCAN_KERNELS(M)                                                        \
-  template void minima<M>(const float*, int, std::size_t, const float*, float*, float*); \
-  template std::uint32_t* second_pass<M>(const float*, int, std::size_t, const float*,   \
+// The first pass exported (DRIFTFLOW_API) for the benchmarks: an explicit instantiation takes
+// the file's hidden visibility, not that of its declaration.
+#define DRIFTFLOW_SCAN_KERNELS(M)                                                             \
+  template DRIFTFLOW_API void minima<M>(const float*, int, std::size_t, const float*, float*, \
+                                        float*);                                              \
+  template std::uint32_t* second_pass<M>(const float*, int, std::size_t, const float*,        \
                                          const float*, float, std::uint64_t*, std::uint32_t*);
 DRIFTFLOW_SCAN_KERNELS(2)
 DRIFTFLOW_SCAN_KERNELS(3)

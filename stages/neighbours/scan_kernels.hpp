@@ -21,6 +21,7 @@ namespace driftflow::detail {
 
 // lanes[8r + c]: the smallest distance of the points j of run r with j % 8 = c (+inf for none;
 // NaN distances are passed over); runs[r]: the smallest of its 8 lanes.
+// (Exported, as minima_int is, for the benchmarks' BM_FirstPass: by their instantiations.)
 template <int M>
 void minima(const float* v, int tau, std::size_t n, const float* q, float* lanes, float* runs);
 

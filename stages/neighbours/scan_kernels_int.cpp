@@ -6,6 +6,9 @@
 #include <cstdint>
 #include <limits>
 
+#include <driftflow/export.h>
+
+#include "scan_avx512.hpp"
 #include "scan_kernels.hpp"
 #include "scan_search.hpp"
 
@@ -159,11 +162,7 @@ __attribute__((target("avx512f,avx512vnni,avx2"))) void lane_minima_int_avx512(
         _mm512_mask_cvt_roundepu32_ps(_mm512_setzero_ps(), 0xffff, low,
                                       _MM_FROUND_TO_POS_INF | _MM_FROUND_NO_EXC),
         _mm512_set1_ps(kInf));
-    const __m512d both = _mm512_castps_pd(up);
-    const __m256 folded = _mm256_min_ps(
-        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 0)),
-        _mm256_castpd_ps(_mm512_mask_extractf64x4_pd(_mm256_setzero_pd(), 0xf, both, 1)));
-    _mm256_storeu_ps(lanes + 8 * (j / kRun), folded);
+    store_folded_avx512(up, lanes + 8 * (j / kRun));
   }
   if (n16 < n) {
     if (n16 % kRun == 0) std::fill_n(lanes + 8 * (n16 / kRun), 8, kInf);
@@ -271,11 +270,14 @@ std::uint32_t* second_pass_int(const std::int32_t* w, const std::int32_t* s, int
   return out;
 }
 
-#define DRIFTFLOW_SCAN_KERNELS_INT(M)                                                        \
-  template void minima_int<M>(const std::int32_t*, const std::int32_t*, int, std::size_t,    \
-                              std::size_t, const std::int32_t*, float*, float*);             \
-  template std::uint32_t* second_pass_int<M>(                                                \
-      const std::int32_t*, const std::int32_t*, int, std::size_t, std::size_t, const float*, \
+// The first pass exported (DRIFTFLOW_API) for the benchmarks: an explicit instantiation takes
+// the file's hidden visibility, not that of its declaration.
+#define DRIFTFLOW_SCAN_KERNELS_INT(M)                                                              \
+  template DRIFTFLOW_API void minima_int<M>(const std::int32_t*, const std::int32_t*, int,         \
+                                            std::size_t, std::size_t, const std::int32_t*, float*, \
+                                            float*);                                               \
+  template std::uint32_t* second_pass_int<M>(                                                      \
+      const std::int32_t*, const std::int32_t*, int, std::size_t, std::size_t, const float*,       \
       const std::int32_t*, std::uint32_t, std::uint64_t*, std::uint32_t*);
 DRIFTFLOW_SCAN_KERNELS_INT(2)
 DRIFTFLOW_SCAN_KERNELS_INT(3)
