@@ -171,6 +171,12 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"build/apps/bench/driftflow_bench --benchmark_filter=BM_CcStatistics "
        "--benchmark_repetitions=5 --benchmark_report_aggregates_only=true",
        "ctest: bench: the benchmarks run (short mode, not timed)"},
+      // The scan's candidates per query (the counter of BM_RealSearch), with either pass.
+      {"DRIFTFLOW_SIMD=avx512 build/apps/bench/driftflow_bench "
+       "--benchmark_filter='BM_RealSearch/.*/search:4'",
+       "ctest: bench: the benchmarks run (short mode, not timed)"},
+      {"build/apps/bench/driftflow_bench --benchmark_filter='BM_RealSearch/.*/search:4'",
+       "ctest: bench: the benchmarks run (short mode, not timed)"},
       // BM_FirstPass runs in the short mode where the CPU has AVX-512F (it is registered only
       // there).
       {"build/apps/bench/driftflow_bench --benchmark_filter=BM_FirstPass "

@@ -287,6 +287,30 @@ TEST_CASE("the scan's kernel is the widest this CPU runs, at most the one DRIFTF
   CHECK(scan_kernel() == names[want]);
 }
 
+TEST_CASE("the scan counts its float64 checks: at least l and at most the library per query") {
+  // Every neighbour is a candidate, and no candidate lies outside the library; the KD-tree,
+  // which is not the scan, counts none.
+  test::Noise noise(71);
+  NeighbourModel<5> scan(3, 1000, 0, NeighbourSearch::scan);
+  NeighbourModel<5> tree(3, 1000, 0, NeighbourSearch::kdtree);
+  std::uint64_t library = 0;
+  const int l = 12, queries = 500;
+  for (int k = 0; k < 1000 + queries; ++k) {
+    const double y = noise.normal();
+    scan.push(y);
+    tree.push(y);
+    if (k < 1000) continue;
+    library += scan.library_end() - scan.library_begin();
+    scan.nearest(l);
+    tree.nearest(l);
+  }
+  CHECK(scan.scan_candidates() >= static_cast<std::uint64_t>(l) * queries);
+  CHECK(scan.scan_candidates() <= library);
+  // On white noise the float32 limit leaves a few more than l per query, far from the library.
+  CHECK(scan.scan_candidates() < 4 * static_cast<std::uint64_t>(l) * queries);
+  CHECK(tree.scan_candidates() == 0);
+}
+
 TEST_CASE("the Theiler window excludes the points closest in time") {
   check_against_reference<2>(2, 300, 25, 6, false, 31, 1500);
   check_against_reference<3>(1, 300, 10, 8, true, 32, 1500);

@@ -312,6 +312,11 @@ void time_queries(benchmark::State& st, driftflow::AnyNeighbourModel& model,
             benchmark::DoNotOptimize(nm.nearest(l).data());
             if (++k == y.size()) k = prefix;
           }
+          // The scan's float64 checks per query (docs/PERFORMANCE.md, "The integer pass").
+          if (nm.search() == driftflow::NeighbourSearch::scan) {
+            st.counters["candidates"] =
+                static_cast<double>(nm.scan_candidates()) / static_cast<double>(st.iterations());
+          }
         }
       },
       model);

@@ -177,6 +177,10 @@ class NeighbourModel {
   std::span<const Neighbour> nearest(int l);
   // The same by scanning every library point, whatever the configured search.
   std::span<const Neighbour> nearest_brute_force(int l);
+  // For measuring the scan: the points whose float64 distance it computed, summed over every
+  // query so far (its candidates; about l + 1 per query on real recordings, every library
+  // point for a query it scans in float64 alone). 0 when the search in use is not the scan.
+  std::uint64_t scan_candidates() const;
 
  private:
   std::span<const Neighbour> nearest_scan(int l);

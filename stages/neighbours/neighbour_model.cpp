@@ -107,8 +107,9 @@ struct NeighbourModel<M>::Index {
   std::deque<std::unique_ptr<Node>> blocks;  // oldest first; contiguous, adjacent index ranges
   std::vector<std::unique_ptr<Node>> spare;  // recycled nodes keep their vectors' capacity
   std::vector<std::pair<std::uint64_t, const Node*>> order;  // nearest(): (live points, block)
-  detail::ScanIndex scan;        // search = scan: the float32 copy and its buffers
-  std::uint64_t tail_begin = 0;  // first library point not yet in a block
+  detail::ScanIndex scan;             // search = scan: the float32 copy and its buffers
+  std::uint64_t scan_candidates = 0;  // search = scan: float64 distances computed, all queries
+  std::uint64_t tail_begin = 0;       // first library point not yet in a block
   int tail = NeighbourModel<M>::kDefaultTail;
   std::size_t max_block = 0;  // merges stop at this size
 
@@ -284,8 +285,10 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
   std::span<const std::uint32_t> cand;
   if (!ix.scan.candidates(q, lo, static_cast<std::size_t>(hi - lo), l, cand)) {
     scan<M>(points_, mask_, q, lo, hi, set);  // a query beyond float32's range: float64 only
+    ix.scan_candidates += hi - lo;
     return {result_.data(), static_cast<std::size_t>(set.size())};
   }
+  ix.scan_candidates += cand.size();
   if (cand.size() > kRanked) {
     for (std::uint32_t j : cand) {
       const std::uint64_t i = lo + j;
@@ -318,6 +321,11 @@ std::span<const Neighbour> NeighbourModel<M>::nearest_scan(int l) {
   const std::size_t count = std::min(numbers, want);
   std::copy_n(placed, count, result_.begin());
   return {result_.data(), count};
+}
+
+template <int M>
+std::uint64_t NeighbourModel<M>::scan_candidates() const {
+  return index_ ? index_->scan_candidates : 0;  // 0 for a model moved from
 }
 
 template <int M>
