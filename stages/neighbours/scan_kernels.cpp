@@ -10,19 +10,11 @@
 
 #include <driftflow/export.h>
 
-#include "scan_avx512.hpp"
-#include "scan_search.hpp"
-
-#ifdef DRIFTFLOW_SCAN_X86
-#include <immintrin.h>
-#endif
+#include "scan_kernels_common.hpp"
 
 namespace driftflow::detail {
 
 namespace {
-
-constexpr float kInf = std::numeric_limits<float>::infinity();
-constexpr std::size_t kRun = ScanIndex::kRun;
 
 // One point's float32 distance: sum_d (Q_d - Y_d)^2 in component order.
 template <int M>
@@ -195,7 +187,7 @@ __attribute__((target("avx2"))) std::uint32_t select_bits_avx2(const float* x, s
 // The same two passes 16 points at a time (AVX-512F): the same float32 distances, computed in
 // the same order, so the same candidates, with half the instructions and loads per point
 // (docs/PERFORMANCE.md, "AVX-512 kernels": 11-19 % off the step). The 16 lanes of a run fold into
-// the 8 that the selection reads (store_folded_avx512, scan_avx512.hpp).
+// the 8 that the selection reads (store_folded_avx512, scan_kernels_common.hpp).
 //
 // The min is the masked form with every lane set, as are the fold's extracts: the plain ones
 // start from an "undefined" vector that GCC 12 warns of as uninitialised. The min still returns

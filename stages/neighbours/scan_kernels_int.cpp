@@ -8,20 +8,12 @@
 
 #include <driftflow/export.h>
 
-#include "scan_avx512.hpp"
 #include "scan_kernels.hpp"
-#include "scan_search.hpp"
-
-#ifdef DRIFTFLOW_SCAN_X86
-#include <immintrin.h>
-#endif
+#include "scan_kernels_common.hpp"
 
 namespace driftflow::detail {
 
 namespace {
-
-constexpr float kInf = std::numeric_limits<float>::infinity();
-constexpr std::size_t kRun = ScanIndex::kRun;
 
 // The integer pass's plain loops: a point's grid distance from the words (the low half of
 // w[j + d tau] is coordinate d of P_j), exact in int32 (at most 2^30, ScanIndex::grid_max).
