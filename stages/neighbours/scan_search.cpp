@@ -9,6 +9,7 @@
 #include <numeric>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "driftflow/error.hpp"
 #include "scan_kernels.hpp"
@@ -23,6 +24,21 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr double kMaxQuery = 1e30;
 // Words past the values held: the integer pass's permute reads the 16 words after a point's.
 constexpr std::size_t kWordPad = 32;
+
+// f(std::integral_constant<int, m>{}) for the dimension m (2..5): a kernel's M from the index's.
+template <class F>
+std::size_t for_dimension(int m, F f) {
+  switch (m) {
+    case 2:
+      return f(std::integral_constant<int, 2>{});
+    case 3:
+      return f(std::integral_constant<int, 3>{});
+    case 4:
+      return f(std::integral_constant<int, 4>{});
+    default:
+      return f(std::integral_constant<int, 5>{});
+  }
+}
 
 // The widest kernel this CPU runs (the CPU's flags, and the OS's saving of the wider registers,
 // which GCC's check includes), capped by DRIFTFLOW_SIMD.
@@ -231,6 +247,23 @@ std::uint32_t ScanIndex::limit_int(std::uint32_t g, double scale, int m) {
   return f >= 0x7ffffffe ? 0x7ffffffeu : static_cast<std::uint32_t>(f);
 }
 
+void ScanIndex::size_buffers(std::size_t runs, std::size_t n) {
+  // Room for 8 more lanes and runs: kth_smallest pads to whole vectors in place.
+  if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
+  if (runs_.size() < runs + 8) runs_.resize(runs + 8);
+  if (out_.size() < n) out_.resize(n);
+  if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
+}
+
+float ScanIndex::first_bound(std::size_t runs, int l) {
+  // G, a value no less than t (the l-th smallest first-pass distance): the l-th smallest of
+  // minima of disjoint sets of points (l points lie no farther). The runs' minima when there
+  // are many runs for l (the l nearest then mostly lie in different runs, and G is t or near
+  // it), else the lanes' (8 per run), so that a small library still gets a tight G.
+  return runs >= 4 * static_cast<std::size_t>(l) ? kth_smallest(runs_.data(), runs, l)
+                                                 : kth_smallest(lanes_.data(), 8 * runs, l);
+}
+
 template <int M>
 std::size_t ScanIndex::collect_int(const std::int32_t* q, std::uint64_t lo, std::size_t n, int l) {
   // From the multiple of 16 words at or below the first point, so that the kernels' loads are
@@ -239,21 +272,15 @@ std::size_t ScanIndex::collect_int(const std::int32_t* q, std::uint64_t lo, std:
   const std::int32_t* w = words_.data() + (first - skip);
   const std::int32_t* s = norms_.data() + (first - skip);
   const std::size_t points = n + skip, runs = (points + kRun - 1) / kRun;
-  if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
-  if (runs_.size() < runs + 8) runs_.resize(runs + 8);
-  if (out_.size() < n) out_.resize(n);
+  size_buffers(runs, n);
   minima_int<M>(w, s, tau_, points, skip, q, lanes_.data(), runs_.data());
-  // G as in collect(), on the minima rounded up to float32: no less than the l-th smallest
-  // integer distance.
-  const float g = runs >= 4 * static_cast<std::size_t>(l)
-                      ? kth_smallest(runs_.data(), runs, l)
-                      : kth_smallest(lanes_.data(), 8 * runs, l);
+  // G on the minima rounded up to float32: no less than the l-th smallest integer distance.
+  const float g = first_bound(runs, l);
   if (!(g <= 0x1p30f)) {  // fewer than l points: every point is a candidate
     std::iota(out_.begin(), out_.begin() + static_cast<std::ptrdiff_t>(n), std::uint32_t{0});
     return n;
   }
   const std::uint32_t lim = limit_int(static_cast<std::uint32_t>(std::ceil(g)), scale_, M);
-  if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
   return static_cast<std::size_t>(second_pass_int<M>(w, s, tau_, points, skip, runs_.data(), q, lim,
                                                      selected_.data(), out_.data()) -
                                   out_.data());
@@ -264,21 +291,9 @@ std::size_t ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, st
                                int l) {
   const float* v = values_.data() + (lo - base_);
   const std::size_t runs = (n + kRun - 1) / kRun;
-  // Room for 8 more: kth_smallest pads to whole vectors in place.
-  if (lanes_.size() < 8 * runs + 8) lanes_.resize(8 * runs + 8);
-  if (runs_.size() < runs + 8) runs_.resize(runs + 8);
-  if (out_.size() < n) out_.resize(n);
+  size_buffers(runs, n);
   minima<M>(v, tau_, n, q32, lanes_.data(), runs_.data());
-  // G, a value no less than t (the l-th smallest float32 distance): the l-th smallest of
-  // minima of disjoint sets of points (l points lie no farther). The runs' minima when there
-  // are many runs for l (the l nearest then mostly lie in different runs, and G is t or near
-  // it), else the lanes' (8 per run), so that a small library still gets a tight G.
-  float g;
-  if (runs >= 4 * static_cast<std::size_t>(l)) {
-    g = kth_smallest(runs_.data(), runs, l);
-  } else {
-    g = kth_smallest(lanes_.data(), 8 * runs, l);
-  }
+  const float g = first_bound(runs, l);
   // A bound beyond the covered range (fewer than l finite distances, or huge ones): every
   // point is a candidate, NaN ones included: their float64 distances decide.
   if (!(static_cast<double>(g) <= kMaxQuery)) {
@@ -290,7 +305,6 @@ std::size_t ScanIndex::collect(const float* q32, double qq, std::uint64_t lo, st
   const double bound = limit(static_cast<double>(g), qq, M);
   float lim = static_cast<float>(bound);
   if (static_cast<double>(lim) < bound) lim = std::nextafter(lim, kInf);
-  if (selected_.size() < (runs + 63) / 64) selected_.resize((runs + 63) / 64);
   return static_cast<std::size_t>(
       second_pass<M>(v, tau_, n, runs_.data(), q32, lim, selected_.data(), out_.data()) -
       out_.data());
@@ -305,43 +319,13 @@ bool ScanIndex::candidates(const double* q, std::uint64_t lo, std::size_t n, int
     qq += static_cast<double>(q32[d]) * static_cast<double>(q32[d]);
   }
   if (!(qq <= kMaxQuery)) return false;  // also NaN
-  std::size_t count = 0;
   // The integer pass when every value the query reaches, its own too, is on the grid.
   std::int32_t qg[5] = {};
   bool integer = integer_ && off_grid_end_ <= lo;
   for (int d = 0; d < m_ && integer; ++d) integer = on_grid(q[d], qg[d]);
-  if (integer) {
-    switch (m_) {
-      case 2:
-        count = collect_int<2>(qg, lo, n, l);
-        break;
-      case 3:
-        count = collect_int<3>(qg, lo, n, l);
-        break;
-      case 4:
-        count = collect_int<4>(qg, lo, n, l);
-        break;
-      default:
-        count = collect_int<5>(qg, lo, n, l);
-        break;
-    }
-    out = {out_.data(), count};
-    return true;
-  }
-  switch (m_) {
-    case 2:
-      count = collect<2>(q32, qq, lo, n, l);
-      break;
-    case 3:
-      count = collect<3>(q32, qq, lo, n, l);
-      break;
-    case 4:
-      count = collect<4>(q32, qq, lo, n, l);
-      break;
-    default:
-      count = collect<5>(q32, qq, lo, n, l);
-      break;
-  }
+  const std::size_t count =
+      integer ? for_dimension(m_, [&](auto M) { return collect_int<M()>(qg, lo, n, l); })
+              : for_dimension(m_, [&](auto M) { return collect<M()>(q32, qq, lo, n, l); });
   out = {out_.data(), count};
   return true;
 }

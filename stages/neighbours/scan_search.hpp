@@ -119,6 +119,10 @@ class ScanIndex {
   std::size_t collect(const float* q32, double qq, std::uint64_t lo, std::size_t n, int l);
   template <int M>
   std::size_t collect_int(const std::int32_t* q, std::uint64_t lo, std::size_t n, int l);
+  // The query's buffers sized for `runs` runs of n points (the two passes share them).
+  void size_buffers(std::size_t runs, std::size_t n);
+  // G from the first pass's minima of `runs` runs: no less than the l-th smallest distance.
+  float first_bound(std::size_t runs, int l);
   void push_grid(double y, std::size_t at);
   // Whether y is on the grid; then g is its grid value.
   bool on_grid(double y, std::int32_t& g) const;
