@@ -256,7 +256,7 @@ TEST_CASE("search auto is the scan for small stores and many dimensions, the KD-
   CHECK(choose_search(NeighbourSearch::automatic, 5, 5000) == small5);
   CHECK(choose_search(NeighbourSearch::automatic, 2, 50000) == NeighbourSearch::kdtree);
   // The documented crossovers, per kernel: the last n_max of the scan for m = 2..5.
-  const int avx512[] = {15000, 25000, 40000, 75000}, avx2[] = {15000, 20000, 30000, 50000};
+  const int avx512[] = {15000, 25000, 40000, 75000}, avx2[] = {10000, 15000, 20000, 50000};
   const int* up_to = scan_kernel().starts_with("avx512") ? avx512 : avx2;
   for (int m = 2; m <= 5; ++m) {
     CAPTURE(m);

@@ -20,8 +20,10 @@
 #include <limits>
 #include <malloc.h>
 #include <map>
+#include <span>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <unistd.h>
 #include <utility>
@@ -35,9 +37,11 @@
 #include <driftflow/ar1_kalman.hpp>
 #include <driftflow/cc_estimate.hpp>
 #include <driftflow/compensator.hpp>
+#include <driftflow/metrics.hpp>
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "analysis/motion_eval.hpp"
 #include "neighbours/kd_tree.hpp"
 #include "neighbours/scan_kernels.hpp"
 
@@ -364,8 +368,9 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
   st.SetLabel(real_label(st, rec, column, c));
 }
 
-// What BM_RealSearch feeds its model, computed once per lane and search: Google Benchmark calls
-// a benchmark several times per repetition, and the run over the lane (0.3-0.5 s) is not timed.
+// What BM_RealSearch and BM_RealCrossover feed their model, computed once per lane (and search,
+// n_max, motion): Google Benchmark calls a benchmark several times per repetition, and the run
+// over the lane (0.3-1 s) is not timed.
 struct SearchInput {
   std::vector<double> stored;  // the values the step's filter stores, in order
   std::size_t n_min = 0;       // the prior window's length, pushed before timing
@@ -374,16 +379,26 @@ struct SearchInput {
   std::string error;  // why the lane cannot be timed, or empty
 };
 
-SearchInput search_input(const benchmark::State& st, const Recording& rec,
-                         const std::string& column) {
+// `o`: the filter's options. `motion_rate`: 0 for the lane as recorded, else its sample rate
+// (Hz), and the motion of motion::mixed_scenario is added after the prior window (turns, slow
+// rates and sinusoids on the real resting noise, the scenario's std the prior's).
+SearchInput search_input(const driftflow::CompensatorOptions& o, const Recording& rec,
+                         const std::string& column, double motion_rate = 0) {
   SearchInput in;
-  const std::vector<double> y = read_column(rec.path, column);
-  const driftflow::CompensatorOptions o = real_options(st);
+  std::vector<double> y = read_column(rec.path, column);
   driftflow::Compensator c(o);
   const auto n_min = static_cast<std::size_t>(o.n_min);
-  if (y.size() < n_min + 1000) {
+  if (y.size() < std::max<std::size_t>(n_min, static_cast<std::size_t>(o.n_max)) + 1000) {
     in.error = "recording too short";
     return in;
+  }
+  if (motion_rate > 0) {
+    const std::span<const double> prior(y.data(), n_min);
+    const auto s =
+        driftflow::motion::mixed_scenario(motion_rate, driftflow::sample_std(prior),
+                                          static_cast<double>(y.size() - n_min) / motion_rate);
+    for (std::size_t i = 0; i < s.truth.size() && n_min + i < y.size(); ++i)
+      y[n_min + i] += s.truth[i];
   }
   for (std::size_t i = 0; i < y.size(); ++i) {
     // A missing sample would make the filter store its prediction, not the NaN push() returns.
@@ -401,7 +416,8 @@ SearchInput search_input(const benchmark::State& st, const Recording& rec,
   }
   in.n_min = n_min;
   in.akf = c.akf()->options();
-  in.label = real_label(st, rec, column, c);
+  in.label = rec.name + ":" + column + (motion_rate > 0 ? " with motion" : "") + " tau " +
+             std::to_string(c.tau()) + " m " + std::to_string(c.m());
   return in;
 }
 
@@ -418,7 +434,7 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
   static std::map<std::string, SearchInput> cache;
   const std::string key = rec.path + "\n" + column + "\n" + std::to_string(st.range(0));
   auto it = cache.find(key);
-  if (it == cache.end()) it = cache.emplace(key, search_input(st, rec, column)).first;
+  if (it == cache.end()) it = cache.emplace(key, search_input(real_options(st), rec, column)).first;
   const SearchInput& in = it->second;
   if (!in.error.empty()) {
     st.SkipWithError(in.error.c_str());
@@ -429,7 +445,46 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
       driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
   // The whole prior first: n_max >= n_min (the Compensator's options require it).
   time_queries(st, model, in.stored, in.n_min, ao.l);
-  st.SetLabel(in.label);
+  st.SetLabel(in.label + " " +
+              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+}
+
+// Where `search: auto` should hand over from the scan to the KD-tree, on real lanes
+// (scripts/crossover.sh, beside BM_AkfPsr's synthetic series): the search alone per sample, as
+// BM_RealSearch, with n_max st.range(0) and the store full (the first n_max stored values
+// pushed untimed). search st.range(1): 0 the KD-tree, 3 the scan. The step is its search plus
+// what the filter does besides, the same for either search, so the two steps are equal where
+// the two searches are: the crossover of the searches is the steps'. `motion_rate` > 0: the
+// lane with motion added (search_input), in the paper's filter, which stores every output: the
+// turns put values far beyond the prior's range into the store, where the integer pass gives
+// way to the float32 pass (docs/PERFORMANCE.md, "The integer pass").
+void BM_RealCrossover(benchmark::State& st, const Recording& rec, const std::string& column,
+                      double motion_rate) {
+  // The stored values are the same for every search (exact, ties older first): computed once per
+  // lane and n_max, with auto, the fastest. One thread calls the benchmarks, one at a time.
+  static std::map<std::string, SearchInput> cache;
+  const int n_max = static_cast<int>(st.range(0));
+  const std::string key =
+      rec.path + "\n" + column + "\n" + std::to_string(n_max) + "\n" + std::to_string(motion_rate);
+  auto it = cache.find(key);
+  if (it == cache.end()) {
+    driftflow::CompensatorOptions o;
+    static_cast<driftflow::AkfParams&>(o) = driftflow::paper_filter();
+    o.n_max = n_max;
+    it = cache.emplace(key, search_input(o, rec, column, motion_rate)).first;
+  }
+  const SearchInput& in = it->second;
+  if (!in.error.empty()) {
+    st.SkipWithError(in.error.c_str());
+    return;
+  }
+  const driftflow::AkfPsrOptions& ao = in.akf;
+  const auto search = static_cast<driftflow::NeighbourSearch>(st.range(1));
+  driftflow::AnyNeighbourModel model =
+      driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, search);
+  time_queries(st, model, in.stored, static_cast<std::size_t>(n_max), ao.l);
+  st.SetLabel(in.label + " " +
+              std::string(driftflow::neighbour_params::search_choices[st.range(1)]));
 }
 
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
@@ -840,6 +895,32 @@ void register_all() {
       if (g_short) break;
     }
     if (g_short) break;
+  }
+  // The crossover on real lanes (scripts/crossover.sh): the ADIS16405's lanes at m = 5, 2 and 3
+  // (imu1 gx and gy, imu2 gx; none of the shared data's long static lanes is at m = 4), and
+  // imu1 gx with motion added. 320,000 rows: the store full at n_max 100,000 leaves 220,000 to
+  // time. Short: one lane, one size, for the benchmark to run at all.
+  const std::vector<std::tuple<std::string, std::string, double>> crossover_lanes = {
+      {"adis16405_imu1", "gx_dps", 0.0},
+      {"adis16405_imu1", "gy_dps", 0.0},
+      {"adis16405_imu2", "gx_dps", 0.0},
+      {"adis16405_imu1", "gx_dps", 100.0}};  // 100 Hz, the recording's rate (PROVENANCE.md)
+  for (const Recording& rec : recordings()) {
+    for (const auto& [name, column, motion_rate] : crossover_lanes) {
+      if (name != rec.name || (g_short && motion_rate == 0)) continue;
+      for (long n_max :
+           g_short ? std::vector<long>{10000} : std::vector<long>{10000, 20000, 50000, 100000}) {
+        for (int search : {0, 3}) {
+          benchmark::RegisterBenchmark(
+              ("BM_RealCrossover/" + rec.name + "/" + column + (motion_rate > 0 ? "+motion" : ""))
+                  .c_str(),
+              BM_RealCrossover, rec, column, motion_rate)
+              ->Args({n_max, search})
+              ->ArgNames({"n_max", "search"})
+              ->Unit(benchmark::kMicrosecond);
+        }
+      }
+    }
   }
   for (int m : {2, 3, 4, 5}) {
     for (long n_max : g_short ? std::vector<long>{1000} : std::vector<long>{1000, 5000, 20000}) {

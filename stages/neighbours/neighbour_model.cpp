@@ -372,8 +372,9 @@ NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
   // Where the scan's step, per kernel and m, was as slow as the KD-tree's, rounded down to a
   // multiple of 5,000 (scripts/crossover.sh, docs/PERFORMANCE.md, "Which search"): the
   // scan's cost grows with n_max, the KD-tree's with about log n_max, and the KD-tree prunes the
-  // less the more dimensions.
-  constexpr int kAvx2UpTo[] = {0, 0, 15000, 20000, 30000, 50000};
+  // less the more dimensions. The AVX2 row is from a CPU whose widest kernel it is (an AMD Zen 3),
+  // the earliest crossover of the real lanes, the lane with motion and the synthetic series.
+  constexpr int kAvx2UpTo[] = {0, 0, 10000, 15000, 20000, 50000};
   constexpr int kAvx512UpTo[] = {0, 0, 15000, 25000, 40000, 75000};
   const int* up_to =
       detail::ScanIndex::kernel() >= detail::ScanKernel::avx512 ? kAvx512UpTo : kAvx2UpTo;
