@@ -207,6 +207,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/lanes-real.sh", "ctest: bench: the real-lanes script runs (once, not timed)"},
       {"bash scripts/lanes-real.sh 3",
        "ctest: bench: the real-lanes script runs (once, not timed)"},
+      {"bash scripts/lanes-real.sh 5",
+       "ctest: bench: the real-lanes script runs (once, not timed)"},
       {"bash scripts/allan-bench.sh",
        "ctest: bench: the allan-against-numpy script runs (20,000 rows, not timed)"},
       // It needs a broker: the test starts one and runs the command with its port set.
