@@ -251,7 +251,8 @@ std::vector<Recording> recordings() {
       all.push_back(r);
     } else {
       std::fprintf(stderr,
-                   "driftflow_bench: %s not found: its BM_RealStep and BM_RealSearch rows are "
+                   "driftflow_bench: %s not found: its BM_RealStep, BM_RealSearch and "
+                   "BM_RealCrossover rows are "
                    "skipped\n",
                    r.path.c_str());
     }
@@ -878,7 +879,8 @@ void register_all() {
     }
   }
   benchmark::RegisterBenchmark("BM_Ar1Kalman", BM_Ar1Kalman)->Unit(benchmark::kNanosecond);
-  for (const Recording& rec : recordings()) {
+  const std::vector<Recording> real = recordings();  // once: it says which are missing
+  for (const Recording& rec : real) {
     for (const std::string& column : rec.columns) {
       for (int search : {0, 3, 4}) {
         benchmark::RegisterBenchmark(("BM_RealStep/" + rec.name + "/" + column).c_str(),
@@ -905,7 +907,7 @@ void register_all() {
       {"adis16405_imu1", "gy_dps", 0.0},
       {"adis16405_imu2", "gx_dps", 0.0},
       {"adis16405_imu1", "gx_dps", 100.0}};  // 100 Hz, the recording's rate (PROVENANCE.md)
-  for (const Recording& rec : recordings()) {
+  for (const Recording& rec : real) {
     for (const auto& [name, column, motion_rate] : crossover_lanes) {
       if (name != rec.name || (g_short && motion_rate == 0)) continue;
       for (long n_max :

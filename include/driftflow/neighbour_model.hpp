@@ -56,7 +56,7 @@ enum class NeighbourSearch { kdtree, nanoflann, brute_force, scan, automatic };
 
 // The search `automatic` stands for, from the measured crossover of the two exact searches
 // (docs/PERFORMANCE.md, "Which search"): the scan while n_max is at most 15,000 / 25,000 /
-// 40,000 / 75,000 for m = 2 / 3 / 4 / 5 with the AVX-512 kernel, 15,000 / 20,000 / 30,000 /
+// 40,000 / 75,000 for m = 2 / 3 / 4 / 5 with the AVX-512 kernel, 10,000 / 15,000 / 20,000 /
 // 50,000 with AVX2, the KD-tree beyond; the KD-tree on CPUs without AVX2 and FMA, where the
 // scan is not vectorised (scan_kernel()). Any other search is returned as it is.
 NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max);

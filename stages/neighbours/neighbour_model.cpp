@@ -372,8 +372,10 @@ NeighbourSearch choose_search(NeighbourSearch search, int m, int n_max) {
   // Where the scan's step, per kernel and m, was as slow as the KD-tree's, rounded down to a
   // multiple of 5,000 (scripts/crossover.sh, docs/PERFORMANCE.md, "Which search"): the
   // scan's cost grows with n_max, the KD-tree's with about log n_max, and the KD-tree prunes the
-  // less the more dimensions. The AVX2 row is from a CPU whose widest kernel it is (an AMD Zen 3),
-  // the earliest crossover of the real lanes, the lane with motion and the synthetic series.
+  // less the more dimensions. The AVX2 row is from a CPU whose widest kernel it is (an AMD Zen 3):
+  // the earliest crossover of the real lanes' searches, the lane with motion and the synthetic
+  // series' steps, but 10,000 at m = 2, where the synthetic series was 1.02 at its smallest
+  // n_max, 10,000, and the real lane 0.84: the real lane keeps the scan.
   constexpr int kAvx2UpTo[] = {0, 0, 10000, 15000, 20000, 50000};
   constexpr int kAvx512UpTo[] = {0, 0, 15000, 25000, 40000, 75000};
   const int* up_to =
