@@ -295,12 +295,16 @@ driftflow::CompensatorOptions real_options(const benchmark::State& st) {
   return o;
 }
 
-// Their label: the lane, the tau and m the C-C method chose, the search.
-std::string real_label(const benchmark::State& st, const Recording& rec, const std::string& column,
+// The label of a real lane's row, less its search: the lane (`lane` the recording's column, or
+// more) and the tau and m the C-C method chose. scripts/step-parts.sh and crossover.sh read it.
+std::string lane_label(const Recording& rec, const std::string& lane,
                        const driftflow::Compensator& c) {
-  return rec.name + ":" + column + " tau " + std::to_string(c.tau()) + " m " +
-         std::to_string(c.m()) + " " +
-         std::string(driftflow::neighbour_params::search_choices[st.range(0)]);
+  return rec.name + ":" + lane + " tau " + std::to_string(c.tau()) + " m " + std::to_string(c.m());
+}
+
+// A label's last word: the search's name, as YAML spells it.
+std::string search_name(driftflow::NeighbourSearch search) {
+  return std::string(driftflow::neighbour_params::search_choices[static_cast<int>(search)]);
 }
 
 // Times one push of y[k] and one query of its l nearest per iteration, after the first `prefix`
@@ -366,7 +370,7 @@ void BM_RealStep(benchmark::State& st, const Recording& rec, const std::string& 
     if (++k == y.size()) k = n_min;
   }
   st.SetItemsProcessed(st.iterations());
-  st.SetLabel(real_label(st, rec, column, c));
+  st.SetLabel(lane_label(rec, column, c) + " " + search_name(o.search));
 }
 
 // What BM_RealSearch and BM_RealCrossover feed their model, computed once per lane (and search,
@@ -376,7 +380,7 @@ struct SearchInput {
   std::vector<double> stored;  // the values the step's filter stores, in order
   std::size_t n_min = 0;       // the prior window's length, pushed before timing
   driftflow::AkfPsrOptions akf;
-  std::string label;
+  std::string lane;   // lane_label's
   std::string error;  // why the lane cannot be timed, or empty
 };
 
@@ -417,9 +421,23 @@ SearchInput search_input(const driftflow::CompensatorOptions& o, const Recording
   }
   in.n_min = n_min;
   in.akf = c.akf()->options();
-  in.label = rec.name + ":" + column + (motion_rate > 0 ? " with motion" : "") + " tau " +
-             std::to_string(c.tau()) + " m " + std::to_string(c.m());
+  in.lane = lane_label(rec, column + (motion_rate > 0 ? " with motion" : ""), c);
   return in;
+}
+
+// Times `search` on `in`'s lane (BM_RealSearch, BM_RealCrossover): the first `prefix` stored
+// values pushed untimed, then a push and a query per iteration.
+void time_search(benchmark::State& st, const SearchInput& in, driftflow::NeighbourSearch search,
+                 std::size_t prefix) {
+  if (!in.error.empty()) {
+    st.SkipWithError(in.error.c_str());
+    return;
+  }
+  const driftflow::AkfPsrOptions& ao = in.akf;
+  driftflow::AnyNeighbourModel model =
+      driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, search);
+  time_queries(st, model, in.stored, prefix, ao.l);
+  st.SetLabel(in.lane + " " + search_name(search));
 }
 
 // The search of BM_RealStep alone, per sample, on the same lane: BM_RealStep less this is what
@@ -436,18 +454,8 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
   const std::string key = rec.path + "\n" + column + "\n" + std::to_string(st.range(0));
   auto it = cache.find(key);
   if (it == cache.end()) it = cache.emplace(key, search_input(real_options(st), rec, column)).first;
-  const SearchInput& in = it->second;
-  if (!in.error.empty()) {
-    st.SkipWithError(in.error.c_str());
-    return;
-  }
-  const driftflow::AkfPsrOptions& ao = in.akf;
-  driftflow::AnyNeighbourModel model =
-      driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, ao.search);
   // The whole prior first: n_max >= n_min (the Compensator's options require it).
-  time_queries(st, model, in.stored, in.n_min, ao.l);
-  st.SetLabel(in.label + " " +
-              std::string(driftflow::neighbour_params::search_choices[st.range(0)]));
+  time_search(st, it->second, real_options(st).search, it->second.n_min);
 }
 
 // Where `search: auto` should hand over from the scan to the KD-tree, on real lanes
@@ -465,6 +473,7 @@ void BM_RealCrossover(benchmark::State& st, const Recording& rec, const std::str
   // lane and n_max, with auto, the fastest. One thread calls the benchmarks, one at a time.
   static std::map<std::string, SearchInput> cache;
   const int n_max = static_cast<int>(st.range(0));
+  const auto search = static_cast<driftflow::NeighbourSearch>(st.range(1));
   const std::string key =
       rec.path + "\n" + column + "\n" + std::to_string(n_max) + "\n" + std::to_string(motion_rate);
   auto it = cache.find(key);
@@ -474,18 +483,7 @@ void BM_RealCrossover(benchmark::State& st, const Recording& rec, const std::str
     o.n_max = n_max;
     it = cache.emplace(key, search_input(o, rec, column, motion_rate)).first;
   }
-  const SearchInput& in = it->second;
-  if (!in.error.empty()) {
-    st.SkipWithError(in.error.c_str());
-    return;
-  }
-  const driftflow::AkfPsrOptions& ao = in.akf;
-  const auto search = static_cast<driftflow::NeighbourSearch>(st.range(1));
-  driftflow::AnyNeighbourModel model =
-      driftflow::make_neighbour_model(ao.m, ao.tau, ao.n_max, ao.theiler, search);
-  time_queries(st, model, in.stored, static_cast<std::size_t>(n_max), ao.l);
-  st.SetLabel(in.label + " " +
-              std::string(driftflow::neighbour_params::search_choices[st.range(1)]));
+  time_search(st, it->second, search, static_cast<std::size_t>(n_max));
 }
 
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
