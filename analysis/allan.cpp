@@ -22,8 +22,13 @@
 namespace driftflow {
 
 namespace {
-
 constexpr std::size_t kBlock = 4096;
+}  // namespace
+
+// Named, not anonymous: AllanAnalysis::State, a class with external linkage, holds a Level
+// (g++ warns about a member whose type has internal linkage when this file is built within a
+// unity source, scripts/build.sh).
+namespace allan_detail {
 
 // A sum of many positive terms with the rounding error carried (Neumaier).
 struct CompensatedSum {
@@ -41,7 +46,10 @@ struct Level {
   CompensatedSum avar, hvar, mvar;  // sums of squared differences, in phase units
 };
 
-}  // namespace
+}  // namespace allan_detail
+
+using allan_detail::CompensatedSum;
+using allan_detail::Level;
 
 struct AllanAnalysis::State {
   AllanOptions o;

@@ -14,7 +14,9 @@ namespace driftflow {
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Not kNaN: metrics.cpp has one in this namespace too, and a unity build may compile both in
+// one source.
+constexpr double kNotANumber = std::numeric_limits<double>::quiet_NaN();
 
 // The regularised lower incomplete gamma function P(a, x): its series for x < a + 1, else one
 // minus the continued fraction of Q(a, x) (modified Lentz), both to double precision.
@@ -67,7 +69,7 @@ double chi_square_quantile(double p, double k) {
 
 void deviation_interval(double dev, double edf, double confidence, double& lo, double& hi) {
   if (!(edf > 0) || !std::isfinite(dev)) {
-    lo = hi = kNaN;
+    lo = hi = kNotANumber;
     return;
   }
   const double a = 1 - confidence;
@@ -282,7 +284,7 @@ double to_deg_per_s(RateUnit unit) {
     case RateUnit::other:
       break;
   }
-  return kNaN;
+  return kNotANumber;
 }
 
 double arw_deg_per_sqrt_h(double n, RateUnit unit) {

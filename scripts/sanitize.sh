@@ -15,7 +15,8 @@
 # thread that those do not.
 #
 # Both are RelWithDebInfo with line tables only (enough for a report's stack, and much quicker
-# to compile than full debug information). Extra arguments go to ctest.
+# to compile than full debug information), and built from unity sources as scripts/build.sh
+# builds (DRIFTFLOW_UNITY=OFF builds each source alone). Extra arguments go to ctest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 kind=${1:?usage: sanitize.sh address|thread [ctest arguments]}
@@ -24,6 +25,7 @@ here=$(pwd)
 jobs=$(nproc)
 werror=OFF
 if [ -n "${CI:-}" ]; then werror=ON; fi
+unity=${DRIFTFLOW_UNITY:-ON}
 launcher=()
 if command -v ccache >/dev/null; then
   launcher=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
@@ -38,7 +40,7 @@ case "$kind" in
       "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
       "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -gline-tables-only -DNDEBUG" \
       -DDRIFTFLOW_SANITIZE=address -DDRIFTFLOW_FUZZ=ON -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" \
-      "${launcher[@]}" >/dev/null
+      -DCMAKE_UNITY_BUILD="$unity" "${launcher[@]}" >/dev/null
     # Everything: this is also the build in which clang compiles every source (with CI set,
     # its warnings are errors).
     cmake --build "$dir" -j "$jobs"
@@ -47,7 +49,8 @@ case "$kind" in
     dir=build-tsan
     cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" "-DCMAKE_C_FLAGS_RELWITHDEBINFO=-O2 -g1 -DNDEBUG" \
-      -DDRIFTFLOW_SANITIZE=thread -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" "${launcher[@]}" >/dev/null
+      -DDRIFTFLOW_SANITIZE=thread -DDRIFTFLOW_WARNINGS_AS_ERRORS="$werror" \
+      -DCMAKE_UNITY_BUILD="$unity" "${launcher[@]}" >/dev/null
     cmake --build "$dir" -j "$jobs" --target driftflow_tests
     ;;
   *) echo "sanitize.sh: address or thread, not '$kind'" >&2; exit 2 ;;

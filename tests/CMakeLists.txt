@@ -46,8 +46,11 @@ endif()
 # without it would hide.
 driftflow_precompile(driftflow_tests <Eigen/Core> <doctest/doctest.h> <nlohmann/json.hpp>
                      "${CMAKE_CURRENT_SOURCE_DIR}/support.hpp")
-# paths.cpp is compiled with definitions no other source has (below).
-set_source_files_properties(main.cpp paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+# paths.cpp is compiled with definitions no other source has (below). Neither goes into a unity
+# source (scripts/build.sh builds with unity sources): main.cpp's doctest implementation would
+# be hidden by the precompiled header there too.
+set_source_files_properties(main.cpp paths.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON
+                                                          SKIP_UNITY_BUILD_INCLUSION ON)
 target_link_libraries(driftflow_tests PRIVATE driftflow driftflow_internal doctest::doctest TBB::tbb yaml-cpp
                       nlohmann_json::nlohmann_json driftflow_warnings driftflow_fp)
 # Where the tests find the repository, the tool, and the shared data set beside the checkout

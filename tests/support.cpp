@@ -117,6 +117,12 @@ std::vector<std::string> lines_of(const std::string& text) {
   return out;
 }
 
+std::string joined(const std::vector<std::string>& lines, const char* eol) {
+  std::string s;
+  for (const std::string& l : lines) s += l + eol;
+  return s;
+}
+
 std::string read_file(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   std::stringstream ss;

@@ -25,6 +25,8 @@ extern const char* const fixed_gain_plugin;
 
 // A file of the repository, by its path from the top.
 std::string repo(const std::string& relative);
+// The MPU-6050 recording shipped in the repository, which most CLI and fault tests read.
+inline const std::string kMpu = repo("pipelines/data/mpu6050_static_test.csv");
 // The shared data set beside the checkout (or $DRIFTFLOW_SHARED), or nullopt when absent.
 std::optional<std::string> shared_dir();
 // Prints "SKIPPED: <why>" so that ctest reports the test as skipped; returns false when
@@ -44,6 +46,8 @@ std::string temp_dir(const std::string& name);
 void write_file(const std::string& path, const std::string& text);
 // The lines of a text, without their line endings.
 std::vector<std::string> lines_of(const std::string& text);
+// The lines joined, each ended by `eol`: lines_of's inverse.
+std::string joined(const std::vector<std::string>& lines, const char* eol = "\n");
 std::string read_file(const std::string& path);
 
 // Deterministic noise: xorshift64* uniform in [0, 1) and Box-Muller normals.

@@ -15,7 +15,7 @@
 #include "support.hpp"
 
 namespace {
-driftflow_options golden_options() {
+driftflow_options golden_c_options() {
   driftflow_options o;
   driftflow_options_init(&o);
   o.n_min = 2000;
@@ -48,7 +48,7 @@ TEST_CASE("c api: the defaults are the Compensator's") {
 
 TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
   const auto x = test::read_column(test::repo("tests/data/synthetic_ar1.csv"), "x");
-  const driftflow_options o = golden_options();
+  const driftflow_options o = golden_c_options();
   driftflow_compensator* c = nullptr;
   REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
   driftflow::CompensatorOptions co;
@@ -76,7 +76,7 @@ TEST_CASE("c api: outputs equal the C++ Compensator's bit for bit") {
 }
 
 TEST_CASE("c api error: NULL arguments are invalid arguments with a message") {
-  driftflow_options o = golden_options();
+  driftflow_options o = golden_c_options();
   CHECK(driftflow_options_init(nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
   CHECK(driftflow_compensator_new(&o, nullptr) == DRIFTFLOW_INVALID_ARGUMENT);
   driftflow_compensator* c = reinterpret_cast<driftflow_compensator*>(1);
@@ -90,21 +90,21 @@ TEST_CASE("c api error: NULL arguments are invalid arguments with a message") {
 }
 
 TEST_CASE("c api error: an option out of range names it and its range") {
-  driftflow_options o = golden_options();
+  driftflow_options o = golden_c_options();
   o.n_min = 3;
   driftflow_compensator* c = nullptr;
   CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
   CHECK(c == nullptr);
   CHECK(std::string(driftflow_last_error()) ==
         "n_min = 3 is out of range: expected integer in [500, 100000000]");
-  o = golden_options();
+  o = golden_c_options();
   o.transition = 7;
   CHECK(driftflow_compensator_new(&o, &c) == DRIFTFLOW_INVALID_ARGUMENT);
   CHECK(std::string(driftflow_last_error()) == "transition: not 0 (paper) or 1 (local_linear)");
 }
 
 TEST_CASE("c api error: a NaN inside the prior window is bad data, and stays so") {
-  driftflow_options o = golden_options();
+  driftflow_options o = golden_c_options();
   o.n_min = o.n_max = 500;
   driftflow_compensator* c = nullptr;
   REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
@@ -121,7 +121,7 @@ TEST_CASE("c api error: a NaN inside the prior window is bad data, and stays so"
 }
 
 TEST_CASE("c api error: a constant prior window fails the fit, and every later push too") {
-  driftflow_options o = golden_options();
+  driftflow_options o = golden_c_options();
   o.n_min = o.n_max = 500;
   driftflow_compensator* c = nullptr;
   REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
@@ -146,7 +146,7 @@ TEST_CASE("c api error: options that driftflow_options_init did not fill are ref
 }
 
 TEST_CASE("c api error: the model before the prior window is complete is not ready") {
-  const driftflow_options o = golden_options();
+  const driftflow_options o = golden_c_options();
   driftflow_compensator* c = nullptr;
   REQUIRE(driftflow_compensator_new(&o, &c) == DRIFTFLOW_OK);
   driftflow_model m;

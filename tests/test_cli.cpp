@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const std::string kSynthetic = test::repo("tests/data/synthetic_ar1.csv");
-const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+using test::kMpu;
 
 // A file `t_s,x` of `rows` rows of smooth noise, with `cell(i)` replacing the x of row i when
 // it returns a non-empty text.

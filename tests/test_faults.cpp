@@ -25,13 +25,9 @@ using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+using test::kMpu;
 
-std::string joined(const std::vector<std::string>& lines) {
-  std::string s;
-  for (const std::string& l : lines) s += l + "\n";
-  return s;
-}
+using test::joined;
 
 // The shipped MPU-6050 recording: its header and 9,986 rows (t_s, gx_lsb, gy_lsb, gz_lsb).
 const std::vector<std::string>& mpu() {

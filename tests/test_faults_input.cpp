@@ -22,17 +22,13 @@ using namespace std::chrono_literals;
 
 namespace {
 
-const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+using test::kMpu;
 
 std::vector<std::string> mpu_lines() {
   return test::lines_of(test::read_file(kMpu));
 }
 
-std::string joined(const std::vector<std::string>& lines, const char* eol = "\n") {
-  std::string s;
-  for (const std::string& l : lines) s += l + eol;
-  return s;
-}
+using test::joined;
 
 // Line `line` (1-based, the header is line 1) with its second field (gx_lsb) set to `cell`.
 void set_gx(std::vector<std::string>& lines, std::size_t line, const std::string& cell) {

@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+using test::kMpu;
 
 // The shipped MPU-6050 recording cut to its header and `rows` rows.
 std::string mpu_head(const std::string& dir, std::size_t rows) {

@@ -494,8 +494,10 @@ TEST_CASE("file source: every time-stamp fault is counted once") {
   for (int i = 0; i < 800; ++i) {
     std::string t = std::to_string(i * 0.01);
     if (i == 300) t = std::to_string(2.5);  // goes back
-    if (i == 400) t = "x";                  // unreadable
-    if (i == 500) continue;                 // a sample missing: a jump
+    // Unreadable. Not `t = "x"`: in a unity source g++ 12 at -O3 then reports a false
+    // -Wstringop-overflow in the assignment it inlines.
+    if (i == 400) t = std::string(1, 'x');
+    if (i == 500) continue;  // a sample missing: a jump
     text += t + "," + std::to_string(noise.normal()) + "\n";
   }
   test::write_file(dir + "/d.csv", text);

@@ -27,8 +27,11 @@ namespace {
 struct Lane {
   std::vector<double> raw, comp;
 };
-Lane run_fixed_gain(const std::string& name, const std::vector<std::string>& set) {
+// The example pipeline on its gx_lsb lane alone, the one the test reads: each lane's C-C fit is
+// most of a run's time, and the test makes three runs.
+Lane run_fixed_gain(const std::string& name, std::vector<std::string> set) {
   const std::string dir = test::temp_dir("rules-" + name);
+  set.push_back("sources[0].columns=[gx_lsb]");
   const PipelineSpec spec =
       load_pipeline(test::repo("pipelines/fixed_gain.yaml"), builtin_stages(), set, dir);
   const RunSummary s = run_pipeline(spec);

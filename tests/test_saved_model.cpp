@@ -2,6 +2,7 @@
 // compensated from its first sample, bit for bit as the run that fitted that window and went
 // on; a model of another version, lane or options is refused, saying which.
 #include <filesystem>
+#include <stdexcept>
 
 #include <doctest/doctest.h>
 
@@ -41,6 +42,21 @@ std::vector<std::string> comp_fields(const std::string& path, std::size_t from =
   return out;
 }
 
+// The models the default mode saves for the shipped recording's three lanes, fitted once for
+// every subcase of the refusal test: doctest runs the test case again for each subcase, and the
+// fit is most of its time (some 10 s under AddressSanitizer). Each subcase changes a copy.
+const std::string& fitted_models() {
+  static const std::string models = [] {
+    const std::string dir = test::temp_dir("saved-model-fitted");
+    const test::Run r =
+        test::driftflow("filter '" + test::kMpu + "' " + kColumns + " --save-model '" + dir +
+                        "/models' --output '" + dir + "/full.csv' --quiet");
+    if (r.status != 0) throw std::runtime_error("the fit that saves the models failed: " + r.err);
+    return dir + "/models";
+  }();
+  return models;
+}
+
 }  // namespace
 
 TEST_CASE(
@@ -74,10 +90,9 @@ TEST_CASE(
 
 TEST_CASE("saved model: a model of other options, another lane or another version is refused") {
   const std::string dir = test::temp_dir("saved-model-refused");
-  const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
-  REQUIRE(test::driftflow("filter '" + file + "' " + kColumns + " --save-model '" + dir +
-                          "/models' --output '" + dir + "/full.csv' --quiet")
-              .status == 0);
+  const std::string& file = test::kMpu;
+  fs::copy(fitted_models(), dir + "/models", fs::copy_options::recursive);
+  REQUIRE(fs::exists(dir + "/models/mpu6050_static_test.gx_lsb.model.json"));
   const std::string load = " --load-model '" + dir + "/models' --output '" + dir + "/o.csv'";
   SUBCASE("other options: the option that differs, both values") {
     const test::Run r =

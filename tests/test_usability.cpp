@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kMpu = test::repo("pipelines/data/mpu6050_static_test.csv");
+using test::kMpu;
 
 // The example commands of a --help text: the lines after "Example" or "Examples:" that start
 // with "driftflow ", with their continuation lines ("\" at the end) joined.
