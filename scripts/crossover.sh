@@ -32,7 +32,9 @@ bench=${DRIFTFLOW_BENCH:-build/apps/bench/driftflow_bench}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 sizes_re="($(IFS='|'; echo "${sizes[*]}"))"
-filter="BM_AkfPsr/m:[2-5]/n_max:$sizes_re/search:[03]\$|BM_RealCrossover/.*/n_max:$sizes_re/search:[03]\$"
+# BM_RealCrossover runs a fixed number of iterations (the same window of samples for both
+# searches), which Google Benchmark appends to its name.
+filter="BM_AkfPsr/m:[2-5]/n_max:$sizes_re/search:[03]\$|BM_RealCrossover/.*/n_max:$sizes_re/search:[03]/iterations:[0-9]+\$"
 # shellcheck source=scripts/bench-turns.sh
 source scripts/bench-turns.sh
 bench_side() {
@@ -64,7 +66,8 @@ for simd in kernels:
     ran[simd] = simd in measured
     for t in range(turns if ran[simd] else 0):
         doc = json.load(open(f"{work}/{simd}.{t}.json"))
-        rows = {b["run_name"]: b for b in doc["benchmarks"] if b.get("aggregate_name") == "median"}
+        rows = {re.sub(r"/iterations:\d+$", "", b["run_name"]): b
+                for b in doc["benchmarks"] if b.get("aggregate_name") == "median"}
         for name, kd in rows.items():
             if not name.endswith("/search:0"):
                 continue

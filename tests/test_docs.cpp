@@ -188,6 +188,8 @@ const std::map<std::string, std::string>& run_elsewhere() {
       {"bash scripts/scaling.sh", "ctest: bench: the scaling script runs (4 lanes, not timed)"},
       {"bash scripts/crossover.sh 4",
        "ctest: bench: the crossover script runs (2 sizes, short, not timed)"},
+      {"bash scripts/crossover.sh 2",
+       "ctest: bench: the crossover script runs (2 sizes, short, not timed)"},
       {"bash scripts/step-parts.sh",
        "ctest: bench: the step-parts script runs (2 lanes, short, not timed)"},
       {"bash scripts/step-parts.sh 5",

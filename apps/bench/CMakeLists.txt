@@ -20,9 +20,16 @@ if(DRIFTFLOW_BUILD_TESTS)
   add_test(NAME "bench: the benchmarks run (short mode, not timed)"
            COMMAND driftflow_bench --short)
   # The crossover script of docs/PERFORMANCE.md ("Which search"), once on two sizes with a short
-  # time per benchmark, so that it cannot rot (not timed: so short a run measures nothing).
+  # time per benchmark, so that it cannot rot (not timed: so short a run measures nothing). It
+  # must print the synthetic table, and the real lanes' when the shared data set is there (else
+  # that there are none); the output is printed either way.
   add_test(NAME "bench: the crossover script runs (2 sizes, short, not timed)"
-           COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/crossover.sh" 1 10000 20000)
+           COMMAND bash -c "out=$(bash '${PROJECT_SOURCE_DIR}/scripts/crossover.sh' 1 10000 20000) \
+&& rc=0 || rc=$? \n printf '%s\\n' \"$out\" \n [ $rc -eq 0 ] || exit 1 \n\
+grep -q 'none of the scan' <<<\"$out\" && exit 0 \n\
+grep -q '| synthetic, m = 5 |' <<<\"$out\" || exit 1 \n\
+if [ -d '${PROJECT_SOURCE_DIR}/../shared/data' ] || [ -n \"$DRIFTFLOW_SHARED\" ] \n then \
+grep -qF '| adis16405_imu1 gx_dps (m = ' <<<\"$out\" \n else grep -q 'No real lanes' <<<\"$out\" \n fi")
   set_tests_properties("bench: the crossover script runs (2 sizes, short, not timed)" PROPERTIES
                        ENVIRONMENT "DRIFTFLOW_BENCH=$<TARGET_FILE:driftflow_bench>;DRIFTFLOW_BENCH_MIN_TIME=0.01")
   # The A/B script, this build against itself (it builds no other revision here), short.

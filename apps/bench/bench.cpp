@@ -461,10 +461,12 @@ void BM_RealSearch(benchmark::State& st, const Recording& rec, const std::string
 // Where `search: auto` should hand over from the scan to the KD-tree, on real lanes
 // (scripts/crossover.sh, beside BM_AkfPsr's synthetic series): the search alone per sample, as
 // BM_RealSearch, with n_max st.range(0) and the store full (the first n_max stored values
-// pushed untimed). search st.range(1): 0 the KD-tree, 3 the scan. The step is its search plus
-// what the filter does besides, the same for either search, so the two steps are equal where
-// the two searches are: the crossover of the searches is the steps'. `motion_rate` > 0: the
-// lane with motion added (search_input), in the paper's filter, which stores every output: the
+// pushed untimed). search st.range(1): 0 the KD-tree, 3 the scan. Each run times the same
+// window of samples from n_max on, whichever the search (kCrossoverWindow iterations, set where
+// it is registered): on the lane with motion, both searches meet the same turns. The step is its
+// search plus what the filter does besides, the same for either search, so the two steps are
+// equal where the two searches are: the crossover of the searches is the steps'. `motion_rate` > 0:
+// the lane with motion added (search_input), in the paper's filter, which stores every output: the
 // turns put values far beyond the prior's range into the store, where the integer pass gives
 // way to the float32 pass (docs/PERFORMANCE.md, "The integer pass").
 void BM_RealCrossover(benchmark::State& st, const Recording& rec, const std::string& column,
@@ -485,6 +487,10 @@ void BM_RealCrossover(benchmark::State& st, const Recording& rec, const std::str
   }
   time_search(st, it->second, search, static_cast<std::size_t>(n_max));
 }
+
+// The samples each BM_RealCrossover run times, from n_max on: 50,000 (500 s of the ADIS16405's
+// 100 Hz, so several of the mixed scenario's turns), 2,000 in short mode.
+constexpr benchmark::IterationCount kCrossoverWindow = 50000, kCrossoverWindowShort = 2000;
 
 // The neighbour search alone, per sample (push a value, query its l = 2m + 2 nearest), for the
 // floor in docs/PERFORMANCE.md: m, n_max, search as BM_AkfPsr.
@@ -917,6 +923,7 @@ void register_all() {
               BM_RealCrossover, rec, column, motion_rate)
               ->Args({n_max, search})
               ->ArgNames({"n_max", "search"})
+              ->Iterations(g_short ? kCrossoverWindowShort : kCrossoverWindow)
               ->Unit(benchmark::kMicrosecond);
         }
       }
