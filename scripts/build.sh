@@ -2,9 +2,10 @@
 # Configures and builds driftflow in ./build (Release). Extra arguments go to `cmake --build`,
 # e.g. `--target driftflow_cli`. With CI set, warnings are errors.
 #
-# Unity sources: each target's sources are compiled eight to a file, which takes about half off
-# a cold build's compiler time (docs/RELIABILITY.md, "CI and its budget"). For an edit-compile
-# loop, where one changed source then recompiles its seven companions too, set DRIFTFLOW_UNITY=OFF.
+# Unity sources: each target's sources are compiled eight to a file, which takes a quarter (the
+# whole release build in CI) to over half (the library and the tool alone) off a cold build's
+# compiler time (docs/RELIABILITY.md, "CI and its budget"). For an edit-compile loop, where one
+# changed source then recompiles its seven companions too, set DRIFTFLOW_UNITY=OFF.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 werror=OFF
