@@ -126,6 +126,15 @@ struct Result {
   double detect_s = std::numeric_limits<double>::quiet_NaN();
 };
 
+// `o` with tau and m as the C-C method chooses them on noise[0, n_min), when `o` leaves them to
+// it (else `o` itself). Every run of the harness pushes the same prior window first, and a
+// Compensator given the chosen tau and m computes what one that chose them computes, bit for
+// bit: the C-C stage only chooses them. So one estimate serves every scenario of a setting,
+// where each run fitted it again (the command's twelve scenarios by three settings fitted the
+// same window 36 times; under AddressSanitizer a fit takes seconds). A prior the method cannot
+// use returns `o`, so that the run itself meets the error, as it did.
+CompensatorOptions with_phase_space(std::span<const double> noise, const CompensatorOptions& o);
+
 // Runs one scenario: noise[0, n_min) is the prior, noise[n_min + k] + truth[k] the input.
 // `output`, when given, receives the whole output (prior included). Throws driftflow::Error
 // when the noise is shorter than n_min + the scenario.

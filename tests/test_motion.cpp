@@ -42,7 +42,7 @@ AkfPsrOptions motion_options() {
 }
 
 std::vector<double> mpu_gx_dps() {
-  auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb");
+  auto x = test::read_column(test::kMpu, "gx_lsb");
   for (double& v : x) v /= 131;  // LSB per deg/s
   return x;
 }
@@ -205,7 +205,9 @@ TEST_CASE("motion: turns on the shipped MPU-6050's resting noise meet the target
   // of the raw one. RMSE and recovery are held to what docs/MOTION.md states: at most 5% above
   // the raw RMSE during motion, back to rest within 2 s.
   const std::vector<double> x = mpu_gx_dps();
-  const CompensatorOptions o;  // the defaults
+  // The defaults, the C-C method run once for the twelve runs (bit for bit the same outputs:
+  // "motion: with_phase_space fits once what each run would fit").
+  const CompensatorOptions o = motion::with_phase_space(x, {});
   const auto scenarios = motion::standard_scenarios(100, x.size() - 5000);
   REQUIRE(scenarios.size() == 12);
   for (const motion::Scenario& s : scenarios) {
@@ -228,6 +230,8 @@ TEST_CASE(
   const std::vector<double> x = mpu_gx_dps();
   CompensatorOptions paper;
   paper.adaptive = Adaptive::none;
+  paper = motion::with_phase_space(x, paper);  // one C-C fit for both (the stream clip leaves
+                                               // the prior window as it is)
   CompensatorOptions clip = paper;
   clip.clip_apply = ClipApply::stream;
   const auto scenarios = motion::standard_scenarios(100, x.size() - 5000);
@@ -243,7 +247,7 @@ TEST_CASE("motion: the ADIS16405 recording's resting noise meets the targets too
   const std::vector<double> x = test::read_column(
       *test::shared_dir() + "/data/adis16405_smac_imudata/adis16405_imu1_static_first320000.csv",
       "gx_dps", 40000);
-  const CompensatorOptions o;
+  const CompensatorOptions o = motion::with_phase_space(x, {});  // the defaults, fitted once
   for (const motion::Scenario& s : motion::standard_scenarios(100, x.size() - 5000)) {
     const motion::Result r = motion::evaluate(s, x, o, 100);
     CAPTURE(s.name);
@@ -257,7 +261,7 @@ TEST_CASE("motion: the ADIS16405 recording's resting noise meets the targets too
 TEST_CASE("motion: the report counts the samples judged as motion per lane") {
   const std::string dir = test::temp_dir("motion-report");
   // The shipped recording's gx with a 30 deg/s step (3930 LSB) for rows 7000..7299.
-  const auto cols = test::read_csv(test::repo("pipelines/data/mpu6050_static_test.csv"));
+  const auto cols = test::read_csv(test::kMpu);
   std::string csv = "t_s,gx,gy\n";
   for (std::size_t k = 0; k < cols[0].size(); ++k) {
     const double step = k >= 7000 && k < 7300 ? 3930 : 0;
@@ -300,6 +304,7 @@ TEST_CASE("motion: retention of a slow rate, by its definition, on the shipped M
   const std::vector<double> x = mpu_gx_dps();
   CompensatorOptions o;
   o.n_min = 2000;
+  o = motion::with_phase_space(x, o);  // one C-C fit for the runs below
   const double sigma = sample_std(std::span<const double>(x).subspan(0, 2000));
   const auto slow = motion::retention_scenarios(100, sigma, x.size() - 2000);
   REQUIRE(slow.size() >= 6);  // the constants and the ramp fit in 7,986 samples
@@ -419,6 +424,7 @@ AngleRatios angle_ratios(const std::vector<double>& x, int n_min, double rate) {
   const motion::Scenario s = motion::mixed_scenario(rate, sigma);
   const auto noise =
       motion::extend_by_mirroring(x, static_cast<std::size_t>(n_min) + s.truth.size());
+  o = motion::with_phase_space(noise, o);  // one C-C fit for the three filters that use it
   const double bias = mean(std::span<const double>(x).subspan(0, n_min));
   std::vector<double> raw(s.truth.size());
   for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
@@ -459,7 +465,7 @@ TEST_CASE(
   // on every axis; adaptive: motion, the default before it, does not (0.70, 1.39, 0.73 of raw's).
   std::vector<AngleRatios> axes;
   for (const char* c : {"gx_lsb", "gy_lsb", "gz_lsb"}) {
-    auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), c);
+    auto x = test::read_column(test::kMpu, c);
     for (double& v : x) v /= 131;
     axes.push_back(angle_ratios(x, 2000, 100));
     CAPTURE(c);
@@ -563,7 +569,7 @@ void check_retention(const std::vector<Kept>& axes, double mean_1, double each_1
 }  // namespace
 
 TEST_CASE("motion: rest_level's output does not depend on tau and m (it uses no phase space)") {
-  auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb");
+  auto x = test::read_column(test::kMpu, "gx_lsb");
   for (double& v : x) v /= 131;
   CompensatorOptions estimated;  // tau and m from the C-C method
   estimated.n_min = 2000;
@@ -582,10 +588,57 @@ TEST_CASE("motion: rest_level's output does not depend on tau and m (it uses no 
         motion::output_on_rest(x, given, x.size() - 2000));
 }
 
+TEST_CASE("motion: with_phase_space fits once what each run would fit, bit for bit") {
+  const std::vector<double> x = mpu_gx_dps();
+  CompensatorOptions paper;  // the paper's filter: its output depends on tau and m
+  paper.n_min = 2000;
+  paper.adaptive = Adaptive::none;
+  const CompensatorOptions fitted = motion::with_phase_space(x, paper);
+  // By definition: the tau and m a Compensator of these options chooses on the prior window.
+  Compensator c(paper);
+  std::vector<double> out;
+  for (std::size_t k = 0; k < 5000; ++k) out.push_back(c.push(x[k]));
+  CHECK(fitted.tau == c.tau());
+  CHECK(fitted.m == c.m());
+  CHECK(fitted.m >= 2);
+  const std::vector<double> given = motion::output_on_rest(x, fitted, 3000);
+  REQUIRE(given.size() == 3000);
+  for (std::size_t k = 0; k < given.size(); ++k) REQUIRE(given[k] == out[2000 + k]);
+}
+
+TEST_CASE("motion: with_phase_space leaves options that need no estimate as they are") {
+  const std::vector<double> x = mpu_gx_dps();
+  CompensatorOptions given;
+  given.n_min = 2000;
+  given.tau = 3;
+  given.m = 4;
+  const CompensatorOptions g = motion::with_phase_space(x, given);
+  CHECK(g.tau == 3);
+  CHECK(g.m == 4);
+  CompensatorOptions ar1;
+  ar1.n_min = 2000;
+  ar1.method = Method::ar1_kf;  // fits no phase space
+  const CompensatorOptions a = motion::with_phase_space(x, ar1);
+  CHECK(a.tau == 0);
+  CHECK(a.m == 0);
+}
+
+TEST_CASE("motion: with_phase_space leaves a prior the method cannot use to the run") {
+  CompensatorOptions o;
+  o.n_min = 2000;
+  const std::vector<double> flat(4000, 0.25);  // constant: the fit refuses it
+  const CompensatorOptions f = motion::with_phase_space(flat, o);
+  CHECK(f.tau == 0);
+  CHECK(f.m == 0);
+  CHECK_THROWS_AS(motion::output_on_rest(flat, f, 1000), Error);
+  // Too short for the prior window: nothing to fit on.
+  CHECK(motion::with_phase_space(std::vector<double>(100, 1.0), o).tau == 0);
+}
+
 TEST_CASE("motion: the default keeps slow constant rates on the shipped MPU-6050") {
   std::vector<Kept> axes;
   for (const char* c : {"gx_lsb", "gy_lsb", "gz_lsb"}) {
-    auto x = test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), c);
+    auto x = test::read_column(test::kMpu, c);
     for (double& v : x) v /= 131;
     axes.push_back(constant_retention(x, 2000, 100));
   }
@@ -630,7 +683,7 @@ TEST_CASE(
     "gives") {
   const std::string dir = test::temp_dir("motion-sweep");
   const test::Run r =
-      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+      test::driftflow("motion '" + test::kMpu +
                       "' --column gx_lsb --scale 131 --n-min 2000 --sweep-min-rate 0.5,2 --json '" +
                       dir + "/s.json'");
   REQUIRE_MESSAGE(r.status == 0, r.err);
@@ -645,6 +698,7 @@ TEST_CASE(
   o.n_min = 2000;
   o.adaptive = Adaptive::rest_level;
   o.min_rate = 2 * sigma;
+  o = motion::with_phase_space(x, o);  // one C-C fit for the three runs
   const auto rest = motion::output_on_rest(x, o, x.size() - 2000);
   const auto slow = motion::retention_scenarios(100, sigma, x.size() - 2000);
   REQUIRE(slow[1].name.rfind("constant 1 sigma", 0) == 0);
@@ -670,7 +724,7 @@ TEST_CASE("motion error: the min_rate sweep needs a static recording") {
 
 TEST_CASE("motion error: the min_rate sweep is of rest_level, not of another rule") {
   const test::Run r =
-      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+      test::driftflow("motion '" + test::kMpu +
                       "' --column gx_lsb --scale 131 --n-min 2000 --adaptive sage_husa "
                       "--sweep-min-rate 1");
   CHECK(r.status == 2);
@@ -681,7 +735,7 @@ TEST_CASE("motion error: the min_rate sweep is of rest_level, not of another rul
 TEST_CASE("motion: --markdown is a report of the same tables, retention beside the std ratio") {
   const std::string dir = test::temp_dir("motion-markdown");
   const test::Run r =
-      test::driftflow("motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
+      test::driftflow("motion '" + test::kMpu +
                       "' --column gx_lsb --scale 131 --n-min 2000 --scenarios retention --json '" +
                       dir + "/r.json' --markdown '" + dir + "/report.md'");
   REQUIRE_MESSAGE(r.status == 0, r.err);

@@ -31,7 +31,10 @@ struct Lane {
 // most of a run's time, and the test makes three runs.
 Lane run_fixed_gain(const std::string& name, std::vector<std::string> set) {
   const std::string dir = test::temp_dir("rules-" + name);
-  set.push_back("sources[0].columns=[gx_lsb]");
+  // Copied from a named string: g++ 12 at -O3 warns falsely (-Warray-bounds) on the
+  // temporary a literal makes here, in some unity sources.
+  static const std::string one_lane = "sources[0].columns=[gx_lsb]";
+  set.push_back(one_lane);
   const PipelineSpec spec =
       load_pipeline(test::repo("pipelines/fixed_gain.yaml"), builtin_stages(), set, dir);
   const RunSummary s = run_pipeline(spec);
@@ -61,7 +64,7 @@ std::string problems_of(const std::string& yaml_tail) {
                            test::built::fixed_gain_plugin +
                            "\"]\n"
                            "sources: [{type: file, path: \"" +
-                           test::repo("pipelines/data/mpu6050_static_test.csv") +
+                           test::kMpu +
                            "\", columns: [gx_lsb]}]\n"
                            "stages:\n  - {type: normalise}\n  - {type: neighbours, tau: 1, m: 2}\n"
                            "  - {type: akf, " +
@@ -101,9 +104,8 @@ TEST_CASE("rules: the built-in rules are registered by name, and an unknown one 
   test::Noise noise(3);
   for (double& v : prior) v = noise.normal();
   CHECK_THROWS_WITH_AS(AkfPsr(prior, o), doctest::Contains("unknown adaptive rule 'fixed'"), Error);
-  const test::Run run = test::driftflow(
-      "filter " + test::repo("pipelines/data/mpu6050_static_test.csv") +
-      " --columns gx_lsb --output " + test::temp_dir("rules-cli") + "/o.csv --adaptive motoin");
+  const test::Run run = test::driftflow("filter " + test::kMpu + " --columns gx_lsb --output " +
+                                        test::temp_dir("rules-cli") + "/o.csv --adaptive motoin");
   CHECK(run.status != 0);
   CHECK(run.err.find("--adaptive: unknown adaptive rule 'motoin' (did you mean motion?)") !=
         std::string::npos);
@@ -167,8 +169,7 @@ TEST_CASE("rules: a plugin rule's parameter is checked, and refused with another
   // its parameters: it is told to load it.
   const std::string dir = test::temp_dir("rules-unloaded");
   const std::string yaml =
-      "pipeline: p\nprior: 2000\nsources: [{type: file, path: \"" +
-      test::repo("pipelines/data/mpu6050_static_test.csv") +
+      "pipeline: p\nprior: 2000\nsources: [{type: file, path: \"" + test::kMpu +
       "\", columns: [gx_lsb]}]\nstages:\n  - {type: normalise}\n"
       "  - {type: neighbours, tau: 1, m: 2}\n  - {type: akf, adaptive: fixed_gain.constant}\n"
       "sinks: [{type: csv, path: out.csv}]\n";
@@ -242,11 +243,10 @@ namespace {
     std::string adaptive, transition, clip, sha;
     in >> adaptive >> transition >> clip >> sha;
     CAPTURE(line);
-    const test::Run run =
-        test::driftflow("filter " + test::repo("pipelines/data/mpu6050_static_test.csv") +
-                        " --columns gx_lsb,gy_lsb,gz_lsb --n-min 2000 --quiet --output " + dir +
-                        "/o.csv" + " --adaptive " + adaptive + " --transition " + transition +
-                        " --clip-apply " + clip + " && sha256sum < " + dir + "/o.csv");
+    const test::Run run = test::driftflow(
+        "filter " + test::kMpu + " --columns gx_lsb,gy_lsb,gz_lsb --n-min 2000 --quiet --output " +
+        dir + "/o.csv" + " --adaptive " + adaptive + " --transition " + transition +
+        " --clip-apply " + clip + " && sha256sum < " + dir + "/o.csv");
     REQUIRE(run.status == 0);
     CHECK(run.out.substr(0, 64) == sha);
     ++cases;

@@ -684,7 +684,7 @@ void MotionCommand::setup(CLI::App& app) {
 }
 
 int MotionCommand::run() {
-  const CompensatorOptions chosen = compensator_options(flags_);
+  const CompensatorOptions given = compensator_options(flags_);
   if (!(scale_ > 0)) throw Error("--scale must be positive");
   if (!json_.empty()) check_output_path(json_, "--json", file_);
   if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
@@ -697,11 +697,14 @@ int MotionCommand::run() {
     if (drop >= x.size()) throw Error("--start " + fmt(start_) + " s is past the end");
     x.erase(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(drop));
   }
-  const std::size_t n_min = static_cast<std::size_t>(chosen.n_min);
+  const std::size_t n_min = static_cast<std::size_t>(given.n_min);
   if (x.size() <= n_min) {
     throw Error(file_ + " has " + std::to_string(x.size()) +
                 " rows, not more than the prior window (--n-min " + std::to_string(n_min) + ")");
   }
+  // Every run below fits on the same prior window, clipped and normalised alike (the settings
+  // differ in their rule and the stream clip only): the C-C method runs once, for all of them.
+  const CompensatorOptions chosen = motion::with_phase_space(x, given);
   // The paper's fixed filter beside the chosen settings: the same options, adaptive none.
   CompensatorOptions paper = chosen;
   paper.use_fixed_filter();
