@@ -66,16 +66,14 @@ else
   # Left to the release suite (scripts/test.sh runs them), each run there in full:
   # - the checks of text and builds, which run none of the library's code under the
   #   sanitizers (formatting, the house targets, a plugin configured and built out of tree);
-  # - the documents' printed outputs (about 115 s of the release suite's 200 s, several times
-  #   that under AddressSanitizer) and every --help example (117 s here): they run the tool
-  #   over the real recordings as the CLI tests do, which run here;
-  # - the benchmarks and timing scripts (bench: ..., 165 s here): the kernels they time run
-  #   here in their own tests (the scan against the brute force, the C-C kernel against the
-  #   golden values) and the scripts run the tool as the CLI tests do;
-  # - the motion harness's long runs: the command's twelve scenarios on the MPU-6050 (140 s
-  #   here) and the ADIS16405 and Memsense recordings' targets and integrated angle (72 s).
-  #   The same harness runs here on the MPU-6050's turns, its integrated angle, the min_rate
-  #   sweep and the markdown report.
+  # - the documents' printed outputs, which the release build prints (the test skips itself
+  #   here): the same commands run here through the CLI tests and every --help example;
+  # - the benchmarks and timing scripts (bench: ...): the kernels they time run here in their
+  #   own tests (the scan against the brute force, the C-C kernel against the golden values)
+  #   and the scripts run the tool as the CLI tests do.
+  # The motion harness's long runs and every --help example run here too since the C-C fit's
+  # pair counts are left to ASan alone (stages/cc_estimate/cc_estimate.cpp says why): they
+  # took 19-42 s each here, where they took minutes before.
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" \
-    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|usability: every example of every --help|bench: |cli: motion prints the harness table|motion: the ADIS16405 recording|motion: the integrated angle of the mixed scenario on the ADIS16405)' "$@"
+    -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|bench: )' "$@"
 fi

@@ -24,6 +24,19 @@
 #else
 #define DRIFTFLOW_CC_KERNEL
 #endif
+// The pair-counting loops are not checked by UndefinedBehaviorSanitizer (clang's sanitized
+// build, scripts/sanitize.sh address); AddressSanitizer still checks every access they make.
+// UBSan's checks of each index and pointer step kept clang from vectorising them: a run of
+// `driftflow filter` on one lane of the shipped MPU-6050 recording took 2.8 s with them and
+// 0.2-0.3 s without (0.15 s with tau and m given, no fit), and the C-C fit was some 60 % of
+// the sanitized suite's time. What UBSan looks for cannot happen there: the indices and
+// lengths are below N, an int, and the byte counters are summed out every 255 blocks, before
+// they can wrap.
+#if defined(__clang__)
+#define DRIFTFLOW_NO_UBSAN __attribute__((no_sanitize("undefined")))
+#else
+#define DRIFTFLOW_NO_UBSAN
+#endif
 
 namespace driftflow {
 
@@ -59,10 +72,9 @@ struct Item {
 // counting at most 255 blocks before it is emptied (a byte would carry at 256), so the inner
 // loop is byte-wide arithmetic the compiler vectorises. The three arrays must not overlap.
 // Inlined, so that it is built for the same vector width as its caller.
-[[gnu::always_inline]] inline void and_count(const std::uint8_t* __restrict a,
-                                             const std::uint8_t* __restrict b,
-                                             std::uint8_t* __restrict out, int len,
-                                             std::array<std::int64_t, kRadii>& cnt) {
+[[gnu::always_inline]] DRIFTFLOW_NO_UBSAN inline void and_count(
+    const std::uint8_t* __restrict a, const std::uint8_t* __restrict b,
+    std::uint8_t* __restrict out, int len, std::array<std::int64_t, kRadii>& cnt) {
   constexpr int kLanes = 32;
   const int blocks = len / kLanes;
   for (int b0 = 0; b0 < blocks; b0 += 255) {
@@ -113,10 +125,11 @@ struct Item {
 // subseries by count_close_pairs. by_lag[t-1] receives the counts of lag t. code1, wa and wb:
 // scratch of N codes each (dimension 1, and the windows of m >= 2 alternating between wa and
 // wb).
-DRIFTFLOW_CC_KERNEL
-void count_offset(const double* y, int N, int k, const std::uint32_t* lags, int n_lags,
-                  const double* r, std::uint8_t* code1, std::uint8_t* wa, std::uint8_t* wb,
-                  Counts* by_lag) {
+DRIFTFLOW_CC_KERNEL DRIFTFLOW_NO_UBSAN void count_offset(const double* y, int N, int k,
+                                                         const std::uint32_t* lags, int n_lags,
+                                                         const double* r, std::uint8_t* code1,
+                                                         std::uint8_t* wa, std::uint8_t* wb,
+                                                         Counts* by_lag) {
   const double r0 = r[0], r1 = r[1], r2 = r[2], r3 = r[3];
   int len = 0;  // the longest diagonal among the lags: (n - d) t pairs of dimension 1
   for (int i = 0; i < n_lags; ++i) {
