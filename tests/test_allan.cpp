@@ -270,9 +270,8 @@ TEST_CASE("allan: the units of data sheets and Kalibr, against hand-computed val
 TEST_CASE("allan cli: the shipped recording: a table, the JSON contract and a Kalibr file") {
   const std::string dir = test::temp_dir("allan-cli");
   const test::Run r = test::driftflow(
-      "allan '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
-      "' --columns gx_lsb,gy_lsb,gz_lsb --scale 131 --json '" + dir + "/a.json' --kalibr '" + dir +
-      "/imu.yaml' --rostopic /mpu/imu --plot '" + dir + "/a.svg'");
+      "allan '" + test::kMpu + "' --columns gx_lsb,gy_lsb,gz_lsb --scale 131 --json '" + dir +
+      "/a.json' --kalibr '" + dir + "/imu.yaml' --rostopic /mpu/imu --plot '" + dir + "/a.svg'");
   REQUIRE_MESSAGE(r.status == 0, r.err);
   CHECK(r.out.find("N (deg/sqrt(h))") != std::string::npos);
   CHECK(r.out.find("gz_lsb") != std::string::npos);
@@ -331,8 +330,7 @@ TEST_CASE("allan cli: the deviations equal an independent numpy computation to 1
     MESSAGE("SKIPPED: python3-numpy is not installed (scripts/install-deps.sh installs it)");
     return;
   }
-  std::vector<std::pair<std::string, std::string>> files = {
-      {test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb"}};
+  std::vector<std::pair<std::string, std::string>> files = {{test::kMpu, "gx_lsb"}};
   if (const auto shared = test::shared_dir()) {
     files.push_back(
         {*shared + "/data/memsense_ansfl_rapidgyrocal/memsense_test_rec00.csv", "ch0_dps"});
@@ -371,13 +369,10 @@ TEST_CASE("allan cli: the deviations equal an independent numpy computation to 1
 }
 
 TEST_CASE("allan cli: a spacing it does not know is an error naming the flag") {
-  const test::Run r = test::driftflow(
-      "allan '" + test::repo("pipelines/data/mpu6050_static_test.csv") + "' --taus weekly");
+  const test::Run r = test::driftflow("allan '" + test::kMpu + "' --taus weekly");
   CHECK(r.status == 2);
   CHECK(r.err.find("--taus weekly: octave, decade, decade:N or all") != std::string::npos);
-  const test::Run big =
-      test::driftflow("allan '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
-                      "' --taus decade:99999999999");
+  const test::Run big = test::driftflow("allan '" + test::kMpu + "' --taus decade:99999999999");
   CHECK(big.status == 2);
   CHECK(big.err.find("decade:N needs N, points per decade, from 1 to 1000") != std::string::npos);
 }
@@ -400,7 +395,7 @@ TEST_CASE("allan cli: too few rows for one cluster time is an error naming them"
 
 TEST_CASE("allan cli: a pipe without --max-tau is an error, with it the rows are read") {
   // The file piped in (test::driftflow puts `env` before the tool on its command line).
-  const std::string pipe = "cat '" + test::repo("pipelines/data/mpu6050_static_test.csv") + "' |";
+  const std::string pipe = "cat '" + test::kMpu + "' |";
   const test::Run r = test::driftflow("allan /dev/stdin --scale 131", pipe);
   CHECK(r.status == 2);
   CHECK(r.err.find("give --max-tau") != std::string::npos);

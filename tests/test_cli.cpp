@@ -403,9 +403,9 @@ TEST_CASE("cli: --bad-rows predict passes a NaN after the prior window through a
 
 TEST_CASE("cli: motion prints the harness table and writes its JSON and plot") {
   const std::string dir = test::temp_dir("cli-motion");
-  const test::Run r = test::driftflow(
-      "motion '" + test::repo("pipelines/data/mpu6050_static_test.csv") +
-      "' --column gx_lsb --scale 131 --json '" + dir + "/m.json' --plot '" + dir + "/m.svg'");
+  const test::Run r =
+      test::driftflow("motion '" + test::kMpu + "' --column gx_lsb --scale 131 --json '" + dir +
+                      "/m.json' --plot '" + dir + "/m.svg'");
   REQUIRE_MESSAGE(r.status == 0, r.err);
   CHECK(r.out.find("turn 90 deg, peak 100 deg/s") != std::string::npos);
   CHECK(r.out.find("angle clip") != std::string::npos);

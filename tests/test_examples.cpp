@@ -87,8 +87,7 @@ TEST_CASE("the plugin example removes the prior window's mean from a real record
   test::write_file(dir + "/p.yaml",
                    "pipeline: bias\nprior: 1000\nplugins: [\"" +
                        std::string(test::built::example_bias_plugin) +
-                       "\"]\nsources: [{type: file, path: \"" +
-                       test::repo("pipelines/data/mpu6050_static_test.csv") +
+                       "\"]\nsources: [{type: file, path: \"" + test::kMpu +
                        "\", device: mpu, columns: [gx_lsb]}]\n"
                        "stages: [{type: example.bias}]\nsinks: [{type: csv, path: o.csv}]\n");
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");

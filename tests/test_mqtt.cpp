@@ -26,8 +26,7 @@ bool need_broker() {
 
 // The shipped MPU-6050 recording's rows (no header), and its header.
 std::vector<std::string> mpu_rows(std::string* header = nullptr) {
-  std::vector<std::string> lines =
-      test::lines_of(test::read_file(test::repo("pipelines/data/mpu6050_static_test.csv")));
+  std::vector<std::string> lines = test::lines_of(test::read_file(test::kMpu));
   if (header) *header = lines.front();
   lines.erase(lines.begin());
   while (!lines.empty() && lines.back().empty()) lines.pop_back();
@@ -89,7 +88,7 @@ TEST_CASE(
   if (!need_broker()) return;
   test::Broker broker;
   const std::string dir = test::temp_dir("mqtt-bitwise");
-  const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
+  const std::string file = test::kMpu;
   const PipelineSpec from_file = load_pipeline_text(
       "pipeline: f\nprior: 5000\nsources:\n  - {type: file, device: mpu, path: '" + file +
           "', time: t_s, columns: [gx_lsb, gy_lsb, gz_lsb]}\n" + kStages +
@@ -286,7 +285,7 @@ TEST_CASE("mqtt: mosquitto_sub | driftflow filter - --output - gives the outputs
   }
   test::Broker broker;
   const std::string dir = test::temp_dir("mqtt-pipe");
-  const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
+  const std::string file = test::kMpu;
   const std::string port = std::to_string(broker.port());
   const std::size_t lines = mpu_rows().size() + 1;
   // A persistent session subscribed first (-c -E), so that the broker keeps every line that

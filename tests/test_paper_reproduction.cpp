@@ -32,7 +32,7 @@ double ratio(const std::vector<double>& x, const CompensatorOptions& o, int* tau
 }  // namespace
 
 TEST_CASE("paper reproduction on the shipped MPU-6050 recording: std ratio <= 0.65 per axis") {
-  const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
+  const std::string file = test::kMpu;
   CompensatorOptions o;  // n_min 5000, C-C estimate, l = 2m + 2
   o.transition = Transition::paper;
   o.adaptive = Adaptive::none;

@@ -328,8 +328,7 @@ sinks: [{type: report, path: ".", svg: "", markdown: ""}]
 // window and fed every raw value after it, predicting only over a missing one, whatever the
 // lane's own stages do to the prior window (the clip and the normaliser change it in place).
 TEST_CASE("report: the AR(1) baseline is Ar1Kalman on the raw lane, missing and held rows too") {
-  const auto lines =
-      test::lines_of(test::read_file(test::repo("pipelines/data/mpu6050_static_test.csv")));
+  const auto lines = test::lines_of(test::read_file(test::kMpu));
   for (const char* bad_rows : {"predict", "hold"}) {
     const std::string dir = test::temp_dir(std::string("pipe-baseline-") + bad_rows);
     // gx_lsb with three bad cells after the prior window.

@@ -21,8 +21,7 @@ const char* kColumns = "--columns gx_lsb,gy_lsb,gz_lsb --time t_s";
 
 // The shipped recording without its first `skip` data rows, as a file of its own.
 std::string tail_of_recording(const std::string& dir, std::size_t skip) {
-  const std::vector<std::string> lines =
-      test::lines_of(test::read_file(test::repo("pipelines/data/mpu6050_static_test.csv")));
+  const std::vector<std::string> lines = test::lines_of(test::read_file(test::kMpu));
   std::string out = lines[0] + "\n";
   for (std::size_t i = 1 + skip; i < lines.size(); ++i) out += lines[i] + "\n";
   const std::string path = dir + "/tail.csv";
@@ -66,7 +65,7 @@ TEST_CASE(
        {"", " --transition paper --adaptive none --clip-apply stream", " --method ar1_kf"}) {
     CAPTURE(mode);
     const std::string dir = test::temp_dir("saved-model");
-    const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
+    const std::string file = test::kMpu;
     const test::Run full =
         test::driftflow("filter '" + file + "' " + kColumns + mode + " --save-model '" + dir +
                         "/models' --output '" + dir + "/full.csv'");
@@ -148,8 +147,7 @@ TEST_CASE("saved model: a model of other options, another lane or another versio
 TEST_CASE(
     "saved model: Compensator save and load, and the C API's, give the outputs of one "
     "compensator that went on") {
-  const std::vector<double> x =
-      test::read_column(test::repo("pipelines/data/mpu6050_static_test.csv"), "gx_lsb");
+  const std::vector<double> x = test::read_column(test::kMpu, "gx_lsb");
   CompensatorOptions o;
   Compensator whole(o);
   std::vector<double> want;
@@ -195,7 +193,7 @@ TEST_CASE(
 
 TEST_CASE("saved model: YAML model: {save, load} in a pipeline of two devices") {
   const std::string dir = test::temp_dir("saved-model-yaml");
-  const std::string file = test::repo("pipelines/data/mpu6050_static_test.csv");
+  const std::string file = test::kMpu;
   const std::string body =
       "prior: 5000\nsources:\n  - {type: file, device: a, path: '" + file +
       "', time: t_s, columns: [gx_lsb]}\nstages:\n  - {type: outlier_clip}\n  - {type: "

@@ -128,7 +128,7 @@ class FakeDevice {
 
 // The shipped MPU-6050 recording as a device would send it: "gx,gy,gz" in counts.
 std::vector<std::string> mpu_lines(std::size_t n, std::size_t from = 0) {
-  std::ifstream f(test::repo("pipelines/data/mpu6050_static_test.csv"));
+  std::ifstream f(test::kMpu);
   std::string line;
   std::getline(f, line);
   std::vector<std::string> out;
