@@ -8,7 +8,6 @@
 
 #include <driftflow/error.hpp>
 #include <driftflow/metrics.hpp>
-#include <driftflow/stage.hpp>
 
 namespace driftflow::motion {
 
@@ -237,19 +236,17 @@ CompensatorOptions with_phase_space(std::span<const double> noise, const Compens
   if (o.method != Method::akf_psr || (o.tau != 0 && o.m != 0)) return o;
   const std::size_t n_min = static_cast<std::size_t>(o.n_min);
   if (noise.size() < n_min) return o;
-  CompensatorOptions out = o;
   try {
     Compensator c(o);
     for (std::size_t k = 0; k < n_min; ++k) c.push(noise[k]);
-    // The neighbours stage's figures: the tau and m it built the phase space with.
-    const LaneModel* model = c.model();
-    if (!model || !model->figures.contains("tau") || !model->figures.contains("m")) return o;
-    out.tau = static_cast<int>(model->figures.at("tau"));
-    out.m = static_cast<int>(model->figures.at("m"));
+    if (c.tau() == 0 || c.m() == 0) return o;
+    CompensatorOptions out = o;
+    out.tau = c.tau();
+    out.m = c.m();
+    return out;
   } catch (const Error&) {
     return o;  // the run meets it
   }
-  return out;
 }
 
 std::vector<double> output_on_rest(std::span<const double> noise, const CompensatorOptions& o,

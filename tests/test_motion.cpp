@@ -230,8 +230,8 @@ TEST_CASE(
   const std::vector<double> x = mpu_gx_dps();
   CompensatorOptions paper;
   paper.adaptive = Adaptive::none;
-  paper = motion::with_phase_space(x, paper);  // one C-C fit for both (the stream clip leaves
-                                               // the prior window as it is)
+  // One C-C fit for both: the stream clip leaves the prior window as it is.
+  paper = motion::with_phase_space(x, paper);
   CompensatorOptions clip = paper;
   clip.clip_apply = ClipApply::stream;
   const auto scenarios = motion::standard_scenarios(100, x.size() - 5000);
@@ -424,7 +424,7 @@ AngleRatios angle_ratios(const std::vector<double>& x, int n_min, double rate) {
   const motion::Scenario s = motion::mixed_scenario(rate, sigma);
   const auto noise =
       motion::extend_by_mirroring(x, static_cast<std::size_t>(n_min) + s.truth.size());
-  o = motion::with_phase_space(noise, o);  // one C-C fit for the three filters that use it
+  o = motion::with_phase_space(noise, o);  // one C-C fit for the three runs that fit one
   const double bias = mean(std::span<const double>(x).subspan(0, n_min));
   std::vector<double> raw(s.truth.size());
   for (std::size_t k = 0; k < raw.size(); ++k) raw[k] = noise[n_min + k] + s.truth[k];
@@ -604,6 +604,14 @@ TEST_CASE("motion: with_phase_space fits once what each run would fit, bit for b
   const std::vector<double> given = motion::output_on_rest(x, fitted, 3000);
   REQUIRE(given.size() == 3000);
   for (std::size_t k = 0; k < given.size(); ++k) REQUIRE(given[k] == out[2000 + k]);
+  // The default rule, which uses no phase space, is given them too: the same prior, clipped
+  // and normalised alike, the same choice.
+  CompensatorOptions rest;
+  rest.n_min = 2000;
+  REQUIRE(rest.adaptive == Adaptive::rest_level);
+  const CompensatorOptions r = motion::with_phase_space(x, rest);
+  CHECK(r.tau == fitted.tau);
+  CHECK(r.m == fitted.m);
 }
 
 TEST_CASE("motion: with_phase_space leaves options that need no estimate as they are") {

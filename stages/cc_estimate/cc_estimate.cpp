@@ -28,7 +28,7 @@
 // build, scripts/sanitize.sh address); AddressSanitizer still checks every access they make.
 // UBSan's checks of each index and pointer step kept clang from vectorising them: a run of
 // `driftflow filter` on one lane of the shipped MPU-6050 recording took 2.8 s with them and
-// 0.2-0.3 s without (0.15 s with tau and m given, no fit), and the C-C fit was some 60 % of
+// 0.2-0.3 s without (0.15 s with tau and m given, no fit), and its pair counts were two thirds of
 // the sanitized suite's time. What UBSan looks for cannot happen there: the indices and
 // lengths are below N, an int, and the byte counters are summed out every 255 blocks, before
 // they can wrap.
