@@ -163,7 +163,12 @@ Scenario mixed_scenario(double rate, double sigma, double seconds) {
     if (s.truth.size() + static_cast<std::size_t>(std::lround(100 * rate)) > n) break;
     const std::size_t begin = s.truth.size();
     if (kind == 0) {
-      turn(s, rate, sign * u(30, 180), u(10, 200));
+      // The peak first, then the angle, each drawn in a statement of its own: as two arguments
+      // of one call their order was the compiler's (g++ drew the peak first, clang the angle),
+      // and so was the scenario.
+      const double peak = u(10, 200);
+      const double angle = sign * u(30, 180);
+      turn(s, rate, angle, peak);
     } else if (kind == 1) {
       const double c = sign * u(1, 4) * sigma;
       const std::size_t len = static_cast<std::size_t>(std::lround(u(10, 30) * rate));

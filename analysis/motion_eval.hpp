@@ -68,8 +68,8 @@ std::vector<Scenario> retention_scenarios(double rate, double sigma, std::size_t
 // 10 to 200 deg/s (raised cosine), a slow constant rate of 1 to 4 sigma for 10 to 30 s, a
 // sinusoid of 5 to 30 deg/s at 0.2 to 2 Hz (2 to 10 whole periods), and a slow sinusoid of 1 to
 // 4 sigma at 0.02 to 0.1 Hz (one period); signs alternate. Drawn from a fixed seed by a
-// generator the C++ standard defines (std::mt19937), so the scenario is the same everywhere. It
-// begins and ends with rest.
+// generator the C++ standard defines (std::mt19937), each draw in an order the code fixes, so
+// the scenario is the same everywhere, whatever the compiler. It begins and ends with rest.
 Scenario mixed_scenario(double rate, double sigma, double seconds = 600);
 
 // `x` made `n` long for a scenario longer than the recording: the recording, then copies of it

@@ -285,8 +285,11 @@ std::optional<std::string> with_shared(const std::string& cmd) {
   return std::regex_replace(cmd, std::regex("\\.\\./shared/"), *shared + "/");
 }
 
-// The commands are the release tool's, as a user runs it; under the sanitizers the same code
-// paths run in the other tests, and these would only add minutes.
+// The printed outputs are the release tool's, as a user runs it. Under the sanitizers (a clang
+// build) the check took 585 s, too long for that suite; run there once, it found the mixed
+// scenario drawn otherwise by clang (now fixed: "motion: the mixed scenario's draws are made in
+// one order, whatever the compiler"). The commands themselves run there ("every command ...
+// runs as printed").
 bool skip_sanitized() {
 #ifdef DRIFTFLOW_SANITIZED
   std::cout << "SKIPPED: the documents' commands are checked with the release build\n";
@@ -298,8 +301,8 @@ bool skip_sanitized() {
 
 }  // namespace
 
+// Under the sanitizers too: every documented command then runs with ASan and UBSan (66 s there).
 TEST_CASE("docs: every command in README, docs and the example pipelines runs as printed") {
-  if (skip_sanitized()) return;
   const std::string dir = layout();
   const std::string ci = test::read_file(test::repo(".ci/run"));
   // Where tests are named: ctest's own and the doctest cases.

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -390,6 +391,23 @@ TEST_CASE("motion: the mixed scenario, by its definition") {
   }
   // The same on every call and machine: a fixed seed, no distribution of <random>.
   CHECK(motion::mixed_scenario(100, 0.05).truth == s.truth);
+}
+
+TEST_CASE("motion: the mixed scenario's draws are made in one order, whatever the compiler") {
+  // By definition: std::mt19937 seeded 2019, each draw u(a, b) = a + (b - a) g / 2^32; first the
+  // rest (10 to 60 s), then the turn's peak (10 to 200 deg/s), then its angle (30 to 180 deg).
+  std::mt19937 gen(2019);
+  const auto u = [&](double a, double b) { return a + (b - a) * (gen() / 4294967296.0); };
+  const double rate = 100, rest_s = u(10, 60), peak = u(10, 200), angle = u(30, 180);
+  const motion::Scenario s = motion::mixed_scenario(rate, 0.05);
+  REQUIRE(!s.motions.empty());
+  const motion::Motion& m = s.motions.front();
+  CHECK(m.begin == static_cast<std::size_t>(std::lround(rest_s * rate)));
+  CHECK(m.end - m.begin == static_cast<std::size_t>(std::lround(2 * angle / peak * rate)));
+  CHECK(m.angle == doctest::Approx(angle).epsilon(1e-3));
+  const double top = *std::max_element(s.truth.begin() + static_cast<std::ptrdiff_t>(m.begin),
+                                       s.truth.begin() + static_cast<std::ptrdiff_t>(m.end));
+  CHECK(top == doctest::Approx(peak).epsilon(1e-3));
 }
 
 TEST_CASE("motion: a short recording is extended mirrored, without a jump or a repeat") {
