@@ -67,13 +67,15 @@ else
   # - the checks of text and builds, which run none of the library's code under the
   #   sanitizers (formatting, the house targets, a plugin configured and built out of tree);
   # - the documents' printed outputs, which the release build prints (the test skips itself
-  #   here): the same commands run here through the CLI tests and every --help example;
+  #   here; 585 s under the sanitizers): the same commands run here, by the test that runs
+  #   every command of the documents;
   # - the benchmarks and timing scripts (bench: ...): the kernels they time run here in their
   #   own tests (the scan against the brute force, the C-C kernel against the golden values)
   #   and the scripts run the tool as the CLI tests do.
-  # The motion harness's long runs and every --help example run here too since the C-C fit's
-  # pair counts are left to ASan alone (stages/cc_estimate/cc_estimate.cpp says why): they
-  # took 19-42 s each here, where they took minutes before.
+  # The motion harness's long runs, every --help example and every command of the documents
+  # run here too since the C-C fit's pair counts are left to ASan alone
+  # (stages/cc_estimate/cc_estimate.cpp says why): they take 12-66 s each here, where they
+  # took minutes before.
   ctest --test-dir "$dir" --output-on-failure --timeout 900 -j "$jobs" \
     -E '^(every C\+\+ source is clang-formatted|house: |install: |docs: every printed output|bench: )' "$@"
 fi
