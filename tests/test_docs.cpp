@@ -292,7 +292,7 @@ std::optional<std::string> with_shared(const std::string& cmd) {
 // runs as printed").
 bool skip_sanitized() {
 #ifdef DRIFTFLOW_SANITIZED
-  std::cout << "SKIPPED: the documents' commands are checked with the release build\n";
+  std::cout << "SKIPPED: the documents' printed outputs are checked with the release build\n";
   return true;
 #else
   return false;
