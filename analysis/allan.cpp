@@ -235,6 +235,8 @@ AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>
     throw ArgumentError("allan: per_decade must be at least 1");
   if (!(o.confidence > 0 && o.confidence < 1))
     throw ArgumentError("allan: the confidence must be between 0 and 1");
+  if (!(o.max_tau_s >= 0 && std::isfinite(o.max_tau_s)))
+    throw ArgumentError("allan: max_tau_s must be a positive number of seconds, or 0 for none");
   if (o.expected_samples == 0 && !(o.max_tau_s > 0))
     throw ArgumentError("allan: give the series' length (expected_samples) or max_tau_s");
   State& s = *s_;
@@ -242,8 +244,10 @@ AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>
   std::uint64_t m_max = std::numeric_limits<std::uint64_t>::max();
   if (o.expected_samples)
     m_max = static_cast<std::uint64_t>(static_cast<double>(o.expected_samples) / o.min_clusters);
-  if (o.max_tau_s > 0)
-    m_max = std::min(m_max, static_cast<std::uint64_t>(std::floor(o.max_tau_s * o.rate_hz)));
+  // Compared as doubles: a bound beyond every count (1e18 s) would overflow the integer.
+  const double bound = std::floor(o.max_tau_s * o.rate_hz);
+  if (o.max_tau_s > 0 && bound < static_cast<double>(m_max))
+    m_max = static_cast<std::uint64_t>(bound);
   s.m_max = std::max<std::uint64_t>(m_max, 1);
   for (const std::uint64_t m : cluster_sizes(o.spacing, o.per_decade, s.m_max))
     s.levels.push_back({m, {}, {}, {}});

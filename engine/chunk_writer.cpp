@@ -63,6 +63,11 @@ void ChunkWriter::write(Chunk& c) {
   models_view_.assign(ids.size(), nullptr);
   for (std::size_t k = 0; k < ids.size(); ++k) models_view_[k] = run_.lanes[ids[k]].model.get();
   for (auto& sink : run_.sinks) sink->write(c, models_view_);
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    bool& done = run_.lanes[ids[k]].compensated;
+    for (std::size_t i = 0; i < c.lanes[k].size() && !done; ++i)
+      done = !(c.lanes[k][i].flags & (Sample::prior | Sample::skipped));
+  }
   run_.summary.rows_written[c.source] += c.rows();
   run_.samples_written.fetch_add(c.rows() * ids.size());
 }

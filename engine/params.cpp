@@ -142,6 +142,14 @@ void check_param(const ParamSpec& p, double value) {
                       ": expected " + range_text(p));
 }
 
+void check_given(const ParamSpec& p, double value) {
+  if (p.has_special && value == p.special_value) {
+    throw ArgumentError(std::string(p.name) + " = " + number_text(value) +
+                        " is out of range: expected " + range_text(p));
+  }
+  check_param(p, value);
+}
+
 ParamValue parse_param(const ParamSpec& p, std::string_view text) {
   switch (p.type) {
     case ParamType::text:
@@ -171,7 +179,7 @@ ParamValue parse_param(const ParamSpec& p, std::string_view text) {
     throw ArgumentError("'" + std::string(text) + "' is not a number: expected " + range_text(p));
   }
   try {
-    check_param(p, v);
+    check_given(p, v);
   } catch (const Error& e) {
     // Drop the "name = " prefix: the caller names the parameter.
     const std::string m = e.what();
@@ -273,6 +281,11 @@ void check_declaration(const ParamSpec& p) {
       }
       if (!std::isfinite(p.default_value) || (p.has_special && !std::isfinite(p.special_value))) {
         throw ArgumentError(what + ": its default is not a finite number");
+      }
+      if (p.has_special && p.special_value >= p.min && p.special_value <= p.max) {
+        throw ArgumentError(what + ": its special value " + number_text(p.special_value) +
+                            " is inside [" + number_text(p.min) + ", " + number_text(p.max) +
+                            "]: a number written there could not be told from 'auto'");
       }
       const bool inside = p.default_value >= p.min && p.default_value <= p.max;
       // With a special value, that is the default (param_default()).

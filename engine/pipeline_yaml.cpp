@@ -103,7 +103,8 @@ class Loader {
       w.append(":").append(std::to_string(m.line + 1));
       w.append(":").append(std::to_string(m.column + 1));
     }
-    return w.append(" ").append(path);
+    // "p.yaml:4:5: sources[0]", as problem() writes a place.
+    return w.append(m.line >= 0 ? ": " : " ").append(path);
   }
 
   // A value of a parameter from a YAML node; nullopt after a problem.

@@ -99,6 +99,13 @@ class StopRelay {
 };
 
 // A stage that could not be made: its place in the pipeline added to the message.
+// An absolute path (output_identity) as the user would rather read it: from the current folder.
+std::string shown(const std::filesystem::path& p) {
+  std::error_code ec;
+  const std::filesystem::path r = std::filesystem::proximate(p, ec);
+  return ec ? p.string() : r.string();
+}
+
 [[noreturn]] void throw_in_context(const StageConfig& c, const Error& e) {
   throw_like(e, c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
 }
@@ -226,6 +233,14 @@ void RunState::load_model_of(LaneState& lane) {
 
 void RunState::make_sinks() {
   const SinkContext context{spec.name, spec.out_dir};
+  // The saved models' folder, before any work: found at the first model, after the prior
+  // window, a file there once failed the run with its outputs already replaced.
+  if (std::error_code ec; !spec.model_save.empty() &&
+                          std::filesystem::exists(spec.model_save, ec) &&
+                          !std::filesystem::is_directory(spec.model_save, ec)) {
+    throw Error("model save: " + spec.model_save.string() +
+                " is not a folder (the saved models go into one, a file per lane)");
+  }
   // Every output of every sink, checked before any is opened: none may be an input, none may
   // be named twice. Two spellings of one file (o.csv, ./o.csv, $PWD/o.csv) are one output, also
   // when nothing of it exists yet; a path that cannot be resolved (an input given as
@@ -242,9 +257,26 @@ void RunState::make_sinks() {
         if (const std::string t = p.string(); !t.empty() && t.back() == '/') {
           throw Error("output " + t + " ends in '/': give a file name");
         }
-        const auto [it, fresh] =
-            claimed.emplace(output_identity(p), "an output of " + c.type->name);
+        if (std::error_code ec; std::filesystem::is_directory(p, ec))
+          throw Error("output " + p.string() + " is a folder: give a file name");
+        const std::filesystem::path id = output_identity(p);
+        const auto [it, fresh] = claimed.emplace(id, "an output of " + c.type->name);
         if (!fresh) throw Error("output " + p.string() + " is also " + it->second);
+        // Nor a file where another output needs a folder: a report folder named as a CSV.
+        for (std::filesystem::path up = id.parent_path(); up != up.parent_path();
+             up = up.parent_path()) {
+          if (const auto a = claimed.find(up); a != claimed.end()) {
+            throw Error("output " + p.string() + " lies in " + shown(up) + ", which is " +
+                        a->second);
+          }
+        }
+        // (Paths order element by element, so what lies in id follows it at once.)
+        if (const auto next = std::next(it); next != claimed.end()) {
+          const auto& below = next->first;
+          if (std::mismatch(id.begin(), id.end(), below.begin(), below.end()).first == id.end())
+            throw Error("output " + p.string() + " would be the folder of " + shown(below) +
+                        ", which is " + next->second);
+        }
       }
     } catch (const Error& e) {
       throw_in_context(c, e);
@@ -286,10 +318,15 @@ RunSummary RunState::finish() {
   summary.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   // A run that ended with no lane past its prior window compensated nothing: it failed, so
   // that no sink commits an output that looks like a result (the csv would be the input
-  // copied, the report would say "complete").
-  const bool fitted = std::any_of(lanes.begin(), lanes.end(),
-                                  [](const LaneState& l) { return l.model != nullptr; });
-  if (summary.status == RunSummary::Status::complete && !lanes.empty() && !fitted) {
+  // copied, the report would say "complete"). Past it means a sample output after the window:
+  // a lane whose input ends at its n_min-th sample has a model and no result. An interrupted
+  // run that compensated nothing commits nothing either (earlier outputs of those names stay).
+  for (const LaneState& lane : lanes) summary.compensated.push_back(lane.compensated);
+  const bool compensated =
+      std::any_of(lanes.begin(), lanes.end(), [](const LaneState& l) { return l.compensated; });
+  if (summary.status == RunSummary::Status::interrupted && !lanes.empty() && !compensated)
+    summary.prior_incomplete = true;
+  if (summary.status == RunSummary::Status::complete && !lanes.empty() && !compensated) {
     summary.status = RunSummary::Status::failed;
     summary.input_error = true;
     summary.prior_incomplete = true;
@@ -298,7 +335,7 @@ RunSummary RunState::finish() {
       counts += (s ? ", " : "") + sources[s]->where() + ": " +
                 std::to_string(summary.rows_read[s]) + " rows";
     }
-    summary.error = "no lane completed its prior window of " + std::to_string(spec.n_min) +
+    summary.error = "no lane got past its prior window of " + std::to_string(spec.n_min) +
                     " samples (" + counts + "): nothing was compensated";
   }
   for (auto& sink : sinks) {

@@ -67,6 +67,7 @@ struct LaneState {
   std::vector<StageRunner> runners;
   std::vector<double> seconds;       // per stage; each written by its own node only
   std::shared_ptr<LaneModel> model;  // set by the writer node when the batch arrives
+  bool compensated = false;          // a sample after the prior window written (writer node)
   // After its failure a lane passes its batches on unprocessed, marked failed. The other lanes
   // go on with what is in flight, so every chunk before the failing one is written, whatever
   // the timing of the threads.

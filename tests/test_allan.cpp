@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -165,6 +166,22 @@ TEST_CASE("allan: bad options and a non-finite rate are errors") {
   AllanAnalysis a(o);
   a.add(1.0);
   CHECK_THROWS_WITH_AS(a.add(std::nan("")), "allan: rate 1 is not a finite number", Error);
+}
+
+TEST_CASE(
+    "allan: a bound on the cluster time beyond every count bounds nothing, and inf is refused") {
+  // 1e18 s at 100 Hz is 1e20 samples, past any 64-bit count: once cast, it gave one cluster time.
+  AllanOptions o;
+  o.rate_hz = 100;
+  o.expected_samples = 9000;
+  const std::size_t unbounded = AllanAnalysis(o).buffer_bytes();
+  o.max_tau_s = 1e18;
+  CHECK(AllanAnalysis(o).buffer_bytes() == unbounded);
+  for (const double bad : {-1.0, double(INFINITY), double(NAN)}) {
+    o.max_tau_s = bad;
+    CHECK_THROWS_WITH_AS(AllanAnalysis{o}, doctest::Contains("max_tau_s must be a positive number"),
+                         Error);
+  }
 }
 
 TEST_CASE("allan: chi-square quantiles equal the tables") {
@@ -375,6 +392,32 @@ TEST_CASE("allan cli: a spacing it does not know is an error naming the flag") {
   const test::Run big = test::driftflow("allan '" + test::kMpu + "' --taus decade:99999999999");
   CHECK(big.status == 2);
   CHECK(big.err.find("decade:N needs N, points per decade, from 1 to 1000") != std::string::npos);
+}
+
+TEST_CASE("allan cli: --max-tau given must be a bound, --min-clusters is shown as given") {
+  for (const char* v : {"0", "-0", "nan", "inf"}) {
+    CAPTURE(v);
+    const test::Run r = test::driftflow("allan '" + test::kMpu + "' --quiet --max-tau " + v);
+    CHECK(r.status == 2);
+    CHECK(r.err.find("--max-tau must be a positive number of seconds") != std::string::npos);
+  }
+  // 1e10 once came out as -2147483648 clusters.
+  const test::Run r = test::driftflow("allan '" + test::kMpu + "' --quiet --min-clusters 1e10");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("9986 rows are too few for 1e+10 clusters") != std::string::npos);
+}
+
+TEST_CASE("allan cli: two outputs on one file are refused before the pass") {
+  const std::string dir = test::temp_dir("allan-same-out");
+  const test::Run r = test::driftflow("allan '" + test::kMpu + "' --quiet --json '" + dir +
+                                      "/a.out' --plot '" + dir + "/./a.out'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("--plot and --json name the same file") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/a.out"));
+  // Standard output twice would interleave two formats.
+  const test::Run both = test::driftflow("allan '" + test::kMpu + "' --kalibr - --json -");
+  CHECK(both.status == 2);
+  CHECK(both.err.find("--kalibr and --json name the same file") != std::string::npos);
 }
 
 TEST_CASE("allan cli: a file without time and without --rate is an error saying so") {

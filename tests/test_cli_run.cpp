@@ -131,6 +131,18 @@ TEST_CASE("run error: an out-of-range value") {
   check_invalid(dir2, "", "p.yaml:2:8: prior: 100 is out of range");
 }
 
+TEST_CASE("run error: a special value written as a number is out of range, not auto") {
+  // n_max: 0 once ran as n_max: auto, though the declared range begins at 500.
+  const std::string dir = setup("run-special", replace(kGood, "n_max: 1000", "n_max: 0"));
+  check_invalid(dir, "",
+                "p.yaml:11:31: stages[3].n_max: 0 is out of range: expected integer in [500, "
+                "100000000], or auto");
+  check_invalid(dir, "--set stages[3].n_max=0", "--set stages[3].n_max: 0 is out of range");
+  // auto is the way to say it.
+  const std::string ok = setup("run-special-auto", replace(kGood, "n_max: 1000", "n_max: auto"));
+  CHECK(test::driftflow("run '" + ok + "/p.yaml' --quiet").status == 0);
+}
+
 TEST_CASE("run error: stages in an order that cannot work") {
   const std::string dir =
       setup("run-order", replace(kGood, "  - {type: neighbours, n_max: 1000}\n", ""));
@@ -330,16 +342,17 @@ TEST_CASE("run error: an output path that is a folder, found before any row is r
   const std::string dir = setup("run-folder-out", kGood);
   fs::create_directories(dir + "/out/d.csv");
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml'");
-  CHECK(r.status == 1);
-  CHECK(r.err.find("it is a folder") != std::string::npos);
+  CHECK(r.status == 2);  // bad input, as with filter --output: named with its YAML place
+  CHECK(r.err.find("p.yaml:14:5: sinks[0]: output ") != std::string::npos);
+  CHECK(r.err.find("/out/d.csv is a folder: give a file name") != std::string::npos);
 }
 
-TEST_CASE("run error: no lane completed its prior window") {
+TEST_CASE("run error: no lane got past its prior window") {
   const std::string dir = setup("run-no-prior", replace(kGood, "prior: 600", "prior: 5000"));
   const test::Run r = test::driftflow(
       "run '" + dir + "/p.yaml' --quiet --set stages[2].t_max=200 --set stages[3].n_max=5000");
   CHECK(r.status == 2);
-  CHECK(r.err.find("no lane completed its prior window of 5000 samples") != std::string::npos);
+  CHECK(r.err.find("no lane got past its prior window of 5000 samples") != std::string::npos);
   // One line, and nothing committed that would look like a result.
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   CHECK_FALSE(fs::exists(dir + "/out"));

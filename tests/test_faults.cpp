@@ -338,6 +338,31 @@ TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says wh
   }
 }
 
+TEST_CASE("fault: SIGINT inside the prior window commits nothing and keeps an earlier result") {
+  // 1,000 rows of a prior window of 5,000, then the signal: no lane got past its window, so the
+  // CSV would be the input copied and the report a run of nothing.
+  const std::string dir = test::temp_dir("fault-signal-prior"), fifo = dir + "-fifo";
+  fs::remove(fifo);
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  test::write_file(dir + "/o.csv", "an earlier result\n");
+  test::Process p({"filter", fifo, "--columns", "gx_lsb", "--output", dir + "/o.csv", "--report",
+                   dir + "/r.json", "--quiet"});
+  const int fd = ::open(fifo.c_str(), O_WRONLY);
+  REQUIRE(fd >= 0);
+  const std::string text = joined(std::vector<std::string>(mpu().begin(), mpu().begin() + 1001));
+  REQUIRE(::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()));
+  std::this_thread::sleep_for(1000ms);
+  p.signal(SIGINT);
+  const int status = p.wait();
+  ::close(fd);
+  CHECK(status == 128 + SIGINT);
+  CHECK(p.err().find("stopped by a signal before any lane got past its prior window: nothing was "
+                     "compensated, so no output was written") != std::string::npos);
+  CHECK(test::read_file(dir + "/o.csv") == "an earlier result\n");
+  CHECK_FALSE(fs::exists(dir + "/r.json"));
+  fs::remove(fifo);
+}
+
 TEST_CASE("fault: the output device is full (/dev/full)") {
   if (!fs::exists("/dev/full")) {
     MESSAGE("SKIPPED: this system has no /dev/full");

@@ -115,7 +115,7 @@ TEST_CASE(
                    "\"out/{device}.csv\"}\n  - {type: report, path: out}\n");
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
   CHECK(r.status == 2);
-  CHECK(r.err.find("no lane completed its prior window of 2000 samples") != std::string::npos);
+  CHECK(r.err.find("no lane got past its prior window of 2000 samples") != std::string::npos);
   CHECK(r.err.find("1000 rows") != std::string::npos);
   CHECK(std::count(r.err.begin(), r.err.end(), '\n') == 1);
   CHECK_FALSE(fs::exists(dir + "/out"));  // no CSV, no SVG, no report.json, no folder
@@ -238,4 +238,60 @@ TEST_CASE("output fault: a device name that would lead out of the output folder 
   CHECK(r.err.find("the device name '..' is '..'") != std::string::npos);
   CHECK_FALSE(fs::exists(dir + "/x.csv"));
   CHECK_FALSE(fs::exists(dir + "/out"));
+}
+
+TEST_CASE("output fault: --save-model naming a file is refused before any work") {
+  // Found at the first model, after the prior window, it once failed the run with the CSV and
+  // the report already replaced.
+  const std::string dir = test::temp_dir("out-save-file");
+  test::write_file(dir + "/models", "not a folder\n");
+  test::write_file(dir + "/o.csv", "an earlier result\n");
+  const test::Run r = test::driftflow("filter '" + kMpu + "' --columns gx_lsb --output '" + dir +
+                                      "/o.csv' --save-model '" + dir + "/models' --quiet");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("model save: " + dir + "/models is not a folder") != std::string::npos);
+  CHECK(test::read_file(dir + "/o.csv") == "an earlier result\n");
+}
+
+TEST_CASE(
+    "output fault: an output where another output needs its folder is refused before any work") {
+  // The report's folder named as the CSV: found at the end, the CSV was lost.
+  const std::string dir = test::temp_dir("out-folder-clash"), in = mpu_head(dir, 3000);
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: clash\nprior: 2000\nsources:\n  - {type: file, device: d, path: "
+                   "short.csv, columns: [gx_lsb]}\nsinks:\n  - {type: csv, path: out/d.csv}\n  - "
+                   "{type: report, path: out/d.csv}\n");
+  const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("p.yaml:7:5: sinks[1]: output ") != std::string::npos);
+  CHECK(r.err.find("/report.json lies in ") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir + "/out"));
+  // The other order: a folder named where a file goes.
+  test::write_file(dir + "/q.yaml",
+                   "pipeline: clash\nprior: 2000\nsources:\n  - {type: file, device: d, path: "
+                   "short.csv, columns: [gx_lsb]}\nsinks:\n  - {type: report, path: out}\n  - "
+                   "{type: csv, path: out}\n");
+  const test::Run q = test::driftflow("run '" + dir + "/q.yaml' --quiet");
+  CHECK(q.status == 2);
+  CHECK(q.err.find("would be the folder of ") != std::string::npos);
+}
+
+TEST_CASE("output fault: an input that ends with its prior window commits nothing and says why") {
+  // Exactly --n-min rows: the model is fitted at the last one, and no row is left to compensate.
+  const std::string dir = test::temp_dir("out-exact-prior"), in = mpu_head(dir, 1000);
+  test::write_file(dir + "/o.csv", "an earlier result\n");
+  const test::Run r =
+      test::driftflow("filter '" + in + "' --columns gx_lsb --n-min 1000 --output '" + dir +
+                      "/o.csv' --report '" + dir + "/r.json' --quiet");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("1000 data rows, not more than --n-min 1000: nothing would be compensated") !=
+        std::string::npos);
+  CHECK(test::read_file(dir + "/o.csv") == "an earlier result\n");
+  CHECK_FALSE(fs::exists(dir + "/r.json"));
+  // One row more is one row compensated: the run succeeds.
+  const std::string longer = mpu_head(test::temp_dir("out-exact-prior-1"), 1001);
+  CHECK(test::driftflow("filter '" + longer + "' --columns gx_lsb --n-min 1000 --output '" + dir +
+                        "/o.csv' --quiet")
+            .status == 0);
+  CHECK(test::lines_of(test::read_file(dir + "/o.csv")).size() == 1002);
 }

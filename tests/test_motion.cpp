@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -756,6 +757,16 @@ TEST_CASE("motion error: the min_rate sweep is of rest_level, not of another rul
   CHECK(r.status == 2);
   CHECK(r.err.find("--sweep-min-rate sweeps min_rate, a parameter of adaptive rest_level (the "
                    "default); these settings choose adaptive sage_husa") != std::string::npos);
+}
+
+TEST_CASE("motion error: two outputs on one file are refused before any scenario runs") {
+  const std::string dir = test::temp_dir("motion-same-out");
+  const test::Run r =
+      test::driftflow("motion '" + test::kMpu + "' --column gx_lsb --n-min 2000 --json '" + dir +
+                      "/m.out' --markdown '" + dir + "/m.out'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("--markdown and --json name the same file") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/m.out"));
 }
 
 TEST_CASE("motion: --markdown is a report of the same tables, retention beside the std ratio") {

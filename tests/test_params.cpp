@@ -42,6 +42,23 @@ TEST_CASE("a special value is accepted beside the range and shown as auto") {
   CHECK(range_text(neighbour_params::m).find("or auto (from cc_estimate)") != std::string::npos);
 }
 
+TEST_CASE("the special value is spelt auto: written as a number it is out of range") {
+  // tau: 0 once meant auto, and q: -1 too, though 0 and -1 lie outside their ranges.
+  CHECK(std::get<double>(parse_param(neighbour_params::tau, "auto")) == 0);
+  CHECK_THROWS_WITH_AS(parse_param(neighbour_params::tau, "0"),
+                       "0 is out of range: expected integer in [1, 10000], or auto (from "
+                       "cc_estimate)",
+                       Error);
+  CHECK_THROWS_WITH_AS(parse_param(akf_params::q, "-1"), doctest::Contains("-1 is out of range"),
+                       Error);
+  CHECK_THROWS_WITH_AS(check_given(neighbour_params::m, 0),
+                       doctest::Contains("m = 0 is out of range"), Error);
+  CHECK_NOTHROW(check_given(neighbour_params::m, 5));
+  // min_rate's range begins above 0, its special value: "min_rate: 0" was auto in disguise.
+  CHECK_THROWS_AS(parse_param(akf_params::min_rate, "0"), Error);
+  CHECK(std::get<double>(parse_param(akf_params::min_rate, "1e-9")) == 1e-9);
+}
+
 TEST_CASE("choices map to enum values by position") {
   CHECK(choice_index(akf_params::transition, "local_linear") ==
         static_cast<int>(Transition::local_linear));
@@ -89,6 +106,12 @@ TEST_CASE("declaration check: bounds and defaults of numbers") {
       .name = "k", .type = ParamType::integer, .min = 2, .max = 5, .default_value = 0};
   special.has_special = true;
   CHECK_NOTHROW(check_declaration(special));
+  // A special value inside the range could not be told from a number written there.
+  special.special_value = 3;
+  CHECK_THROWS_WITH_AS(check_declaration(special),
+                       "parameter k: its special value 3 is inside [2, 5]: a number written there "
+                       "could not be told from 'auto'",
+                       Error);
 }
 
 TEST_CASE("declaration check: choices") {

@@ -217,8 +217,10 @@ sinks: [{type: csv, path: out.csv}]
   const RunSummary s = run_pipeline(spec, o);
   CHECK(s.status == RunSummary::Status::interrupted);
   CHECK(s.rows_written[0] == 0);
-  // The output is complete with what was computed: here its header.
-  CHECK(test::read_file(dir + "/out.csv") == "t_s,c0,c0_comp\n");
+  // Nothing was compensated, so nothing is committed: a header alone would replace an earlier
+  // result with no result.
+  CHECK(s.prior_incomplete);
+  CHECK_FALSE(fs::exists(dir + "/out.csv"));
 }
 
 TEST_CASE("file source: CRLF, no final newline, comments, blank lines, a delimiter") {
@@ -272,7 +274,7 @@ sinks: [{type: csv, path: out.csv}]
   CHECK(s.input_error);
   CHECK(s.rows_written[0] == 0);
   CHECK(s.models[0] == nullptr);
-  CHECK(s.error.find("no lane completed its prior window of 600 samples") != std::string::npos);
+  CHECK(s.error.find("no lane got past its prior window of 600 samples") != std::string::npos);
   CHECK_FALSE(fs::exists(dir + "/out.csv"));
   CHECK_THROWS_WITH_AS(run_text(with("empty.csv"), dir),
                        doctest::Contains("empty.csv: the file is empty"), Error);

@@ -434,7 +434,7 @@ TEST_CASE("serial: the device's own time stamps give the period, their faults ar
   test::write_file(dir + "/lines.txt", text);
   auto args = run_args(dir, dir + "/lines.txt", "");
   for (const char* s : {"sources[0].columns=[t_ms,gx,gy,gz]", "sources[0].time=t_ms",
-                        "sources[0].time_unit=ms", "sources[0].rate=0"}) {
+                        "sources[0].time_unit=ms", "sources[0].rate=auto"}) {
     args.push_back("--set");
     args.push_back(s);
   }
@@ -462,7 +462,7 @@ TEST_CASE("serial: without a time stamp, the rate is the receive times' (no rate
   REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
   auto args = run_args(dir, fifo, "");
   args.push_back("--set");
-  args.push_back("sources[0].rate=0");
+  args.push_back("sources[0].rate=auto");
   test::Process p(args);
   const int fd = ::open(fifo.c_str(), O_WRONLY);
   REQUIRE(fd >= 0);

@@ -93,6 +93,19 @@ TEST_CASE("usability: every example of every --help runs as printed, from the re
   CHECK(ran >= 4);
 }
 
+TEST_CASE("usability: a flag's special value written as a number is refused, not taken as auto") {
+  const std::string dir = test::temp_dir("flag-special");
+  for (const char* flag : {"--tau 0", "--m 0", "--q -1", "--max-rows 0", "--min-rate 0"}) {
+    CAPTURE(flag);
+    const test::Run r = test::driftflow("filter '" + test::kMpu + "' --columns gx_lsb --output '" +
+                                        dir + "/o.csv' --quiet " + flag);
+    CHECK(r.status == 2);
+    CHECK(r.err.find(" is out of range: expected ") != std::string::npos);
+    CHECK(r.err.find(", or auto") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir + "/o.csv"));
+  }
+}
+
 TEST_CASE("usability: without --t-max, it is derived from --n-min and a note says so") {
   const std::string ngimu = test::repo("pipelines/data/ngimu_short_walk_gyro.csv");
   const std::string dir = test::temp_dir("t-max-derived");

@@ -10,6 +10,7 @@
 #include <driftflow/error.hpp>
 
 #include "analysis/prior_estimate.hpp"
+#include "engine/output_file.hpp"
 #include "source_file/csv.hpp"
 
 namespace driftflow::cli {
@@ -85,7 +86,7 @@ double ParamFlags::number(const ParamSpec& spec) const {
   }
   const double v = *parsed;
   try {
-    check_param(spec, v);
+    check_given(spec, v);
   } catch (const Error& err) {
     throw Error(e.flag + ": " + err.what());
   }
@@ -129,6 +130,23 @@ void check_output_path(const std::string& path, const std::string& flag, const s
   }
   if (fs::exists(path, ec) && fs::equivalent(path, input, ec)) {
     throw Error(flag + " " + path + " is the input file; choose another name");
+  }
+}
+
+void check_output_paths(std::span<const std::pair<const std::string*, const char*>> outputs,
+                        const std::string& input) {
+  // "-" is standard output, as the commands write it.
+  const auto identity = [](const std::string& p) {
+    return output_identity(p == "-" ? std::string("/dev/stdout") : p);
+  };
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const auto& [path, flag] = outputs[i];
+    if (path->empty()) continue;
+    check_output_path(*path, flag, input);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (!outputs[j].first->empty() && identity(*path) == identity(*outputs[j].first))
+        throw Error(std::string(flag) + " and " + outputs[j].second + " name the same file");
+    }
   }
 }
 

@@ -6,7 +6,9 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -76,5 +78,10 @@ void check_cc_fits(int n_min, int t_max);
 // An output path given to `flag`: not empty, not a folder, not the input file. Throws
 // driftflow::Error.
 void check_output_path(const std::string& path, const std::string& flag, const std::string& input);
+// check_output_path() for each output given (a path and its flag; an empty path is one not
+// given), and no two of them one file in any spelling (o.csv, ./o.csv, $PWD/o.csv, before it
+// exists too; two "-" are both standard output).
+void check_output_paths(std::span<const std::pair<const std::string*, const char*>> outputs,
+                        const std::string& input);
 
 }  // namespace driftflow::cli

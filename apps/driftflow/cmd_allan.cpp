@@ -97,13 +97,14 @@ int AllanCommand::run() {
   base.spacing = allan_output::tau_spacing(taus_, per_decade, "--taus");
   base.per_decade = per_decade;
   base.min_clusters = min_clusters_;
-  base.max_tau_s = max_tau_;
   if (!(min_clusters_ >= 2)) throw Error("--min-clusters must be at least 2");
-  if (max_tau_ < 0) throw Error("--max-tau must be positive");
-  for (const auto& [path, flag] :
-       {std::pair{&json_, "--json"}, {&plot_, "--plot"}, {&kalibr_, "--kalibr"}}) {
-    if (!path->empty()) check_output_path(*path, flag, file_);
-  }
+  // Given, it must be a bound: 0, nan and inf were once taken for none, in silence.
+  if (max_tau_ && !(*max_tau_ > 0 && std::isfinite(*max_tau_)))
+    throw Error("--max-tau must be a positive number of seconds");
+  base.max_tau_s = max_tau_.value_or(0);
+  const std::pair<const std::string*, const char*> outputs[] = {
+      {&json_, "--json"}, {&plot_, "--plot"}, {&kalibr_, "--kalibr"}};
+  check_output_paths(outputs, file_);
   const std::vector<std::string> accel = split_list(accel_);
   std::vector<std::string> gyro = split_list(columns_);
 
@@ -133,7 +134,7 @@ int AllanCommand::run() {
   // A pipe can be read once: its length cannot be counted first, so --max-tau sizes the buffer.
   if (std::filesystem::is_regular_file(file_)) {
     base.expected_samples = csv::count_lines(file_);
-  } else if (!(max_tau_ > 0)) {
+  } else if (!max_tau_) {
     throw Error(file_ +
                 " is not a regular file, so its rows cannot be counted before the pass: "
                 "give --max-tau");
@@ -174,8 +175,7 @@ int AllanCommand::run() {
   for (std::size_t k = 0; k < names.size(); ++k) columns[k].result = analyses[k]->result();
   if (columns[0].result.tau_s.empty()) {
     throw Error(file_ + ": " + std::to_string(rows) + " rows are too few for " +
-                std::to_string(static_cast<int>(min_clusters_)) +
-                " clusters of one sample (--min-clusters)");
+                fmt(min_clusters_, 6) + " clusters of one sample (--min-clusters)");
   }
   std::vector<allan_output::Column> gyro_cols, accel_cols;
   for (allan_output::Column& c : columns)

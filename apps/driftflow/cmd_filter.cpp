@@ -93,18 +93,8 @@ int FilterCommand::run() {
   // Every output path is checked before any work; the sinks open them before the first row.
   const std::vector<std::pair<const std::string*, const char*>> outputs = {
       {&output_, "--output"}, {&report_, "--report"}, {&plot_, "--plot"}};
-  for (std::size_t i = 0; i < outputs.size(); ++i) {
-    const auto& [path, flag] = outputs[i];
-    if (i > 0 && path->empty()) continue;  // --report and --plot are optional
-    check_output_path(*path, flag, file_);
-    for (std::size_t j = 0; j < i; ++j) {
-      // o.csv, ./o.csv and $PWD/o.csv are one file, also before it exists.
-      if (!outputs[j].first->empty() &&
-          output_identity(*path) == output_identity(*outputs[j].first)) {
-        throw Error(std::string(flag) + " and " + outputs[j].second + " name the same file");
-      }
-    }
-  }
+  if (output_.empty()) check_output_path(output_, "--output", file_);  // required: says so
+  check_output_paths(outputs, file_);
 
   PipelineSpec spec;
   spec.name = "filter";
@@ -172,8 +162,7 @@ int FilterCommand::run() {
     for (const std::string& o : r.outputs) out << "wrote " << o << "\n";
   }
   if (r.status == RunSummary::Status::interrupted) {
-    std::cerr << "driftflow: stopped by a signal; what was computed is written" << unwritten_rows(r)
-              << "\n";
+    std::cerr << "driftflow: " << stopped_message(r) << "\n";
     return stop_status();
   }
   return 0;

@@ -686,9 +686,9 @@ void MotionCommand::setup(CLI::App& app) {
 int MotionCommand::run() {
   const CompensatorOptions given = compensator_options(flags_);
   if (!(scale_ > 0)) throw Error("--scale must be positive");
-  if (!json_.empty()) check_output_path(json_, "--json", file_);
-  if (!plot_.empty()) check_output_path(plot_, "--plot", file_);
-  if (!markdown_.empty()) check_output_path(markdown_, "--markdown", file_);
+  const std::pair<const std::string*, const char*> outputs[] = {
+      {&json_, "--json"}, {&plot_, "--plot"}, {&markdown_, "--markdown"}};
+  check_output_paths(outputs, file_);
   ColumnValues read = read_column(file_, column_, scale_, 0, "");
   const double rate = rate_of(read, flags_.number(tool_params::rate));
   std::vector<double>& x = read.values;  // deg/s

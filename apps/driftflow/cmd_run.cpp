@@ -84,18 +84,18 @@ int RunCommand::run() {
   // Lanes that never completed their prior window compensated nothing (a run in which no lane
   // did is a failure of its own, with its error).
   for (std::size_t L = 0; L < r.models.size(); ++L) {
-    if (!r.models[L] && r.status == RunSummary::Status::complete) {
-      std::cerr << "driftflow: warning: lane " << r.lanes[L]
-                << " never completed its prior window (prior: " << spec.n_min
-                << " samples): it was not compensated\n";
-    }
+    if (r.status != RunSummary::Status::complete || (L < r.compensated.size() && r.compensated[L]))
+      continue;
+    std::cerr << "driftflow: warning: lane " << r.lanes[L]
+              << (r.models[L] ? " ended with its prior window (prior: "
+                              : " never completed its prior window (prior: ")
+              << spec.n_min << " samples): it was not compensated\n";
   }
   switch (r.status) {
     case RunSummary::Status::complete:
       return 0;
     case RunSummary::Status::interrupted:
-      std::cerr << "driftflow: stopped by a signal; what was computed is written"
-                << unwritten_rows(r) << "\n";
+      std::cerr << "driftflow: " << stopped_message(r) << "\n";
       return stop_status();
     case RunSummary::Status::failed:
       std::cerr << "driftflow: error: " << r.error << unwritten_rows(r) << "\n";

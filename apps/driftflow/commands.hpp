@@ -27,7 +27,8 @@ class AllanCommand {
  private:
   std::string file_, columns_, accel_, unit_, time_, json_, plot_, kalibr_;
   std::string taus_ = "octave", rostopic_ = "/imu0";
-  double scale_ = 1, min_clusters_ = 9, max_tau_ = 0;
+  double scale_ = 1, min_clusters_ = 9;
+  std::optional<double> max_tau_;  // --max-tau, when given
   std::optional<double> rate_;
   bool quiet_ = false;
 };

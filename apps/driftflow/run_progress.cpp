@@ -16,6 +16,14 @@ std::string unwritten_rows(const RunSummary& r) {
          " rows read are not in the output: the run ended before they were written)";
 }
 
+std::string stopped_message(const RunSummary& r) {
+  if (r.prior_incomplete) {
+    return "stopped by a signal before any lane got past its prior window: nothing was "
+           "compensated, so no output was written (files of those names are as they were)";
+  }
+  return "stopped by a signal; what was computed is written" + unwritten_rows(r);
+}
+
 std::function<void(const RunProgress&)> progress_printer(const std::string& label) {
   if (!is_terminal(stderr)) return {};
   return [label](const RunProgress& p) {

@@ -15,6 +15,9 @@ namespace driftflow::cli {
 // are not in the output: ...)"; "" when every row read was written.
 std::string unwritten_rows(const RunSummary& r);
 
+// For a run a signal stopped: "stopped by a signal; " and what became of its outputs.
+std::string stopped_message(const RunSummary& r);
+
 // Renders a run's progress on stderr when it is a terminal.
 std::function<void(const RunProgress&)> progress_printer(const std::string& label);
 

@@ -159,7 +159,7 @@ inline constexpr ParamSpec min_rate{
     .name = "min_rate",
     .type = ParamType::real,
     .unit = "lane units",
-    .min = 0,
+    .min = 1e-300,  // above 0, the special value ("auto")
     .max = 1e12,
     .default_value = 0,
     .doc =

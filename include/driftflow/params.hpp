@@ -35,8 +35,9 @@ struct ParamSpec {
   double default_value = 0;    // integer/real: the value; choice: index into `choices`
   std::span<const std::string_view> choices = {};  // choice only; index = enum value
   std::string_view doc = {};                       // one line, no trailing period
-  // A value outside [min, max] with a meaning of its own ("0 = estimate"); `has_special` false
-  // when there is none. The special value is also what the option structs hold by default.
+  // A value outside [min, max] with a meaning of its own ("0 = estimate"), written "auto";
+  // `has_special` false when there is none. The special value is also what the option structs
+  // hold by default. Outside the range, so that no number a user writes can mean it.
   bool has_special = false;
   double special_value = 0;
   std::string_view special_doc = {};
@@ -76,8 +77,13 @@ std::string default_text(const ParamSpec& p);
 std::string range_text(const ParamSpec& p);
 
 // Checks a value of an integer or real parameter against its declaration; throws
-// driftflow::Error naming the parameter when it is out of range or not an integer.
+// driftflow::Error naming the parameter when it is out of range or not an integer. The special
+// value passes: option structs hold it for "auto".
 void check_param(const ParamSpec& p, double value);
+// As check_param, for a number a user wrote (YAML, a flag, a keyword): the special value lies
+// outside the range and is spelt "auto", so as a number it is out of range too (`tau: 0` is not
+// `tau: auto`).
+void check_given(const ParamSpec& p, double value);
 
 // Checks a declaration itself, as a plugin hands it over: a plain name ([A-Za-z0-9_]), a known
 // type, finite bounds with min <= max and the default inside them (unless there is a special

@@ -168,7 +168,8 @@ struct RunSummary {
   Status status = Status::complete;
   std::string error;         // for failed: lane, stage and sample, or the I/O error
   bool input_error = false;  // the failure came from the data (exit 2), not the environment
-  // failed because the input ended before any lane completed its prior window
+  // No lane output a sample after its prior window (the input ended, or a signal came, before
+  // any did): a failed run then, or an interrupted one; either way no output is committed.
   bool prior_incomplete = false;
   std::vector<std::uint64_t> rows_written;  // per source
   // Per source, the rows it gave to the stages. More than rows_written only when the run stopped
@@ -189,6 +190,9 @@ struct RunSummary {
   // The report sink's report.json as text, also when it writes no file: what an embedder (the
   // Python package) reads; empty without a report sink.
   std::string report_json;
+  // Per lane, whether it output a sample after its prior window (a lane whose input ended at
+  // its n_min-th sample has a model but compensated nothing).
+  std::vector<bool> compensated;
 };
 
 // Progress of a running pipeline, reported about five times a second.

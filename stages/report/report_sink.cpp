@@ -112,11 +112,12 @@ class ReportSink final : public Sink, public builtin::JsonReport {
   }
 
   void finish(const RunSummary& summary) override {
-    // A run that failed before it compensated a single sample leaves no output: its error
-    // message says all there is to say.
+    // A run that failed, or was interrupted, before it compensated a single sample leaves no
+    // output: its message says all there is to say.
     std::uint64_t evaluated = 0;
     for (const report::LaneAccumulator& a : lanes_) evaluated += a.evaluated + a.missing;
-    if (summary.status == RunSummary::Status::failed && evaluated == 0) {
+    if ((summary.status == RunSummary::Status::failed || summary.prior_incomplete) &&
+        evaluated == 0) {
       if (json_file_) json_file_->abandon();
       if (md_file_) md_file_->abandon();
       for (auto& f : svg_files_) f->abandon();

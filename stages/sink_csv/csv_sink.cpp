@@ -107,7 +107,8 @@ class CsvSink final : public Sink {
   void finish(const RunSummary& summary) override {
     // What was written is a complete prefix of the rows, also after a failure or an interrupt:
     // it goes under its name. A file whose writing failed does not, nor one of a failed run
-    // that compensated nothing (a fault in the prior window): it would hold no result. Every
+    // that compensated nothing (a fault in the prior window), nor one of a run interrupted before
+    // it compensated anything: it would hold no result. Every
     // file is completed before an error is passed on, so one bad output costs no other.
     std::string error;
     for (File& f : files_) {
@@ -115,7 +116,8 @@ class CsvSink final : public Sink {
       try {
         if (f.broken) {
           f.out->abandon();
-        } else if (summary.status == RunSummary::Status::failed && !f.compensated) {
+        } else if ((summary.status == RunSummary::Status::failed || summary.prior_incomplete) &&
+                   !f.compensated) {
           f.out->discard();
         } else {
           f.out->commit();

@@ -58,7 +58,7 @@ ParamValue param_value(const ParamSpec& p, py::handle v) {
       }
       return d;
     }
-    check_param(p, d);
+    check_given(p, d);
     return d;
   } catch (const Error& e) {
     const std::string what = e.what();
