@@ -98,6 +98,26 @@ TEST_CASE("input fault: huge finite cells are bad rows, and every later output s
   }
 }
 
+TEST_CASE("input fault: a huge finite cell inside the prior window is named with its line") {
+  // The one-pass clip widened its band to a 1e10 there, and the filter then output a constant
+  // 2.7e6 for counts near -430, with status 0; a 1e300 overflowed the standard deviation.
+  const std::string dir = test::temp_dir("in-huge-prior");
+  for (const std::string cell : {"1e10", "1e300", "-1e308"}) {
+    CAPTURE(cell);
+    std::vector<std::string> lines = mpu_lines();
+    set_gx(lines, 101, cell);
+    test::write_file(dir + "/in.csv", joined(lines));
+    test::write_file(dir + "/o.csv", "an earlier result\n");
+    const test::Run r =
+        test::driftflow("filter '" + dir + "/in.csv' --columns gx_lsb --n-min 500 " + "--output '" +
+                        dir + "/o.csv' --quiet");
+    CHECK(r.status == 2);
+    CHECK(r.err.find("stage outlier_clip: prior sample 99 is ") != std::string::npos);
+    CHECK(r.err.find("(sample 99, line 101)") != std::string::npos);
+    CHECK(test::read_file(dir + "/o.csv") == "an earlier result\n");
+  }
+}
+
 TEST_CASE("input fault: a value that overflows when divided by the scale is a bad row") {
   const std::string dir = test::temp_dir("in-scale");
   std::vector<std::string> lines = mpu_lines();

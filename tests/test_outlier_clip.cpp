@@ -55,3 +55,45 @@ TEST_CASE("k_sigma outside its declared range is an error") {
   CHECK_THROWS_WITH_AS(OutlierClip::fit(x, {0.1, ClipApply::prior}), doctest::Contains("k_sigma"),
                        Error);
 }
+
+TEST_CASE("a corrupt cell in the prior window is named, not clipped into the band") {
+  // Counts near -430 with a spread of a few counts, as the shipped MPU-6050's gx.
+  std::vector<double> x(500);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = -430.0 + static_cast<double>(i % 17) - 8;
+  for (const double bad : {1e10, 1e300, -1e308}) {
+    CAPTURE(bad);
+    std::vector<double> y = x;
+    y[99] = bad;
+    try {
+      OutlierClip::fit(y);
+      FAIL("no error");
+    } catch (const Error& e) {
+      REQUIRE(e.sample().has_value());
+      CHECK(*e.sample() == 99);
+      CHECK(std::string(e.what()).find("times the window's interquartile range from its median") !=
+            std::string::npos);
+    }
+  }
+  // A spike the clip is there for passes: 1,000 times the spread.
+  std::vector<double> spike = x;
+  spike[99] = 1e4;
+  CHECK_NOTHROW(OutlierClip::fit(spike));
+}
+
+TEST_CASE("a quantised prior at rest measures a corrupt cell by its smallest step") {
+  // More than half the window one value: the interquartile range is 0, the step 1 count.
+  std::vector<double> x(400, 5.0);
+  for (std::size_t i = 0; i < x.size(); i += 7) x[i] = 6.0;
+  CHECK_NOTHROW(OutlierClip::fit(x));
+  x[200] = 5 + 2e6;
+  CHECK_THROWS_WITH_AS(OutlierClip::fit(x), doctest::Contains("prior sample 200 is "), Error);
+  // A constant window has no spread to measure by: the clip's band is then the value itself.
+  CHECK_NOTHROW(OutlierClip::fit(std::vector<double>(10, 3.0)));
+}
+
+TEST_CASE("a prior whose standard deviation overflows is an error, not an infinite band") {
+  std::vector<double> x(100);
+  for (std::size_t i = 0; i < x.size(); ++i) x[i] = 1e200 * static_cast<double>(i % 5 + 1);
+  CHECK_THROWS_WITH_AS(OutlierClip::fit(x), doctest::Contains("standard deviation overflows"),
+                       Error);
+}

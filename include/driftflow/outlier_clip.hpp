@@ -45,12 +45,28 @@ struct OutlierClipOptions {
   ClipApply apply = choice_default<ClipApply>(outlier_clip_params::apply);
 };
 
+// A prior cell further than this many interquartile ranges of the window from its median is no
+// reading of the sensor: as the sources' max_excursion (1e6 half-ranges of the resting noise)
+// says for a later sample, the full scale of a MEMS gyro is some 1e3 to 1e5 times its resting
+// noise. The one-pass 3-sigma clip (eq. 6) cannot take such a cell: one garbled 1e10 among
+// values near -430 widens the band to 1.3e9, the normalisation then maps the whole window near
+// -1, and the filter's outputs are a constant far from the data.
+inline constexpr double kPriorCellLimit = 1e6;
+
+// Throws driftflow::Error naming the first prior sample beyond kPriorCellLimit interquartile
+// ranges from the window's median (where over half the window is one value, the smallest step
+// from it stands for the range; a constant window passes). A departure from the spec, which
+// clips in one pass whatever the window holds (docs/ALGORITHM.md, "Departures from the
+// specification").
+void check_prior_cells(std::span<const double> prior);
+
 class OutlierClip {
  public:
   // Fits the band on the prior window: mean (eq. 4) and sample standard deviation with N-1 in
   // the denominator (eq. 5); the band is [mean - k*s, mean + k*s] (eq. 6), one pass, not
-  // iterated. Throws driftflow::Error for fewer than 2 samples or a non-finite sample (its index
-  // is in Error::sample()).
+  // iterated. Throws driftflow::Error for fewer than 2 samples, a non-finite sample or one that
+  // check_prior_cells() refuses (its index is in Error::sample()), or a standard deviation that
+  // overflows.
   static OutlierClip fit(std::span<const double> prior, const OutlierClipOptions& options = {});
 
   double mean() const { return mean_; }
