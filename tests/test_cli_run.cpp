@@ -143,6 +143,23 @@ TEST_CASE("run error: a special value written as a number is out of range, not a
   CHECK(test::driftflow("run '" + ok + "/p.yaml' --quiet").status == 0);
 }
 
+TEST_CASE("run: stages none of which filters run, with a warning that nothing is compensated") {
+  // A pipeline of sources and sinks is valid (it reads, reports, converts); its *_comp columns
+  // are its inputs, which a user who forgot the filter should hear.
+  const std::string prepared =
+      setup("run-no-filter", replace(kGood, "  - {type: akf, transition: paper}\n", ""));
+  const test::Run r = test::driftflow("run '" + prepared + "/p.yaml' --quiet");
+  CHECK(r.status == 0);
+  CHECK(r.err.find("no stage filters the lanes: each output column is its input") !=
+        std::string::npos);
+  const test::Run none = test::driftflow("run '" + prepared + "/p.yaml' --quiet --set stages=[]");
+  CHECK(none.status == 0);
+  CHECK(none.err.find("no lane stages: each output column is its input") != std::string::npos);
+  const test::Run good = test::driftflow("run '" + setup("run-filter", kGood) + "/p.yaml' --quiet");
+  CHECK(good.status == 0);
+  CHECK(good.err.find("each output column is its input") == std::string::npos);
+}
+
 TEST_CASE("run error: stages in an order that cannot work") {
   const std::string dir =
       setup("run-order", replace(kGood, "  - {type: neighbours, n_max: 1000}\n", ""));

@@ -111,8 +111,8 @@ TEST_CASE(
   const std::string dir = test::temp_dir("out-run-short"), in = mpu_head(dir, 1000);
   test::write_file(dir + "/p.yaml",
                    "pipeline: short\nprior: 2000\nsources:\n  - {type: file, device: d, path: "
-                   "short.csv, columns: [gx_lsb]}\nsinks:\n  - {type: csv, path: "
-                   "\"out/{device}.csv\"}\n  - {type: report, path: out}\n");
+                   "short.csv, columns: [gx_lsb]}\nstages: [{type: ar1_kf}]\nsinks:\n  - {type: "
+                   "csv, path: \"out/{device}.csv\"}\n  - {type: report, path: out}\n");
   const test::Run r = test::driftflow("run '" + dir + "/p.yaml' --quiet");
   CHECK(r.status == 2);
   CHECK(r.err.find("no lane got past its prior window of 2000 samples") != std::string::npos);

@@ -1,8 +1,10 @@
 // driftflow run: a YAML pipeline, validated, then run as one flow graph.
+#include <algorithm>
 #include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <signal.h>
+#include <string_view>
 #include <thread>
 
 #include <driftflow/error.hpp>
@@ -15,6 +17,22 @@
 #include "stop_signals.hpp"
 
 namespace driftflow::cli {
+
+namespace {
+
+// Whether a stage of `spec` filters its lanes: one that is not a built-in preparation. A
+// plugin's stage may filter, so it counts. Without one, every output column is its input.
+bool filters(const PipelineSpec& spec) {
+  static constexpr std::string_view preparations[] = {"outlier_clip", "normalise", "cc_estimate",
+                                                      "neighbours"};
+  return std::any_of(spec.stages.begin(), spec.stages.end(), [](const StageConfig& c) {
+    return c.type->origin != "built-in" ||
+           std::find(std::begin(preparations), std::end(preparations), c.type->name) ==
+               std::end(preparations);
+  });
+}
+
+}  // namespace
 
 void RunCommand::setup(CLI::App& app) {
   app.description(
@@ -63,6 +81,14 @@ int RunCommand::run() {
   } catch (const PipelineError& e) {
     for (const std::string& p : e.problems()) std::cerr << "driftflow: error: " << p << "\n";
     return 2;
+  }
+  // Valid (a pipeline of sources and sinks reads, reports and converts), but a user who meant
+  // to compensate should hear that nothing will be.
+  if (!filters(spec)) {
+    std::cerr << "driftflow: warning: " << file_ << ": "
+              << (spec.stages.empty() ? "no lane stages" : "no stage filters the lanes")
+              << ": each output column is its input; end the stages with akf (after "
+                 "outlier_clip, normalise, cc_estimate and neighbours) or ar1_kf to compensate\n";
   }
   install_stop_handlers();
   RunOptions options;
