@@ -428,6 +428,27 @@ TEST_CASE("allan cli: a file without time and without --rate is an error saying 
   CHECK(r.err.find("no sample rate") != std::string::npos);
 }
 
+TEST_CASE("allan cli: a short file's time column gives its rate, and bad stamps are named") {
+  // 60 rows at 100 Hz: fewer than the 100 steps the period was once taken from, so the rate was
+  // missing and the message said there was no time column.
+  const std::string dir = test::temp_dir("allan-short-time");
+  std::string text = "t_s,x\n";
+  for (int i = 0; i < 60; ++i)
+    text += std::to_string(0.01 * i) + "," + std::to_string((i * 7919) % 13) + "\n";
+  test::write_file(dir + "/d.csv", text);
+  const test::Run r = test::driftflow("allan '" + dir + "/d.csv'");
+  CHECK_MESSAGE(r.status == 0, r.err);
+  CHECK(r.out.find("60 rows at 100 Hz") != std::string::npos);
+  // Every stamp after line 3 before the one there: the rate cannot be read, and it says why.
+  std::string bad = "t_s,x\n0,1\n1000,2\n";
+  for (int i = 2; i < 60; ++i) bad += std::to_string(0.01 * i) + ",3\n";
+  test::write_file(dir + "/b.csv", bad);
+  const test::Run b = test::driftflow("allan '" + dir + "/b.csv'");
+  CHECK(b.status == 2);
+  CHECK(b.err.find("no sample rate: its time stamps give none (58 out of order or unreadable, "
+                   "the first at line 4); give --rate") != std::string::npos);
+}
+
 TEST_CASE("allan cli: too few rows for one cluster time is an error naming them") {
   const std::string dir = test::temp_dir("allan-short");
   test::write_file(dir + "/d.csv", "x\n1\n2\n3\n");

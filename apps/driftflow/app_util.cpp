@@ -44,7 +44,17 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
     for (const Sample& s : c.lanes[0]) out.values.push_back(s.value);
     if (std::isfinite(c.period)) out.period = c.period;
   }
+  if (!std::isfinite(out.period)) out.no_period = no_rate(file, source->faults());
   return out;
+}
+
+std::string no_rate(const std::string& file, const SourceFaults& f) {
+  const std::uint64_t faults = f.time_backwards + f.time_unreadable;
+  if (faults == 0 || f.first_time_faults.empty())
+    return file + ": no sample rate: it has no time column";
+  return file + ": no sample rate: its time stamps give none (" + std::to_string(faults) +
+         " out of order or unreadable, the first at line " +
+         std::to_string(f.first_time_faults.front()) + ")";
 }
 
 std::vector<std::string> split_list(const std::string& s) {

@@ -29,7 +29,12 @@ bool is_terminal(std::FILE* f);
 struct ColumnValues {
   std::vector<double> values;
   double period = 0;
+  std::string no_period;  // with a NaN period: why, as no_rate() says it
 };
+
+// "FILE: no sample rate: it has no time column" or "... its time stamps give none (N out of
+// order or unreadable, the first at line L)", for a source whose period is NaN.
+std::string no_rate(const std::string& file, const SourceFaults& faults);
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
                          std::uint64_t max_rows, const std::string& time);
 

@@ -151,8 +151,7 @@ int AllanCommand::run() {
   for (Chunk c; source->next(c); c = Chunk{}) {
     if (!analyses[0]) {
       base.rate_hz = rate_ ? *rate_ : std::isfinite(c.period) && c.period > 0 ? 1 / c.period : 0;
-      if (!(base.rate_hz > 0))
-        throw Error(file_ + ": no sample rate: it has no time column; give --rate");
+      if (!(base.rate_hz > 0)) throw Error(no_rate(file_, source->faults()) + "; give --rate");
       for (std::size_t k = 0; k < names.size(); ++k) {
         columns[k].name = names[k];
         columns[k].unit =

@@ -49,7 +49,7 @@ struct MarkdownReport {
 // The sample rate: given, or from the file's time column.
 double rate_of(const ColumnValues& c, double given) {
   if (given > 0) return given;
-  if (!(c.period > 0)) throw Error("no time column (t_s): give the sample rate with --rate");
+  if (!(c.period > 0)) throw Error(c.no_period + "; give the sample rate with --rate");
   return 1 / c.period;
 }
 

@@ -98,6 +98,7 @@ class FileSource final : public Source {
     csv::Row row;
     const std::size_t rows = ctx_.rows_per_chunk(columns_.size());
     std::chrono::steady_clock::time_point first_row;
+    bool ended = false;  // no row will follow: the input ended, or max_rows
     while (chunk.rows() < rows) {
       if (ctx_.stop && ctx_.stop->load(std::memory_order_relaxed)) break;
       if (!reader_.regular() && chunk.rows() > 0) {
@@ -113,6 +114,7 @@ class FileSource final : public Source {
           checked_rest_ = true;
           faults_.truncated = reader_.next(row);
         }
+        ended = true;
         break;
       }
       bool more = false;
@@ -123,7 +125,10 @@ class FileSource final : public Source {
         if (ctx_.stop && ctx_.stop->load()) break;
         throw;
       }
-      if (!more) break;
+      if (!more) {
+        ended = true;
+        break;
+      }
       if (chunk.rows() == 0) first_row = std::chrono::steady_clock::now();
       if (auto error = take(row, chunk)) {
         if (chunk.rows() == 0) throw *error;
@@ -131,7 +136,9 @@ class FileSource final : public Source {
         break;
       }
     }
-    if (chunk.rows() == 0) time_.finish(faults_);
+    // The period from the steps there were, in the chunk that ends the input: a file of fewer
+    // rows than TimeTrack::kNominalSteps once came with none, as if it had no time column.
+    if (ended || chunk.rows() == 0) time_.finish(faults_);
     chunk.period = time_.period();
     return chunk.rows() > 0;
   }
