@@ -62,9 +62,12 @@ class TimeTrack {
     last_ = t;
   }
 
-  // The input ended: the period from the steps there were, if fewer than kNominalSteps.
+  // The input ended: the period from the steps there were, if fewer than kNominalSteps, and
+  // more of them than faulty stamps (one stamp far ahead of the rest leaves one step of it and
+  // every later stamp "backwards": no period, rather than that step's).
   void finish(SourceFaults& f) {
-    if (!settled_ && !steps_.empty()) settle(f);
+    if (!settled_ && !steps_.empty() && f.time_backwards + f.time_unreadable < steps_.size())
+      settle(f);
   }
 
   // The sample period in seconds; NaN until known.
