@@ -759,6 +759,22 @@ TEST_CASE("motion error: the min_rate sweep is of rest_level, not of another rul
                    "default); these settings choose adaptive sage_husa") != std::string::npos);
 }
 
+TEST_CASE("motion error: a garbled cell after the prior window is named with its line") {
+  // Run through the filter, a 1e10 there made it diverge, and the error blamed the filter.
+  const std::string dir = test::temp_dir("motion-garbled");
+  std::vector<std::string> lines = test::lines_of(test::read_file(test::kMpu));
+  std::string& l = lines[3000];  // line 3001
+  const std::size_t a = l.find(','), b = l.find(',', a + 1);
+  l.replace(a + 1, b - a - 1, "1e10");
+  test::write_file(dir + "/m.csv", test::joined(lines));
+  const test::Run r =
+      test::driftflow("motion '" + dir + "/m.csv' --column gx_lsb --n-min 500 --scenarios motion");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("m.csv:3001:") != std::string::npos);
+  CHECK(r.err.find("1e10 is ") != std::string::npos);
+  CHECK(r.err.find("diverged") == std::string::npos);
+}
+
 TEST_CASE("motion error: two outputs on one file are refused before any scenario runs") {
   const std::string dir = test::temp_dir("motion-same-out");
   const test::Run r =

@@ -22,7 +22,7 @@ bool is_terminal(std::FILE* f) {
 }
 
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
-                         std::uint64_t max_rows, const std::string& time) {
+                         std::uint64_t max_rows, const std::string& time, std::uint64_t prior) {
   StageConfig src;
   src.type = builtin_stages().find(StageKind::source, "file");
   src.values = ParamValues(src.type->params);
@@ -34,7 +34,7 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
   src.values.set(file_params::bad_rows,
                  static_cast<double>(choice_index(file_params::bad_rows, "fail")));
   SourceContext ctx;
-  ctx.n_min = max_rows;
+  ctx.n_min = prior > 0 ? prior : max_rows;
   ctx.chunk_rows = 65536;
   ctx.chunk_samples = 65536;
   const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);

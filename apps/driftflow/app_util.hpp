@@ -25,7 +25,9 @@ bool is_terminal(std::FILE* f);
 // One column of a CSV file read through the file source, so that a bad cell is an error naming
 // file, line and column as in a pipeline: the values divided by `scale`, at most `max_rows` (0 =
 // all), and the sample period from the time column (`time`: a name, "" for t_s when the file has
-// it, "none"); the period is NaN when there is no time column.
+// it, "none"); the period is NaN when there is no time column. `prior`: the prior window's
+// length, after which a value beyond the source's max_excursion of it is an error naming its
+// line, as in a pipeline (0: none).
 struct ColumnValues {
   std::vector<double> values;
   double period = 0;
@@ -36,7 +38,7 @@ struct ColumnValues {
 // order or unreadable, the first at line L)", for a source whose period is NaN.
 std::string no_rate(const std::string& file, const SourceFaults& faults);
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
-                         std::uint64_t max_rows, const std::string& time);
+                         std::uint64_t max_rows, const std::string& time, std::uint64_t prior = 0);
 
 // "a, b,c" as {"a", "b", "c"}: a flag's comma-separated list, spaces around items dropped,
 // empty items left out.

@@ -689,7 +689,10 @@ int MotionCommand::run() {
   const std::pair<const std::string*, const char*> outputs[] = {
       {&json_, "--json"}, {&plot_, "--plot"}, {&markdown_, "--markdown"}};
   check_output_paths(outputs, file_);
-  ColumnValues read = read_column(file_, column_, scale_, 0, "");
+  // A garbled cell after the prior window (a 1e10) is named with its line, as in `filter`: run
+  // through the filter, it made it diverge, and the error blamed the filter.
+  ColumnValues read =
+      read_column(file_, column_, scale_, 0, "", static_cast<std::uint64_t>(given.n_min));
   const double rate = rate_of(read, flags_.number(tool_params::rate));
   std::vector<double>& x = read.values;  // deg/s
   if (start_ > 0) {
