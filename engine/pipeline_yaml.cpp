@@ -344,6 +344,7 @@ class Loader {
         if (kind == StageKind::lane) {
           const YAML::Node type = n[i].IsMap() ? n[i]["type"] : YAML::Node();
           check.before.push_back(type && type.IsScalar() ? type.Scalar() : "");
+          check.before_values.push_back(c ? c->values : ParamValues{});
         }
         if (c && kind == StageKind::source && c->type->name == "file") {
           std::optional<SourceListProblem> bad;

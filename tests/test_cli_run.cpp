@@ -160,6 +160,38 @@ TEST_CASE("run: stages none of which filters run, with a warning that nothing is
   CHECK(good.err.find("each output column is its input") == std::string::npos);
 }
 
+TEST_CASE("run error: a rule that lets motion through behind a stream clip, before the run") {
+  // Once found after the prior window was read and fitted, with no YAML place.
+  std::string yaml = replace(kGood, "k_sigma: 3}", "k_sigma: 3, apply: stream}");
+  yaml = replace(yaml, "{type: akf, transition: paper}", "{type: akf, adaptive: motion}");
+  check_invalid(setup("run-stream-rule", yaml), "",
+                "p.yaml:12:5: stages[4]: adaptive: motion lets motion through, but outlier_clip "
+                "with apply: stream caps every sample");
+  // The paper's experiment, adaptive none behind the stream clip, runs.
+  const std::string ok = setup("run-stream-none", replace(yaml, "{type: akf, adaptive: motion}",
+                                                          "{type: akf, adaptive: none}"));
+  CHECK(test::driftflow("run '" + ok + "/p.yaml' --quiet").status == 0);
+}
+
+TEST_CASE("run error: a built-in rule's parameter given with another rule is refused") {
+  // motion_gate with adaptive none, or ridge with transition paper, was ignored in silence.
+  check_invalid(
+      setup("run-rule-param", replace(kGood, "{type: akf, transition: paper}",
+                                      "{type: akf, adaptive: none, motion_gate: 30}")),
+      "", "stages[4]: motion_gate is a parameter of adaptive motion and rest_level, not of none");
+  check_invalid(setup("run-rule-param2", replace(kGood, "{type: akf, transition: paper}",
+                                                 "{type: akf, adaptive: motion, min_rate: 3}")),
+                "", "stages[4]: min_rate is a parameter of adaptive rest_level, not of motion");
+  check_invalid(setup("run-rule-param3", replace(kGood, "{type: akf, transition: paper}",
+                                                 "{type: akf, transition: paper, ridge: 0.5}")),
+                "", "stages[4]: ridge is a parameter of transition local_linear, not of paper");
+  // Its own rule takes it.
+  const std::string ok =
+      setup("run-rule-param-ok", replace(kGood, "{type: akf, transition: paper}",
+                                         "{type: akf, adaptive: motion, motion_gate: 30}"));
+  CHECK(test::driftflow("run '" + ok + "/p.yaml' --quiet").status == 0);
+}
+
 TEST_CASE("run error: stages in an order that cannot work") {
   const std::string dir =
       setup("run-order", replace(kGood, "  - {type: neighbours, n_max: 1000}\n", ""));

@@ -214,9 +214,14 @@ struct AkfParams {
 // True for the declaration that names the adaptive rule (the C API gives it as an index, `driftflow
 // stages` lists the rules beside it).
 bool is_rule_choice(const ParamSpec& p);
-// An akf stage's values: the rule they name is known (a plugin's once its plugin is loaded),
-// and a rule's own parameter is given only with that rule. Throws driftflow::Error.
-void check_rule_values(const ParamValues& values);
+// An akf stage's values: the rule they name is known (a plugin's once its plugin is loaded), a
+// rule's own parameter is given only with that rule (a built-in rule's too, and ridge only with
+// transition local_linear), and a rule that lets motion through does not follow a stream clip
+// (`stream_clip`: an outlier_clip with apply: stream before it). Throws driftflow::Error.
+void check_rule_values(const ParamValues& values, bool stream_clip);
+// For the built-in rule `chosen` ("" for a plugin's, which is given AkfPsrOptions whole and may
+// read any): no parameter that only other built-in rules read is given (rules.cpp).
+void check_builtin_rule_params(const ParamValues& values, std::string_view chosen);
 
 inline constexpr ParamField<AkfParams> akf_fields[] = {
     param_field<akf_params::transition, &AkfParams::transition>(),

@@ -44,6 +44,9 @@ kind_name(StageKind kind) {
 struct StageCheck {
   std::uint64_t n_min = 0;          // the pipeline's prior window
   std::vector<std::string> before;  // the lane stages before this one, by type name, in order
+  // Their values, in the same order (empty for an entry in error). (Last, so that the members
+  // before it keep their places for plugins built earlier.)
+  std::vector<ParamValues> before_values;
 };
 
 struct StageType {

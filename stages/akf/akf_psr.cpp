@@ -383,8 +383,9 @@ bool is_rule_choice(const ParamSpec& p) {
   return &p == &akf_params::adaptive;
 }
 
-void check_rule_values(const ParamValues& v) {
+void check_rule_values(const ParamValues& v, bool stream_clip) {
   const RuleType& chosen = rule_type(v.text(akf_params::adaptive));
+  check_rule_behind_clip(RuleName(chosen.name), stream_clip, true);
   for (const ParamSpec* p : chosen.params) {
     if (!v.has(*p)) {
       throw ArgumentError("adaptive rule " + chosen.name + " comes from " + chosen.origin +
@@ -401,6 +402,13 @@ void check_rule_values(const ParamValues& v) {
                             rule->name + ", not of " + chosen.name);
       }
     }
+  }
+  check_builtin_rule_params(v, chosen.origin == "built-in" ? chosen.name : "");
+  if (v.has(akf_params::ridge) && v.given(akf_params::ridge) &&
+      v.choice_as<Transition>(akf_params::transition) != Transition::local_linear) {
+    throw ArgumentError("ridge is a parameter of transition local_linear, not of " +
+                        std::string(choice_name(akf_params::transition,
+                                                v.choice_as<Transition>(akf_params::transition))));
   }
 }
 

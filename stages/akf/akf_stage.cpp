@@ -81,7 +81,16 @@ void builtin::register_akf(Registry& r) {
       "before it.";
   t.params.assign(std::begin(akf_params::all), std::end(akf_params::all));
   t.check = [](const ParamValues& v, const StageCheck& c) {
-    check_rule_values(v);
+    // The clip before it, if any: a rule that lets motion through cannot follow a stream clip.
+    // Both are in the YAML, so refused here with their place, not after the prior window is
+    // read and fitted.
+    const auto clip = std::find(c.before.rbegin(), c.before.rend(), "outlier_clip");
+    const auto k = static_cast<std::size_t>(c.before.rend() - clip) - 1;
+    const bool stream =
+        clip != c.before.rend() && k < c.before_values.size() &&
+        c.before_values[k].has(outlier_clip_params::apply) &&
+        c.before_values[k].choice_as<ClipApply>(outlier_clip_params::apply) == ClipApply::stream;
+    check_rule_values(v, stream);
     // Each akf takes the index of a neighbours stage before it; one index serves one filter.
     const auto built = std::count(c.before.begin(), c.before.end(), "neighbours");
     const auto taken = std::count(c.before.begin(), c.before.end(), "akf");

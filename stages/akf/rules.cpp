@@ -338,6 +338,29 @@ bool lets_motion_through(const RuleName& rule) {
   return rule_type(rule.str()).lets_motion_through;
 }
 
+void check_builtin_rule_params(const ParamValues& v, std::string_view chosen) {
+  if (chosen.empty()) return;
+  // Each parameter with the built-in rules that read it (the classes above): given for another,
+  // it was ignored in silence.
+  struct Owned {
+    const ParamSpec* p;
+    std::string_view by[2];
+    std::string_view named;
+  };
+  static const Owned owned[] = {
+      {&akf_params::fading_factor, {"sage_husa", ""}, "sage_husa"},
+      {&akf_params::r_bound, {"sage_husa", ""}, "sage_husa"},
+      {&akf_params::motion_gate, {"motion", "rest_level"}, "motion and rest_level"},
+      {&akf_params::rest_hold, {"motion", ""}, "motion"},
+      {&akf_params::min_rate, {"rest_level", ""}, "rest_level"}};
+  for (const Owned& o : owned) {
+    if (o.by[0] == chosen || o.by[1] == chosen || !v.has(*o.p) || !v.given(*o.p)) continue;
+    std::string why(o.p->name);
+    why.append(" is a parameter of adaptive ").append(o.named).append(", not of ").append(chosen);
+    throw ArgumentError(why);
+  }
+}
+
 void check_rule_behind_clip(const RuleName& rule, bool stream_clip, bool in_yaml) {
   if (!stream_clip || !lets_motion_through(rule)) return;
   const std::string is = in_yaml ? ": " : " = ";
