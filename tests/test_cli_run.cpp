@@ -338,6 +338,14 @@ TEST_CASE("stages: lists every type and describes one from its declarations") {
     CHECK_MESSAGE(akf.out.find("  " + std::string(p) + " ") != std::string::npos, p);
   }
   CHECK(akf.out.find("one of paper, local_linear") != std::string::npos);
+  // Each parameter a block wrapped for a terminal: as a table of five columns, the meanings
+  // made lines of over 350 characters. (The YAML line to start from is one line, to copy.)
+  for (const std::string& line : test::lines_of(akf.out)) {
+    if (line.rfind("    - {type: akf", 0) == 0) continue;
+    CHECK_MESSAGE(line.size() <= 100, line);
+  }
+  CHECK(akf.out.find("    min_rate       number in [1e-300, 1e+12], or auto; default auto; in "
+                     "lane units\n") != std::string::npos);
   CHECK(akf.out.find("- {type: akf, transition: paper") != std::string::npos);
   const test::Run bad = test::driftflow("stages akff");
   CHECK(bad.status == 2);

@@ -46,18 +46,24 @@ std::string describe(const StageType& t) {
   if (t.params.empty()) {
     o << "  parameters: none\n";
   } else {
-    Table table({"  parameter", "accepts", "default", "unit", "meaning"});
+    // A block per parameter, wrapped to the terminal's 100 columns: as a table of five columns
+    // the meanings made lines of over 350 characters.
+    std::size_t width = 0;
+    for (const ParamSpec* p : t.params) width = std::max(width, p->name.size());
+    o << "  parameters:\n";
     for (const ParamSpec* p : t.params) {
-      const std::string doc = doc_of(*p);
       std::string accepts = range_text(*p);
       if (p->has_special) {
         if (const auto at = accepts.find(", or auto"); at != std::string::npos) accepts.resize(at);
         accepts += ", or auto";
       }
-      table.add(
-          {"  " + std::string(p->name), accepts, default_text(*p), std::string(p->unit), doc});
+      accepts += "; default " + default_text(*p);
+      if (!p->unit.empty()) accepts += "; in " + std::string(p->unit);
+      const std::string head = "    " + std::string(p->name) + " ", indent(4 + width + 2, ' ');
+      const std::string first = wrap(accepts, 96 - indent.size(), indent);
+      o << head << std::string(indent.size() - head.size(), ' ') << first.substr(indent.size())
+        << wrap(doc_of(*p), 96 - indent.size(), indent);
     }
-    o << table.str();
   }
   if (const std::vector<std::string> rules = rules_of(t); !rules.empty()) {
     o << "\n  adaptive rules:\n";
