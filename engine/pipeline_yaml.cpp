@@ -469,6 +469,9 @@ PipelineError::PipelineError(std::vector<std::string> problems, int)
 PipelineSpec load_pipeline(const std::filesystem::path& file, const Registry& registry,
                            const std::vector<std::string>& overrides,
                            const std::filesystem::path& out_dir) {
+  // A folder opens as a stream that reads nothing: it was "the file is empty".
+  if (std::error_code ec; std::filesystem::is_directory(file, ec))
+    throw ArgumentError(file.string() + " is a folder: give the pipeline's YAML file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw IoError("cannot open " + file.string());
   std::stringstream ss;

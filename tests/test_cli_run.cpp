@@ -192,6 +192,14 @@ TEST_CASE("run error: a built-in rule's parameter given with another rule is ref
   CHECK(test::driftflow("run '" + ok + "/p.yaml' --quiet").status == 0);
 }
 
+TEST_CASE("run error: a folder given as the pipeline says so") {
+  // It opened as a stream that reads nothing: "the file is empty".
+  const std::string dir = test::temp_dir("run-folder-yaml");
+  const test::Run r = test::driftflow("run '" + dir + "'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find(dir + " is a folder: give the pipeline's YAML file") != std::string::npos);
+}
+
 TEST_CASE("run error: stages in an order that cannot work") {
   const std::string dir =
       setup("run-order", replace(kGood, "  - {type: neighbours, n_max: 1000}\n", ""));

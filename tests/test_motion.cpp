@@ -775,6 +775,14 @@ TEST_CASE("motion error: a garbled cell after the prior window is named with its
   CHECK(r.err.find("diverged") == std::string::npos);
 }
 
+TEST_CASE("motion error: a sweep factor that is not positive is named, in a readable line") {
+  // CLI11's check printed its range up to DBL_MAX, a number of some 300 digits.
+  const test::Run r = test::driftflow("motion '" + test::kMpu +
+                                      "' --column gx_lsb --n-min 2000 --sweep-min-rate 0.5,0");
+  CHECK(r.status == 2);
+  CHECK(r.err == "driftflow: error: --sweep-min-rate: 0 is not a positive multiple of the std\n");
+}
+
 TEST_CASE("motion error: two outputs on one file are refused before any scenario runs") {
   const std::string dir = test::temp_dir("motion-same-out");
   const test::Run r =

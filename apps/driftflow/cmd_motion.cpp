@@ -674,7 +674,6 @@ void MotionCommand::setup(CLI::App& app) {
                  "min_rate, set to each of these multiples of the prior's std in turn "
                  "(e.g. 0.25,0.5,1,2): slow rates kept, rest ratio, false alarms, angle error")
       ->delimiter(',')
-      ->check(CLI::PositiveNumber)
       ->type_name("F,F,...");
   app.add_option("--start", start_,
                  "leave out the rows before this time (s), so the prior window is a still part")
@@ -734,6 +733,11 @@ int MotionCommand::run() {
         "--sweep-min-rate needs a static recording, with known slow rates added; it "
         "cannot go with --moving");
   if (!moving_ && !sweep_.empty()) {
+    // (Checked here, not by CLI11's PositiveNumber, whose message printed DBL_MAX in full.)
+    for (const double f : sweep_) {
+      if (!(f > 0 && std::isfinite(f)))
+        throw Error("--sweep-min-rate: " + fmt(f) + " is not a positive multiple of the std");
+    }
     const double sigma = sample_std(std::span<const double>(x).subspan(0, n_min));
     print_sweep(x, rate, sigma, chosen, sweep_, j, plot_.empty() ? nullptr : &panels, md);
   } else if (!moving_) {
