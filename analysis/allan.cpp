@@ -19,6 +19,8 @@
 #include <driftflow/allan.hpp>
 #include <driftflow/error.hpp>
 
+#include "engine/table.hpp"
+
 namespace driftflow {
 
 namespace {
@@ -270,9 +272,19 @@ void AllanAnalysis::add(double rate) {
 }
 
 void AllanAnalysis::add(std::span<const double> rates) {
+  // Beyond 1e100 the squared differences of the estimators can overflow: a 1e200 gave every
+  // deviation as NaN, and a Kalibr file of nan, with status 0.
+  constexpr double kMaxRate = 1e100;
   for (std::size_t i = 0; i < rates.size(); ++i) {
     if (!std::isfinite(rates[i])) {
-      throw Error("allan: rate " + std::to_string(count() + i) + " is not a finite number");
+      throw Error("allan: rate " + std::to_string(count() + i) + " is not a finite number",
+                  count() + i);
+    }
+    if (!(std::fabs(rates[i]) <= kMaxRate)) {
+      throw Error("allan: rate " + std::to_string(count() + i) + " is " + fmt(rates[i], 6) +
+                      ", beyond 1e100 in magnitude: no reading of a gyro, and its squares "
+                      "would overflow",
+                  count() + i);
     }
   }
   s_->add(rates);

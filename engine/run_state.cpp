@@ -98,7 +98,6 @@ class StopRelay {
   std::thread thread_;
 };
 
-// A stage that could not be made: its place in the pipeline added to the message.
 // An absolute path (output_identity) as the user would rather read it: from the current folder.
 std::string shown(const std::filesystem::path& p) {
   std::error_code ec;
@@ -106,6 +105,7 @@ std::string shown(const std::filesystem::path& p) {
   return ec ? p.string() : r.string();
 }
 
+// A stage that could not be made: its place in the pipeline added to the message.
 [[noreturn]] void throw_in_context(const StageConfig& c, const Error& e) {
   throw_like(e, c.where.empty() ? std::string(e.what()) : c.where + ": " + e.what());
 }

@@ -407,6 +407,34 @@ TEST_CASE("allan cli: --max-tau given must be a bound, --min-clusters is shown a
   CHECK(r.err.find("9986 rows are too few for 1e+10 clusters") != std::string::npos);
 }
 
+TEST_CASE("allan: a rate beyond 1e100 is an error naming it, not a curve of NaN") {
+  AllanOptions o;
+  o.rate_hz = 100;
+  o.expected_samples = 1000;
+  AllanAnalysis a(o);
+  a.add(std::vector<double>(10, 1.0));
+  try {
+    a.add(std::vector<double>{2.0, 1e200});
+    FAIL("no error");
+  } catch (const Error& e) {
+    REQUIRE(e.sample().has_value());
+    CHECK(*e.sample() == 11);
+    CHECK(std::string(e.what()).find("beyond 1e100 in magnitude") != std::string::npos);
+  }
+  // The CLI names the file, the column and the row, and writes no Kalibr file of nan.
+  const std::string dir = test::temp_dir("allan-huge");
+  std::vector<std::string> lines = test::lines_of(test::read_file(test::kMpu));
+  std::string& l = lines[700];  // data row 700
+  const std::size_t c1 = l.find(','), c2 = l.find(',', c1 + 1);
+  l.replace(c1 + 1, c2 - c1 - 1, "1e200");
+  test::write_file(dir + "/d.csv", test::joined(lines));
+  const test::Run r =
+      test::driftflow("allan '" + dir + "/d.csv' --scale 131 --kalibr '" + dir + "/k.yaml'");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("d.csv: column 'gx_lsb': data row 700 is ") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/k.yaml"));
+}
+
 TEST_CASE("allan cli: two outputs on one file are refused before the pass") {
   const std::string dir = test::temp_dir("allan-same-out");
   const test::Run r = test::driftflow("allan '" + test::kMpu + "' --quiet --json '" + dir +

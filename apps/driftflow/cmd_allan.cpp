@@ -164,7 +164,17 @@ int AllanCommand::run() {
     for (std::size_t k = 0; k < names.size(); ++k) {
       values.clear();
       for (const Sample& s : c.lanes[k]) values.push_back(is_gyro[k] ? s.value / scale_ : s.value);
-      analyses[k]->add(values);
+      try {
+        analyses[k]->add(values);
+      } catch (const Error& e) {
+        // "allan: rate 699 is ...": said as the file's row, the rate after --scale.
+        const std::string what = e.what();
+        const std::size_t is = what.find(" is ");
+        if (!e.sample() || is == std::string::npos) throw;
+        throw Error(file_ + ": column '" + names[k] + "': data row " +
+                    std::to_string(*e.sample() + 1) + what.substr(is) +
+                    (is_gyro[k] && scale_ != 1 ? " (after --scale)" : ""));
+      }
     }
     rows += c.rows();
     progress.add(c.rows());

@@ -107,8 +107,8 @@ int RunCommand::run() {
     for (const std::string& o : r.outputs) std::cout << "wrote " << o << "\n";
   }
   if (!quiet_) print_lane_warnings(r);
-  // Lanes that never completed their prior window compensated nothing (a run in which no lane
-  // did is a failure of its own, with its error).
+  // Lanes that output nothing after their prior window (never completed it, or their input
+  // ended with it) compensated nothing (a run in which no lane did is a failure of its own).
   for (std::size_t L = 0; L < r.models.size(); ++L) {
     if (r.status != RunSummary::Status::complete || (L < r.compensated.size() && r.compensated[L]))
       continue;

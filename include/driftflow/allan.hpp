@@ -99,7 +99,8 @@ class AllanAnalysis {
   AllanAnalysis(AllanAnalysis&&) noexcept;
   AllanAnalysis& operator=(AllanAnalysis&&) noexcept;
 
-  // One rate, or many; a non-finite rate throws driftflow::Error naming its index. The rates
+  // One rate, or many; a non-finite rate, or one beyond 1e100 in magnitude, throws
+  // driftflow::Error naming its index (in Error::sample() too). The rates
   // are taken in blocks of 4096 whatever the pieces they come in, so the figures are the same
   // bit for bit however a series is split between calls (one rate at a time, a file's chunks,
   // a whole array).
