@@ -298,15 +298,18 @@ TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says wh
     const std::string dir = test::temp_dir("fault-signal"), fifo = dir + "-fifo";
     fs::remove(fifo);
     REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
-    test::Process p({"filter", fifo, "--columns", "gx_lsb", "--output", dir + "/o.csv", "--report",
-                     dir + "/r.json", "--quiet"});
+    // tau and m given: no C-C fit, so that the lane is past its prior window when the signal
+    // comes, even under ThreadSanitizer (where a fit takes some 8 s; a run stopped inside the
+    // prior window commits nothing, the test below).
+    test::Process p({"filter", fifo, "--columns", "gx_lsb", "--tau", "2", "--m", "3", "--output",
+                     dir + "/o.csv", "--report", dir + "/r.json", "--quiet"});
     const int fd = ::open(fifo.c_str(), O_WRONLY);
     REQUIRE(fd >= 0);
     // 7,000 rows, then the writer stays: the tool waits for more when the signal comes.
     const std::vector<std::string> part(mpu().begin(), mpu().begin() + 7001);
     const std::string text = joined(part);
     REQUIRE(::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size()));
-    std::this_thread::sleep_for(1500ms);
+    std::this_thread::sleep_for(4000ms);
     p.signal(sig);
     const int status = p.wait();
     ::close(fd);
@@ -328,8 +331,8 @@ TEST_CASE("fault: SIGINT or SIGTERM mid-run writes what was computed and says wh
     // What was written is what an uninterrupted run of the same rows gives.
     const std::string whole = test::temp_dir("fault-signal-whole"), in = whole + "/in.csv";
     test::write_file(in, text);
-    REQUIRE(test::driftflow("filter '" + in + "' --columns gx_lsb --output '" + whole +
-                            "/o.csv' --quiet")
+    REQUIRE(test::driftflow("filter '" + in + "' --columns gx_lsb --tau 2 --m 3 --output '" +
+                            whole + "/o.csv' --quiet")
                 .status == 0);
     const auto ref = test::lines_of(test::read_file(whole + "/o.csv"));
     REQUIRE(out.size() <= ref.size());
