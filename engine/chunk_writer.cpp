@@ -65,8 +65,7 @@ void ChunkWriter::write(Chunk& c) {
   for (auto& sink : run_.sinks) sink->write(c, models_view_);
   for (std::size_t k = 0; k < ids.size(); ++k) {
     bool& done = run_.lanes[ids[k]].compensated;
-    for (std::size_t i = 0; i < c.lanes[k].size() && !done; ++i)
-      done = !(c.lanes[k][i].flags & (Sample::prior | Sample::skipped));
+    for (std::size_t i = 0; i < c.lanes[k].size() && !done; ++i) done = compensated(c.lanes[k][i]);
   }
   run_.summary.rows_written[c.source] += c.rows();
   run_.samples_written.fetch_add(c.rows() * ids.size());

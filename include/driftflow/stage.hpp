@@ -158,6 +158,12 @@ class PriorWindow {
 // missing or skipped sample, the last stage's value mapped back through model.to_input
 // otherwise.
 double output_of(const Sample& s, const LaneModel* model);
+// Whether the lane's stages made the sample's output: after the prior window, and not skipped
+// (a held or missing sample is predicted). A run none of whose samples is such compensated
+// nothing.
+inline bool compensated(const Sample& s) {
+  return !(s.flags & (Sample::prior | Sample::skipped));
+}
 
 // The stages of one lane run in-process, in order, sample batch by sample batch.
 class LaneChain {

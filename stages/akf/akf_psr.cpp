@@ -404,11 +404,11 @@ void check_rule_values(const ParamValues& v, bool stream_clip) {
     }
   }
   check_builtin_rule_params(v, chosen.origin == "built-in" ? chosen.name : "");
+  const auto transition = v.choice_as<Transition>(akf_params::transition);
   if (v.has(akf_params::ridge) && v.given(akf_params::ridge) &&
-      v.choice_as<Transition>(akf_params::transition) != Transition::local_linear) {
+      transition != Transition::local_linear) {
     throw ArgumentError("ridge is a parameter of transition local_linear, not of " +
-                        std::string(choice_name(akf_params::transition,
-                                                v.choice_as<Transition>(akf_params::transition))));
+                        std::string(choice_name(akf_params::transition, transition)));
   }
 }
 

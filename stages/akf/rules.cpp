@@ -344,19 +344,20 @@ void check_builtin_rule_params(const ParamValues& v, std::string_view chosen) {
   // it was ignored in silence.
   struct Owned {
     const ParamSpec* p;
-    std::string_view by[2];
-    std::string_view named;
+    std::string_view by[2];  // the second "" for one rule
   };
-  static const Owned owned[] = {
-      {&akf_params::fading_factor, {"sage_husa", ""}, "sage_husa"},
-      {&akf_params::r_bound, {"sage_husa", ""}, "sage_husa"},
-      {&akf_params::motion_gate, {"motion", "rest_level"}, "motion and rest_level"},
-      {&akf_params::rest_hold, {"motion", ""}, "motion"},
-      {&akf_params::min_rate, {"rest_level", ""}, "rest_level"}};
+  static const Owned owned[] = {{&akf_params::fading_factor, {"sage_husa", ""}},
+                                {&akf_params::r_bound, {"sage_husa", ""}},
+                                {&akf_params::motion_gate, {"motion", "rest_level"}},
+                                {&akf_params::rest_hold, {"motion", ""}},
+                                {&akf_params::min_rate, {"rest_level", ""}}};
   for (const Owned& o : owned) {
     if (o.by[0] == chosen || o.by[1] == chosen || !v.has(*o.p) || !v.given(*o.p)) continue;
+    // (Appended: GCC 12's -Wrestrict misfires on a chain of + here.)
     std::string why(o.p->name);
-    why.append(" is a parameter of adaptive ").append(o.named).append(", not of ").append(chosen);
+    why.append(" is a parameter of adaptive ").append(o.by[0]);
+    if (!o.by[1].empty()) why.append(" and ").append(o.by[1]);
+    why.append(", not of ").append(chosen);
     throw ArgumentError(why);
   }
 }

@@ -84,7 +84,7 @@ class CsvSink final : public Sink {
             csv::append_number(buf, v * f.scale, 15);
           }
         }
-        if (!(s.flags & (Sample::prior | Sample::skipped))) f.compensated = true;
+        if (compensated(s)) f.compensated = true;
       }
       buf += '\n';
     }
