@@ -435,6 +435,20 @@ TEST_CASE("allan: a rate beyond 1e100 is an error naming it, not a curve of NaN"
   CHECK_FALSE(std::filesystem::exists(dir + "/k.yaml"));
 }
 
+TEST_CASE("allan cli: a cell that is not a number is named, with what allan needs of it") {
+  // It once ended "(bad_rows: fail)", an option the command does not have.
+  const std::string dir = test::temp_dir("allan-bad-cell");
+  std::vector<std::string> lines = test::lines_of(test::read_file(test::kMpu));
+  std::string& l = lines[2500];
+  l.replace(l.find(',') + 1, l.find(',', l.find(',') + 1) - l.find(',') - 1, "-4x0");
+  test::write_file(dir + "/d.csv", test::joined(lines));
+  const test::Run r = test::driftflow("allan '" + dir + "/d.csv' --scale 131");
+  CHECK(r.status == 2);
+  CHECK(r.err.find("d.csv:2501:7: column 'gx_lsb': '-4x0' is not a number (the Allan analysis "
+                   "needs every row") != std::string::npos);
+  CHECK(r.err.find("bad_rows") == std::string::npos);
+}
+
 TEST_CASE("allan cli: two outputs on one file are refused before the pass") {
   const std::string dir = test::temp_dir("allan-same-out");
   const test::Run r = test::driftflow("allan '" + test::kMpu + "' --quiet --json '" + dir +
@@ -467,14 +481,23 @@ TEST_CASE("allan cli: a short file's time column gives its rate, and bad stamps 
   const test::Run r = test::driftflow("allan '" + dir + "/d.csv'");
   CHECK_MESSAGE(r.status == 0, r.err);
   CHECK(r.out.find("60 rows at 100 Hz") != std::string::npos);
-  // Every stamp after line 3 before the one there: the rate cannot be read, and it says why.
-  std::string bad = "t_s,x\n0,1\n1000,2\n";
-  for (int i = 2; i < 60; ++i) bad += std::to_string(0.01 * i) + ",3\n";
+  // One stamp far ahead (line 3): the rate is read from the rest, and a warning names it.
+  std::string ahead = "t_s,x\n0,1\n1000,2\n";
+  for (int i = 2; i < 60; ++i) ahead += std::to_string(0.01 * i) + ",3\n";
+  test::write_file(dir + "/a.csv", ahead);
+  const test::Run a = test::driftflow("allan '" + dir + "/a.csv'");
+  CHECK_MESSAGE(a.status == 0, a.err);
+  CHECK(a.out.find("60 rows at 100 Hz") != std::string::npos);
+  CHECK(a.err.find("a.csv: time stamps: 1 out of order, 1 jump (lines 3, 4); the analysis "
+                   "takes the rows as evenly spaced at 100 Hz") != std::string::npos);
+  // Every stamp after line 2 before the one before it: the rate cannot be read, and it says why.
+  std::string bad = "t_s,x\n";
+  for (int i = 0; i < 60; ++i) bad += std::to_string(0.6 - 0.01 * i) + ",3\n";
   test::write_file(dir + "/b.csv", bad);
   const test::Run b = test::driftflow("allan '" + dir + "/b.csv'");
   CHECK(b.status == 2);
-  CHECK(b.err.find("no sample rate: its time stamps give none (58 out of order or unreadable, "
-                   "the first at line 4); give --rate") != std::string::npos);
+  CHECK(b.err.find("no sample rate: its time stamps give none (59 out of order or unreadable, "
+                   "the first at line 3); give --rate") != std::string::npos);
 }
 
 TEST_CASE("allan cli: too few rows for one cluster time is an error naming them") {

@@ -20,6 +20,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "engine/time_track.hpp"
 #include "source_file/file_source.hpp"
 #include "support.hpp"
 
@@ -296,6 +297,56 @@ sinks: [{type: csv, path: out.csv}]
   CHECK(s.status == RunSummary::Status::failed);
   CHECK(s.error.find("d.csv:44:4: column 'x': nan is not a finite number inside the prior "
                      "window") != std::string::npos);
+}
+
+namespace {
+
+// `n` stamps 0.01 s apart, line i + 2 for stamp i (a header first), with `edit` applied to the
+// stamp's value; the faults and the period they give, after finish().
+struct Stamped {
+  SourceFaults faults;
+  double period;
+};
+template <class Edit>
+Stamped stamps(int n, Edit edit) {
+  Stamped out;
+  TimeTrack track;
+  for (int i = 0; i < n; ++i)
+    track.stamp(edit(i, 0.01 * i), static_cast<std::uint64_t>(i) + 2, out.faults);
+  track.finish(out.faults);
+  out.period = track.period();
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("time stamps: one stamp far ahead is one stamp out of order, not every later one") {
+  // A garbled digit (1049.99 among 49.9x) once made each of the 5,000 stamps after it "not
+  // increasing": a stamp is measured against the last good one, which that stamp had become.
+  for (const int at : {20, 3000}) {  // before the period is known (in 60 rows), and after
+    CAPTURE(at);
+    const Stamped s =
+        stamps(at < 100 ? 60 : 5000, [&](int i, double t) { return i == at ? t + 1000 : t; });
+    CHECK(s.faults.time_backwards == 1);
+    CHECK(s.faults.time_jumps == 0);
+    CHECK(s.faults.first_time_faults == std::vector<std::uint64_t>{std::uint64_t(at) + 2});
+    CHECK(s.period == doctest::Approx(0.01));
+  }
+}
+
+TEST_CASE("time stamps: a clock that restarts is one fault, and the new clock is measured") {
+  // A device reset: from stamp 3,000 the clock starts again at 0; a sample is missing later.
+  const Stamped s = stamps(5000, [](int i, double t) {
+    if (i >= 3000) t -= 30;
+    return i >= 4500 ? t + 0.01 : t;
+  });
+  CHECK(s.faults.time_backwards == 1);
+  CHECK(s.faults.time_jumps == 1);
+  CHECK(s.faults.first_time_faults == std::vector<std::uint64_t>{3002, 4502});
+  CHECK(s.period == doctest::Approx(0.01));
+  // Stamps going down stay faults, each of them: they give no steady run.
+  const Stamped down = stamps(300, [](int i, double t) { return i < 200 ? t : 2 - t; });
+  CHECK(down.faults.time_backwards == 100);
 }
 
 TEST_CASE("file source: nanosecond time stamps, and time faults counted") {

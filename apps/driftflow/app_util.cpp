@@ -37,6 +37,7 @@ ColumnValues read_column(const std::string& file, const std::string& column, dou
   ctx.n_min = prior > 0 ? prior : max_rows;
   ctx.chunk_rows = 65536;
   ctx.chunk_samples = 65536;
+  ctx.bad_row_note = " (every row read must hold a number)";
   const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
   ColumnValues out;
   out.period = std::numeric_limits<double>::quiet_NaN();
@@ -55,6 +56,28 @@ std::string no_rate(const std::string& file, const SourceFaults& f) {
   return file + ": no sample rate: its time stamps give none (" + std::to_string(faults) +
          " out of order or unreadable, the first at line " +
          std::to_string(f.first_time_faults.front()) + ")";
+}
+
+std::string time_faults(const SourceFaults& f) {
+  std::string out;
+  const auto add = [&](std::uint64_t n, const char* one, const char* many) {
+    if (n == 0) return;
+    if (!out.empty()) out += ", ";
+    out += std::to_string(n);
+    out += n == 1 ? one : many;
+  };
+  add(f.time_backwards, " out of order", " out of order");
+  add(f.time_unreadable, " unreadable", " unreadable");
+  add(f.time_jumps, " jump", " jumps");
+  if (out.empty() || f.first_time_faults.empty()) return out;
+  out += f.first_time_faults.size() == 1 ? " (line " : " (lines ";
+  for (std::size_t i = 0; i < f.first_time_faults.size(); ++i) {
+    if (i) out += ", ";
+    out += std::to_string(f.first_time_faults[i]);
+  }
+  const std::uint64_t all = f.time_backwards + f.time_unreadable + f.time_jumps;
+  out += all > f.first_time_faults.size() ? ", ...)" : ")";
+  return out;
 }
 
 std::vector<std::string> split_list(const std::string& s) {

@@ -37,6 +37,9 @@ struct ColumnValues {
 // "FILE: no sample rate: it has no time column" or "... its time stamps give none (N out of
 // order or unreadable, the first at line L)", for a source whose period is NaN.
 std::string no_rate(const std::string& file, const SourceFaults& faults);
+// "2 out of order, 1 jump (lines 3, 4, 900)": the faults of a source's time stamps, for a
+// warning; empty when there are none.
+std::string time_faults(const SourceFaults& faults);
 ColumnValues read_column(const std::string& file, const std::string& column, double scale,
                          std::uint64_t max_rows, const std::string& time, std::uint64_t prior = 0);
 

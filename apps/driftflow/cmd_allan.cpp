@@ -3,6 +3,7 @@
 // from them, in one streaming pass over the file (docs/ALLAN.md).
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -124,6 +125,7 @@ int AllanCommand::run() {
   SourceContext ctx;
   ctx.chunk_rows = 16384;
   ctx.chunk_samples = 65536;
+  ctx.bad_row_note = " (the Allan analysis needs every row: a gap would join two stretches)";
   const std::unique_ptr<Source> source = src.type->make_source(src.values, ctx);
   const std::vector<std::string> names = source->columns();
   if (gyro.empty()) {
@@ -181,6 +183,14 @@ int AllanCommand::run() {
   }
   progress.finish();
   if (!analyses[0]) throw Error(file_ + ": no data row");
+  // The deviations take the rows as evenly spaced: a gap or a stamp out of order is the user's
+  // to know of, though the rate is known.
+  if (const std::string t = time_faults(source->faults()); !t.empty() && !quiet_) {
+    std::fprintf(stderr,
+                 "driftflow: warning: %s: time stamps: %s; the analysis takes the rows as evenly "
+                 "spaced at %s Hz\n",
+                 file_.c_str(), t.c_str(), fmt(base.rate_hz, 6).c_str());
+  }
   for (std::size_t k = 0; k < names.size(); ++k) columns[k].result = analyses[k]->result();
   if (columns[0].result.tau_s.empty()) {
     throw Error(file_ + ": " + std::to_string(rows) + " rows are too few for " +

@@ -23,6 +23,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -101,6 +102,10 @@ struct SourceContext {
   // per chunk, so that reading, compensating and writing overlap instead of taking turns.
   // (Last, so that the members before it keep their places for plugins built earlier.)
   std::size_t chunk_samples = 16384;
+  // What a bad row's error ends with under bad_rows: fail, after the row's place and why:
+  // empty for " (bad_rows: fail)", the pipeline's option. A command that sets the option
+  // itself says what it needs instead (`driftflow allan`: every row must be a number).
+  std::string bad_row_note;
   // Rows per chunk for a source of `columns` lanes: chunk_rows, or fewer so that a chunk
   // holds at most chunk_samples samples, but at least 64 rows (or chunk_rows if smaller): a
   // chunk costs a message per lane, which 1,024 lanes of 16 rows spend more time on than on
@@ -193,6 +198,9 @@ struct RunSummary {
   // Per lane, whether it output a sample after its prior window (a lane whose input ended at
   // its n_min-th sample has a model but compensated nothing).
   std::vector<bool> compensated;
+  // For failed: the sample (its row in its source, from 0) the error is about, when it is
+  // about one (a bad cell inside the prior window, a stage's failure at a sample).
+  std::optional<std::uint64_t> error_sample;
 };
 
 // Progress of a running pipeline, reported about five times a second.

@@ -225,7 +225,9 @@ class FileSource final : public Source {
                      r);
       }
       if (bad_rows_.policy() == BadRows::fail) {
-        return Error(at + ": column '" + columns_[k] + "': " + why + " (bad_rows: fail)", r);
+        return Error(at + ": column '" + columns_[k] + "': " + why +
+                         (ctx_.bad_row_note.empty() ? " (bad_rows: fail)" : ctx_.bad_row_note),
+                     r);
       }
       // predict: no measurement, the filter advances on its prediction (output nan);
       // skip: the sample is left out of the lane altogether (output empty).
