@@ -13,15 +13,22 @@
 
 namespace driftflow::graph {
 
-void Failure::set(std::string message, bool input_error, ErrorKind kind) {
+void Failure::set(std::string message, bool input_error, ErrorKind kind,
+                  std::optional<std::uint64_t> sample) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (!message_.empty()) return;
     message_ = std::move(message);
     input_error_ = input_error;
     kind_ = kind;
+    sample_ = sample;
   }
   stop_.store(true);
+}
+
+std::optional<std::uint64_t> Failure::sample() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return sample_;
 }
 
 bool Failure::failed() const {
@@ -304,6 +311,7 @@ RunSummary RunState::finish() {
     summary.error = failure.message();
     summary.input_error = failure.input_error();
     summary.error_kind = failure.kind();
+    summary.error_sample = failure.sample();
   } else if (interrupted) {
     summary.status = RunSummary::Status::interrupted;
   }

@@ -46,11 +46,14 @@ class Failure {
   explicit Failure(std::atomic<bool>& stop) : stop_(stop) {}
   // The first failure wins. `input_error`: the data's fault (exit 2), not the environment's;
   // `kind`: what it is about, for the bindings' error classes.
-  void set(std::string message, bool input_error, ErrorKind kind);
+  // `sample`: the sample it is about, when it is about one.
+  void set(std::string message, bool input_error, ErrorKind kind,
+           std::optional<std::uint64_t> sample = std::nullopt);
   bool failed() const;
   std::string message() const;
   bool input_error() const;
   ErrorKind kind() const;
+  std::optional<std::uint64_t> sample() const;
 
  private:
   std::atomic<bool>& stop_;
@@ -58,6 +61,7 @@ class Failure {
   std::string message_;
   bool input_error_ = false;
   ErrorKind kind_ = ErrorKind::data;
+  std::optional<std::uint64_t> sample_;
 };
 
 struct LaneState {

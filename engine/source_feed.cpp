@@ -38,7 +38,7 @@ ChunkPtr SourceFeed::read() {
   try {
     if (run_.stop.load() || !source.next(*c)) return nullptr;
   } catch (const Error& e) {
-    run_.failure.set(e.what(), true, error_kind(e));
+    run_.failure.set(e.what(), true, error_kind(e), e.sample());
     return nullptr;
   } catch (const std::exception& e) {
     run_.failure.set(source.where() + ": " + e.what(), false, ErrorKind::io);

@@ -19,7 +19,7 @@ void SplitBody::operator()(const ChunkPtr& c) const {
         // still computed and written.
         if (b.model) b.model->stop = run_->options.stop;
       } catch (const Error& e) {
-        run_->failure.set(lane_message(lane, *c, e), true, error_kind(e));
+        run_->failure.set(lane_message(lane, *c, e), true, error_kind(e), e.sample());
         b.failed = true;
         lane.failed->store(true);
       }

@@ -18,7 +18,7 @@ LaneBatch StageBody::operator()(LaneBatch b) const {
   } catch (const Interrupted&) {
     b.failed = true;  // the run was asked to stop: not a failure of the lane
   } catch (const Error& e) {
-    failure.set(lane_message(lane, *b.chunk, e), true, error_kind(e));
+    failure.set(lane_message(lane, *b.chunk, e), true, error_kind(e), e.sample());
     b.failed = true;
   } catch (const std::exception& e) {
     failure.set(lane.where + ": lane " + lane.info.name + ": stage " + runner.name() + ": " +

@@ -265,6 +265,18 @@ TEST_CASE("cli error: AKF-PSR parameters with --method ar1-kf") {
               "--transition applies to --method akf_psr only", dir + "/o.csv");
 }
 
+TEST_CASE("cli error: a rule's parameter with another rule, ridge without local_linear") {
+  // Accepted and ignored before; the YAML akf entry refused them already.
+  const std::string dir = test::temp_dir("cli-rule-flags");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --adaptive none --motion-gate 3"),
+              "--motion-gate is a parameter of adaptive motion and rest_level, not of none",
+              dir + "/o.csv");
+  check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
+                              "/o.csv' --ridge 0.5"),
+              "--ridge is a parameter of transition local_linear, not of paper", dir + "/o.csv");
+}
+
 TEST_CASE("cli error: numbers are decimal, and counts are not negative") {
   const std::string dir = test::temp_dir("cli-numbers");
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +

@@ -63,15 +63,22 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) && f.given(cc_params::t_max)) {
     check_cc_fits(o.n_min, o.t_max);
   }
-  // The rules between options are written once, in validate(); its messages begin with the
-  // option ("l = 3 must be ..."), said here as the flag ("--l 3 must be ...").
+  // The rules between options are written once, in validate() and check_read(); their
+  // messages begin with the option ("l = 3 must be ...", "motion_gate is a parameter of ..."),
+  // said here as the flag ("--l 3 must be ...", "--motion-gate is a parameter of ...").
   try {
     validate(o);
+    check_read(o, [&](const ParamSpec& p) { return f.given(p); });
   } catch (const Error& e) {
     const std::string what = e.what();
-    const std::size_t eq = what.find(" = ");
-    const std::string flag = eq == std::string::npos ? "" : f.flag_named(what.substr(0, eq));
-    if (!flag.empty()) throw Error(flag + " " + what.substr(eq + 3));
+    const std::size_t eq = what.find(" = "), sp = what.find(' ');
+    if (eq != std::string::npos && eq == sp) {
+      const std::string flag = f.flag_named(what.substr(0, eq));
+      if (!flag.empty()) throw Error(flag + " " + what.substr(eq + 3));
+    } else if (sp != std::string::npos) {
+      const std::string flag = f.flag_named(what.substr(0, sp));
+      if (!flag.empty()) throw Error(flag + what.substr(sp));
+    }
     throw;
   }
   return o;

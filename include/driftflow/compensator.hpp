@@ -16,6 +16,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <span>
@@ -114,9 +115,20 @@ std::string describe_method(const CompensatorOptions& options);
 // nearest one), a value of the wrong kind or one outside the declared range.
 void set_option(CompensatorOptions& options, std::string_view name, const ParamValue& value);
 
+// The declaration of the option `name` (its name, option_name() or alias); an ArgumentError
+// naming the nearest option for an unknown name.
+const ParamSpec& option_spec(std::string_view name);
+
 // Checks every field against its declaration and the cross-field rules (n_max >= n_min,
 // l > m + 1 when both are given); throws driftflow::Error naming the parameter.
 void validate(const CompensatorOptions& options);
+
+// For options a caller gave by name (`given`: whether an option was given), that the
+// configuration reads each of them, as a pipeline's YAML is checked: with method ar1_kf only
+// the method and n_min; a rule's parameter only with that rule; ridge only with transition
+// local_linear. Throws ArgumentError naming the first one it would ignore.
+void check_read(const CompensatorOptions& options,
+                const std::function<bool(const ParamSpec&)>& given);
 
 class Compensator {
  public:

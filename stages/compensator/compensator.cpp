@@ -76,6 +76,17 @@ std::string_view option_name(const ParamSpec& p) {
 void set_option(CompensatorOptions& o, std::string_view name, const ParamValue& v) {
   if (set_in<CompensatorOptions>(compensator_fields, o, name, v)) return;
   if (set_in<AkfParams>(akf_fields, o, name, v)) return;
+  option_spec(name);  // throws: no option has that name
+}
+
+const ParamSpec& option_spec(std::string_view name) {
+  const auto named = [&](const ParamSpec& p) {
+    return option_name(p) == name || (!p.alias.empty() && p.alias == name);
+  };
+  for (const auto& f : compensator_fields)
+    if (named(*f.spec)) return *f.spec;
+  for (const auto& f : akf_fields)
+    if (named(*f.spec)) return *f.spec;
   std::string nearest;
   std::size_t best = std::string_view::npos;
   const auto consider = [&](const ParamSpec* p) {
@@ -85,6 +96,26 @@ void set_option(CompensatorOptions& o, std::string_view name, const ParamValue& 
   for (const auto& f : compensator_fields) consider(f.spec);
   for (const auto& f : akf_fields) consider(f.spec);
   throw ArgumentError("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
+}
+
+void check_read(const CompensatorOptions& o, const std::function<bool(const ParamSpec&)>& given) {
+  if (o.method == Method::ar1_kf) {
+    // All but the method and the prior window are AKF-PSR's.
+    const auto refuse = [&](const ParamSpec& p) {
+      if (&p == &compensator_params::method || &p == &compensator_params::n_min || !given(p))
+        return;
+      throw ArgumentError(std::string(option_name(p)) +
+                          " is a parameter of method akf_psr, not of ar1_kf");
+    };
+    for (const auto& f : compensator_fields) refuse(*f.spec);
+    for (const auto& f : akf_fields) refuse(*f.spec);
+    return;
+  }
+  // The akf stage's own check, on the values given (the clip's order is validate()'s).
+  ParamValues v(akf_params::all);
+  for (const auto& f : akf_fields)
+    if (given(*f.spec)) f.write(o, v);
+  check_rule_values(v, false);
 }
 
 void validate(const CompensatorOptions& o) {

@@ -187,3 +187,53 @@ def test_a_saved_model_loaded_gives_the_outputs_of_the_compensator_that_went_on(
     assert np.array_equal(b.push_many(x[2000:]), rest)
     with pytest.raises(driftflow.DataError, match="fitted with other options"):
         driftflow.Compensator(n_min=2000, adaptive="none").load(str(tmp_path / "gx.json"), lane="gx")
+
+
+@pytest.mark.parametrize("keyword, value, flag", [
+    ("tau", 0, "--tau"), ("m", 0, "--m"), ("n_max", 0, "--n-max"), ("r", -1, "--r"),
+    ("min_rate", 0, "--min-rate")])
+def test_error_a_special_value_written_as_a_number_is_out_of_range(keyword, value, flag):
+    # Once taken as "auto", in silence, as the library's option structs hold it; the tool's
+    # flags refuse it, and so do the keywords now, in the same words.
+    for make in (lambda: driftflow.Compensator(n_min=2000, **{keyword: value}),
+                 lambda: driftflow.filter(np.zeros(3000), n_min=2000, **{keyword: value})):
+        with pytest.raises(driftflow.ArgumentError) as e:
+            make()
+        assert f"{keyword} = {value} is out of range" in str(e.value)
+    status, _, err = cli("filter", MPU, "--columns", "gx_lsb", "--output", "/dev/null",
+                         flag, value, check=False)
+    assert status == 2 and f"{keyword} = {value} is out of range" in err
+
+
+def test_the_word_auto_is_the_special_value():
+    c = driftflow.Compensator(n_min=2000, tau="auto", m="auto", r="auto", min_rate="auto")
+    assert c.options["tau"] == "auto" and c.options["r"] == "auto" and c.options["m"] == "auto"
+    # The options dict makes the same configuration again, every option in it given.
+    d = driftflow.Compensator(**driftflow.Compensator(n_min=2000, adaptive="none").options)
+    assert d.options == driftflow.Compensator(n_min=2000, adaptive="none").options
+    ar1 = driftflow.Compensator(n_min=2000, method="ar1_kf")
+    assert driftflow.Compensator(**ar1.options).options == ar1.options
+
+
+def test_error_an_integer_option_takes_no_fraction_and_no_overflow():
+    with pytest.raises(driftflow.ArgumentError, match=r"^tau = 2.5 is not an integer"):
+        driftflow.Compensator(n_min=2000, tau=2.5)
+    # 2**31 was once shown as -2147483648, having passed through an int.
+    with pytest.raises(driftflow.ArgumentError, match=r"^n_min = 2147483648 is out of range"):
+        driftflow.filter(np.zeros(3000), n_min=2**31)
+
+
+@pytest.mark.parametrize("options, message", [
+    (dict(method="ar1_kf", q=0.5), "q is a parameter of method akf_psr, not of ar1_kf"),
+    (dict(method="ar1_kf", tau=3), "tau is a parameter of method akf_psr, not of ar1_kf"),
+    (dict(adaptive="none", motion_gate=3),
+     "motion_gate is a parameter of adaptive motion and rest_level, not of none"),
+    (dict(transition="paper", ridge=0.5),
+     "ridge is a parameter of transition local_linear, not of paper")])
+def test_error_an_option_the_configuration_would_not_read(options, message):
+    # Accepted and ignored before (the report's q was the AR(1) fit's, not the 0.5 given).
+    for make in (lambda: driftflow.Compensator(n_min=2000, **options),
+                 lambda: driftflow.filter(np.zeros(3000), n_min=2000, **options)):
+        with pytest.raises(driftflow.ArgumentError) as e:
+            make()
+        assert str(e.value) == message

@@ -87,6 +87,12 @@ def test_error_a_nan_inside_the_prior_window_names_row_and_column(mpu):
     with pytest.raises(driftflow.DataError) as e:
         driftflow.filter(x, columns=["gx"])
     assert "row 10, column 'gx': inf is not a finite number inside the prior window" in str(e.value)
+    assert e.value.sample == 10  # as the README says a DataError has it (it was None)
+    x = mpu["gx_lsb"].copy()
+    x[7000] = np.nan
+    with pytest.raises(driftflow.DataError) as e:
+        driftflow.filter(x, columns=["gx"], bad_rows="fail")
+    assert e.value.sample == 7000
 
 
 def test_error_too_few_rows_says_what_to_lower(mpu):

@@ -182,7 +182,8 @@ A Compensator is used by one thread at a time; separate compensators share nothi
           "Non-finite samples pushed after the prior window.")
       .def_property_readonly(
           "options", [](const PyCompensator& c) { return options_dict(c.get().options()); },
-          "Every option by its declared name, choices by name.")
+          "Every option by its declared name, choices by name, a special value as 'auto': "
+          "Compensator(**c.options) makes the same configuration.")
       .def(
           "model", [](const PyCompensator& c) { return model_dict(c.get()); },
           "What the compensator fitted on its prior window: tau, m, l, q, r, the clip, the "

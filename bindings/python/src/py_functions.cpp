@@ -159,7 +159,7 @@ py::tuple filter_core(const Array2D& values, const std::vector<std::string>& col
                           std::to_string(read));
   }
   if (r.status == RunSummary::Status::failed) {
-    raise_error(r.error_kind, r.error, std::nullopt, report_or_none(r));
+    raise_error(r.error_kind, r.error, r.error_sample, report_or_none(r));
   }
   py::object result = out;
   if (rows < in.values.rows) {  // max_rows, or an interrupted run
@@ -290,7 +290,7 @@ py::tuple run_core(const std::string& pipeline, bool is_text, const std::vector<
   run.threads = threads;
   const RunSummary r = run_watched(spec, run);
   if (r.status == RunSummary::Status::failed) {
-    raise_error(r.error_kind, r.error, std::nullopt, report_or_none(r));
+    raise_error(r.error_kind, r.error, r.error_sample, report_or_none(r));
   }
   py::dict summary;
   summary["pipeline"] = spec.name;

@@ -1,6 +1,8 @@
 #include "py_options.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <driftflow/akf_psr.hpp>
 #include <driftflow/error.hpp>
@@ -28,10 +30,17 @@ ParamValue plain_value(const std::string& name, py::handle v) {
                  py::str(py::type::of(v).attr("__name__")).cast<std::string>());
 }
 
+bool is_default(const ParamSpec& p, const ParamValue& v) {
+  if (const auto* t = std::get_if<std::string>(&v))
+    return p.type == ParamType::text && *t == p.default_string;
+  const double d = std::get<double>(v);
+  return p.type == ParamType::choice ? d == p.default_value : d == param_default<double>(p);
+}
+
 }  // namespace
 
-ParamValue param_value(const ParamSpec& p, py::handle v) {
-  const std::string name(p.name);
+ParamValue param_value(const ParamSpec& p, py::handle v, std::string_view keyword) {
+  const std::string name(keyword.empty() ? p.name : keyword);
   if (p.type == ParamType::text_list) {
     if (py::isinstance<py::str>(v) || !py::isinstance<py::sequence>(v)) {
       raise_argument(name + ": expected a list of names");
@@ -81,12 +90,24 @@ void take_params(py::dict& kwargs, std::span<const ParamSpec* const> specs, Para
 
 CompensatorOptions compensator_options(const py::dict& kwargs) {
   CompensatorOptions o;
+  std::vector<const ParamSpec*> given;
   for (const auto& [key, v] : kwargs) {
     if (v.is_none()) continue;
     const std::string name = py::str(key).cast<std::string>();
-    set_option(o, name, plain_value(name, v));
+    // Checked as a flag is, not as the library's option structs take it: a special value
+    // written as a number (tau=0, r=-1) is out of range, "auto" means it; an integer option
+    // takes no fraction, and a number too large for it is named as given.
+    const ParamSpec& p = option_spec(name);
+    const ParamValue value = param_value(p, v, name);
+    set_option(o, name, value);
+    // One given at its default changes nothing, so that Compensator(**c.options) makes c's
+    // configuration again, though its dict holds every option.
+    if (!is_default(p, value)) given.push_back(&p);
   }
   validate(o);
+  check_read(o, [&](const ParamSpec& p) {
+    return std::find(given.begin(), given.end(), &p) != given.end();
+  });
   return o;
 }
 
@@ -104,11 +125,18 @@ void put_fields(std::span<const ParamField<T>> fields, const T& o, py::dict& out
         out[key] = std::string(p.choices[static_cast<std::size_t>(one.choice(p))]);
         break;
       case ParamType::integer:
-        out[key] = static_cast<long long>(one.number(p));
+      case ParamType::real: {
+        // The special value by its word, as a keyword takes it ("auto"; 0 is out of range).
+        const double d = one.number(p);
+        if (p.has_special && (d == p.special_value || (p.special_value < 0 && d < 0))) {
+          out[key] = "auto";
+        } else if (p.type == ParamType::integer) {
+          out[key] = static_cast<long long>(d);
+        } else {
+          out[key] = d;
+        }
         break;
-      case ParamType::real:
-        out[key] = one.number(p);
-        break;
+      }
       case ParamType::text:
         out[key] = one.text(p);
         break;

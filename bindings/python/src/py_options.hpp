@@ -16,16 +16,17 @@ namespace driftflow::python {
 
 // A Python value (a number, a text, None for the default) as a value of `p`; an ArgumentError
 // naming `p` for one of the wrong kind or out of range. A choice takes its name or its index.
-ParamValue param_value(const ParamSpec& p, pybind11::handle value);
+// `keyword`: the name the caller used, for the message (the declaration's when empty).
+ParamValue param_value(const ParamSpec& p, pybind11::handle value, std::string_view keyword = {});
 
 // Moves the keywords that name one of `specs` (by name or alias) out of `kwargs` into
 // `values`; None leaves the default.
 void take_params(pybind11::dict& kwargs, std::span<const ParamSpec* const> specs,
                  ParamValues& values);
 
-// Every keyword left in `kwargs` as an option of CompensatorOptions (set_option(): an unknown
-// name is an ArgumentError with the nearest one), then the whole configuration checked
-// (validate()).
+// Every keyword left in `kwargs` as an option of CompensatorOptions (an unknown name is an
+// ArgumentError with the nearest one; each value checked by param_value()), then the whole
+// configuration checked (validate()), and that it reads every option given (check_read()).
 CompensatorOptions compensator_options(const pybind11::dict& kwargs);
 
 // The options as a dict of their declared names, choices by name: what Compensator.options
