@@ -183,6 +183,7 @@ std::optional<RunState::Branch> RunState::lane_branch() const {
 void RunState::make_lanes() {
   info.pipeline = spec.name;
   info.n_min = spec.n_min;
+  info.stop = &stop;
   for (const StageConfig& c : spec.stages) info.stages.push_back(c.type->name);
   for (const PluginInfo& p : spec.plugins) info.plugins.push_back(p.origin());
   const std::optional<Branch> branch = lane_branch();
@@ -342,6 +343,14 @@ RunSummary RunState::finish() {
     for (std::size_t s = 0; s < sources.size(); ++s) {
       counts += (s ? ", " : "") + sources[s]->where() + ": " +
                 std::to_string(summary.rows_read[s]) + " rows";
+      // What it turned away, so that a source of rows that all failed to parse (a field too
+      // many, a line end the device uses) does not read as one that was silent.
+      const SourceFaults& f = summary.faults[s];
+      std::uint64_t bad = 0;
+      for (const LaneFaults& l : f.lanes) bad = std::max(bad, l.bad_rows);
+      if (f.garbage_lines > 0)
+        counts += ", " + std::to_string(f.garbage_lines) + " lines that did not parse";
+      if (bad > 0) counts += ", " + std::to_string(bad) + " bad rows";
     }
     summary.error = "no lane got past its prior window of " + std::to_string(spec.n_min) +
                     " samples (" + counts + "): nothing was compensated";

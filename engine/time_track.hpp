@@ -50,8 +50,10 @@ class TimeTrack {
     const bool skip_step = after_fault_;
     after_fault_ = false;
     bool pushed = false, jump = false;
+    double dt_in = 0;
     if (have_time_) {
       const double dt = t - last_;
+      dt_in = dt;
       if (!(dt > 0)) {
         if (last_was_ahead(t, line, f)) return;
         ++f.time_backwards;
@@ -76,6 +78,7 @@ class TimeTrack {
         ++f.time_jumps;
         note(f, line);
         jump = true;
+        lost_ += missing(dt);
       }
     }
     // The reference moves on: the one before it is kept for the check of a stamp far ahead,
@@ -84,6 +87,7 @@ class TimeTrack {
     prev_ = last_;
     last_pushed_ = pushed;
     last_jump_ = jump;
+    last_lost_ = jump ? missing(dt_in) : 0;
     last_line_ = line;
     run_ = 0;
     have_time_ = true;
@@ -100,6 +104,9 @@ class TimeTrack {
 
   // The sample period in seconds; NaN until known.
   double period() const { return period_; }
+
+  // Samples missing by the stamps: a jump of k periods counts k - 1 (SourceFaults::lost_samples).
+  std::uint64_t lost() const { return lost_; }
 
  private:
   static void note(SourceFaults& f, std::uint64_t line) {
@@ -126,6 +133,7 @@ class TimeTrack {
     if (!(p > 0) || !(into_last > 1.5 * p) || !(t - prev_ <= 2.5 * p)) return false;
     if (last_jump_) {
       --f.time_jumps;  // its line stays noted: it is still a fault, of the other kind
+      lost_ -= last_lost_;
     } else {
       if (last_pushed_) {
         steps_.pop_back();
@@ -165,6 +173,14 @@ class TimeTrack {
     return true;
   }
 
+  // The samples a jump of `dt` leaves out; a step no clock takes (1e30 s, once INT64_MAX
+  // samples) counts at most 1e15.
+  std::uint64_t missing(double dt) const {
+    const double k = dt / period_;
+    return k < 1e15 ? static_cast<std::uint64_t>(std::llround(k)) - 1
+                    : std::uint64_t{1'000'000'000'000'000};
+  }
+
   // The jumps among the first steps are counted once the period is known.
   void settle(SourceFaults& f) {
     settled_ = true;
@@ -175,6 +191,7 @@ class TimeTrack {
       if (steps_[i] > 1.5 * period_) {
         ++f.time_jumps;
         note(f, step_lines_[i]);
+        lost_ += missing(steps_[i]);
       }
     }
   }
@@ -186,6 +203,8 @@ class TimeTrack {
   // step went into steps_ or was counted as a jump, for a reference found to be far ahead.
   bool have_prev_ = false, last_pushed_ = false, last_jump_ = false;
   double prev_ = 0;
+  std::uint64_t last_lost_ = 0;  // what the step into the reference counted as lost
+  std::uint64_t lost_ = 0;
   std::uint64_t last_line_ = 0;
   // The stamps not increasing in a row that step steadily among themselves (a restart's).
   std::size_t run_ = 0, run_notes_ = 0;

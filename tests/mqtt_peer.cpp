@@ -101,6 +101,10 @@ void Broker::stop() {
   pid_ = -1;
 }
 
+void Broker::freeze(bool frozen) {
+  ::kill(pid_, frozen ? SIGSTOP : SIGCONT);
+}
+
 Peer::Peer(int port, const std::string& tls_dir) {
   mosquitto_lib_init();
   client_ = mosquitto_new(nullptr, true, this);

@@ -29,6 +29,8 @@ class Broker {
   const std::string& dir() const { return dir_; }
   void stop();   // SIGKILL: the broker is gone at once, as when its machine fails
   void start();  // again, on the same port
+  // SIGSTOP / SIGCONT: a broker that hangs with its connections open, answering nothing.
+  void freeze(bool frozen);
 
  private:
   std::string dir_, config_;

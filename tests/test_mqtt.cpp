@@ -1,9 +1,15 @@
 // The mqtt source and sink against a real broker (Debian's mosquitto, started by each test on
 // 127.0.0.1 and a free port). Skipped, saying so, where mosquitto is not installed.
 #include <atomic>
+#include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
+#include <fcntl.h>
 #include <filesystem>
+#include <sys/stat.h>
 #include <thread>
+#include <unistd.h>
 
 #include <doctest/doctest.h>
 
@@ -62,6 +68,11 @@ class Background {
     thread_.join();
     if (!error_.empty()) FAIL("the run threw: " << error_);
     return summary_;
+  }
+  // The run's error: what it threw, or the summary's error ("" for a run that did not fail).
+  std::string error() {
+    thread_.join();
+    return !error_.empty() ? error_ : summary_.error;
   }
 
  private:
@@ -227,18 +238,69 @@ TEST_CASE("mqtt: malformed payloads are counted under bad_rows and skipped") {
     if (i == 100) REQUIRE(peer.publish("imu/b", "abc"));       // not numbers, wrong count
     if (i == 400) REQUIRE(peer.publish("imu/b", "4.01,0.5"));  // a value missing
     if (i == 500) REQUIRE(peer.publish("imu/b", std::string("\x01\xff,\x02,", 6)));  // bytes
+    if (i == 600) REQUIRE(peer.publish("imu/b", ""));  // no line: once counted nowhere
   }
   REQUIRE(peer.flushed(30));
   const RunSummary& got = run.wait();
   REQUIRE(got.status == RunSummary::Status::complete);
   // "abc" and "4.01,0.5" have the wrong number of fields: no row. The bytes are three fields
   // that are no numbers: a row, held at each lane's last good value after the prior window,
-  // with its time unreadable. One bad row on each lane for each.
+  // with its time unreadable. The empty message gives no row. One bad row on each lane for each.
   CHECK(got.rows_written[0] == static_cast<std::uint64_t>(good) + 1);
   CHECK(got.faults[0].time_unreadable == 1);
   REQUIRE(got.faults[0].lanes.size() == 2);
-  CHECK(got.faults[0].lanes[0].bad_rows == 3);
-  CHECK(got.faults[0].lanes[1].bad_rows == 3);
+  CHECK(got.faults[0].lanes[0].bad_rows == 4);
+  CHECK(got.faults[0].lanes[1].bad_rows == 4);
+}
+
+TEST_CASE("mqtt: two topics that give one device name fail the run before it begins") {
+  // imu/r1/gyro and imu/r1_gyro are both device imu_r1_gyro under {topic}: their samples once
+  // went into one filter, interleaved.
+  if (!need_broker()) return;
+  test::Broker broker;
+  const std::string dir = test::temp_dir("mqtt-clash");
+  test::Peer peer(broker.port());
+  peer.subscribe("test/status");
+  Background run(load_pipeline_text(
+      "pipeline: c\nprior: 500\nsources:\n  - {type: mqtt, broker: '" + broker.address() +
+          "', topic: 'imu/#', columns: [gx], discover_s: 1, idle_timeout_s: 2, "
+          "status_topic: test/status}\n" +
+          kStages + "sinks:\n  - {type: csv, path: '" + dir + "/{device}.csv'}\n",
+      dir + "/c.yaml", dir, builtin_stages()));
+  wait_online(peer, "test/status");
+  for (int i = 0; i < 20; ++i) {
+    REQUIRE(peer.publish("imu/r1/gyro", std::to_string(i)));
+    REQUIRE(peer.publish("imu/r1_gyro", std::to_string(i)));
+  }
+  REQUIRE(peer.flushed(30));
+  const std::string error = run.error();
+  CHECK(error.find("topics imu/r1/gyro and imu/r1_gyro both give device 'imu_r1_gyro'") !=
+        std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/imu_r1_gyro.csv"));
+}
+
+TEST_CASE("mqtt: a device template's level the topic lacks, a sink topic with a wildcard") {
+  // Both were accepted: every message was then dropped as another topic's, or every publish
+  // failed at the broker, with status 0.
+  const auto problem = [](const std::string& source, const std::string& sink) {
+    try {
+      (void)load_pipeline_text("pipeline: t\nsources:\n  - {type: mqtt, topic: imu/+/gyro, " +
+                                   source + "columns: [gx]}\nsinks:\n  - {type: mqtt, " + sink +
+                                   "}\n",
+                               "t.yaml", ".", builtin_stages());
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(problem("device: '{topic[5]}', ", "")
+            .find("topic imu/+/gyro has 3 levels, so {topic[5]} names none") != std::string::npos);
+  CHECK(problem("device: '{nope}', ", "").find("a template takes {topic} or {topic[i]}") !=
+        std::string::npos);
+  CHECK(problem("", "") == "");  // the defaults are fine
+  CHECK(problem("", "topic: 'out/#'").find("a topic published to holds no wildcard") !=
+        std::string::npos);
+  CHECK(problem("", "topic: ''").find("topic is empty") != std::string::npos);
 }
 
 TEST_CASE("mqtt: TLS with a test certificate, the client's too, written as tls: {ca, cert, key}") {
@@ -335,4 +397,98 @@ TEST_CASE("mqtt: pipelines/mqtt_example.yaml runs against a broker, as the READM
   CHECK(got == rows);
   const std::string report = test::read_file(dir + "/out/mqtt-example/report.json");
   CHECK(report.find("\"robot1.gx\"") != std::string::npos);
+}
+
+TEST_CASE("mqtt: Ctrl-C ends the wait for a broker that is not there, at once") {
+  // It once waited the whole connect_timeout_s (here 60 s), the signal or not.
+  const std::string dir = test::temp_dir("mqtt-connect-sigint");
+  test::write_file(dir + "/p.yaml",
+                   "pipeline: c\nprior: 500\nsources:\n  - {type: mqtt, broker: '127.0.0.1:9', "
+                   "topic: imu/x, device: x, columns: [gx], connect_timeout_s: 60}\n" +
+                       std::string(kStages) + "sinks:\n  - {type: csv, path: x.csv}\n");
+  test::Process p({"run", dir + "/p.yaml", "--quiet"});
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const auto sent = std::chrono::steady_clock::now();
+  p.signal(SIGINT);
+  CHECK(p.wait_or_kill(30) == 128 + SIGINT);
+  CHECK(std::chrono::steady_clock::now() - sent < std::chrono::seconds(10));
+}
+
+TEST_CASE("mqtt: a sink broker that hangs does not hold the run: Ctrl-C ends it") {
+  // A broker that stops answering keeps its connection up: the sink once waited on it for as
+  // long as it hung, Ctrl-C or not.
+  if (!need_broker()) return;
+  test::Broker broker;
+  const std::string dir = test::temp_dir("mqtt-frozen-sink");
+  const std::string fifo = dir + "/in.csv";
+  REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+  test::write_file(
+      dir + "/p.yaml",
+      "pipeline: z\nprior: 500\nsources:\n  - {type: file, path: in.csv, device: z}\n" +
+          std::string(kStages) + "sinks:\n  - {type: mqtt, broker: '" + broker.address() +
+          "', topic: out/z, queue_limit: 2}\n");
+  test::Process p({"run", dir + "/p.yaml", "--quiet"});
+  std::string header;
+  const std::vector<std::string> rows = mpu_rows(&header);
+  std::signal(SIGPIPE, SIG_IGN);  // the run's end of the FIFO closes while it is written
+  const int fd = ::open(fifo.c_str(), O_WRONLY);  // opens when the run opens its end
+  REQUIRE(fd >= 0);
+  const auto put = [fd](std::string text) {
+    for (std::size_t at = 0; at < text.size();) {
+      const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
+      if (n <= 0) return;
+      at += static_cast<std::size_t>(n);
+    }
+  };
+  std::string first = header + "\n", rest;
+  for (std::size_t i = 0; i < 2000; ++i) first += rows[i] + "\n";
+  for (std::size_t i = 2000; i < 6000; ++i) rest += rows[i] + "\n";
+  put(first);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  broker.freeze(true);
+  // On a thread: with the sink held up, the run may stop reading, and the FIFO fills.
+  std::thread writer([&] { put(rest); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  const auto sent = std::chrono::steady_clock::now();
+  p.signal(SIGINT);
+  const int status = p.wait_or_kill(60);
+  writer.join();  // the run's end is closed by now: the write ends (EPIPE)
+  ::close(fd);
+  broker.freeze(false);
+  CHECK(status == 128 + SIGINT);
+  CHECK(std::chrono::steady_clock::now() - sent < std::chrono::seconds(10));
+}
+
+TEST_CASE("mqtt: a credentials file with Windows line ends works, and a folder is named as one") {
+  // The \r was once sent as part of the user and the password ("Malformed UTF-8").
+  if (!need_broker()) return;
+  const std::string dir = test::temp_dir("mqtt-credentials");
+  test::write_file(dir + "/passwd", "");
+  REQUIRE(std::system(("mosquitto_passwd -b '" + dir + "/passwd' robot 's3cret' >/dev/null 2>&1")
+                          .c_str()) == 0);
+  test::Broker broker("allow_anonymous false\npassword_file " + dir + "/passwd\n");
+  test::write_file(dir + "/cred.txt", "robot\r\ns3cret\r\n");
+  const auto pipeline = [&](const std::string& credentials) {
+    return "pipeline: k\nprior: 500\nsources:\n  - {type: file, path: '" + test::kMpu +
+           "', device: k, columns: [gx_lsb]}\n" + std::string(kStages) +
+           "sinks:\n  - {type: mqtt, broker: '" + broker.address() + "', topic: out/k, " +
+           "credentials: '" + credentials + "', connect_timeout_s: 5}\n";
+  };
+  const RunSummary ok = run_pipeline(
+      load_pipeline_text(pipeline(dir + "/cred.txt"), dir + "/k.yaml", dir, builtin_stages()));
+  CHECK_MESSAGE(ok.status == RunSummary::Status::complete, ok.error);
+  const RunSummary folder =
+      run_pipeline(load_pipeline_text(pipeline(dir), dir + "/k.yaml", dir, builtin_stages()));
+  CHECK(folder.status == RunSummary::Status::failed);
+  CHECK(folder.error.find("is a folder") != std::string::npos);
+  // A URL's scheme is refused when the pipeline is checked, not taken for the host.
+  try {
+    (void)load_pipeline_text(
+        "pipeline: u\nsources:\n  - {type: mqtt, broker: 'mqtt://127.0.0.1:1883', topic: a, "
+        "device: a, columns: [gx]}\nsinks: []\n",
+        dir + "/u.yaml", dir, builtin_stages());
+    FAIL("no error");
+  } catch (const std::exception& e) {
+    CHECK(std::string(e.what()).find("without mqtt://") != std::string::npos);
+  }
 }

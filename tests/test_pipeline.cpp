@@ -306,6 +306,7 @@ namespace {
 struct Stamped {
   SourceFaults faults;
   double period;
+  std::uint64_t lost;
 };
 template <class Edit>
 Stamped stamps(int n, Edit edit) {
@@ -315,6 +316,7 @@ Stamped stamps(int n, Edit edit) {
     track.stamp(edit(i, 0.01 * i), static_cast<std::uint64_t>(i) + 2, out.faults);
   track.finish(out.faults);
   out.period = track.period();
+  out.lost = track.lost();
   return out;
 }
 
@@ -331,7 +333,25 @@ TEST_CASE("time stamps: one stamp far ahead is one stamp out of order, not every
     CHECK(s.faults.time_jumps == 0);
     CHECK(s.faults.first_time_faults == std::vector<std::uint64_t>{std::uint64_t(at) + 2});
     CHECK(s.period == doctest::Approx(0.01));
+    CHECK(s.lost == 0);  // no jump, so no sample lost (the mqtt source once counted 100,000)
   }
+  // 1e30 s ahead: once INT64_MAX samples lost; now the same one stamp out of order.
+  const Stamped far = stamps(5000, [](int i, double t) { return i == 3000 ? 1e30 : t; });
+  CHECK(far.faults.time_backwards == 1);
+  CHECK(far.lost == 0);
+}
+
+TEST_CASE("time stamps: a jump of k periods loses k - 1 samples, a clock's jump at most 1e15") {
+  const Stamped s = stamps(5000, [](int i, double t) {
+    // A step of 3 periods among the first steps (2 lost), then one of 4 (3 lost).
+    return i >= 4000 ? t + 0.05 : (i >= 50 ? t + 0.02 : t);
+  });
+  CHECK(s.faults.time_jumps == 2);
+  CHECK(s.lost == 5);
+  // A clock that jumps by 1e30 s and goes on from there.
+  const Stamped far = stamps(300, [](int i, double t) { return i >= 200 ? t + 1e30 : t; });
+  CHECK(far.faults.time_jumps == 1);
+  CHECK(far.lost == 1'000'000'000'000'000);
 }
 
 TEST_CASE("time stamps: a clock that restarts is one fault, and the new clock is measured") {

@@ -264,6 +264,23 @@ TEST_CASE("serial: the device goes away and comes back, the lanes' filters go on
   CHECK(j["lanes"]["imu7.gx"]["n_evaluated"] == 599);
 }
 
+TEST_CASE("serial: a line may end with \\n\\r or a lone \\r, as some devices send them") {
+  // Once every line of such a device was garbage ("\\n\\r": the next line began with '\\r'), or
+  // two lines ran into one (a lone '\\r').
+  const std::string dir = test::temp_dir("serial-line-ends");
+  FakeDevice dev(dir + "/ttyIMU");
+  test::Process p(run_args(dir, dir + "/ttyIMU", "700"));
+  std::this_thread::sleep_for(300ms);
+  const std::vector<std::string> lines = mpu_lines(700);
+  std::string text = "\n";  // ends the line the port may have opened inside
+  for (std::size_t i = 0; i < lines.size(); ++i) text += lines[i] + (i % 2 ? "\n\r" : "\r");
+  REQUIRE(dev.write(text));
+  REQUIRE(p.wait_or_kill(300) == 0);
+  require_rows(dir, lines);
+  const auto j = report_of(dir);
+  CHECK(j["sources"][0]["faults"]["garbage_lines"] == 0);
+}
+
 TEST_CASE("serial: the device goes away mid-line, both halves are dropped, counted") {
   const std::string dir = test::temp_dir("serial-cut");
   FakeDevice dev(dir + "/ttyIMU");

@@ -165,6 +165,9 @@ struct RunInfo {
   std::vector<std::vector<std::size_t>> lanes_of_source;  // global lane indices per source
   std::vector<std::string> stages;                        // the lane stages, by type
   std::vector<std::string> plugins;  // the plugins named, as "plugin NAME VERSION, PATH"
+  // Set when the run must end (Ctrl-C, a failure): a sink that waits (for a broker) watches
+  // it. (Last, so that the members before it keep their places for plugins built earlier.)
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // How a run ended.

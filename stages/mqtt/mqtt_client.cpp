@@ -1,6 +1,7 @@
 #include "mqtt/mqtt_client.hpp"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <mosquitto.h>
 #include <random>
@@ -33,9 +34,25 @@ std::string replace_all(std::string s, const std::string& key, const std::string
 }  // namespace
 
 BrokerAddress parse_broker(const std::string& text) {
-  const std::size_t colon = text.rfind(':');
+  // A URL's scheme was once taken for part of the host (mqtt://mqtt://...).
+  for (const char* scheme : {"mqtt://", "tcp://", "mqtts://", "ssl://", "ws://"}) {
+    if (text.rfind(scheme, 0) == 0) {
+      throw Error("broker '" + text + "': write host:port, without " + scheme +
+                  " (TLS is tls_ca, tls_cert and tls_key)");
+    }
+  }
+  std::size_t colon = text.rfind(':');
   BrokerAddress b;
-  b.host = colon == std::string::npos ? text : text.substr(0, colon);
+  if (!text.empty() && text.front() == '[') {
+    // An IPv6 address in brackets, as in a URL: [::1]:1883.
+    const std::size_t close = text.find(']');
+    if (close == std::string::npos || (close + 1 < text.size() && text[close + 1] != ':'))
+      throw Error("broker '" + text + "': write [address]:port for an IPv6 address");
+    b.host = text.substr(1, close - 1);
+    colon = close + 1 < text.size() ? close + 1 : std::string::npos;
+  } else {
+    b.host = colon == std::string::npos ? text : text.substr(0, colon);
+  }
   if (b.host.empty()) throw Error("broker '" + text + "' names no host: write host:port");
   if (colon != std::string::npos) {
     const std::string port = text.substr(colon + 1);
@@ -71,10 +88,15 @@ ConnectionOptions connection_options(const ParamValues& v) {
   // environment.
   const std::string file = v.text(mqtt_params::credentials);
   if (!file.empty()) {
+    if (std::filesystem::is_directory(file))
+      throw Error("credentials " + file + ": is a folder: give the file (user, then password)");
     std::ifstream in(file);
     if (!in) throw IoError("credentials " + file + ": cannot be read");
     std::getline(in, o.username);
     std::getline(in, o.password);
+    // A file written on Windows ends its lines with \r\n: the \r is not part of either.
+    for (std::string* s : {&o.username, &o.password})
+      if (!s->empty() && s->back() == '\r') s->pop_back();
     if (o.username.empty()) throw Error("credentials " + file + ": the first line (user) is empty");
   } else if (const char* user = std::getenv("DRIFTFLOW_MQTT_USERNAME"); user && *user) {
     o.username = user;
@@ -130,8 +152,12 @@ Connection::Connection(ConnectionOptions options, MessageHandler on_message)
   const auto deadline =
       Clock::now() + std::chrono::duration_cast<Clock::duration>(
                          std::chrono::duration<double>(options_.connect_timeout_s));
-  changed_.wait_until(lock, deadline, [&] { return connected_ || refused_ >= 0; });
+  // In steps, so that Ctrl-C ends the wait (it once lasted the whole connect_timeout_s).
+  while (!connected_ && refused_ < 0 && Clock::now() < deadline && !stopped()) {
+    changed_.wait_until(lock, std::min(deadline, Clock::now() + std::chrono::milliseconds(50)));
+  }
   if (connected_) return;
+  const bool interrupted = stopped();
   const std::string why =
       refused_ >= 0
           ? std::string("refused: ") + mosquitto_connack_string(refused_)
@@ -141,6 +167,7 @@ Connection::Connection(ConnectionOptions options, MessageHandler on_message)
   mosquitto_loop_stop(client_, true);
   mosquitto_destroy(client_);
   client_ = nullptr;
+  if (interrupted) throw Interrupted();
   throw IoError("cannot connect to the MQTT broker " + where() + ": " + why);
 }
 
@@ -184,18 +211,29 @@ std::uint64_t Connection::unacknowledged() const {
   return sent_ - std::min(sent_, acknowledged_);
 }
 
-bool Connection::wait_unacknowledged(std::uint64_t limit, std::chrono::milliseconds timeout) {
+bool Connection::wait_unacknowledged(std::uint64_t limit, std::chrono::milliseconds timeout,
+                                     bool watch_stop) {
   std::unique_lock lock(mutex_);
-  auto away_since = Clock::now();
+  // Measured from the last acknowledgement, not from the loss of the connection: a broker
+  // that stops answering keeps its TCP connection up until keepalive runs out, and a run once
+  // waited on it for as long as it was frozen, Ctrl-C or not.
+  auto since = Clock::now();
+  std::uint64_t acked = acknowledged_;
   while (sent_ - std::min(sent_, acknowledged_) > limit) {
     changed_.wait_for(lock, std::chrono::milliseconds(50));
-    if (connected_) {
-      away_since = Clock::now();
-    } else if (Clock::now() - away_since > timeout) {
+    if (watch_stop && stopped()) return false;
+    if (acknowledged_ != acked) {
+      acked = acknowledged_;
+      since = Clock::now();
+    } else if (Clock::now() - since > timeout) {
       return false;
     }
   }
   return true;
+}
+
+bool Connection::stopped() const {
+  return options_.stop && options_.stop->load(std::memory_order_relaxed);
 }
 
 bool Connection::connected() const {

@@ -12,6 +12,7 @@
 // never runs after it.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -47,6 +48,8 @@ struct ConnectionOptions {
   std::string status_topic;                // "" for none: "online" retained, "offline" as will
   std::vector<std::string> subscriptions;  // subscribed again on every connect
   int qos = 1;  // of every message this connection publishes and of its subscriptions
+  // The run's stop flag: the first connect and wait_unacknowledged() end when it is set.
+  const std::atomic<bool>* stop = nullptr;
 };
 
 // The connection options that the mqtt_params declarations in `v` give, the credentials read
@@ -67,9 +70,11 @@ class Connection {
   bool publish(const std::string& topic, const std::string& payload, bool retain = false);
   // Messages handed to publish() and not yet written (qos 0) or acknowledged (qos 1).
   std::uint64_t unacknowledged() const;
-  // Waits until at most `limit` messages are unacknowledged, or `timeout` passes while the
-  // broker is away; false on the timeout.
-  bool wait_unacknowledged(std::uint64_t limit, std::chrono::milliseconds timeout);
+  // Waits until at most `limit` messages are unacknowledged; false when `timeout` passes with
+  // no acknowledgement (the broker away, or not answering), or, with `watch_stop`, when the
+  // run is stopped.
+  bool wait_unacknowledged(std::uint64_t limit, std::chrono::milliseconds timeout,
+                           bool watch_stop = true);
   bool connected() const;
 
   struct Counts {
@@ -84,6 +89,7 @@ class Connection {
 
  private:
   bool send(mosquitto* m, const std::string& topic, const std::string& payload, bool retain);
+  bool stopped() const;
   static void on_connect(mosquitto*, void* self, int rc);
   static void on_disconnect(mosquitto*, void* self, int rc);
   static void on_message(mosquitto*, void* self, const mosquitto_message* m);

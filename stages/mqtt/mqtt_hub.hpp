@@ -6,6 +6,7 @@
 // libmosquitto's thread) ends first when it goes.
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -16,8 +17,10 @@
 #include <string>
 #include <vector>
 
+#include <driftflow/error.hpp>
 #include <driftflow/pipeline.hpp>
 
+#include "engine/text.hpp"
 #include "mqtt/mqtt_client.hpp"
 #include "mqtt/mqtt_params.hpp"
 #include "mqtt/mqtt_payload.hpp"
@@ -43,7 +46,7 @@ struct Inbox {
     double rx = 0;  // seconds since the connection was made
   };
   std::deque<Message> messages;
-  std::string topic;           // the first topic heard for it
+  std::string topic;           // the first topic heard for it: the only one it takes
   std::uint64_t overflow = 0;  // messages dropped
   Clock::time_point last = Clock::now();
 };
@@ -63,13 +66,15 @@ class Hub {
     }
     ConnectionOptions o = connection_options(v);
     o.subscriptions = {v.text(source_mqtt::topic)};
+    o.stop = ctx.stop;
     connection_ = std::make_unique<Connection>(
         std::move(o), [this](const std::string& t, std::string p) { receive(t, std::move(p)); });
   }
   ~Hub() { connection_.reset(); }  // libmosquitto's thread ends before the inboxes go
 
   // Without a device list: waits for the first message, then discover_s more, and fixes the
-  // devices heard by then. False when stopped (or idle) before any message came.
+  // devices heard by then. False when stopped (or idle) before any message came. Throws
+  // driftflow::Error when two topics heard gave one device name (two sensors in one filter).
   bool discover(double discover_s, double idle_s) {
     std::unique_lock lock(mutex_);
     const auto start = Clock::now();
@@ -82,7 +87,15 @@ class Hub {
                                           std::chrono::duration<double>(discover_s));
     while (Clock::now() < until && !stopped()) arrived_.wait_until(lock, until);
     fixed_ = true;
+    if (!clash_.empty()) throw Error(clash_);
     return !inbox_.empty();
+  }
+
+  // Messages that named no device, and the first of them: "on imu/x/y (device template
+  // '{topic[5]}' gives no name for it)", or "" when there was none.
+  std::string unnamed() const {
+    std::lock_guard lock(mutex_);
+    return first_other_;
   }
 
   std::vector<std::string> devices() const {
@@ -103,6 +116,18 @@ class Hub {
     last = box.last;
     overflow = box.overflow;
     return out;
+  }
+  // The rows of the device's messages still waiting (a CSV message's lines, a JSON message as
+  // one): what a stopped run read and did not take.
+  std::uint64_t waiting_rows(const std::string& device) const {
+    std::lock_guard lock(mutex_);
+    std::uint64_t n = 0;
+    for (const Inbox::Message& m : inbox_.at(device).messages) n += rows_in(m.payload);
+    return n;
+  }
+  static std::uint64_t rows_in(const std::string& payload) {
+    const auto lines = static_cast<std::uint64_t>(std::count(payload.begin(), payload.end(), '\n'));
+    return lines + (!payload.empty() && payload.back() != '\n' ? 1 : 0);
   }
   std::string topic_of(const std::string& device) const {
     std::lock_guard lock(mutex_);
@@ -127,13 +152,26 @@ class Hub {
     auto it = inbox_.find(key);
     if (it == inbox_.end()) {
       if (fixed_ || name.empty()) {
-        ++other_;
+        other(topic, name.empty() ? "the device template '" + pattern_ + "' gives it no name"
+                                  : "device '" + name + "' is not one of the run's");
         return;
       }
       it = inbox_.emplace(key, Inbox{}).first;
     }
     Inbox& box = it->second;
     if (box.topic.empty()) box.topic = topic;
+    if (box.topic != topic) {
+      // A device is one topic: two sensors' samples in one filter would be neither's. While
+      // the devices are being found it fails the run before it begins; later the messages are
+      // counted as other topics'.
+      if (!fixed_ && clash_.empty()) {
+        clash_ = "topics " + excerpt(box.topic) + " and " + excerpt(topic) + " both give device '" +
+                 key + "' (device: " + pattern_ +
+                 "): give device a template that tells them apart, such as {topic[1]}";
+      }
+      other(topic, "device '" + key + "' takes " + excerpt(box.topic) + " only");
+      return;
+    }
     box.last = Clock::now();
     if (box.messages.size() >= limit_) {
       ++box.overflow;
@@ -149,9 +187,14 @@ class Hub {
   const Clock::time_point opened_ = Clock::now();
   mutable std::mutex mutex_;
   std::condition_variable arrived_;
+  void other(const std::string& topic, const std::string& why) {
+    if (other_++ == 0) first_other_ = "on " + excerpt(topic) + " (" + why + ")";
+  }
+
   std::map<std::string, Inbox> inbox_;
   bool fixed_ = false;
   std::uint64_t other_ = 0;
+  std::string first_other_, clash_;
   std::unique_ptr<Connection> connection_;  // last: made once the rest is ready
 };
 

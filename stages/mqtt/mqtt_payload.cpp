@@ -17,6 +17,8 @@ bool plain(char c) {
   return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.';
 }
 
+}  // namespace
+
 std::vector<std::string> levels(const std::string& topic) {
   std::vector<std::string> out(1);
   for (char c : topic) {
@@ -29,9 +31,9 @@ std::vector<std::string> levels(const std::string& topic) {
   return out;
 }
 
-}  // namespace
-
 void parse_csv(std::string_view payload, std::size_t fields, Parsed& out) {
+  const std::size_t rows = out.rows.size();
+  const std::uint64_t malformed = out.malformed;
   while (!payload.empty()) {
     const std::size_t nl = payload.find('\n');
     std::string_view line = payload.substr(0, nl);
@@ -56,6 +58,9 @@ void parse_csv(std::string_view payload, std::size_t fields, Parsed& out) {
     row.text = std::string(line);
     out.rows.push_back(std::move(row));
   }
+  // A message with no line (empty, or blank lines only) gives no row: it is one malformed, not
+  // nothing (it was counted nowhere).
+  if (out.rows.size() == rows && out.malformed == malformed) ++out.malformed;
 }
 
 void parse_json(std::string_view payload, const std::vector<std::string>& fields, Parsed& out) {

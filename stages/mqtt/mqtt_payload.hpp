@@ -22,7 +22,7 @@ struct Parsed {
 };
 
 // A CSV payload: one or more lines ('\n', a trailing '\r' dropped, empty lines skipped), each
-// with `fields` comma-separated values.
+// with `fields` comma-separated values; a payload with no line at all is one malformed.
 void parse_csv(std::string_view payload, std::size_t fields, Parsed& out);
 // A JSON payload: an object, or an array of objects, each with the fields as keys (others are
 // ignored). A key that is missing or not a number gives NaN; anything else is malformed.
@@ -32,6 +32,8 @@ void parse_json(std::string_view payload, const std::vector<std::string>& fields
 // (its level i, from 0) replaced, then every character that cannot be in a file name as '_'.
 // "" when a level is missing.
 std::string device_of_topic(const std::string& pattern, const std::string& topic);
+// A topic's levels: "imu/+/gyro" as {"imu", "+", "gyro"}.
+std::vector<std::string> levels(const std::string& topic);
 // Whether the pattern takes anything from the topic.
 bool names_from_topic(const std::string& pattern);
 

@@ -1,4 +1,5 @@
 // The mqtt sink: publishes each compensated chunk, per device (or per lane), in order.
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -42,7 +43,9 @@ inline constexpr ParamSpec send_timeout{
     .min = 0.1,
     .max = 1e6,
     .default_value = 30,
-    .doc = "with the queue full and the broker away this long, messages are dropped and counted"};
+    .doc =
+        "with the queue full and no acknowledgement for this long (the broker away, or not "
+        "answering), messages are dropped and counted"};
 inline constexpr const ParamSpec* all[] = {&mqtt_params::broker,
                                            &topic,
                                            &mqtt_params::format,
@@ -74,7 +77,9 @@ class MqttSink final : public Sink {
   std::vector<std::filesystem::path> outputs_for(const RunInfo&) const override { return {}; }
 
   void begin(const RunInfo& run) override {
-    connection_ = std::make_unique<mqtt::Connection>(mqtt::connection_options(values_), nullptr);
+    mqtt::ConnectionOptions o = mqtt::connection_options(values_);
+    o.stop = run.stop;
+    connection_ = std::make_unique<mqtt::Connection>(std::move(o), nullptr);
     run_ = run;
   }
 
@@ -96,8 +101,10 @@ class MqttSink final : public Sink {
 
   void finish(const RunSummary&) override {
     if (!connection_) return;
-    // What was published goes out before the connection closes.
-    connection_->wait_unacknowledged(0, timeout_);
+    // What was published goes out before the connection closes; after Ctrl-C, for 2 s at most.
+    const bool stopped = run_.stop && run_.stop->load();
+    connection_->wait_unacknowledged(
+        0, stopped ? std::min(timeout_, std::chrono::milliseconds(2000)) : timeout_, false);
     unacknowledged_ = connection_->unacknowledged();
     counts_ = connection_->counts();
     where_ = connection_->where();
@@ -142,7 +149,15 @@ class MqttSink final : public Sink {
         if (!chunk.time.empty()) o["time"] = chunk.time[i];
         for (std::size_t k = k0; k < k1; ++k) {
           const Sample& s = chunk.lanes[k][i];
-          if (lane < 0) o[src.columns()[k]] = s.raw * scale;
+          // The cell as read: a bad one (held at the last good value, or missing) is null, as
+          // the csv sink writes the row's text (it once showed the value held, or 0).
+          if (lane < 0) {
+            if (s.flags & (Sample::held | Sample::missing | Sample::skipped)) {
+              o[src.columns()[k]] = nullptr;
+            } else {
+              o[src.columns()[k]] = s.raw * scale;
+            }
+          }
           if (s.flags & Sample::skipped) {
             o[src.columns()[k] + "_comp"] = nullptr;
           } else {
@@ -209,6 +224,15 @@ void register_mqtt_sink(Registry& r) {
   t.params.assign(std::begin(sink_mqtt::all), std::end(sink_mqtt::all));
   t.check = [](const ParamValues& v, const StageCheck&) {
     mqtt::parse_broker(v.text(mqtt_params::broker));
+    // A topic published to is one name: a wildcard or an empty level makes every publish fail
+    // at the broker (once: each message counted as "not sent", the run status 0).
+    const std::string topic = v.text(sink_mqtt::topic);
+    if (topic.empty()) throw Error("topic is empty: give the topic to publish to");
+    if (topic.find_first_of("+#") != std::string::npos) {
+      throw Error("topic '" + topic +
+                  "': a topic published to holds no wildcard (+, #); use {topic}, {device}, "
+                  "{pipeline} or {lane} for the parts that vary");
+    }
     if (v.text(mqtt_params::tls_cert).empty() != v.text(mqtt_params::tls_key).empty()) {
       throw Error("tls_cert and tls_key go together");
     }

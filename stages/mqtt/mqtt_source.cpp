@@ -19,6 +19,7 @@
 #include "engine/builtin.hpp"
 #include "engine/sample_guard.hpp"
 #include "engine/table.hpp"
+#include "engine/text.hpp"
 #include "engine/time_track.hpp"
 #include "mqtt/mqtt_client.hpp"
 #include "mqtt/mqtt_hub.hpp"
@@ -91,7 +92,12 @@ class MqttDevice final : public Source, public builtin::TopicOf {
     f.reconnects = c.reconnects;
     f.away_s = c.away_s;
     f.overflow = overflow_;
-    f.lost_samples = lost_ + lost_while_away(c.away_s);
+    f.lost_samples = time_field_ >= 0 ? time_.lost() : lost_while_away(c.away_s);
+    // What a stop left unread: the rows of the message begun, and of the messages waiting (a
+    // run stopped behind a slow sink once lost them without a count).
+    f.dropped_lines =
+        (parsed_.rows.size() - std::min(at_, parsed_.rows.size())) + hub_->waiting_rows(device_);
+    for (const Inbox::Message& m : waiting_) f.dropped_lines += Hub::rows_in(m.payload);
     if (first_) f.other_topics = hub_->other_topics();
     return f;
   }
@@ -150,7 +156,7 @@ class MqttDevice final : public Source, public builtin::TopicOf {
   }
 
   // Without stamps, the samples a device sent while the broker was away are its time away in
-  // periods; with stamps they are counted from the steps (lost_).
+  // periods; with stamps they are counted from the steps (TimeTrack::lost()).
   std::uint64_t lost_while_away(double away_s) const {
     if (time_field_ >= 0) return 0;
     const double p = period();
@@ -209,15 +215,8 @@ class MqttDevice final : public Source, public builtin::TopicOf {
     chunk.time.push_back(t);
     ++rows_;
     if (time_field_ >= 0) {
-      // A step of k periods lost k - 1 samples (a message the broker or the link dropped).
-      const double p = time_.period();
-      if (have_last_ && p > 0 && t - last_t_ > 1.5 * p) {
-        lost_ += static_cast<std::uint64_t>(std::llround((t - last_t_) / p)) - 1;
-      }
-      if (std::isfinite(t) && (!have_last_ || t > last_t_)) {
-        last_t_ = t;
-        have_last_ = true;
-      }
+      // A step of k periods lost k - 1 samples (a message the broker or the link dropped):
+      // TimeTrack counts them from the jumps, a stamp far ahead not among them.
       time_.stamp(t, rows_, faults_);
     } else {
       if (rx_rows_ == 0) rx_first_ = t;
@@ -251,9 +250,7 @@ class MqttDevice final : public Source, public builtin::TopicOf {
   double rx_first_ = 0, rx_last_ = 0;
   std::uint64_t rx_rows_ = 0;
   std::uint64_t rows_ = 0;
-  std::uint64_t lost_ = 0, overflow_ = 0;
-  double last_t_ = 0;
-  bool have_last_ = false;
+  std::uint64_t overflow_ = 0;
   bool ended_ = false;
   bool first_ = false;
   Clock::time_point last_heard_;
@@ -268,6 +265,12 @@ class MqttSet final : public Source, public builtin::SourceSet {
         mqtt::names_from_topic(v.text(source_mqtt::device))) {
       if (!hub->discover(v.number(source_mqtt::discover), v.number(source_mqtt::idle_timeout))) {
         if (ctx.stop && ctx.stop->load()) throw Interrupted();
+        const std::string other = hub->unnamed();
+        if (!other.empty()) {
+          throw Error(std::to_string(hub->other_topics()) + " messages came on " +
+                      v.text(source_mqtt::topic) +
+                      " within idle_timeout_s, none for a device: " + "the first " + other);
+        }
         throw Error("no message came on " + v.text(source_mqtt::topic) + " within idle_timeout_s");
       }
     }
@@ -295,10 +298,40 @@ class MqttSet final : public Source, public builtin::SourceSet {
   std::vector<std::unique_ptr<Source>> devices_;
 };
 
+// A device template's placeholders: {topic}, or {topic[i]} with i a level the subscription's
+// topics have (any level from a '#' on). Before, "{topic[5]}" on imu/+/gyro named no device,
+// and every message was dropped as another topic's.
+void check_device_template(const std::string& pattern, const std::string& topic) {
+  const std::vector<std::string> level = mqtt::levels(topic);
+  const auto hash = std::find(level.begin(), level.end(), "#");
+  for (std::size_t i = pattern.find('{'); i != std::string::npos; i = pattern.find('{', i + 1)) {
+    if (pattern.compare(i, 7, "{topic}") == 0) continue;
+    const std::size_t close = pattern.find("]}", i);
+    std::size_t k = 0;
+    const bool indexed = pattern.compare(i, 7, "{topic[") == 0 && close != std::string::npos &&
+                         close > i + 7 &&
+                         std::all_of(pattern.begin() + static_cast<std::ptrdiff_t>(i + 7),
+                                     pattern.begin() + static_cast<std::ptrdiff_t>(close),
+                                     [](char c) { return c >= '0' && c <= '9'; }) &&
+                         close - i - 7 <= 6;
+    if (!indexed) {
+      throw Error("device '" + excerpt(pattern) +
+                  "': a template takes {topic} or {topic[i]} (i a level, from 0)");
+    }
+    k = std::stoul(pattern.substr(i + 7, close - i - 7));
+    if (hash == level.end() && k >= level.size()) {
+      throw Error("device '" + excerpt(pattern) + "': topic " + excerpt(topic) + " has " +
+                  std::to_string(level.size()) + " levels, so {topic[" + std::to_string(k) +
+                  "]} names none (levels count from 0)");
+    }
+  }
+}
+
 void check_source(const ParamValues& v, const StageCheck&) {
   mqtt::parse_broker(v.text(mqtt_params::broker));
   const std::string pattern = v.text(source_mqtt::device);
   const std::string topic = v.text(source_mqtt::topic);
+  check_device_template(pattern, topic);
   if (!mqtt::names_from_topic(pattern)) {
     check_plain_name(pattern, "a device name");
     if (!v.list(source_mqtt::devices).empty()) {

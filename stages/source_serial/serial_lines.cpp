@@ -15,11 +15,13 @@ void SerialLines::restart(bool drop_first) {
   if (!line_.empty() || overlong_) ++cut_;  // the stream ended inside this line
   dropping_ = drop_first;
   overlong_ = false;
+  ended_by_ = 0;
   line_.clear();
 }
 
 SerialLines::Got SerialLines::take(char c) {
-  if (c != '\n') {
+  if (c != '\n' && c != '\r') {
+    ended_by_ = 0;
     if (line_.size() < line_max_) {
       line_.push_back(c);
     } else {
@@ -27,7 +29,13 @@ SerialLines::Got SerialLines::take(char c) {
     }
     return Got::nothing;
   }
-  if (!line_.empty() && line_.back() == '\r') line_.pop_back();
+  // The second half of "\r\n" or "\n\r" (a microcontroller's println may send either) ends
+  // nothing; a lone '\r' ends a line as '\n' does.
+  if (line_.empty() && !overlong_ && ended_by_ != 0 && ended_by_ != c) {
+    ended_by_ = 0;
+    return Got::nothing;
+  }
+  ended_by_ = c;
   const bool drop = dropping_;
   dropping_ = false;
   Got got = Got::nothing;

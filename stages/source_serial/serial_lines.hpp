@@ -17,7 +17,7 @@ namespace driftflow {
 // Splits a byte stream into lines of `fields` comma-separated finite numbers. Anything else is a
 // garbage line: empty or blank, with the wrong number of fields, a field that is not a finite
 // number, an unterminated quote, or longer than `line_max` bytes (the rest of such a line is
-// read past, never held). A line ends at '\n'; a '\r' before it is dropped.
+// read past, never held). A line ends at '\n', '\r', "\r\n" or "\n\r" (the pair is one end).
 class SerialLines {
  public:
   enum class Got { nothing, row, garbage };
@@ -40,6 +40,9 @@ class SerialLines {
   std::uint64_t cut_lines() const { return cut_; }
   // A line begun and not ended yet.
   bool pending() const { return !line_.empty() || overlong_; }
+  // The byte that ended the last line ('\r' or '\n') when nothing has come since, else 0: a
+  // '\n' after '\r' (or '\r' after '\n') then ends nothing.
+  char ended_by() const { return ended_by_; }
 
  private:
   bool parse();
@@ -48,6 +51,7 @@ class SerialLines {
   std::string line_, row_;
   std::vector<double> values_;
   bool dropping_ = true, overlong_ = false;
+  char ended_by_ = 0;  // the end of the line before, when nothing has come since
   std::uint64_t cut_ = 0;
 };
 

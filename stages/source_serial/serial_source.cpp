@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
@@ -163,11 +164,21 @@ class SerialSource final : public Source {
   double scale() const override { return scale_; }
   SourceFaults faults() const override {
     SourceFaults f = faults_;
+    // As the mqtt source counts them: from the device's stamps, else its time away in periods.
+    const double p = period();
+    f.lost_samples = time_field_ >= 0 ? time_.lost()
+                     : p > 0          ? static_cast<std::uint64_t>(std::llround(f.away_s / p))
+                                      : 0;
     // Cut lines, and what a stop left: the lines read and not parsed, and one begun.
     f.dropped_lines = lines_.cut_lines() + (lines_.pending() ? 1 : 0);
     if (in_at_ < in_.size()) {
-      const auto rest = std::string_view(in_).substr(in_at_);
-      f.dropped_lines += static_cast<std::uint64_t>(std::count(rest.begin(), rest.end(), '\n'));
+      // Its line ends, a pair ("\r\n", "\n\r") as one, as SerialLines takes them.
+      char before = lines_.ended_by();
+      for (const char c : std::string_view(in_).substr(in_at_)) {
+        const bool end = c == '\n' || c == '\r';
+        if (end && !(before != 0 && before != c)) ++f.dropped_lines;
+        before = end && !(before != 0 && before != c) ? c : 0;
+      }
     }
     return f;
   }
@@ -299,6 +310,9 @@ class SerialSource final : public Source {
       }
       if (reopen_timeout_ > 0 &&
           std::chrono::duration<double>(Clock::now() - lost_at_).count() > reopen_timeout_) {
+        // Gone for good: its time away counts up to here (it once stayed 0, as if the input
+        // had simply ended).
+        faults_.away_s += std::chrono::duration<double>(Clock::now() - lost_at_).count();
         return false;
       }
       const auto until = Clock::now() + wait;
@@ -420,7 +434,8 @@ void builtin::register_source_serial(Registry& r) {
   t.summary = "comma-separated lines from a serial port: one lane per field";
   t.details =
       "Puts the port in raw mode at the given baud rate, discards the first (possibly partial) "
-      "line, strips \\r, and skips and counts lines that do not parse (a wrong number of fields, "
+      "line, ends a line at \\n, \\r, \\r\\n or \\n\\r, and skips and counts lines that do not "
+      "parse (a wrong number of fields, "
       "a field that is not a finite number, garbage bytes, a line longer than line_max). When "
       "the device goes away it is reopened with a growing wait, and the lanes' filters go on "
       "where they were. Runs until stopped (Ctrl-C), max_samples, or the device staying away "
