@@ -477,10 +477,13 @@ TEST_CASE("mqtt: a credentials file with Windows line ends works, and a folder i
   const RunSummary ok = run_pipeline(
       load_pipeline_text(pipeline(dir + "/cred.txt"), dir + "/k.yaml", dir, builtin_stages()));
   CHECK_MESSAGE(ok.status == RunSummary::Status::complete, ok.error);
-  const RunSummary folder =
-      run_pipeline(load_pipeline_text(pipeline(dir), dir + "/k.yaml", dir, builtin_stages()));
-  CHECK(folder.status == RunSummary::Status::failed);
-  CHECK(folder.error.find("is a folder") != std::string::npos);
+  // Refused as the run begins ("the first line (user) is empty" before).
+  try {
+    (void)run_pipeline(load_pipeline_text(pipeline(dir), dir + "/k.yaml", dir, builtin_stages()));
+    FAIL("no error");
+  } catch (const std::exception& e) {
+    CHECK(std::string(e.what()).find("is a folder") != std::string::npos);
+  }
   // A URL's scheme is refused when the pipeline is checked, not taken for the host.
   try {
     (void)load_pipeline_text(
