@@ -248,6 +248,11 @@ AllanAnalysis::AllanAnalysis(const AllanOptions& o) : s_(std::make_unique<State>
     m_max = static_cast<std::uint64_t>(static_cast<double>(o.expected_samples) / o.min_clusters);
   // Compared as doubles: a bound beyond every count (1e18 s) would overflow the integer.
   const double bound = std::floor(o.max_tau_s * o.rate_hz);
+  if (o.max_tau_s > 0 && bound < 1) {
+    // Once one cluster time of a sample period, beyond the bound given.
+    throw ArgumentError("allan: the largest cluster time, " + fmt(o.max_tau_s, 6) +
+                        " s, is shorter than one sample period, " + fmt(1 / o.rate_hz, 6) + " s");
+  }
   if (o.max_tau_s > 0 && bound < static_cast<double>(m_max))
     m_max = static_cast<std::uint64_t>(bound);
   s.m_max = std::max<std::uint64_t>(m_max, 1);
@@ -277,11 +282,11 @@ void AllanAnalysis::add(std::span<const double> rates) {
   constexpr double kMaxRate = 1e100;
   for (std::size_t i = 0; i < rates.size(); ++i) {
     if (!std::isfinite(rates[i])) {
-      throw Error("allan: rate " + std::to_string(count() + i) + " is not a finite number",
+      throw Error("allan: sample " + std::to_string(count() + i) + " is not a finite number",
                   count() + i);
     }
     if (!(std::fabs(rates[i]) <= kMaxRate)) {
-      throw Error("allan: rate " + std::to_string(count() + i) + " is " + fmt(rates[i], 6) +
+      throw Error("allan: sample " + std::to_string(count() + i) + " is " + fmt(rates[i], 6) +
                       ", beyond 1e100 in magnitude: no reading of a gyro, and its squares "
                       "would overflow",
                   count() + i);

@@ -198,8 +198,12 @@ void RunState::make_lanes() {
       lane.info = {sources[s]->device() + "." + cols[k], sources[s]->device(), cols[k], s, k};
       lane.where = sources[s]->where();
       if (!names.insert(lane.info.name).second) {
-        throw Error(source_where[s] + ": lane " + lane.info.name +
-                    " exists twice: give each source its own device name");
+        // One column twice in a source is the column's fault, not the device name's.
+        if (std::count(cols.begin(), cols.begin() + static_cast<std::ptrdiff_t>(k), cols[k]) > 0)
+          throw ArgumentError((source_where[s].empty() ? "" : source_where[s] + ": ") + "column " +
+                              cols[k] + " is read twice: name it once");
+        throw ArgumentError(source_where[s] + ": lane " + lane.info.name +
+                            " exists twice: give each source its own device name");
       }
       lane.prior = std::make_unique<PriorWindow>(lane.info.name, spec.n_min);
       if (branch) {

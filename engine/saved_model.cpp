@@ -193,7 +193,9 @@ SavedModel load_model(const std::filesystem::path& file, const std::string& lane
   const std::string where = file.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) {
-    throw IoError(where + ": no saved model for lane " + lane + " (save one with --save-model)");
+    throw IoError(where + ": no saved model for lane " + lane +
+                  " (driftflow filter and run save one with --save-model, a compensator with "
+                  "save())");
   }
   std::ifstream in(file, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -165,7 +165,7 @@ TEST_CASE("allan: bad options and a non-finite rate are errors") {
   o.expected_samples = 1000;
   AllanAnalysis a(o);
   a.add(1.0);
-  CHECK_THROWS_WITH_AS(a.add(std::nan("")), "allan: rate 1 is not a finite number", Error);
+  CHECK_THROWS_WITH_AS(a.add(std::nan("")), "allan: sample 1 is not a finite number", Error);
 }
 
 TEST_CASE(

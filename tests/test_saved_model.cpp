@@ -188,6 +188,9 @@ TEST_CASE(
   CHECK(same == x.size() - static_cast<std::size_t>(o.n_min));
   REQUIRE(driftflow_compensator_save(c, (dir + "/c.json").c_str(), nullptr) == DRIFTFLOW_OK);
   CHECK(test::read_file(dir + "/c.json").find("\"lane\": \"compensator\"") != std::string::npos);
+  // An output that cannot be written is an I/O error (an empty path was once "internal").
+  CHECK(driftflow_compensator_save(c, "", nullptr) == DRIFTFLOW_IO_ERROR);
+  CHECK(driftflow_compensator_save(c, dir.c_str(), nullptr) == DRIFTFLOW_IO_ERROR);
   driftflow_compensator_free(c);
 }
 

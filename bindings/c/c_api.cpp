@@ -330,7 +330,9 @@ driftflow_status driftflow_compensator_save(const driftflow_compensator* c, cons
   } catch (const driftflow::Error& e) {
     return fail(DRIFTFLOW_IO_ERROR, e.what(), c);
   } catch (const std::exception& e) {
-    return fail(DRIFTFLOW_INTERNAL, e.what(), c);
+    // An output that cannot be written (an empty path, a folder) is the file's, not ours.
+    const bool io = driftflow::error_kind(e) == driftflow::ErrorKind::io;
+    return fail(io ? DRIFTFLOW_IO_ERROR : DRIFTFLOW_INTERNAL, e.what(), c);
   }
 }
 

@@ -200,6 +200,11 @@ Compensator::Compensator(const CompensatorOptions& options) : options_(options) 
 }
 
 void Compensator::save(const std::filesystem::path& file, const std::string& lane) const {
+  if (!chain_->fitted() && pushed_ >= static_cast<std::uint64_t>(options_.n_min)) {
+    throw ArgumentError(
+        "cannot save a model: the fit on the prior window failed (the push that completed it "
+        "said why)");
+  }
   if (!chain_->fitted()) {
     throw ArgumentError("cannot save a model before the prior window is complete (" +
                         std::to_string(pushed_) + " of " + std::to_string(options_.n_min) +
@@ -212,6 +217,9 @@ void Compensator::save(const std::filesystem::path& file, const std::string& lan
 
 void Compensator::load(const std::filesystem::path& file, const std::string& lane) {
   if (pushed_ > 0) throw ArgumentError("load() a model before the first push()");
+  if (chain_->fitted()) {
+    throw ArgumentError("a model is loaded already: make a new compensator to load another");
+  }
   const SavedModel saved = load_model(
       file, lane,
       model_options(compensator_stages(options_), static_cast<std::uint64_t>(options_.n_min)));

@@ -189,6 +189,25 @@ def test_a_saved_model_loaded_gives_the_outputs_of_the_compensator_that_went_on(
         driftflow.Compensator(n_min=2000, adaptive="none").load(str(tmp_path / "gx.json"), lane="gx")
 
 
+def test_save_and_load_take_a_path_and_say_what_is_wrong(mpu, tmp_path):
+    x = mpu["gx_lsb"]
+    a = driftflow.Compensator(n_min=2000)
+    a.push_many(x[:2000])
+    a.save(tmp_path / "gx.json")  # a pathlib.Path (once a TypeError)
+    b = driftflow.Compensator(n_min=2000)
+    b.load(tmp_path / "gx.json")
+    with pytest.raises(driftflow.ArgumentError, match="a model is loaded already"):
+        b.load(tmp_path / "gx.json")
+    with pytest.raises(driftflow.IOError, match=r"a compensator with save\(\)"):
+        driftflow.Compensator(n_min=2000).load(tmp_path / "none.json")
+    # A prior window whose fit failed: not "before the prior window is complete (2000 of 2000)".
+    c = driftflow.Compensator(n_min=2000, tau=3, m=5, l=12)
+    with pytest.raises(driftflow.DataError):
+        c.push_many(np.zeros(2000))
+    with pytest.raises(driftflow.ArgumentError, match="the fit on the prior window failed"):
+        c.save(tmp_path / "failed.json")
+
+
 @pytest.mark.parametrize("keyword, value, flag", [
     ("tau", 0, "--tau"), ("m", 0, "--m"), ("n_max", 0, "--n-max"), ("r", -1, "--r"),
     ("min_rate", 0, "--min-rate")])

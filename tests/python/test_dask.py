@@ -163,6 +163,34 @@ def test_an_error_in_one_file_names_it_and_keeps_the_others(client, tmp_path):
     assert json.loads((out / "report.json").read_text())["status"] == "failed"
 
 
+def test_a_lane_twice_a_missing_file_and_bad_threads_fail_before_any_task(client, tmp_path):
+    # Each was once found in the tasks, after the other files were run and written.
+    make_fleet(tmp_path, 2)
+    yaml = write_pipeline(tmp_path, "path: fleet/dev00.csv}\n  - {type: file, path: fleet/dev00.csv")
+    with pytest.raises(driftflow.ArgumentError, match="lane dev00.gx_lsb exists twice"):
+        driftflow.dask.run(yaml, client, out=tmp_path / "twice")
+    assert not (tmp_path / "twice" / "out").exists()
+    yaml = write_pipeline(tmp_path, "path: fleet/dev00.csv}\n  - {type: file, path: fleet/none.csv")
+    with pytest.raises(driftflow.Error, match="none.csv"):
+        driftflow.dask.run(yaml, client, out=tmp_path / "missing")
+    assert not (tmp_path / "missing" / "out").exists()
+    with pytest.raises(driftflow.ArgumentError, match="threads = -1"):
+        driftflow.dask.run(write_pipeline(tmp_path), client, out=tmp_path / "t", threads=-1)
+
+
+def test_without_a_report_sink_the_summary_is_run_s(client, tmp_path):
+    # Once {"lanes": {}, "sources": [], ...}: an empty report.
+    make_fleet(tmp_path, 2)
+    yaml = tmp_path / "noreport.yaml"
+    yaml.write_text(PIPELINE.format(where="path: fleet/*.csv").split("  - {type: report")[0])
+    got = driftflow.dask.run(yaml, client, out=tmp_path / "dask")
+    want = driftflow.run(yaml, out=tmp_path / "run")
+    assert got["status"] == want["status"] == "complete"
+    assert got["lanes"] == want["lanes"] and got["rows_written"] == want["rows_written"]
+    assert [os.path.basename(o) for o in got["outputs"]] == [
+        os.path.basename(o) for o in want["outputs"]]
+
+
 def test_a_live_source_is_refused(client, tmp_path):
     yaml = tmp_path / "live.yaml"
     yaml.write_text("pipeline: live\nsources: [{type: serial, port: /dev/null, device: imu, "

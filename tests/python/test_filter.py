@@ -100,6 +100,20 @@ def test_error_too_few_rows_says_what_to_lower(mpu):
         driftflow.filter(mpu["gx_lsb"][:4000])
 
 
+def test_error_no_column_and_time_that_is_not_numbers():
+    # (100, 0) once gave an empty result, its 100 rows gone.
+    with pytest.raises(driftflow.ArgumentError, match="100 rows of no column"):
+        driftflow.filter(np.zeros((100, 0)))
+    # A column's name given as the time: once a bare ValueError that named nothing.
+    with pytest.raises(driftflow.ArgumentError, match="^time: expected the time stamps"):
+        driftflow.filter(np.zeros(6000), time="t_s")
+    with pytest.raises(driftflow.ArgumentError, match="^values: not an array of numbers"):
+        driftflow.estimate(["a"])
+    # Once ": lane values.a exists twice: give each source its own device name".
+    with pytest.raises(driftflow.ArgumentError, match="^column a is read twice: name it once$"):
+        driftflow.filter(np.zeros((6000, 2)), columns=["a", "a"])
+
+
 def test_error_arguments():
     with pytest.raises(driftflow.ArgumentError, match="3 dimensions") as e:
         driftflow.filter(np.zeros((2, 2, 2)))

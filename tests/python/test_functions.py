@@ -67,8 +67,25 @@ def test_allan_errors(mpu):
         driftflow.allan(mpu["gx_lsb"], 0)
     x = mpu["gx_lsb"].copy()
     x[3] = np.nan
-    with pytest.raises(driftflow.DataError, match="rate 3 is not a finite number"):
+    with pytest.raises(driftflow.DataError, match="sample 3 is not a finite number"):
         driftflow.allan(x, 100)
+    # No samples: once a message naming the library's options (expected_samples).
+    with pytest.raises(driftflow.ArgumentError, match="^allan: values holds no sample$"):
+        driftflow.allan(np.array([]), 100)
+    # max_tau given must be a bound (0 once meant none), and one a cluster time can keep.
+    with pytest.raises(driftflow.ArgumentError, match="max_tau = 0 must be a positive number"):
+        driftflow.allan(mpu["gx_lsb"], 100, max_tau=0)
+    with pytest.raises(driftflow.ArgumentError, match="shorter than one sample period, 0.01 s"):
+        driftflow.allan(mpu["gx_lsb"], 100, max_tau=0.001)
+
+
+def test_one_text_where_a_list_is_taken_is_a_list_of_one(tmp_path):
+    # set="prior=4000" was once split into its characters ("--set p: expected key.path=value").
+    a = driftflow.run(SOURCE / "pipelines" / "mpu6050_paper.yaml", set="prior=4000",
+                      out=tmp_path, threads=2)
+    assert a["lanes"]["mpu0.gx_lsb"]["n_prior"] == 4000
+    with pytest.raises(driftflow.ArgumentError, match="set: expected texts, not int"):
+        driftflow.run(SOURCE / "pipelines" / "mpu6050_paper.yaml", set=[1], out=tmp_path)
 
 
 def test_run_returns_the_report_it_writes(tmp_path):

@@ -56,6 +56,24 @@ __all__ = [
 ]
 
 
+def _texts(value: Any, name: str) -> List[str]:
+    """A list of texts (or paths): one text alone is a list of one, not of its characters."""
+    if value is None:
+        return []
+    if isinstance(value, (str, _os.PathLike)):
+        return [_os.fspath(value)]
+    try:
+        items = list(value)
+    except TypeError:
+        raise ArgumentError(f"{name}: expected a text or a list of texts") from None
+    out = []
+    for v in items:
+        if not isinstance(v, (str, _os.PathLike)):
+            raise ArgumentError(f"{name}: expected texts, not {type(v).__name__}")
+        out.append(_os.fspath(v))
+    return out
+
+
 def _columns_of(values: Any, columns: Optional[Sequence[str]], default: str):
     """The values as a 2-D float64 array (a view where the layout allows) and its names."""
     names = None
@@ -74,6 +92,8 @@ def _columns_of(values: Any, columns: Optional[Sequence[str]], default: str):
         a = a[:, _np.newaxis]
     if a.ndim != 2:
         raise ArgumentError(f"values: expected a 1-D or 2-D array, got {a.ndim} dimensions")
+    if a.shape[1] == 0:  # once an empty result, its rows lost without a word
+        raise ArgumentError(f"values: {a.shape[0]} rows of no column: give at least one column")
     if columns is not None:
         names = [str(c) for c in ([columns] if isinstance(columns, str) else columns)]
     if names is None:
@@ -123,7 +143,12 @@ def filter(
     a, names, one = _columns_of(values, columns, "x")
     t = None
     if time is not None:
-        t = _np.asarray(time, dtype=_np.float64)
+        try:
+            t = _np.asarray(time, dtype=_np.float64)
+        except (TypeError, ValueError) as e:
+            raise ArgumentError(
+                f"time: expected the time stamps in seconds, one number per row ({e})"
+            ) from None
     kwargs = dict(options)
     for k, v in (
         ("rate", rate),
@@ -152,7 +177,10 @@ def estimate(
     Returns the dict of ``estimate --json``: tau, tau_w, m, m_unclamped, the curves t, s_bar,
     ds_bar and s_cor, warnings, and the inputs of the estimate ("file" is left out).
     """
-    a = _np.asarray(values, dtype=_np.float64)
+    try:
+        a = _np.asarray(values, dtype=_np.float64)
+    except (TypeError, ValueError) as e:
+        raise ArgumentError(f"values: not an array of numbers ({e})") from None
     return _json.loads(_core._estimate(a, column, options))
 
 
@@ -180,6 +208,11 @@ def allan(
     dict of them by column name. docs/ALLAN.md says how each figure is read.
     """
     a, names, one = _columns_of(values, columns, "x")
+    if a.shape[0] == 0:
+        raise ArgumentError("allan: values holds no sample")
+    # Given, it must be a bound: 0 was once taken for none, as the library's option holds it.
+    if max_tau is not None and not (float(max_tau) > 0 and _np.isfinite(float(max_tau))):
+        raise ArgumentError(f"allan: max_tau = {max_tau} must be a positive number of seconds")
     r = _json.loads(
         _core._allan(
             a, names, float(rate_hz), taus, float(min_clusters), float(max_tau or 0),
@@ -212,7 +245,7 @@ def run(
     p = _os.fspath(pipeline_yaml)
     is_text = "\n" in p
     summary, report = _core._run(
-        p, is_text, list(set or []), _os.fspath(out) if out else "", int(threads or 0)
+        p, is_text, _texts(set, "set"), _os.fspath(out) if out else "", int(threads or 0)
     )
     return _json.loads(report) if report else summary
 
@@ -226,7 +259,7 @@ def stages(plugins: Sequence[str] = ()) -> List[Dict[str, Any]]:
     installed plugins (and those in DRIFTFLOW_PLUGIN_PATH): their adaptive rules are then known
     to Compensator and filter() in this process too.
     """
-    return _json.loads(_core._stages(list(plugins)))
+    return _json.loads(_core._stages(_texts(plugins, "plugins")))
 
 
 def scan_kernel() -> str:

@@ -1,6 +1,7 @@
 # Type stubs of the extension module driftflow._driftflow. The package's own functions
 # (driftflow.filter, estimate, allan, run, stages) are typed in __init__.py.
-from typing import Any, Dict, List, Optional, Tuple
+import os
+from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -47,8 +48,8 @@ class Compensator:
     @property
     def options(self) -> Dict[str, Any]: ...
     def model(self) -> Dict[str, Any]: ...
-    def save(self, path: str, lane: str = "compensator") -> None: ...
-    def load(self, path: str, lane: str = "compensator") -> None: ...
+    def save(self, path: Union[str, "os.PathLike[str]"], lane: str = "compensator") -> None: ...
+    def load(self, path: Union[str, "os.PathLike[str]"], lane: str = "compensator") -> None: ...
 
 def _filter(
     values: npt.NDArray[np.float64],

@@ -29,6 +29,7 @@ import uuid as _uuid
 from typing import Any, Dict, List, Optional, Sequence, Union
 
 from . import _driftflow as _core
+from . import _texts
 from ._driftflow import ArgumentError, DataError, Error, IOError
 
 __all__ = ["run"]
@@ -63,7 +64,8 @@ def _task(pipeline: str, is_text: bool, sets: List[str], out: str, index: int,
         return {"index": index, "error": str(e), "kind": type(e).__name__, "report": report}
     outputs = _commit(staging, out)
     return {"index": index, "error": None, "report": report, "outputs": outputs,
-            "rows": summary["rows_written"]}
+            "rows": summary["rows_written"], "lanes": summary["lanes"],
+            "status": summary["status"]}
 
 
 def _write_atomic(path: str, text: str) -> None:
@@ -96,15 +98,23 @@ def run(
         its cores.
 
     Returns the merged report (report.json's dict), also written where the pipeline's report
-    sink writes it. A file whose task fails is named with its error in the report and in the
-    error raised at the end (driftflow.DataError, ArgumentError or IOError, with .report),
-    after every other file has been run and written.
+    sink writes it; without a report sink, the summary ``driftflow.run`` returns. A pipeline
+    that does not validate, a file that cannot be opened and a lane named twice are errors
+    before any task runs. A file whose task fails is named with its error in the report and in
+    the error raised at the end (driftflow.DataError, ArgumentError or IOError, with .report),
+    after every other file has been run and written; this is where failing runs differ from
+    ``driftflow.run``, which stops at its first failure. A file too short for the prior window
+    fails its task and writes nothing, where ``driftflow.run`` of the whole pipeline writes it
+    uncompensated when another file was compensated.
     """
     start = _time.monotonic()
+    # Checked here, not in each task (once "1 of 1 sources failed: ...: threads = -1").
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 1:
+        raise ArgumentError(f"threads = {threads!r}: expected an integer of at least 1")
     p = _os.fspath(pipeline_yaml)
     is_text = "\n" in p
     out = _os.path.abspath(_os.fspath(out))
-    sets = list(set or [])
+    sets = _texts(set, "set")
     plan = _core._plan(p, is_text, sets, out)
     report = plan["report"]
     task_sets = list(sets)
@@ -138,6 +148,18 @@ def run(
         if report["markdown"]:
             _write_atomic(report["markdown"], merged_md)
     merged = _json.loads(merged_json)
+    if report is None:
+        # No report sink: the summary run() returns for such a pipeline (once an empty report).
+        done = [r for r in results if not r["error"]]
+        merged = {
+            "pipeline": plan["pipeline"],
+            "status": "failed" if failed else (
+                "interrupted" if any(r["status"] != "complete" for r in done) else "complete"),
+            "seconds": _time.monotonic() - start,
+            "outputs": [o for r in done for o in r["outputs"]],
+            "rows_written": [x for r in done for x in r["rows"]],
+            "lanes": [lane for r in done for lane in r["lanes"]],
+        }
     if failed:
         first = failed[0]
         cls = _KINDS.get(first["kind"], Error)

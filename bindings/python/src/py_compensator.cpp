@@ -3,6 +3,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 #include <sstream>
 
 #include <driftflow/compensator.hpp>
@@ -47,11 +48,12 @@ class PyCompensator {
   }
 
   // Saved models (docs/MODELS.md); errors become driftflow.Error subclasses by their kind.
-  void save(const std::string& file, const std::string& lane) {
+  // A str or an os.PathLike (pathlib.Path), as run() and plot= take.
+  void save(const std::filesystem::path& file, const std::string& lane) {
     Busy busy(*this);
     c_.save(file, lane);
   }
-  void load(const std::string& file, const std::string& lane) {
+  void load(const std::filesystem::path& file, const std::string& lane) {
     Busy busy(*this);
     c_.load(file, lane);
   }

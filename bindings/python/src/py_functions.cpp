@@ -8,6 +8,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <set>
 
 #include <driftflow/allan.hpp>
 #include <driftflow/compensator.hpp>
@@ -309,16 +310,32 @@ py::dict plan_core(const std::string& pipeline, bool is_text, const std::vector<
   const PipelineSpec spec = load(pipeline, is_text, sets, out_dir);
   py::list sources;
   std::vector<std::string> devices;
+  std::set<std::string> lanes;
+  SourceContext context;
+  context.pipeline = spec.name;
+  context.base_dir = spec.base_dir;
+  context.n_min = spec.n_min;
   for (const StageConfig& c : spec.sources) {
     if (c.type->name != "file") {
       raise_argument(c.where + ": a " + c.type->name +
                      " source is a live device: run it where it is attached, with run()");
     }
-    const std::string path = c.values.text(file_params::path);
-    devices.push_back(c.values.given(file_params::device)
-                          ? c.values.text(file_params::device)
-                          : std::filesystem::path(path).stem().string());
-    sources.append(py::dict(py::arg("where") = c.where, py::arg("path") = path,
+    // Each file opened for its header, as run() opens it before any task: a file missing or a
+    // lane twice fails here, before a task runs (not after every other file was written).
+    try {
+      const std::unique_ptr<Source> s = c.type->make_source(c.values, context);
+      devices.push_back(s->device());
+      for (const std::string& col : s->columns()) {
+        if (!lanes.insert(s->device() + "." + col).second) {
+          throw ArgumentError("lane " + s->device() + "." + col +
+                              " exists twice: give each source its own device name");
+        }
+      }
+    } catch (const Error& e) {
+      throw_like(e, c.where + ": " + e.what());
+    }
+    sources.append(py::dict(py::arg("where") = c.where,
+                            py::arg("path") = c.values.text(file_params::path),
                             py::arg("device") = devices.back()));
   }
   py::dict plan;
