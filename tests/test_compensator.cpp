@@ -121,26 +121,36 @@ TEST_CASE("a NaN after the prior window comes out as NaN and is counted") {
   CHECK(std::isfinite(c.push(x[1002])));
 }
 
-TEST_CASE("a measurement no gyro reads (1e20 prior half-ranges) is an error, not a divergence") {
-  // The Compensator takes any finite value; the paper's filter would store an output as far,
-  // so it stops there and names the measurement, not the filter, as the cause.
+TEST_CASE("a measurement no gyro reads (1e6 prior half-ranges) is taken as a NaN is") {
+  // It once went into the filter: the paper's filter stopped there for good, naming the
+  // measurement (and at 1.7e308 the default rule returned inf). The sources hold such a value
+  // as a bad row (max_excursion); the Compensator now treats it as it treats a NaN.
   const auto x = synthetic();
   CompensatorOptions o;
   o.n_min = 1000;
   o.tau = 2;
   o.m = 2;
   o.adaptive = Adaptive::none;
+  for (const double huge : {1e20, -1e20, 1.7e308}) {
+    CAPTURE(huge);
+    Compensator c(o), nan(o);
+    std::vector<double> a, b;
+    for (std::size_t i = 0; i < 1500; ++i) {
+      a.push_back(c.push(i == 1200 ? huge : x[i]));
+      b.push_back(nan.push(i == 1200 ? NAN : x[i]));
+    }
+    CHECK(std::isnan(a[1200]));
+    CHECK(c.nonfinite() == 1);
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      same += (a[i] == b[i] || (std::isnan(a[i]) && std::isnan(b[i]))) ? 1 : 0;
+    CHECK(same == a.size());
+  }
+  // A value inside the limit is a measurement: a step of a few half-ranges goes into the filter.
   Compensator c(o);
   for (int i = 0; i < 1000; ++i) c.push(x[i]);
-  CHECK(std::isfinite(c.push(x[1000])));
-  try {
-    c.push(1e20);
-    FAIL("no error");
-  } catch (const Error& e) {
-    CHECK(std::string(e.what()).find("the measurement is ") != std::string::npos);
-    CHECK(std::string(e.what()).find("no reading of a gyro") != std::string::npos);
-    CHECK(e.sample().value_or(0) == 1001);
-  }
+  CHECK_FALSE(std::isnan(c.push(x[1000] + 10)));
+  CHECK(c.nonfinite() == 0);
 }
 
 TEST_CASE("a constant prior is an error") {

@@ -368,6 +368,19 @@ TEST_CASE("mqtt: mosquitto_sub | driftflow filter - --output - gives the outputs
   CHECK(piped.status == 0);
   CHECK(piped.out.size() > 9000 * 30);
   CHECK(piped.out == direct.out);
+  // Messages of rows alone, with the header put in front as the README says.
+  const std::string rows_only = dir + "/rows.csv";
+  std::string header;
+  test::write_file(rows_only, test::joined(mpu_rows(&header)));
+  REQUIRE(std::system((sub + " -E").c_str()) == 0);
+  REQUIRE(std::system(("mosquitto_pub -h 127.0.0.1 -p " + port + " -q 1 -t imu/gyro -l < '" +
+                       rows_only + "'")
+                          .c_str()) == 0);
+  const test::Run echoed = test::driftflow(
+      "--version > /dev/null && (echo " + header + "; " + sub + " -C " + std::to_string(lines - 1) +
+      ") | " + test::cli() + " filter - --columns gx_lsb,gy_lsb,gz_lsb --time t_s --output -");
+  CHECK(echoed.status == 0);
+  CHECK(echoed.out == direct.out);
 }
 
 TEST_CASE("mqtt: pipelines/mqtt_example.yaml runs against a broker, as the README says") {

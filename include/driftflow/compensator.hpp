@@ -130,6 +130,8 @@ void validate(const CompensatorOptions& options);
 void check_read(const CompensatorOptions& options,
                 const std::function<bool(const ParamSpec&)>& given);
 
+class SampleGuard;
+
 class Compensator {
  public:
   // Validates the options (see validate()).
@@ -140,7 +142,9 @@ class Compensator {
 
   // One raw sample in, in the input's units. During the prior window (the first n_min samples)
   // returns `raw` unchanged; the push that completes it fits the model. Afterwards returns the
-  // compensated value. A non-finite sample after the prior window returns NaN and advances the
+  // compensated value. A non-finite sample after the prior window, or one more than 1e6
+  // half-ranges of the prior window from its middle (the sources' max_excursion: no reading of
+  // a gyro, a garbled 1e20 that would make the filter diverge), returns NaN and advances the
   // filter on its prediction alone (counted in nonfinite()). Throws driftflow::Error, with
   // Error::sample() set, for a non-finite sample inside the prior window, and for a prior the
   // method cannot use (constant, too short for the phase space), and for a runaway output (the
@@ -151,7 +155,7 @@ class Compensator {
   // True once the prior window is complete and the model is fitted.
   bool ready() const;
   std::uint64_t samples() const { return pushed_; }
-  std::uint64_t nonfinite() const { return nonfinite_; }
+  std::uint64_t nonfinite() const { return nonfinite_; }  // and beyond max_excursion
   const CompensatorOptions& options() const { return options_; }
 
   // The model in use; valid when ready(). For ar1_kf, tau, m and l are 0 and q, r are the AR(1)
@@ -183,6 +187,7 @@ class Compensator {
  private:
   CompensatorOptions options_;
   std::unique_ptr<LaneChain> chain_;
+  std::unique_ptr<SampleGuard> guard_;  // the prior window's range, for max_excursion
   std::uint64_t pushed_ = 0;
   std::uint64_t nonfinite_ = 0;
   std::optional<std::string> failure_;  // the fit's error, once it failed

@@ -149,9 +149,10 @@ driftflow_status driftflow_compensator_new(const driftflow_options* options,
 void driftflow_compensator_free(driftflow_compensator* c) DRIFTFLOW_NOEXCEPT; /* NULL is allowed */
 
 /* One raw sample in; *out is the compensated value (the raw value during the prior window, NaN
-   for a non-finite sample after it). DRIFTFLOW_BAD_DATA for a non-finite sample inside the
-   prior window or a prior the method cannot use; after a failed fit every push fails the same
-   way. */
+   for a non-finite sample after it, or one more than 1e6 half-ranges of the prior window from
+   its middle, as driftflow::Compensator::push says). DRIFTFLOW_BAD_DATA for a non-finite sample
+   inside the prior window or a prior the method cannot use; after a failed fit every push fails
+   the same way. */
 driftflow_status driftflow_compensator_push(driftflow_compensator* c, double raw,
                                             double* out) DRIFTFLOW_NOEXCEPT;
 /* n samples at once; out may be the same array as raw. On failure *done (if not NULL) is the

@@ -10,6 +10,7 @@
 #include <driftflow/pipeline.hpp>
 #include <driftflow/registry.hpp>
 
+#include "engine/sample_guard.hpp"
 #include "engine/saved_model.hpp"
 
 namespace driftflow {
@@ -197,6 +198,7 @@ Compensator::Compensator(const CompensatorOptions& options) : options_(options) 
   chain_ = std::make_unique<LaneChain>("", static_cast<std::uint64_t>(options_.n_min),
                                        std::move(runners));
   chain_->keep_raw();  // for save(): n_min doubles
+  guard_ = std::make_unique<SampleGuard>(1, max_excursion_param.default_value);
 }
 
 void Compensator::save(const std::filesystem::path& file, const std::string& lane) const {
@@ -225,6 +227,7 @@ void Compensator::load(const std::filesystem::path& file, const std::string& lan
       model_options(compensator_stages(options_), static_cast<std::uint64_t>(options_.n_min)));
   chain_->fit_on(saved.prior);
   check_refit(saved, *chain_->model(), file);
+  for (const double v : saved.prior) guard_->prior(0, v);
 }
 
 Compensator::~Compensator() = default;
@@ -237,7 +240,14 @@ double Compensator::push(double raw) {
   if (failure_) throw Error(*failure_);
   const bool was_ready = chain_->fitted();
   Sample s{raw, raw, 0};
-  if (!std::isfinite(raw)) s.flags = Sample::missing;
+  // As a source holds such a value as a bad row: past the guard it would enter the store of
+  // phase points, and the local fits would amplify it until the filter diverged, failing the
+  // compensator for good.
+  if (!std::isfinite(raw) || (was_ready && !guard_->takes(0, raw, true))) {
+    s.flags = Sample::missing;
+  } else if (!was_ready) {
+    guard_->prior(0, raw);
+  }
   ++pushed_;
   try {
     chain_->push({&s, 1});
