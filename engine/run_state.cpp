@@ -298,9 +298,22 @@ void RunState::make_sinks() {
     try {
       sinks[k]->begin(info);
     } catch (const std::exception& e) {
-      // Nothing is left of a run that could not start: the sinks' temporaries go with them,
-      // then the folders made for them.
+      // Nothing is left of a run that could not start: the sinks begun finish a run that
+      // failed with nothing compensated, so that a file a live source's csv sink writes in
+      // place goes too (a header-only file was once left when a later sink's broker was
+      // away); the others' temporaries go with them, then the folders made for them.
       const auto* input = dynamic_cast<const Error*>(&e);
+      RunSummary none;
+      none.status = RunSummary::Status::failed;
+      none.prior_incomplete = true;
+      none.error = e.what();
+      for (std::size_t j = 0; j < k; ++j) {
+        try {
+          sinks[j]->finish(none);
+        } catch (const std::exception&) {
+          // the first failure is the one to report
+        }
+      }
       sinks.clear();
       remove_created_folders();
       if (input) throw_in_context(spec.sinks[k], *input);

@@ -508,3 +508,27 @@ TEST_CASE("mqtt: a credentials file with Windows line ends works, and a folder i
     CHECK(std::string(e.what()).find("without mqtt://") != std::string::npos);
   }
 }
+
+TEST_CASE("mqtt: a sink that cannot start leaves no output of the sinks before it") {
+  // The csv sink of a live source writes its file in place from the start: it was once left
+  // holding its header when the mqtt sink after it found no broker.
+  if (!need_broker()) return;
+  test::Broker broker;
+  const std::string dir = test::temp_dir("mqtt-sink-start");
+  test::Peer peer(broker.port());
+  peer.subscribe("test/status");
+  Background run(load_pipeline_text(
+      "pipeline: s\nprior: 500\nsources:\n  - {type: mqtt, broker: '" + broker.address() +
+          "', topic: imu/+/gyro, device: '{topic[1]}', columns: [gx], discover_s: 0.5, "
+          "idle_timeout_s: 2, status_topic: test/status}\n" +
+          kStages + "sinks:\n  - {type: csv, path: '" + dir +
+          "/{device}.csv'}\n  - {type: mqtt, broker: '127.0.0.1:9', topic: out/s, "
+          "connect_timeout_s: 1}\n",
+      dir + "/s.yaml", dir, builtin_stages()));
+  wait_online(peer, "test/status");
+  for (int i = 0; i < 50; ++i) REQUIRE(peer.publish("imu/r1/gyro", std::to_string(i % 7)));
+  REQUIRE(peer.flushed(30));
+  const std::string error = run.error();
+  CHECK(error.find("cannot connect to the MQTT broker mqtt://127.0.0.1:9") != std::string::npos);
+  CHECK_FALSE(std::filesystem::exists(dir + "/r1.csv"));
+}
