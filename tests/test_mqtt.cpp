@@ -532,3 +532,37 @@ TEST_CASE("mqtt: a sink that cannot start leaves no output of the sinks before i
   CHECK(error.find("cannot connect to the MQTT broker mqtt://127.0.0.1:9") != std::string::npos);
   CHECK_FALSE(std::filesystem::exists(dir + "/r1.csv"));
 }
+
+TEST_CASE("mqtt: the JSON sink writes a bad cell as null, not as the value held") {
+  // The csv sink writes the row as read; the JSON sink once wrote the last good value (held)
+  // for a cell that was no number, and 0 for an empty one.
+  if (!need_broker()) return;
+  test::Broker broker;
+  const std::string dir = test::temp_dir("mqtt-json-null");
+  test::Peer peer(broker.port());
+  peer.subscribe("test/status");
+  peer.subscribe("imu/j/comp");
+  Background run(load_pipeline_text(
+      "pipeline: j\nprior: 500\nsources:\n  - {type: mqtt, broker: '" + broker.address() +
+          "', topic: imu/j, device: j, columns: [gx, gy], idle_timeout_s: 2, "
+          "status_topic: test/status}\n" +
+          kStages + "sinks:\n  - {type: mqtt, broker: '" + broker.address() +
+          "', topic: '{topic}/comp', format: json}\n",
+      dir + "/j.yaml", dir, builtin_stages()));
+  wait_online(peer, "test/status");
+  test::Noise noise(11);
+  for (int i = 0; i < 600; ++i) {
+    const std::string row =
+        i == 550 ? "abc," + std::to_string(noise.normal())
+                 : std::to_string(noise.normal()) + "," + std::to_string(noise.normal());
+    REQUIRE(peer.publish("imu/j", row));
+  }
+  REQUIRE(peer.flushed(30));
+  const RunSummary& got = run.wait();
+  REQUIRE(got.status == RunSummary::Status::complete);
+  std::size_t nulls = 0;
+  for (const std::string& m : peer.messages("imu/j/comp", 1, 10)) {
+    nulls += m.find("\"gx\":null") != std::string::npos ? 1 : 0;
+  }
+  CHECK(nulls == 1);
+}

@@ -281,6 +281,26 @@ TEST_CASE("serial: a line may end with \\n\\r or a lone \\r, as some devices sen
   CHECK(j["sources"][0]["faults"]["garbage_lines"] == 0);
 }
 
+TEST_CASE("serial: a device gone for good ends the run with its time away counted") {
+  // It once ended as if the input were over: away_s 0, lost_samples 0, nothing said.
+  const std::string dir = test::temp_dir("serial-gone");
+  FakeDevice dev(dir + "/ttyIMU");
+  auto args = run_args(dir, dir + "/ttyIMU", "");
+  args.push_back("--set");
+  args.push_back("sources[0].reopen_timeout=1");
+  test::Process p(args);
+  std::this_thread::sleep_for(300ms);
+  REQUIRE(dev.write("\n"));
+  dev.feed(mpu_lines(700));
+  REQUIRE(dev.drain());
+  std::this_thread::sleep_for(300ms);
+  dev.unplug();
+  REQUIRE(p.wait_or_kill(120) == 0);
+  const auto faults = report_of(dir)["sources"][0]["faults"];
+  CHECK(faults["away_s"].get<double>() >= 1.0);
+  CHECK(faults["lost_samples"].get<std::uint64_t>() >= 90);  // 1 s at 100 Hz, from rate: 100
+}
+
 TEST_CASE("serial: the device goes away mid-line, both halves are dropped, counted") {
   const std::string dir = test::temp_dir("serial-cut");
   FakeDevice dev(dir + "/ttyIMU");
