@@ -228,6 +228,16 @@ TEST_CASE("set_option: an unknown name is an error with the nearest one") {
                     "unknown option 'min_rat'; the nearest is min_rate");
 }
 
+TEST_CASE("set_option: a name near none lists the options, not a far one as the nearest") {
+  // "foo" was once "the nearest is tau", "output" too.
+  CompensatorOptions o;
+  for (const char* far : {"foo", "output"}) {
+    CAPTURE(far);
+    CHECK_THROWS_WITH(set_option(o, far, 1.0),
+                      doctest::Contains("'; the options are method, n_min, n_max, tau, m, l"));
+  }
+}
+
 TEST_CASE("set_option: a value outside the declared range is refused, the options unchanged") {
   CompensatorOptions o;
   CHECK_THROWS_WITH_AS(set_option(o, "m", 9.0), doctest::Contains("m"), Error);

@@ -566,3 +566,24 @@ TEST_CASE("mqtt: the JSON sink writes a bad cell as null, not as the value held"
   }
   CHECK(nulls == 1);
 }
+
+TEST_CASE("mqtt: a refused connection says so, and a TLS file that cannot be read is named") {
+  // Both once waited out connect_timeout_s to say "no answer", or said "Invalid function
+  // arguments provided".
+  const std::string dir = test::temp_dir("mqtt-refused");
+  const auto error = [&](const std::string& extra) {
+    try {
+      (void)run_pipeline(load_pipeline_text(
+          "pipeline: r\nprior: 500\nsources:\n  - {type: mqtt, broker: '127.0.0.1:9', topic: a, "
+          "device: a, columns: [gx], connect_timeout_s: 1" +
+              extra + "}\nstages: [{type: ar1_kf}]\nsinks: [{type: csv, path: a.csv}]\n",
+          dir + "/r.yaml", dir, builtin_stages()));
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CHECK(error("").find("(the first try: Connection refused)") != std::string::npos);
+  CHECK(error(", tls_ca: " + dir + "/none.crt")
+            .find("tls_ca " + dir + "/none.crt: not a file that can be read") != std::string::npos);
+}

@@ -1,4 +1,5 @@
 // The whole per-lane chain of stages (clip, normalise, C-C, neighbours, AKF) behind one push().
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -88,15 +89,20 @@ const ParamSpec& option_spec(std::string_view name) {
     if (named(*f.spec)) return *f.spec;
   for (const auto& f : akf_fields)
     if (named(*f.spec)) return *f.spec;
-  std::string nearest;
+  std::string nearest, all;
   std::size_t best = std::string_view::npos;
   const auto consider = [&](const ParamSpec* p) {
     const std::size_t d = edit_distance(name, option_name(*p));
     if (d < best) best = d, nearest = option_name(*p);
+    all.append(all.empty() ? "" : ", ").append(option_name(*p));
   };
   for (const auto& f : compensator_fields) consider(f.spec);
   for (const auto& f : akf_fields) consider(f.spec);
-  throw ArgumentError("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
+  // A near name is a typing slip ("n_mni"); a far one ("foo", "output": once "the nearest is
+  // tau") is no option at all, so the options are listed.
+  if (best <= std::max<std::size_t>(2, name.size() / 3))
+    throw ArgumentError("unknown option '" + std::string(name) + "'; the nearest is " + nearest);
+  throw ArgumentError("unknown option '" + std::string(name) + "'; the options are " + all);
 }
 
 void check_read(const CompensatorOptions& o, const std::function<bool(const ParamSpec&)>& given) {

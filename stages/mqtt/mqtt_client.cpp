@@ -1,6 +1,7 @@
 #include "mqtt/mqtt_client.hpp"
 
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <mosquitto.h>
@@ -116,6 +117,19 @@ Connection::Connection(ConnectionOptions options, MessageHandler on_message)
     throw IoError(where() + ": " + what + ": " + mosquitto_strerror(rc));
   };
   mosquitto_int_option(client_, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
+  // libmosquitto says "Invalid function arguments provided" for a file it cannot read: named
+  // here instead.
+  for (const auto& [name, file] :
+       {std::pair{"tls_ca", &options_.tls_ca}, std::pair{"tls_cert", &options_.tls_cert},
+        std::pair{"tls_key", &options_.tls_key}}) {
+    if (file->empty()) continue;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(*file, ec) || !std::ifstream(*file)) {
+      mosquitto_destroy(client_);
+      client_ = nullptr;
+      throw IoError(where() + ": " + name + " " + *file + ": not a file that can be read");
+    }
+  }
   if (!options_.tls_ca.empty() || !options_.tls_cert.empty()) {
     const char* cert = options_.tls_cert.empty() ? nullptr : options_.tls_cert.c_str();
     const char* key = options_.tls_key.empty() ? nullptr : options_.tls_key.c_str();
@@ -144,8 +158,13 @@ Connection::Connection(ConnectionOptions options, MessageHandler on_message)
   mosquitto_reconnect_delay_set(client_, 1, 30, true);
   // A refused first connect (no broker yet) is retried by the loop below, so the run may start
   // before its broker.
-  (void)mosquitto_connect_async(client_, options_.broker.host.c_str(), options_.broker.port,
-                                options_.keepalive);
+  const int first = mosquitto_connect_async(client_, options_.broker.host.c_str(),
+                                            options_.broker.port, options_.keepalive);
+  // Said if no connection comes: "Connection refused", or a host that does not resolve.
+  const std::string first_error = first == MOSQ_ERR_SUCCESS ? std::string()
+                                  : first == MOSQ_ERR_ERRNO
+                                      ? std::string(std::strerror(errno))
+                                      : std::string(mosquitto_strerror(first));
   const int rc = mosquitto_loop_start(client_);
   if (rc != MOSQ_ERR_SUCCESS) fail("cannot start its network thread", rc);
   std::unique_lock lock(mutex_);
@@ -161,7 +180,8 @@ Connection::Connection(ConnectionOptions options, MessageHandler on_message)
   const std::string why =
       refused_ >= 0
           ? std::string("refused: ") + mosquitto_connack_string(refused_)
-          : "no answer within connect_timeout_s " + fmt(options_.connect_timeout_s, 6) + " s";
+          : "no answer within connect_timeout_s " + fmt(options_.connect_timeout_s, 6) + " s" +
+                (first_error.empty() ? "" : " (the first try: " + first_error + ")");
   lock.unlock();
   mosquitto_disconnect(client_);
   mosquitto_loop_stop(client_, true);

@@ -93,9 +93,11 @@ class MqttSink final : public Sink {
       send(base, payload(chunk, models, src, -1), chunk.rows());
       return;
     }
+    // A chunk's rows are counted once, not once per lane's message (600 rows once read as
+    // "3 messages (1800 rows)").
     for (std::size_t k = 0; k < chunk.lanes.size(); ++k) {
       send(mqtt::expand_topic(base, "lane", src.columns()[k]),
-           payload(chunk, models, src, static_cast<int>(k)), chunk.rows());
+           payload(chunk, models, src, static_cast<int>(k)), k == 0 ? chunk.rows() : 0);
     }
   }
 
