@@ -66,14 +66,18 @@ class Loader {
 
   void problem(const YAML::Node& at, const std::string& path, const std::string& message) {
     std::string where;
-    // A problem at or inside a value that --set gave, or at an entry that a --set changed, is
-    // the setting's: the YAML file's line would point at what the setting replaced.
+    // A problem at or inside a value that --set gave is the setting's: the YAML file's line
+    // would point at what the setting replaced. A problem of a whole entry that a --set changed
+    // a key of (a stage's check: "tls_cert and tls_key go together") is the entry's, with the
+    // settings named: it was once blamed on whichever setting came last.
     const std::string* setting = nullptr;
+    std::string inside;
     for (const std::string& o : overridden_) {
-      if (within(path, o) || within(o, path)) {
+      if (within(path, o)) {
         setting = &o;
         break;
       }
+      if (within(o, path)) inside.append(inside.empty() ? "" : ", ").append("--set " + o);
     }
     if (setting) {
       where = "--set " + *setting;
@@ -85,6 +89,7 @@ class Loader {
         where += ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
       }
       if (!path.empty()) where += ": " + path;
+      if (!inside.empty()) where += " (with " + inside + ")";
     }
     problems_.push_back(where + ": " + message);
   }

@@ -451,7 +451,13 @@ TEST_CASE("run: --set problems name the setting, with indices written plainly") 
   check_invalid(dir, "--set stages[02].t_max=1", "--set stages[2].t_max: 1 is out of range");
   check_invalid(dir, "--set 'stages[1]={type: cc_estimat}'",
                 "--set stages[1]: stages[1].type: unknown stage type 'cc_estimat'");
-  check_invalid(dir, "--set stages[2].t_max=200", "--set stages[2].t_max: stages[2]: t_max = 200");
+  // A problem of the whole entry (the stage's check) is the entry's, naming the setting inside
+  // it: it was once blamed on the last setting of the entry, whichever key it set.
+  check_invalid(dir, "--set stages[2].t_max=200",
+                "p.yaml:10:5: stages[2] (with --set stages[2].t_max): t_max = 200");
+  check_invalid(dir, "--set stages[4].ridge=0.5",
+                "p.yaml:12:5: stages[4] (with --set stages[4].ridge): ridge is a parameter of "
+                "transition local_linear, not of paper");
 }
 
 TEST_CASE("run: Ctrl-C during a long fit of the prior window stops at once") {
