@@ -29,6 +29,12 @@
 
 namespace driftflow {
 
+// The samples a device sent while it, or its broker, was away `away_s` seconds, at `period`:
+// what a source without stamps in its data counts as lost (SourceFaults::lost_samples).
+inline std::uint64_t lost_while_away(double away_s, double period) {
+  return period > 0 ? static_cast<std::uint64_t>(std::llround(away_s / period)) : 0;
+}
+
 class TimeTrack {
  public:
   static constexpr std::size_t kNominalSteps = 100;
@@ -50,10 +56,9 @@ class TimeTrack {
     const bool skip_step = after_fault_;
     after_fault_ = false;
     bool pushed = false, jump = false;
-    double dt_in = 0;
+    std::uint64_t lost_in = 0;  // what the step into `t` lost, when it is a jump
     if (have_time_) {
       const double dt = t - last_;
-      dt_in = dt;
       if (!(dt > 0)) {
         if (last_was_ahead(t, line, f)) return;
         ++f.time_backwards;
@@ -73,12 +78,14 @@ class TimeTrack {
           settle(f);  // counts this step too, if it is a jump
           pushed = false;
           jump = dt > 1.5 * period_;
+          lost_in = jump ? missing(dt) : 0;
         }
       } else if (dt > 1.5 * period_) {
         ++f.time_jumps;
         note(f, line);
         jump = true;
-        lost_ += missing(dt);
+        lost_in = missing(dt);
+        lost_ += lost_in;
       }
     }
     // The reference moves on: the one before it is kept for the check of a stamp far ahead,
@@ -87,7 +94,7 @@ class TimeTrack {
     prev_ = last_;
     last_pushed_ = pushed;
     last_jump_ = jump;
-    last_lost_ = jump ? missing(dt_in) : 0;
+    last_lost_ = lost_in;
     last_line_ = line;
     run_ = 0;
     have_time_ = true;

@@ -262,7 +262,7 @@ TEST_CASE("cli error: AKF-PSR parameters with --method ar1-kf") {
   const std::string dir = test::temp_dir("cli-ar1-flags");
   check_fails(test::driftflow("filter '" + kSynthetic + "' --columns x --output '" + dir +
                               "/o.csv' --method ar1-kf --transition local_linear"),
-              "--transition applies to --method akf_psr only", dir + "/o.csv");
+              "--transition is a parameter of method akf_psr, not of ar1_kf", dir + "/o.csv");
 }
 
 TEST_CASE("cli error: a rule's parameter with another rule, ridge without local_linear") {

@@ -1,5 +1,6 @@
 #include "cli_params.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <optional>
@@ -62,8 +63,12 @@ const ParamFlags::Entry& ParamFlags::find(const ParamSpec& spec) const {
 }
 
 std::string ParamFlags::flag_named(std::string_view name) const {
+  // By the declaration's name, or by the flag's own ("clip_apply" for --clip-apply, whose
+  // declaration is outlier_clip's "apply").
+  std::string flag = "--" + std::string(name);
+  std::replace(flag.begin(), flag.end(), '_', '-');
   for (const auto& e : entries_) {
-    if (e->spec->name == name) return e->flag;
+    if (e->spec->name == name || e->flag == flag) return e->flag;
   }
   return {};
 }

@@ -44,20 +44,6 @@ CompensatorOptions compensator_options(const ParamFlags& f) {
   CompensatorOptions o;
   read_fields<CompensatorOptions>(compensator_fields, o, FlagsSource(f));
   read_fields<AkfParams>(akf_fields, o, FlagsSource(f));
-  // The cross-field rules, with the flags' names.
-  if (o.method == Method::ar1_kf) {
-    // All but the method and the prior window are AKF-PSR's; with --method ar1_kf they would
-    // be silently ignored.
-    for (const ParamField<CompensatorOptions>& p : compensator_fields) {
-      const bool shared =
-          p.spec == &compensator_params::method || p.spec == &compensator_params::n_min;
-      if (!shared && f.given(*p.spec))
-        throw Error(f.flag(*p.spec) + " applies to --method akf_psr only");
-    }
-    for (const ParamField<AkfParams>& p : akf_fields) {
-      if (f.given(*p.spec)) throw Error(f.flag(*p.spec) + " applies to --method akf_psr only");
-    }
-  }
   // A t_max given that cannot work is refused; without one, the default is lowered to what
   // --n-min allows (the cc_estimate stage does it, and its warning says so).
   if (o.method == Method::akf_psr && (o.tau == 0 || o.m == 0) && f.given(cc_params::t_max)) {

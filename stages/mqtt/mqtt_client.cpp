@@ -89,7 +89,8 @@ ConnectionOptions connection_options(const ParamValues& v) {
   // environment.
   const std::string file = v.text(mqtt_params::credentials);
   if (!file.empty()) {
-    if (std::filesystem::is_directory(file))
+    std::error_code ec;
+    if (std::filesystem::is_directory(file, ec))
       throw Error("credentials " + file + ": is a folder: give the file (user, then password)");
     std::ifstream in(file);
     if (!in) throw IoError("credentials " + file + ": cannot be read");

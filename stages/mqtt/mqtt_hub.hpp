@@ -144,6 +144,11 @@ class Hub {
  private:
   bool stopped() const { return stop_ && stop_->load(std::memory_order_relaxed); }
 
+  // A message that names no device of the run: counted, the first one kept for the message.
+  void other(const std::string& topic, const std::string& why) {
+    if (other_++ == 0) first_other_ = "on " + excerpt(topic) + " (" + why + ")";
+  }
+
   void receive(const std::string& topic, std::string payload) {
     const double rx = std::chrono::duration<double>(Clock::now() - opened_).count();
     const std::string name = device_of_topic(pattern_, topic);
@@ -187,10 +192,6 @@ class Hub {
   const Clock::time_point opened_ = Clock::now();
   mutable std::mutex mutex_;
   std::condition_variable arrived_;
-  void other(const std::string& topic, const std::string& why) {
-    if (other_++ == 0) first_other_ = "on " + excerpt(topic) + " (" + why + ")";
-  }
-
   std::map<std::string, Inbox> inbox_;
   bool fixed_ = false;
   std::uint64_t other_ = 0;

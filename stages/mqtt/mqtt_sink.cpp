@@ -183,8 +183,9 @@ class MqttSink final : public Sink {
   }
 
   void send(const std::string& topic, const std::string& payload, std::size_t rows) {
-    // Back-pressure: no more than queue_limit messages on their way; with the broker away
-    // longer than send_timeout_s, the message is dropped and counted.
+    // Back-pressure: no more than queue_limit messages on their way; with no acknowledgement
+    // for send_timeout_s (the broker away, or frozen), or the run stopped, the message is
+    // dropped and counted.
     if (!connection_->wait_unacknowledged(limit_ > 0 ? limit_ - 1 : 0, timeout_) ||
         !connection_->publish(topic, payload)) {
       ++unsent_;

@@ -92,7 +92,8 @@ class MqttDevice final : public Source, public builtin::TopicOf {
     f.reconnects = c.reconnects;
     f.away_s = c.away_s;
     f.overflow = overflow_;
-    f.lost_samples = time_field_ >= 0 ? time_.lost() : lost_while_away(c.away_s);
+    // From the stamps when the payloads hold them, else the time away in periods.
+    f.lost_samples = time_field_ >= 0 ? time_.lost() : lost_while_away(c.away_s, period());
     // What a stop left unread: the rows of the message begun, and of the messages waiting (a
     // run stopped behind a slow sink once lost them without a count).
     f.dropped_lines =
@@ -153,14 +154,6 @@ class MqttDevice final : public Source, public builtin::TopicOf {
     const double span = rx_last_ - rx_first_;
     return span > 0 ? span / static_cast<double>(rx_rows_ - 1)
                     : std::numeric_limits<double>::quiet_NaN();
-  }
-
-  // Without stamps, the samples a device sent while the broker was away are its time away in
-  // periods; with stamps they are counted from the steps (TimeTrack::lost()).
-  std::uint64_t lost_while_away(double away_s) const {
-    if (time_field_ >= 0) return 0;
-    const double p = period();
-    return p > 0 ? static_cast<std::uint64_t>(std::llround(away_s / p)) : 0;
   }
 
   void bad_row_all() {

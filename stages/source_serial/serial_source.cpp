@@ -165,10 +165,7 @@ class SerialSource final : public Source {
   SourceFaults faults() const override {
     SourceFaults f = faults_;
     // As the mqtt source counts them: from the device's stamps, else its time away in periods.
-    const double p = period();
-    f.lost_samples = time_field_ >= 0 ? time_.lost()
-                     : p > 0          ? static_cast<std::uint64_t>(std::llround(f.away_s / p))
-                                      : 0;
+    f.lost_samples = time_field_ >= 0 ? time_.lost() : lost_while_away(f.away_s, period());
     // Cut lines, and what a stop left: the lines read and not parsed, and one begun.
     f.dropped_lines = lines_.cut_lines() + (lines_.pending() ? 1 : 0);
     if (in_at_ < in_.size()) {
