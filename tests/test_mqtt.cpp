@@ -446,7 +446,7 @@ TEST_CASE("mqtt: a sink broker that hangs does not hold the run: Ctrl-C ends it"
   std::signal(SIGPIPE, SIG_IGN);  // the run's end of the FIFO closes while it is written
   const int fd = ::open(fifo.c_str(), O_WRONLY);  // opens when the run opens its end
   REQUIRE(fd >= 0);
-  const auto put = [fd](std::string text) {
+  const auto put = [fd](const std::string& text) {
     for (std::size_t at = 0; at < text.size();) {
       const ssize_t n = ::write(fd, text.data() + at, text.size() - at);
       if (n <= 0) return;
