@@ -49,6 +49,18 @@ SerialLines::Got SerialLines::take(char c) {
   return got;
 }
 
+std::uint64_t SerialLines::endings(std::string_view bytes) const {
+  std::uint64_t n = 0;
+  char before = ended_by_;
+  for (const char c : bytes) {
+    const bool end = c == '\n' || c == '\r';
+    const bool pair = end && before != 0 && before != c;
+    if (end && !pair) ++n;
+    before = end && !pair ? c : 0;
+  }
+  return n;
+}
+
 bool SerialLines::parse() {
   if (line_.find_first_not_of(" \t") == std::string::npos) return false;
   csv::Row row;

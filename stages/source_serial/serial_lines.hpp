@@ -5,7 +5,9 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <driftflow/export.h>
@@ -40,9 +42,8 @@ class SerialLines {
   std::uint64_t cut_lines() const { return cut_; }
   // A line begun and not ended yet.
   bool pending() const { return !line_.empty() || overlong_; }
-  // The byte that ended the last line ('\r' or '\n') when nothing has come since, else 0: a
-  // '\n' after '\r' (or '\r' after '\n') then ends nothing.
-  char ended_by() const { return ended_by_; }
+  // The line ends in `bytes` not yet taken, as take() would count them after what it took.
+  std::uint64_t endings(std::string_view bytes) const;
 
  private:
   bool parse();

@@ -168,15 +168,8 @@ class SerialSource final : public Source {
     f.lost_samples = time_field_ >= 0 ? time_.lost() : lost_while_away(f.away_s, period());
     // Cut lines, and what a stop left: the lines read and not parsed, and one begun.
     f.dropped_lines = lines_.cut_lines() + (lines_.pending() ? 1 : 0);
-    if (in_at_ < in_.size()) {
-      // Its line ends, a pair ("\r\n", "\n\r") as one, as SerialLines takes them.
-      char before = lines_.ended_by();
-      for (const char c : std::string_view(in_).substr(in_at_)) {
-        const bool end = c == '\n' || c == '\r';
-        if (end && !(before != 0 && before != c)) ++f.dropped_lines;
-        before = end && !(before != 0 && before != c) ? c : 0;
-      }
-    }
+    if (in_at_ < in_.size())
+      f.dropped_lines += lines_.endings(std::string_view(in_).substr(in_at_));
     return f;
   }
 

@@ -1,9 +1,9 @@
 // Fuzz target: the serial source's line parser (SerialLines), bytes as a device sends them.
 //
 // Input: the number of fields (1 to 8), the line limit (16 to 527 bytes), whether the first
-// line is dropped, then the stream. Invariants: every line ending is a row or a garbage line
-// (but the dropped first one); a row has exactly its fields, all finite, and its text holds no
-// line ending and fits the limit.
+// line is dropped, then the stream. Invariants: every line ending ('\n' or '\r'; "\r\n" and
+// "\n\r" one ending each) is a row or a garbage line (but the dropped first one); a row has
+// exactly its fields, all finite, and its text holds no line ending and fits the limit.
 #include <cmath>
 #include <string>
 
@@ -20,8 +20,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   SerialLines lines(fields, line_max);
   lines.restart(drop_first);
   std::size_t endings = 0, rows = 0, garbage = 0;
+  char ended_by = 0;  // the byte before, when it ended a line
   for (const char c : in.rest()) {
-    if (c == '\n') ++endings;
+    const bool end = c == '\n' || c == '\r';
+    const bool pair = end && ended_by != 0 && ended_by != c;  // the second half of "\r\n"
+    if (end && !pair) ++endings;
+    ended_by = end && !pair ? c : 0;
     switch (lines.take(c)) {
       case SerialLines::Got::nothing:
         break;
@@ -35,7 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           if (!std::isfinite(v)) fuzz::broken("a row with a value that is not finite");
         }
         const std::string& t = lines.line();
-        if (t.find('\n') != std::string::npos || (!t.empty() && t.back() == '\r')) {
+        if (t.find_first_of("\r\n") != std::string::npos) {
           fuzz::broken("a row's text holds its line ending");
         }
         if (t.size() > line_max) fuzz::broken("a row longer than the line limit");
